@@ -1,0 +1,78 @@
+/* Shared pieces of the midframe command-line program. */
+#ifndef MF_CLI_H
+#define MF_CLI_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "midframe.h"
+
+/* Exit codes, the same for every command. */
+enum {
+    CLI_EXIT_OK = 0,
+    CLI_EXIT_USAGE = 1,
+    CLI_EXIT_INPUT = 2,
+    CLI_EXIT_OUTPUT = 3,
+    CLI_EXIT_INTERNAL = 4
+};
+
+/* -q gives 0, default 1, -v gives 2 (each -v adds one). */
+extern int cli_verbosity;
+
+#if defined(__GNUC__)
+#define CLI_PRINTF(fmt, args) __attribute__((format(printf, fmt, args)))
+#else
+#define CLI_PRINTF(fmt, args)
+#endif
+
+/* Prints "midframe: error: ..." on stderr. */
+void cli_error(const char *format, ...) CLI_PRINTF(1, 2);
+/* Prints "midframe: warning: ..." on stderr unless -q. */
+void cli_warning(const char *format, ...) CLI_PRINTF(1, 2);
+/* Prints a message on stderr when the verbosity is at least level. */
+void cli_log(int level, const char *format, ...) CLI_PRINTF(2, 3);
+
+/* Prints err's message as an error and returns the exit code for it:
+ * CLI_EXIT_INPUT for problems with inputs, CLI_EXIT_INTERNAL for NOMEM/INTERNAL. */
+int cli_fail_input(const mf_error *err);
+/* The same for failures while writing outputs (CLI_EXIT_OUTPUT). */
+int cli_fail_output(const mf_error *err);
+
+/* Prints "see 'midframe CMD --help'" after a usage error; returns CLI_EXIT_USAGE. */
+int cli_usage_error(const char *command, const char *format, ...) CLI_PRINTF(2, 3);
+
+/* Option value parsing; on failure print a usage error and return non-zero. */
+int cli_parse_int(const char *command, const char *option, const char *text, long min, long max, int *out);
+int cli_parse_double(const char *command, const char *option, const char *text, double min, double max,
+                     double *out);
+
+/* Expands the input arguments: either files, or exactly one directory whose
+ * mesh files (.ply .obj .off) are taken in natural order (2.ply before 10.ply).
+ * Refuses an input given twice. out_paths: malloc'd array of malloc'd strings,
+ * freed with cli_free_paths. Returns 0 or an exit code after printing the error. */
+int cli_collect_inputs(int count, char **args, char ***out_paths, size_t *out_count);
+void cli_free_paths(char **paths, size_t count);
+
+/* Natural-order comparison of two strings (digit runs compare as numbers). */
+int cli_natural_compare(const char *a, const char *b);
+
+/* A progress line on stderr, drawn only when stderr is a terminal and the
+ * verbosity is not quiet, at most a few redraws a second. */
+typedef struct cli_progress {
+    int enabled;
+    double start_seconds;
+    double last_draw_seconds;
+    const char *label;
+} cli_progress;
+
+void cli_progress_begin(cli_progress *progress, const char *label);
+void cli_progress_update(cli_progress *progress, size_t done, size_t total);
+void cli_progress_end(cli_progress *progress);
+
+/* Monotonic wall-clock seconds. */
+double cli_now_seconds(void);
+
+/* Subcommands: each parses its own options with getopt_long. */
+typedef int (*cli_command_fn)(int argc, char **argv);
+
+#endif

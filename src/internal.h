@@ -1,0 +1,47 @@
+/* Internal helpers shared by the library's stages; not part of the public API. */
+#ifndef MF_INTERNAL_H
+#define MF_INTERNAL_H
+
+#include <stdarg.h>
+#include <stdio.h>
+
+#include "midframe.h"
+
+#if defined(__GNUC__)
+#define MF_PRINTF(fmt, args) __attribute__((format(printf, fmt, args)))
+#else
+#define MF_PRINTF(fmt, args)
+#endif
+
+/* Records status and a formatted message in err (when not NULL); returns status. */
+mf_status mf__error_set(mf_error *err, mf_status status, const char *format, ...) MF_PRINTF(3, 4);
+
+/* Clears err (when not NULL) to MF_OK with an empty message. */
+void mf__error_clear(mf_error *err);
+
+/* Reads a whole file into a malloc'd buffer with one extra NUL byte after it.
+ * out_data: owned by the caller (free()). */
+mf_status mf__file_read_all(const char *path, char **out_data, size_t *out_size, mf_error *err);
+
+/* A file written under a temporary name in the final folder and renamed into
+ * place on commit, so an interrupted write never leaves a file that looks complete. */
+typedef struct mf__atomic_file {
+    FILE *file;
+    char *final_path;
+    char *temp_path;
+} mf__atomic_file;
+
+/* Opens the temporary file beside path for binary writing. */
+mf_status mf__atomic_open(mf__atomic_file *af, const char *path, mf_error *err);
+
+/* Flushes, closes and renames the temporary file to its final name.
+ * On failure the temporary file is removed. Always releases af. */
+mf_status mf__atomic_commit(mf__atomic_file *af, mf_error *err);
+
+/* Closes and removes the temporary file; safe on a zeroed or released af. */
+void mf__atomic_abort(mf__atomic_file *af);
+
+/* Overflow-checked size arithmetic: returns 0 and sets *out on success. */
+int mf__mul_size(size_t a, size_t b, size_t *out);
+
+#endif
