@@ -22,6 +22,14 @@ typedef struct cli_command {
 
 /* Each stage adds its line here when its command exists. */
 static const cli_command commands[] = {
+    {"info", cmd_info, "print format, size, bounds and edge topology of mesh files"},
+    {"convert", cmd_convert, "convert a mesh between PLY, OBJ and OFF"},
+    {"track", cmd_track, "estimate the body model's pose in every frame (motion.json)"},
+    {"run", cmd_run, "the whole job: track the body and write the up-converted sequence"},
+    {"eval", cmd_eval, "score a run's frames against the true frames and the repeat baseline"},
+    {"render", cmd_render, "draw meshes: contact sheets, per-frame PNGs, animated GIF previews"},
+    {"synth", cmd_synth, "write a synthetic moving human with its ground truth"},
+    {"voxelize", cmd_voxelize, "voxelize frames on one grid, with distance fields (debug point clouds)"},
     {NULL, NULL, NULL},
 };
 

@@ -112,7 +112,10 @@ typedef struct mf_mesh_stats {
     int is_closed;                    /* no boundary and no non-manifold edges */
 } mf_mesh_stats;
 
-/* Computes edge statistics. mesh: not NULL, indices in range. */
+/* Computes edge statistics by sorting the edges. Degenerate triangles are
+ * counted but left out of the edge figures; components count only vertices
+ * used by a triangle; a mesh without triangles is not closed.
+ * mesh: not NULL; an index out of range gives MF_ERROR_INVALID. */
 mf_status mf_mesh_compute_stats(const mf_mesh *mesh, mf_mesh_stats *out_stats, mf_error *err);
 
 /* ======================================================================
@@ -153,8 +156,10 @@ typedef struct mf_mesh_write_options {
 } mf_mesh_write_options;
 
 /* Writes a mesh to a temporary file beside path and renames it into place,
- * so no half-written file ever carries the final name.
- * mesh: not NULL. options: may be NULL. */
+ * so no half-written file ever carries the final name. Text formats print
+ * %.9g, so every float position reads back exactly. OFF becomes COFF when the
+ * mesh has colours; a mesh without triangles gets a PLY without a face element.
+ * mesh: not NULL; indices out of range give MF_ERROR_INVALID. options: may be NULL. */
 mf_status mf_mesh_write(const char *path, const mf_mesh *mesh,
                         const mf_mesh_write_options *options, mf_error *err);
 
@@ -207,6 +212,7 @@ typedef struct mf_volume {
     uint8_t *occupancy;     /* one byte per voxel (linear index): 1 occupied, 0 empty */
     uint32_t *occupied;     /* linear indices of the occupied voxels, ascending */
     size_t occupied_count;
+    size_t inside_count;    /* voxels voted inside by the rays (surface voxels not added): the solid's volume */
     uint32_t *surface;      /* occupied voxels with an empty 6-neighbour (or on the grid border), ascending */
     size_t surface_count;
 } mf_volume;
@@ -410,36 +416,648 @@ mf_status mf_motion_create(size_t frame_count, mf_motion **out_motion, mf_error 
 /* Frees a motion. motion: may be NULL. */
 void mf_motion_free(mf_motion *motion);
 
-/* Reads a midframe-joints/1 or midframe-motion/1 file. */
+/* Reads a midframe-joints/1 or midframe-motion/1 file. Rotations are kept as
+ * written (unit to the file's 6 decimals; body.c normalises before use), so
+ * reading and writing again gives the same text. Without "translation" a
+ * frame's translation is its torso_center minus frame 0's; without "index"
+ * it is the frame's position in the list; without "t" it is index / fps. */
 mf_status mf_motion_read(const char *path, mf_motion **out_motion, mf_error *err);
 
-/* Writes motion->kind's format (atomically). */
+/* Writes motion->kind's format (atomically): one frame per line, 6 decimals,
+ * rotations with w >= 0; cost/inside_share/ms that are NaN are written as null. */
 mf_status mf_motion_write(const char *path, const mf_motion *motion, mf_error *err);
 
 /* ======================================================================
  * Synthetic sequences (synth.c)  -- section owned by the synth stage
  * ==================================================================== */
 
+/* A synthetic time-varying mesh with exact ground truth: an implicit
+ * 10-segment body (capsules, tapered capsules and ellipsoids joined by a
+ * smooth union), posed by the model's own forward kinematics and extracted
+ * frame by frame on its own randomly shifted grid, so frames share no
+ * vertices. Coordinates: metres, y up, the subject faces +z, its left is +x;
+ * standing straight, the feet would rest on y = 0. */
+
+typedef enum mf_synth_motion {
+    MF_SYNTH_MOTION_ARMS = 0, /* both arms from the sides up by 120 deg and back (default) */
+    MF_SYNTH_MOTION_WALK,     /* one gait cycle: legs +-30 deg, knees, counter arm swing, forward travel */
+    MF_SYNTH_MOTION_TURN,     /* torso yaw of 90 deg with a forward bend and a step */
+    MF_SYNTH_MOTION_DANCE,    /* every segment at once; elbows and knees cross in front of the body */
+    MF_SYNTH_MOTION_COUNT
+} mf_synth_motion;
+
+typedef enum mf_synth_build {
+    MF_SYNTH_BUILD_AVERAGE = 0,
+    MF_SYNTH_BUILD_SLIM,
+    MF_SYNTH_BUILD_BROAD,
+    MF_SYNTH_BUILD_COUNT
+} mf_synth_build;
+
+typedef struct mf_synth_options {
+    mf_synth_motion motion; /* default arms */
+    int frames;             /* frames in the clip; 0 = 60. The motion plays once over the clip */
+    double fps;             /* 0 = 30 */
+    double height;          /* body height in metres; 0 = 1.7 */
+    mf_synth_build build;   /* limb and trunk thickness; default average */
+    double amplitude;       /* scales every angle and the travel; 0 = 1 */
+    int resolution;         /* grid cells along the height; 0 = 160 */
+    uint64_t seed;          /* seeds the per-frame sub-cell grid offsets (0 is a seed like any other) */
+} mf_synth_options;
+
+/* A body and a motion, ready to produce frames. Immutable once created, so
+ * frames may be made from several threads at once. */
+typedef struct mf_synth mf_synth;
+
+/* Names as on the command line ("arms", "walk", "turn", "dance"; "slim",
+ * "average", "broad"); from_name returns -1 for an unknown name. */
+const char *mf_synth_motion_name(mf_synth_motion motion);
+int mf_synth_motion_from_name(const char *name);
+const char *mf_synth_build_name(mf_synth_build build);
+int mf_synth_build_from_name(const char *name);
+
+/* Builds the body and the motion. options: may be NULL (defaults); invalid
+ * values (negative frames, fps, height, resolution < 8 or > 2048) are
+ * MF_ERROR_INVALID. out_synth: owned by the caller (mf_synth_free). */
+mf_status mf_synth_create(const mf_synth_options *options, mf_synth **out_synth, mf_error *err);
+
+/* Frees a generator. synth: may be NULL. */
+void mf_synth_free(mf_synth *synth);
+
+/* The options in effect, defaults filled in. */
+void mf_synth_get_options(const mf_synth *synth, mf_synth_options *out_options);
+
+/* Frame 0's joints and all five ends (the rig.json that is written). */
+void mf_synth_rest_rig(const mf_synth *synth, mf_rig *out_rig);
+
+/* The true pose of a frame, relative to frame 0 (frame 0 is the identity).
+ * frame: 0 <= frame < frame count. */
+void mf_synth_pose(const mf_synth *synth, int frame, mf_pose *out_pose);
+
+/* The implicit function of a frame at a point (metres): negative inside the
+ * body, about the distance to the surface nearby.
+ * out_segment: may be NULL; receives the segment that dominates there. */
+double mf_synth_field(const mf_synth *synth, int frame, const double point[3], int *out_segment);
+
+/* Extracts one frame's surface: a closed, consistently oriented (counter-
+ * clockwise seen from outside) manifold with per-vertex colours.
+ * out_mesh: owned by the caller. out_labels: may be NULL; receives one
+ * segment index per vertex (malloc'd, the caller frees it). */
+mf_status mf_synth_frame(const mf_synth *synth, int frame, mf_mesh **out_mesh, uint8_t **out_labels,
+                         mf_error *err);
+
+/* The ground truth of every frame as a midframe-joints/1 motion.
+ * out_motion: owned by the caller (mf_motion_free). */
+mf_status mf_synth_truth(const mf_synth *synth, mf_motion **out_motion, mf_error *err);
+
+/* Called after each frame written; returning non-zero stops with MF_ERROR_INTERRUPTED. */
+typedef int (*mf_synth_progress_fn)(void *user, size_t done, size_t total);
+
+/* Writes the whole sequence into dir (created when missing): frame_0000.ply ...
+ * (binary little-endian PLY), rig.json, labels.txt (frame 0) and joints.json.
+ * Frames are made in parallel (OpenMP) and written in order; the files do not
+ * depend on the thread count. progress: may be NULL. */
+mf_status mf_synth_write(const mf_synth *synth, const char *dir, mf_synth_progress_fn progress, void *user,
+                         mf_error *err);
+
 /* ======================================================================
  * First-frame segmentation and tracking (segment.c, track.c)
  * -- section owned by the tracking stage
  * ==================================================================== */
 
+/* The reference body: frame 0's occupied voxels, each labelled with its
+ * segment, at voxel coordinates (float, never re-rounded), grouped by
+ * segment, plus the rest rig. The tracker moves these points by each
+ * frame's pose; it never changes them. */
+typedef struct mf_reference_body {
+    mf_grid grid;                    /* the sequence grid the points live on */
+    mf_rig rest;                     /* frame-0 rig, mesh units */
+    size_t point_count;
+    float *points;                   /* 3 * point_count voxel coordinates */
+    uint8_t *labels;                 /* point_count segment indices, ascending */
+    size_t segment_start[MF_SEGMENT_COUNT + 1]; /* segment s owns points [start[s], start[s+1]) */
+} mf_reference_body;
+
+/* Labels frame 0's occupied voxels by their nearest labelled vertex (the
+ * user's manual segmentation of frame 0's mesh).
+ * frame0: frame 0's volume. mesh0: frame 0's mesh. labels: one segment
+ * index (0..9) per vertex; label_count must equal mesh0->vertex_count.
+ * rest: frame 0's rig (mesh units), every joint inside the grid.
+ * out_body: owned by the caller (mf_reference_free). Fails with
+ * MF_ERROR_INVALID naming the segment when a segment gets no voxel. */
+mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh *mesh0,
+                                         const uint8_t *labels, size_t label_count,
+                                         const mf_rig *rest, mf_reference_body **out_body,
+                                         mf_error *err);
+
+/* Labels frame 0's occupied voxels by their nearest bone: the line from a
+ * segment's joint to its child joint(s) or end (the torso: torso_center to
+ * neck and both hips, neck to both shoulders). A voxel behind a limb's joint
+ * (on its parent's side) never goes to that limb. A missing end is
+ * extrapolated along the parent bone. Fails with MF_ERROR_INVALID when a
+ * rig point lies outside the grid or a segment gets no voxel.
+ * frame0, rest: as above. out_body: owned by the caller. */
+mf_status mf_reference_build_from_rig(const mf_volume *frame0, const mf_rig *rest,
+                                      mf_reference_body **out_body, mf_error *err);
+
+/* Number of reference voxels of a segment. body: not NULL. */
+size_t mf_reference_segment_count(const mf_reference_body *body, int segment);
+
+/* Frees a reference body. body: may be NULL. */
+void mf_reference_free(mf_reference_body *body);
+
+typedef enum mf_track_cost {
+    MF_TRACK_COST_TWO_SIDED = 0, /* one-sided term + reverse_weight x mirror term (default) */
+    MF_TRACK_COST_ONE_SIDED      /* the paper's: reference voxels pay the frame's distance */
+} mf_track_cost;
+
+typedef enum mf_track_sample {
+    MF_TRACK_SAMPLE_NEAREST = 0, /* nearest voxel, as in the paper */
+    MF_TRACK_SAMPLE_TRILINEAR
+} mf_track_sample;
+
+typedef enum mf_track_search {
+    MF_TRACK_SEARCH_GRADIENT = 0, /* the paper's 5x5x5 window descent */
+    MF_TRACK_SEARCH_FULL          /* exhaustive +-range at step (the baseline) */
+} mf_track_search;
+
+/* Tracking options; zero-initialised = the defaults.
+ * Rotation convention: a segment's candidate rotation is R_new = R_delta *
+ * R_current, where R_delta = mf_quat_from_euler_xyz(rx, ry, rz) (about the
+ * fixed world x, then y, then z axes) turns about the segment's current joint
+ * position, and (rx, ry, rz) are whole multiples of step_degrees. Poses are
+ * stored as quaternions; Euler angles exist only inside one search. */
+typedef struct mf_track_options {
+    mf_track_cost cost;
+    mf_track_sample sample;
+    mf_track_search search;
+    double step_degrees;   /* angle step; 0 = 2 */
+    double range_degrees;  /* half-width of the full search; 0 = 30 */
+    double reverse_weight; /* weight of the mirror term; 0 = 2 */
+    double cap;            /* mirror term cap in voxels; 0 = 8 */
+    int predict;           /* non-zero: start each frame from a constant-velocity guess */
+    int max_iterations;    /* window moves per descent; 0 = 50 */
+    int threads;           /* OpenMP threads for the candidates; 0 = the OpenMP default */
+} mf_track_options;
+
+/* Tracks a reference body through a sequence, one frame after the other. */
+typedef struct mf_tracker mf_tracker;
+
+/* Creates a tracker. body: must outlive the tracker. options: may be NULL.
+ * out_tracker: owned by the caller (mf_tracker_free). */
+mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_options *options,
+                            mf_tracker **out_tracker, mf_error *err);
+
+/* Estimates the pose of the next frame. The first call is frame 0 (the
+ * reference), whose pose is the identity; each later frame starts from the
+ * previous frame's pose (or its constant-velocity prediction), searches the
+ * torso, then each segment parent before child.
+ * volume, field: the frame's volume and distance field on body->grid.
+ * out_frame: receives pose and posed rig (mesh units, relative to frame 0),
+ * per-segment cost per voxel and inside share, evaluations and milliseconds;
+ * index and time are left for the caller. */
+mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
+                                 const mf_distance_field *field, mf_motion_frame *out_frame,
+                                 mf_error *err);
+
+/* Frees a tracker. tracker: may be NULL. */
+void mf_tracker_free(mf_tracker *tracker);
+
+/* Position errors of one tracked frame against the truth, in mesh units. */
+typedef struct mf_joint_error {
+    double joints[MF_JOINT_COUNT];
+    double ends[MF_END_COUNT]; /* NaN where either side has no such end */
+} mf_joint_error;
+
+/* Compares a tracked motion with ground truth: tracked frame i is matched
+ * with truth frame tracked->frames[i].index * truth_step (e.g. truth_step 3
+ * when every 3rd frame was tracked and indices count the tracked frames).
+ * out_errors: tracked->frame_count entries. Fails with MF_ERROR_INVALID when
+ * a matched truth frame does not exist. */
+mf_status mf_motion_compare_joints(const mf_motion *tracked, const mf_motion *truth,
+                                   size_t truth_step, mf_joint_error *out_errors, mf_error *err);
+
+/* Mean and maximum errors over frames [first, count). */
+typedef struct mf_joint_error_summary {
+    size_t frame_count;
+    double joint_mean[MF_JOINT_COUNT], joint_max[MF_JOINT_COUNT];
+    double end_mean[MF_END_COUNT], end_max[MF_END_COUNT]; /* NaN without data */
+    double mean, max;         /* over every joint of every frame summarised */
+    double end_mean_all, end_max_all; /* over every end present */
+} mf_joint_error_summary;
+
+/* Summarises per-frame errors (e.g. first = 1 leaves out the reference frame). */
+void mf_joint_error_summarize(const mf_joint_error *errors, size_t count, size_t first,
+                              mf_joint_error_summary *out_summary);
+
 /* ======================================================================
  * Interpolation (interpolate.c) -- section owned by the interpolation stage
  * ==================================================================== */
+
+/* Output timing as an exact ratio: output frame k lies at input time
+ * k * step_num / step_den, in input frames (frame i of the input at time i).
+ * --factor K is 1/K; --fps-in A --fps-out B is A/B. */
+typedef struct mf_timing {
+    uint64_t step_num; /* > 0, at most 2^31 */
+    uint64_t step_den; /* > 0, at most 2^31 */
+} mf_timing;
+
+/* Timing for K output frames per input frame (K - 1 mid-frames per pair).
+ * factor: >= 1. */
+void mf_timing_from_factor(uint32_t factor, mf_timing *out_timing);
+
+/* Timing for any frame-rate ratio (e.g. 25 -> 60), exact to 1e-6 fps.
+ * fps_in, fps_out: in (0, 1000]; MF_ERROR_INVALID otherwise. */
+mf_status mf_timing_from_fps(double fps_in, double fps_out, mf_timing *out_timing, mf_error *err);
+
+/* Number of output frames for input_count inputs: the output starts at the
+ * first input frame and ends at the last one (0 inputs give 0). */
+uint64_t mf_timing_output_count(const mf_timing *timing, uint64_t input_count);
+
+/* Where output frame k lies: between inputs *out_input and *out_input + 1, at
+ * fraction *out_fraction in [0, 1); *out_is_input is non-zero (and the
+ * fraction exactly 0) when k falls exactly on input frame *out_input.
+ * Any pointer may be NULL. */
+void mf_timing_locate(const mf_timing *timing, uint64_t output_index, uint64_t *out_input,
+                      double *out_fraction, int *out_is_input);
+
+/* How each vertex of a mesh follows the body: the segment of its nearest
+ * reference point and, near a joint, the adjacent segment (parent or child)
+ * whose motion it blends in. Arrays are owned by the binding. */
+typedef struct mf_binding {
+    uint32_t vertex_count;
+    uint8_t *segments;       /* segment of the nearest reference point */
+    uint8_t *partners;       /* adjacent segment blended in; == segments[v] where none */
+    float *partner_weights;  /* weight of the partner in [0, 0.5]; 0 where none */
+} mf_binding;
+
+typedef struct mf_binding_options {
+    /* Mesh units: vertices closer than this to the boundary between their
+     * segment and an adjacent one blend the two motions; 0 = hard assignment
+     * (the paper's: every vertex moves with its nearest reference point). */
+    double blend_width;
+} mf_binding_options;
+
+/* Binds every vertex of mesh (frame t1) to the reference body deformed to t1.
+ * mesh: not NULL. points: 3 * point_count doubles, the reference points at t1
+ * in the mesh's coordinates. labels: point_count segment indices (0..9).
+ * point_count: >= 1 (MF_ERROR_INVALID otherwise). options: may be NULL.
+ * out_binding: receives the binding, owned by the caller (mf_binding_free). */
+mf_status mf_binding_compute(const mf_mesh *mesh, const double *points, const uint8_t *labels,
+                             size_t point_count, const mf_binding_options *options,
+                             mf_binding **out_binding, mf_error *err);
+
+/* Frees a binding. binding: may be NULL. */
+void mf_binding_free(mf_binding *binding);
+
+typedef enum mf_interp_mode {
+    MF_INTERP_RIGID = 0, /* per segment: slerp of the rotation, joints from the parent chain */
+    MF_INTERP_LINEAR     /* the paper's Eq. 3: (1 - s) x1 + s x2 */
+} mf_interp_mode;
+
+typedef struct mf_interpolate_options {
+    mf_interp_mode mode; /* 0 = MF_INTERP_RIGID */
+} mf_interpolate_options;
+
+/* The pose at fraction s on the rigid path from pose a to pose b: each
+ * segment's global rotation slerped, the torso translation lerped; forward
+ * kinematics (mf_pose_apply_rig) then places every joint from its parent.
+ * a, b, out: not NULL (out may alias either). fraction: in [0, 1]. */
+void mf_pose_interpolate(const mf_pose *a, const mf_pose *b, double fraction, mf_pose *out);
+
+/* Positions of mesh t1's vertices at fraction s between frames t1 and t2:
+ * each vertex moves with its segment's motion T(t2) o T(t1)^-1 (poses as
+ * body.c defines them), either along the rigid arc or along the chord.
+ * mesh_t1, binding (computed on mesh_t1), rest, pose_t1, pose_t2: not NULL.
+ * fraction: in [0, 1]. options: may be NULL.
+ * out_positions: 3 * vertex_count floats, written. */
+void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
+                              const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
+                              const mf_interpolate_options *options, float *out_positions);
+
+/* A mid-frame: mesh t1's triangles and colours at the interpolated positions.
+ * Arguments as for mf_interpolate_positions. out_mesh: owned by the caller. */
+mf_status mf_interpolate_mesh(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
+                              const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
+                              const mf_interpolate_options *options, mf_mesh **out_mesh,
+                              mf_error *err);
 
 /* ======================================================================
  * Metrics (metrics.c) -- section owned by the metrics stage
  * ==================================================================== */
 
+/* Closest point on triangle (a, b, c) to p (Ericson, "Real-Time Collision
+ * Detection", 5.1.5); degenerate triangles fall back to their edges.
+ * Returns the squared distance. out_point: receives the closest point.
+ * out_barycentric: may be NULL; receives weights of a, b, c (sum 1). */
+double mf_triangle_closest_point(const double p[3], const double a[3], const double b[3],
+                                 const double c[3], double out_point[3], double out_barycentric[3]);
+
+/* A bounding-volume hierarchy over a mesh's triangles answering exact
+ * nearest-surface queries. It copies the geometry (the mesh may be freed
+ * afterwards) and is read-only once built: queries may run in parallel. */
+typedef struct mf_surface_index mf_surface_index;
+
+/* The nearest point on an indexed surface. */
+typedef struct mf_surface_hit {
+    double point[3];       /* closest point on the surface */
+    double distance;       /* Euclidean distance from the query point to it */
+    double barycentric[3]; /* weights of the triangle's three vertices */
+    uint32_t triangle;     /* triangle index in the mesh (lowest index on exact ties) */
+} mf_surface_hit;
+
+/* Builds the index of a mesh's triangles.
+ * mesh: not NULL; MF_ERROR_INVALID for indices out of range, coordinates
+ * that are not finite, or no triangle of non-zero area.
+ * out_index: owned by the caller (mf_surface_index_free). */
+mf_status mf_surface_index_build(const mf_mesh *mesh, mf_surface_index **out_index, mf_error *err);
+
+/* Frees an index. index: may be NULL. */
+void mf_surface_index_free(mf_surface_index *index);
+
+/* Total surface area of the indexed mesh (mesh units squared). */
+double mf_surface_index_area(const mf_surface_index *index);
+
+/* Finds the exact nearest point of the surface to point, the same as a
+ * brute-force search over every triangle with mf_triangle_closest_point.
+ * max_distance: only points closer than this count (INFINITY: no limit).
+ * Returns 1 and fills out_hit when found, 0 when nothing lies within max_distance. */
+int mf_surface_index_nearest(const mf_surface_index *index, const double point[3], double max_distance,
+                             mf_surface_hit *out_hit);
+
+/* Draws count area-weighted uniform points on the indexed surface with a
+ * splitmix64 generator seeded by seed; the same index, count and seed give
+ * the same points. out_points: 3 * count doubles. */
+void mf_surface_index_sample(const mf_surface_index *index, uint32_t count, uint64_t seed,
+                             double *out_points);
+
+typedef struct mf_metrics_options {
+    uint32_t samples; /* points drawn on each surface; 0 = 20000 */
+    uint64_t seed;    /* sampling seed (0 is a seed like any other) */
+} mf_metrics_options;
+
+/* Distances from the samples on one surface to the other surface. */
+typedef struct mf_directed_distance {
+    double mean; /* mean point-to-surface distance */
+    double p95;  /* 95th percentile, nearest rank: the ceil(0.95 n)-th smallest */
+    double max;  /* largest sampled distance */
+} mf_directed_distance;
+
+/* Symmetric surface distances between meshes a and b, in mesh units. */
+typedef struct mf_surface_distance {
+    double chamfer;       /* (a_to_b.mean + b_to_a.mean) / 2 */
+    double hausdorff95;   /* max(a_to_b.p95, b_to_a.p95) */
+    mf_directed_distance a_to_b; /* samples on a, nearest points on b's triangles */
+    mf_directed_distance b_to_a;
+    uint32_t samples;     /* samples drawn on each surface */
+} mf_surface_distance;
+
+/* Compares two indexed surfaces (see mf_surface_compare). The per-sample
+ * queries run in parallel; sums are taken in sample order afterwards, so
+ * the result does not depend on the thread count. a, b: not NULL. */
+mf_status mf_surface_compare_indexed(const mf_surface_index *a, const mf_surface_index *b,
+                                     const mf_metrics_options *options, mf_surface_distance *out,
+                                     mf_error *err);
+
+/* Symmetric Chamfer and 95th-percentile Hausdorff distances between two
+ * meshes: area-weighted samples on each surface take their exact distance
+ * to the nearest point of the other surface's triangles (point-to-surface,
+ * so identical surfaces score 0). a, b: not NULL, with non-zero area.
+ * options: may be NULL. Samples on a use options->seed, samples on b a
+ * seed derived from it. */
+mf_status mf_surface_compare(const mf_mesh *a, const mf_mesh *b, const mf_metrics_options *options,
+                             mf_surface_distance *out, mf_error *err);
+
 /* ======================================================================
- * Rendering (render.c) -- section owned by the render stage
+ * Rendering (render.c, render_image.c) -- section owned by the render stage
  * ==================================================================== */
+
+/* An RGB image, 8 bits a channel, rows top to bottom. Owns its pixels. */
+typedef struct mf_image {
+    int32_t width;
+    int32_t height;
+    uint8_t *pixels; /* 3 * width * height bytes: r g b */
+} mf_image;
+
+/* Allocates an image filled with one colour.
+ * width, height: >= 1 (MF_ERROR_LIMIT above 32768 or 2^28 pixels).
+ * fill: r g b, or NULL for black. out_image: owned by the caller (mf_image_free). */
+mf_status mf_image_create(int32_t width, int32_t height, const uint8_t fill[3], mf_image **out_image,
+                          mf_error *err);
+
+/* Frees an image. image: may be NULL. */
+void mf_image_free(mf_image *image);
+
+/* Writes an image as PNG (stb_image_write) to a temporary file beside path
+ * and renames it into place. image: not NULL. */
+mf_status mf_image_write_png(const char *path, const mf_image *image, mf_error *err);
+
+/* Writes an animated, endlessly looping GIF (NETSCAPE2.0) of equally sized
+ * images, with one deterministic median-cut palette for all frames, atomically.
+ * images: count >= 1 pointers, all of the same size.
+ * fps: > 0; the delays (centiseconds) add up to the exact frame times. */
+mf_status mf_image_write_gif(const char *path, const mf_image *const *images, size_t count, double fps,
+                             mf_error *err);
+
+typedef enum mf_render_view {
+    MF_RENDER_VIEW_FRONT = 0,     /* camera on +Z looking along -Z, Y up (the subject's front) */
+    MF_RENDER_VIEW_SIDE,          /* camera on +X (the subject's left), Y up */
+    MF_RENDER_VIEW_BACK,          /* camera on -Z, Y up */
+    MF_RENDER_VIEW_TOP,           /* camera on +Y looking down, +Z (the front) at the bottom */
+    MF_RENDER_VIEW_THREE_QUARTER  /* front-left: 45 degrees towards +X, 20 degrees above */
+} mf_render_view;
+
+/* Name of a view ("front", "side", "back", "top", "three-quarter"). */
+const char *mf_render_view_name(mf_render_view view);
+
+/* View for a name, or -1 when the name is unknown. name: not NULL. */
+int mf_render_view_from_name(const char *name);
+
+typedef enum mf_render_color {
+    MF_RENDER_COLOR_MESH = 0,  /* the mesh's vertex colours; flat grey without them */
+    MF_RENDER_COLOR_SEGMENTS   /* one hue per segment label (mf_render_frame.labels) */
+} mf_render_color;
+
+/* Whether a frame is one of the inputs or a synthesised mid-frame: decides
+ * the caption's wording and colour. */
+typedef enum mf_frame_kind {
+    MF_FRAME_KIND_NONE = 0, /* caption "frame 12" */
+    MF_FRAME_KIND_INPUT,    /* caption "frame 12 · input", blue */
+    MF_FRAME_KIND_MID       /* caption "frame 13 · mid", orange */
+} mf_frame_kind;
+
+/* One frame to draw. Nothing is owned. */
+typedef struct mf_render_frame {
+    const mf_mesh *mesh;     /* not NULL; triangles with an index out of range are skipped */
+    const uint8_t *labels;   /* MF_RENDER_COLOR_SEGMENTS: mesh->vertex_count segment indices
+                                (values over 9 draw grey); otherwise ignored, may be NULL */
+    const mf_rig *skeleton;  /* NULL, or the posed joints and ends drawn over the mesh */
+    int32_t number;          /* frame number shown in the caption */
+    mf_frame_kind kind;
+    const char *caption;     /* NULL: "frame N", "frame N · input" or "frame N · mid" */
+} mf_render_frame;
+
+typedef struct mf_render_options {
+    mf_render_view view;
+    mf_render_color color;
+    int32_t width, height;   /* one cell (one frame) in pixels; 0 = 256 */
+    int32_t margin;          /* free pixels around the framed box; 0 = 6 % of the smaller side, < 0 none */
+    int32_t columns;         /* contact sheet columns; 0 = min(frame count, 8) */
+    int32_t supersample;     /* anti-aliasing samples per pixel side, 1..4; 0 = 2 */
+    int no_captions;         /* non-zero: no caption strip under the cells of sheets and GIFs */
+    int custom_background;   /* non-zero: use background; otherwise white */
+    uint8_t background[3];
+    double fps;              /* GIF frame rate; 0 = 24 */
+} mf_render_options;
+
+/* An orthographic camera for one cell: pixel (x, y) of a width x height
+ * cell shows world points p with
+ *   x + 0.5 = width / 2 + pixels_per_unit * dot(p - center, right),
+ *   y + 0.5 = height / 2 - pixels_per_unit * dot(p - center, up);
+ * larger dot(p - center, toward) is nearer. */
+typedef struct mf_render_camera {
+    double right[3], up[3], toward[3];
+    double center[3];
+    double pixels_per_unit;
+    int32_t width, height;
+} mf_render_camera;
+
+/* Colour of a segment (0..9) in MF_RENDER_COLOR_SEGMENTS; grey for other values. */
+void mf_render_segment_color(int segment, uint8_t out_rgb[3]);
+
+/* Grows a bounding box to hold a frame's finite vertices and its skeleton.
+ * Start from min = +HUGE_VAL, max = -HUGE_VAL. frame: not NULL. */
+void mf_render_extend_bounds(const mf_render_frame *frame, double bounds_min[3], double bounds_max[3]);
+
+/* Fits the camera of options->view so the box, seen from that view, fills
+ * the cell less the margin, centred. An empty box (min > max) frames the unit
+ * cube. options: may be NULL. */
+mf_status mf_render_fit_camera(const double bounds_min[3], const double bounds_max[3],
+                               const mf_render_options *options, mf_render_camera *out_camera,
+                               mf_error *err);
+
+/* Renders one frame into a camera->width x camera->height image, no caption:
+ * z-buffer, colours interpolated across triangles, Lambert shading
+ * (|n.l|, so either orientation is lit) from a light near the camera plus
+ * ambient, supersampled; skeleton bones and joints on top.
+ * out_image: owned by the caller. */
+mf_status mf_render_image(const mf_render_frame *frame, const mf_render_camera *camera,
+                          const mf_render_options *options, mf_image **out_image, mf_error *err);
+
+/* Renders a contact sheet: frames left to right in rows of options->columns
+ * cells, all with one camera fitted to the union of their bounds (so they line
+ * up and share one scale), each with a caption strip below unless
+ * options->no_captions. Frames are rendered in parallel (OpenMP).
+ * frames: count >= 1. out_sheet: owned by the caller. */
+mf_status mf_render_sheet(const mf_render_frame *frames, size_t count, const mf_render_options *options,
+                          mf_image **out_sheet, mf_error *err);
+
+/* mf_render_sheet, then mf_image_write_png to path. This is the call for
+ * `midframe run --preview`: pass the first input pairs and their mid-frames
+ * in time order, kind = MF_FRAME_KIND_INPUT or MF_FRAME_KIND_MID and number =
+ * the frame number in the output sequence; set columns to a pair's length
+ * (e.g. 4 for input, mid, mid, input at 3x) so each row shows one pair. */
+mf_status mf_render_write_sheet(const char *path, const mf_render_frame *frames, size_t count,
+                                const mf_render_options *options, mf_error *err);
+
+/* Writes an animated GIF of frames at options->fps (mf_image_write_gif),
+ * one cell per frame plus its caption strip. With originals (original_count
+ * >= 1, e.g. the input sequence), each GIF frame k shows frames[k] on the left
+ * and originals[floor(k * original_count / count)] on the right, with one
+ * camera for both; originals may be NULL when original_count is 0. */
+mf_status mf_render_write_gif(const char *path, const mf_render_frame *frames, size_t count,
+                              const mf_render_frame *originals, size_t original_count,
+                              const mf_render_options *options, mf_error *err);
 
 /* ======================================================================
  * The streaming driver (sequence.c) -- section owned by the run stage
  * ==================================================================== */
+
+/* The stages of one input frame, as timed in mf_sequence_progress. */
+typedef enum mf_sequence_stage {
+    MF_STAGE_READ = 0,    /* reading the mesh file */
+    MF_STAGE_VOXELIZE,
+    MF_STAGE_DISTANCE,
+    MF_STAGE_TRACK,       /* includes building the reference body on frame 0 */
+    MF_STAGE_BIND,        /* deforming the reference and binding the vertices */
+    MF_STAGE_INTERPOLATE,
+    MF_STAGE_WRITE,       /* writing the output frames of the pair */
+    MF_STAGE_COUNT
+} mf_sequence_stage;
+
+/* Name of a stage ("read", "voxelize", ...). */
+const char *mf_sequence_stage_name(mf_sequence_stage stage);
+
+/* What the driver reports after each input frame. Nothing is owned. */
+typedef struct mf_sequence_progress {
+    size_t inputs_done;              /* input frames finished (tracked, their outputs written) */
+    size_t input_count;
+    uint64_t outputs_written;        /* output frames written so far */
+    uint64_t output_count;
+    const char *path;                /* the input frame just finished */
+    const mf_motion_frame *frame;    /* its tracked pose and diagnostics */
+    double stage_ms[MF_STAGE_COUNT]; /* time this frame spent in each stage */
+} mf_sequence_progress;
+
+/* Called after each input frame; a non-zero return stops the run with
+ * MF_ERROR_INTERRUPTED (files already written stay, all complete). */
+typedef int (*mf_sequence_progress_fn)(void *user, const mf_sequence_progress *progress);
+
+/* Options of a whole run; zero-initialised = the defaults. */
+typedef struct mf_sequence_options {
+    mf_grid_options grid;            /* the sequence grid, fitted to all frames' bounds */
+    mf_voxelize_options voxelize;
+    mf_distance_metric metric;       /* 0 = L1, the paper's */
+    mf_track_options track;
+    mf_timing timing;                /* zero = mf_timing_from_factor(3) */
+    double fps_in;                   /* input frame rate, for motion.json; 0 = 8 */
+    mf_interpolate_options interpolate;
+    double blend_voxels;             /* joint blend width in voxels; 0 = 1.5 */
+    int hard_assignment;             /* non-zero: no joint blend (the paper's) */
+    mf_mesh_format format;           /* output frames; AUTO = binary PLY */
+    int force;                       /* non-zero: overwrite an earlier run's files in output_dir */
+    mf_sequence_progress_fn progress; /* may be NULL */
+    void *progress_user;
+} mf_sequence_options;
+
+/* What a run did. */
+typedef struct mf_sequence_summary {
+    size_t input_count;
+    uint64_t output_count;
+    mf_grid grid;                    /* the sequence grid used */
+    size_t reference_points;         /* occupied voxels of frame 0 */
+    double stage_ms[MF_STAGE_COUNT]; /* totals over the run */
+    double total_ms;                 /* wall clock, including the bounds pass */
+    int failed_writing;              /* non-zero when the run failed writing an output */
+} mf_sequence_summary;
+
+/* Name of output frame `index` in format (AUTO = PLY): "frame_000012.ply".
+ * Returns the length snprintf would write; out: size bytes. */
+int mf_sequence_frame_name(uint64_t index, mf_mesh_format format, char *out, size_t size);
+
+/* Checks that a run may write into output_dir: MF_ERROR_INVALID when the
+ * folder holds one of the inputs (or is not a folder), MF_ERROR_IO when it
+ * already holds output frames or motion.json and force is 0. A missing
+ * folder passes. inputs: input_count paths. */
+mf_status mf_sequence_check_output(const char *output_dir, const char *const *inputs, size_t input_count,
+                                   int force, mf_error *err);
+
+/* The whole job of `midframe run`, streaming: a first pass reads every
+ * frame's bounds to fit the sequence grid; then, frame by frame: read ->
+ * voxelize -> distance -> track -> bind -> interpolate -> write, holding only
+ * the previous and the current frame. Writes output_dir/frame_NNNNNN.<ext>
+ * (frames at input times are the input meshes themselves; mid-frames keep the
+ * earlier input's triangles and colours) and output_dir/motion.json
+ * (midframe-motion/1, one record per input frame), every file atomically.
+ * inputs: input_count >= 1 mesh paths in time order. rest: frame 0's rig.
+ * labels: label_count = frame 0's vertex count segment indices, or NULL to
+ * segment frame 0 from the rig. output_dir: created when missing (its parent
+ * must exist); MF_ERROR_INVALID when it holds one of the inputs, and
+ * MF_ERROR_IO when it already holds output files unless options->force.
+ * options: may be NULL. out_summary: may be NULL. */
+mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const mf_rig *rest,
+                          const uint8_t *labels, size_t label_count, const char *output_dir,
+                          const mf_sequence_options *options, mf_sequence_summary *out_summary,
+                          mf_error *err);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,317 @@
+/* Benchmark of the whole job (mf_sequence_run, as `midframe run` does it),
+ * every 3rd frame in, 3x out:
+ *  1. quality: mean symmetric Chamfer distance of the mid-frames to the
+ *     held-out true frames against the repeat baseline (the nearest input),
+ *     scored as `midframe eval` scores them (mf_surface_compare, 20,000
+ *     samples, seed 0), for the settings the paper and midframe differ in;
+ *  2. speed: end-to-end seconds per input frame (bounds pass, read,
+ *     voxelize, distance, track, bind, interpolate, write) at 128^3 and
+ *     256^3, one thread and two, with the per-stage split.
+ * Data: ../shared/data/cesiumman-walk (skipped when absent) and a synthetic
+ * sequence made here with mf_synth (arms for quality, about 20k vertices
+ * a frame for speed).
+ * Usage: bench_run [--quality | --speed] [CESIUMMAN_DIR]
+ * (default ../shared/data/cesiumman-walk, relative to the working folder). */
+#include <dirent.h>
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "midframe.h"
+
+#define STEP 3
+#define MAX_FRAMES 64
+
+typedef struct dataset {
+    const char *name;
+    char *truth[MAX_FRAMES]; /* every frame; inputs are truth[0], truth[3], ... */
+    size_t truth_count;
+    const char *inputs[MAX_FRAMES];
+    size_t input_count;
+    mf_rig rest;
+    uint8_t *labels;
+    size_t label_count;
+    uint32_t vertices; /* of frame 0 */
+} dataset;
+
+static void dataset_release(dataset *d)
+{
+    for (size_t i = 0; i < d->truth_count; i++)
+        free(d->truth[i]);
+    free(d->labels);
+    memset(d, 0, sizeof *d);
+}
+
+static char *join(const char *dir, const char *name)
+{
+    size_t length = strlen(dir) + strlen(name) + 2;
+    char *path = malloc(length);
+    if (path)
+        snprintf(path, length, "%s/%s", dir, name);
+    return path;
+}
+
+/* Frames named by pattern (with one %d) in dir, frame 0 up to count. */
+static int dataset_open(dataset *d, const char *name, const char *dir, const char *frames_pattern, size_t count)
+{
+    memset(d, 0, sizeof *d);
+    d->name = name;
+    mf_error err;
+    char *rig = join(dir, "rig.json"), *labels = join(dir, "labels.txt");
+    int ok = rig && labels && mf_rig_read(rig, &d->rest, &err) == MF_OK &&
+             mf_labels_read(labels, &d->labels, &d->label_count, &err) == MF_OK;
+    free(rig);
+    free(labels);
+    if (!ok)
+        return 0;
+    for (size_t i = 0; i < count && i < MAX_FRAMES; i++) {
+        char file[128];
+        snprintf(file, sizeof file, frames_pattern, (int)i);
+        d->truth[i] = join(dir, file);
+        struct stat info;
+        if (!d->truth[i] || stat(d->truth[i], &info) != 0) {
+            free(d->truth[i]);
+            break;
+        }
+        d->truth_count = i + 1;
+    }
+    /* Inputs every STEP-th frame, and the truth ends at the last input. */
+    d->input_count = (d->truth_count + STEP - 1) / STEP;
+    for (size_t i = 0; i < d->input_count; i++)
+        d->inputs[i] = d->truth[STEP * i];
+    d->truth_count = STEP * (d->input_count - 1) + 1;
+    mf_mesh *first = NULL;
+    if (d->input_count < 2 || mf_mesh_read(d->inputs[0], &first, NULL, &err) != MF_OK) {
+        dataset_release(d);
+        return 0;
+    }
+    d->vertices = first->vertex_count;
+    mf_mesh_free(first);
+    return 1;
+}
+
+static void remove_folder(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d)
+        return;
+    struct dirent *entry;
+    while ((entry = readdir(d)) != NULL) {
+        if (strcmp(entry->d_name, ".") == 0 || strcmp(entry->d_name, "..") == 0)
+            continue;
+        char *path = join(dir, entry->d_name);
+        if (path)
+            remove(path);
+        free(path);
+    }
+    closedir(d);
+    rmdir(dir);
+}
+
+static int run_sequence(const dataset *d, const mf_sequence_options *options, const char *out,
+                        mf_sequence_summary *summary)
+{
+    mf_error err;
+    remove_folder(out);
+    if (mf_sequence_run(d->inputs, d->input_count, &d->rest, d->labels, d->label_count, out, options, summary,
+                        &err) != MF_OK) {
+        fprintf(stderr, "bench_run: %s: %s\n", d->name, err.message);
+        return 0;
+    }
+    return 1;
+}
+
+/* Mean Chamfer of the mid-frames and of the repeat baseline, as `midframe eval`. */
+static int score(const dataset *d, const char *out, double *out_program, double *out_repeat)
+{
+    mf_metrics_options metrics = {20000, 0};
+    double program = 0, repeat = 0;
+    size_t mids = 0;
+    for (size_t j = 0; j < d->truth_count; j++) {
+        if (j % STEP == 0)
+            continue;
+        char name[64];
+        mf_sequence_frame_name(j, MF_MESH_FORMAT_PLY, name, sizeof name);
+        char *path = join(out, name);
+        size_t nearest = (j + STEP / 2) / STEP * STEP; /* ties (even steps) go to the earlier input */
+        if ((j % STEP) * 2 == STEP)
+            nearest = j / STEP * STEP;
+        mf_mesh *result = NULL, *truth = NULL, *repeated = NULL;
+        mf_surface_distance a, b;
+        mf_error err;
+        int ok = path && mf_mesh_read(path, &result, NULL, &err) == MF_OK &&
+                 mf_mesh_read(d->truth[j], &truth, NULL, &err) == MF_OK &&
+                 mf_mesh_read(d->truth[nearest], &repeated, NULL, &err) == MF_OK &&
+                 mf_surface_compare(result, truth, &metrics, &a, &err) == MF_OK &&
+                 mf_surface_compare(repeated, truth, &metrics, &b, &err) == MF_OK;
+        free(path);
+        mf_mesh_free(result);
+        mf_mesh_free(truth);
+        mf_mesh_free(repeated);
+        if (!ok) {
+            fprintf(stderr, "bench_run: scoring %s frame %zu: %s\n", d->name, j, err.message);
+            return 0;
+        }
+        program += a.chamfer;
+        repeat += b.chamfer;
+        mids++;
+    }
+    *out_program = program / (double)mids;
+    *out_repeat = repeat / (double)mids;
+    return 1;
+}
+
+typedef struct setting {
+    const char *name;
+    mf_interp_mode interp;
+    mf_track_cost cost;
+    int hard;
+} setting;
+
+static void quality_table(const dataset *sets, size_t set_count, const char *work)
+{
+    static const setting settings[] = {
+        {"default (rigid, two-sided, blend 1.5)", MF_INTERP_RIGID, MF_TRACK_COST_TWO_SIDED, 0},
+        {"--interp linear", MF_INTERP_LINEAR, MF_TRACK_COST_TWO_SIDED, 0},
+        {"--cost one-sided", MF_INTERP_RIGID, MF_TRACK_COST_ONE_SIDED, 0},
+        {"--blend 0", MF_INTERP_RIGID, MF_TRACK_COST_TWO_SIDED, 1},
+        {"paper (linear, one-sided, blend 0)", MF_INTERP_LINEAR, MF_TRACK_COST_ONE_SIDED, 1},
+    };
+    char *out = join(work, "quality");
+    printf("quality: every %dth frame in, mean Chamfer of the mid-frames (mesh units), 128^3, L1 distance\n", STEP);
+    printf("%-14s %-40s %12s %12s %8s\n", "sequence", "setting", "program", "repeat", "ratio");
+    for (size_t s = 0; s < set_count; s++) {
+        for (size_t k = 0; k < sizeof settings / sizeof settings[0]; k++) {
+            mf_sequence_options options;
+            memset(&options, 0, sizeof options);
+            options.interpolate.mode = settings[k].interp;
+            options.track.cost = settings[k].cost;
+            options.hard_assignment = settings[k].hard;
+            mf_sequence_summary summary;
+            double program, repeat;
+            if (!run_sequence(&sets[s], &options, out, &summary) || !score(&sets[s], out, &program, &repeat))
+                continue;
+            printf("%-14s %-40s %12.6f %12.6f %8.3f\n", sets[s].name, settings[k].name, program, repeat,
+                   program / repeat);
+            fflush(stdout);
+        }
+    }
+    remove_folder(out);
+    free(out);
+    printf("\n");
+}
+
+static void speed_table(const dataset *sets, size_t set_count, const char *work)
+{
+    static const int resolutions[] = {128, 256};
+    static const int threads[] = {1, 2};
+    char *out = join(work, "speed");
+    printf("speed: end-to-end seconds per input frame (every %dth frame in, 3x out); stages in ms per input frame\n",
+           STEP);
+    printf("%-14s %8s %5s %7s %8s", "sequence", "vertices", "grid", "threads", "s/frame");
+    for (int stage = 0; stage < MF_STAGE_COUNT; stage++)
+        printf(" %11s", mf_sequence_stage_name((mf_sequence_stage)stage));
+    printf("\n");
+    for (size_t s = 0; s < set_count; s++) {
+        for (size_t r = 0; r < 2; r++) {
+            for (size_t t = 0; t < 2; t++) {
+                omp_set_num_threads(threads[t]);
+                mf_sequence_options options;
+                memset(&options, 0, sizeof options);
+                options.grid.resolution = resolutions[r];
+                options.track.threads = threads[t];
+                mf_sequence_summary summary;
+                if (!run_sequence(&sets[s], &options, out, &summary))
+                    continue;
+                double frames = (double)summary.input_count;
+                printf("%-14s %8u %5d %7d %8.3f", sets[s].name, sets[s].vertices, resolutions[r], threads[t],
+                       summary.total_ms / 1e3 / frames);
+                for (int stage = 0; stage < MF_STAGE_COUNT; stage++)
+                    printf(" %11.1f", summary.stage_ms[stage] / frames);
+                printf("\n");
+                fflush(stdout);
+            }
+        }
+    }
+    remove_folder(out);
+    free(out);
+    printf("(the bounds pass is the rest of s/frame: it reads every frame once more)\n\n");
+}
+
+static int make_synth(const char *dir, mf_synth_motion motion, int resolution, int frames)
+{
+    mf_synth_options options;
+    memset(&options, 0, sizeof options);
+    options.motion = motion;
+    options.frames = frames;
+    options.resolution = resolution;
+    mf_synth *synth = NULL;
+    mf_error err;
+    int ok = mf_synth_create(&options, &synth, &err) == MF_OK && mf_synth_write(synth, dir, NULL, NULL, &err) == MF_OK;
+    if (!ok)
+        fprintf(stderr, "bench_run: synth: %s\n", err.message);
+    mf_synth_free(synth);
+    return ok;
+}
+
+int main(int argc, char **argv)
+{
+    int quality = 1, speed = 1;
+    const char *cesium_dir = "../shared/data/cesiumman-walk";
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--quality") == 0)
+            speed = 0;
+        else if (strcmp(argv[i], "--speed") == 0)
+            quality = 0;
+        else
+            cesium_dir = argv[i];
+    }
+    char work[] = "/tmp/mf-bench-run-XXXXXX";
+    if (!mkdtemp(work)) {
+        perror("bench_run: mkdtemp");
+        return 1;
+    }
+    char *arms_dir = join(work, "arms"), *synth_dir = join(work, "synth20k");
+    dataset sets[3];
+    size_t quality_count = 0, speed_count = 0;
+    dataset cesium, arms, synth20k;
+    int have_cesium = dataset_open(&cesium, "cesiumman", cesium_dir, "frames/frame_%03d.ply", 46);
+    if (!have_cesium)
+        printf("(no CesiumMan data at %s: its rows are skipped)\n\n", cesium_dir);
+    /* 46 frames: 16 inputs, like CesiumMan's 0, 3, ..., 45. */
+    int have_arms = make_synth(arms_dir, MF_SYNTH_MOTION_ARMS, 0, 46) &&
+                    dataset_open(&arms, "synth arms", arms_dir, "frame_%04d.ply", 46);
+    if (quality) {
+        if (have_cesium)
+            sets[quality_count++] = cesium;
+        if (have_arms)
+            sets[quality_count++] = arms;
+        quality_table(sets, quality_count, work);
+    }
+    if (speed) {
+        /* The walk at the default resolution: about 20k vertices a frame. */
+        int have_synth = make_synth(synth_dir, MF_SYNTH_MOTION_WALK, 0, 46) &&
+                         dataset_open(&synth20k, "synth walk", synth_dir, "frame_%04d.ply", 46);
+        if (have_cesium)
+            sets[speed_count++] = cesium;
+        if (have_synth)
+            sets[speed_count++] = synth20k;
+        speed_table(sets, speed_count, work);
+        if (have_synth)
+            dataset_release(&synth20k);
+    }
+    if (have_cesium)
+        dataset_release(&cesium);
+    if (have_arms)
+        dataset_release(&arms);
+    remove_folder(arms_dir);
+    remove_folder(synth_dir);
+    rmdir(work);
+    free(arms_dir);
+    free(synth_dir);
+    return 0;
+}

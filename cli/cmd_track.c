@@ -1,0 +1,510 @@
+/* midframe track: estimates the 10-segment model's pose in every frame of a
+ * sequence (segmentation of frame 0 from a rig and optional labels, then the
+ * motion search frame after frame) and writes midframe-motion/1; with
+ * --truth it prints the joint position errors against ground truth. */
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "cli.h"
+
+int cmd_track(int argc, char **argv); /* called from main.c */
+
+#define INSIDE_SHARE_WARNING 0.3
+
+typedef struct track_args {
+    const char *rig_path;
+    const char *labels_path;
+    const char *output_path;
+    const char *truth_path;
+    int truth_step; /* 0: from --fps and the truth's fps, else 1 */
+    double fps;     /* 0: the truth's fps / step, else 30 */
+    mf_grid_options grid;
+    mf_distance_metric metric;
+    mf_track_options track;
+    char **frames;
+    size_t frame_count;
+} track_args;
+
+static void print_usage(FILE *out)
+{
+    fprintf(out,
+            "usage: midframe track --rig RIG [OPTIONS] FRAME... -o MOTION\n"
+            "\n"
+            "Tracks the 10-segment human model through the frames (mesh files, or one\n"
+            "directory of them taken in natural order) and writes its pose in every frame\n"
+            "to MOTION (midframe-motion/1: joints, ends and rotations relative to frame 0,\n"
+            "with per-segment cost, inside share, evaluations and ms per frame).\n"
+            "Frame 0 is segmented by --labels, or by the nearest bone of RIG without them.\n"
+            "\n"
+            "options:\n"
+            "  -r, --rig FILE          frame 0's joints and ends (midframe-rig/1); required\n"
+            "  -l, --labels FILE       frame 0's segment per vertex (one 0..9 a line);\n"
+            "                          default: label voxels by the nearest bone of RIG\n"
+            "  -o, --output FILE       the motion file to write (optional with --truth)\n"
+            "      --resolution N      voxels along the longest side of the grid (default 128)\n"
+            "      --voxel-size S      voxel edge in mesh units instead of --resolution\n"
+            "      --margin M          empty voxels around the sequence's box (default 8)\n"
+            "      --distance METRIC   l1 (the paper's) or euclidean (default l1)\n"
+            "      --cost COST         two-sided or one-sided (the paper's) (default two-sided)\n"
+            "      --sample MODE       nearest or trilinear distance lookup (default nearest)\n"
+            "      --search SEARCH     gradient (5x5x5 window descent) or full (default gradient)\n"
+            "      --step DEG          rotation step in degrees (default 2)\n"
+            "      --range DEG         half-width of the full search in degrees (default 30)\n"
+            "      --reverse-weight W  weight of the two-sided cost's mirror term (default 2)\n"
+            "      --cap C             cap of the mirror term in voxels (default 8)\n"
+            "      --predict           start each frame from a constant-velocity guess\n"
+            "                          (default: from the previous frame's pose)\n"
+            "      --fps F             frame rate written to MOTION (default: the truth's\n"
+            "                          fps / truth step, else 30)\n"
+            "      --threads N         threads for the candidate evaluations (default: all)\n"
+            "      --truth FILE        ground truth (midframe-joints/1): print the mean and\n"
+            "                          max joint error per frame and per joint\n"
+            "      --truth-step K      frame i is truth frame i*K (default: truth fps / --fps\n"
+            "                          when --fps is given, else 1)\n"
+            "  -q, --quiet             print errors only\n"
+            "  -v, --verbose           per-frame and per-segment diagnostics on stderr\n"
+            "  -h, --help              show this help and exit\n"
+            "\n"
+            "exit codes: 0 ok, 1 usage, 2 bad input, 3 MOTION cannot be written, 4 internal\n");
+}
+
+enum {
+    OPT_RESOLUTION = 256,
+    OPT_VOXEL_SIZE,
+    OPT_MARGIN,
+    OPT_DISTANCE,
+    OPT_COST,
+    OPT_SAMPLE,
+    OPT_SEARCH,
+    OPT_STEP,
+    OPT_RANGE,
+    OPT_REVERSE_WEIGHT,
+    OPT_CAP,
+    OPT_PREDICT,
+    OPT_FPS,
+    OPT_THREADS,
+    OPT_TRUTH,
+    OPT_TRUTH_STEP
+};
+
+/* Matches text against two names; returns 0, 1, or -1 when neither. */
+static int pick(const char *text, const char *first, const char *second)
+{
+    if (strcmp(text, first) == 0)
+        return 0;
+    if (strcmp(text, second) == 0)
+        return 1;
+    return -1;
+}
+
+static int parse_choice(const char *option, const char *text, const char *first, const char *second, int *out)
+{
+    int v = pick(text, first, second);
+    if (v < 0)
+        return cli_usage_error("track", "%s expects %s or %s, not '%s'", option, first, second, text);
+    *out = v;
+    return 0;
+}
+
+static int parse_args(int argc, char **argv, track_args *a, int *done)
+{
+    static const struct option options[] = {
+        {"rig", required_argument, NULL, 'r'},
+        {"labels", required_argument, NULL, 'l'},
+        {"output", required_argument, NULL, 'o'},
+        {"resolution", required_argument, NULL, OPT_RESOLUTION},
+        {"voxel-size", required_argument, NULL, OPT_VOXEL_SIZE},
+        {"margin", required_argument, NULL, OPT_MARGIN},
+        {"distance", required_argument, NULL, OPT_DISTANCE},
+        {"cost", required_argument, NULL, OPT_COST},
+        {"sample", required_argument, NULL, OPT_SAMPLE},
+        {"search", required_argument, NULL, OPT_SEARCH},
+        {"step", required_argument, NULL, OPT_STEP},
+        {"range", required_argument, NULL, OPT_RANGE},
+        {"reverse-weight", required_argument, NULL, OPT_REVERSE_WEIGHT},
+        {"cap", required_argument, NULL, OPT_CAP},
+        {"predict", no_argument, NULL, OPT_PREDICT},
+        {"fps", required_argument, NULL, OPT_FPS},
+        {"threads", required_argument, NULL, OPT_THREADS},
+        {"truth", required_argument, NULL, OPT_TRUTH},
+        {"truth-step", required_argument, NULL, OPT_TRUTH_STEP},
+        {"quiet", no_argument, NULL, 'q'},
+        {"verbose", no_argument, NULL, 'v'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    int c, choice, margin = 0, resolution_given = 0;
+    opterr = 0;
+    *done = 0;
+    while ((c = getopt_long(argc, argv, ":r:l:o:qvh", options, NULL)) != -1) {
+        switch (c) {
+        case 'r': a->rig_path = optarg; break;
+        case 'l': a->labels_path = optarg; break;
+        case 'o': a->output_path = optarg; break;
+        case OPT_RESOLUTION:
+            if (cli_parse_int("track", "--resolution", optarg, 8, 4096, &a->grid.resolution))
+                return CLI_EXIT_USAGE;
+            resolution_given = 1;
+            break;
+        case OPT_VOXEL_SIZE:
+            if (cli_parse_double("track", "--voxel-size", optarg, 1e-12, 1e12, &a->grid.voxel_size))
+                return CLI_EXIT_USAGE;
+            break;
+        case OPT_MARGIN:
+            if (cli_parse_int("track", "--margin", optarg, 0, 1024, &margin))
+                return CLI_EXIT_USAGE;
+            a->grid.margin = margin == 0 ? -1 : margin;
+            break;
+        case OPT_DISTANCE:
+            if (parse_choice("--distance", optarg, "l1", "euclidean", &choice))
+                return CLI_EXIT_USAGE;
+            a->metric = choice ? MF_DISTANCE_EUCLIDEAN : MF_DISTANCE_L1;
+            break;
+        case OPT_COST:
+            if (parse_choice("--cost", optarg, "two-sided", "one-sided", &choice))
+                return CLI_EXIT_USAGE;
+            a->track.cost = choice ? MF_TRACK_COST_ONE_SIDED : MF_TRACK_COST_TWO_SIDED;
+            break;
+        case OPT_SAMPLE:
+            if (parse_choice("--sample", optarg, "nearest", "trilinear", &choice))
+                return CLI_EXIT_USAGE;
+            a->track.sample = choice ? MF_TRACK_SAMPLE_TRILINEAR : MF_TRACK_SAMPLE_NEAREST;
+            break;
+        case OPT_SEARCH:
+            if (parse_choice("--search", optarg, "gradient", "full", &choice))
+                return CLI_EXIT_USAGE;
+            a->track.search = choice ? MF_TRACK_SEARCH_FULL : MF_TRACK_SEARCH_GRADIENT;
+            break;
+        case OPT_STEP:
+            if (cli_parse_double("track", "--step", optarg, 0.01, 30, &a->track.step_degrees))
+                return CLI_EXIT_USAGE;
+            break;
+        case OPT_RANGE:
+            if (cli_parse_double("track", "--range", optarg, 0.01, 180, &a->track.range_degrees))
+                return CLI_EXIT_USAGE;
+            break;
+        case OPT_REVERSE_WEIGHT:
+            if (cli_parse_double("track", "--reverse-weight", optarg, 1e-6, 1e6, &a->track.reverse_weight))
+                return CLI_EXIT_USAGE;
+            break;
+        case OPT_CAP:
+            if (cli_parse_double("track", "--cap", optarg, 0.5, 1000, &a->track.cap))
+                return CLI_EXIT_USAGE;
+            break;
+        case OPT_PREDICT: a->track.predict = 1; break;
+        case OPT_FPS:
+            if (cli_parse_double("track", "--fps", optarg, 1e-3, 1e6, &a->fps))
+                return CLI_EXIT_USAGE;
+            break;
+        case OPT_THREADS:
+            if (cli_parse_int("track", "--threads", optarg, 1, 1024, &a->track.threads))
+                return CLI_EXIT_USAGE;
+            break;
+        case OPT_TRUTH: a->truth_path = optarg; break;
+        case OPT_TRUTH_STEP:
+            if (cli_parse_int("track", "--truth-step", optarg, 1, 1000000, &a->truth_step))
+                return CLI_EXIT_USAGE;
+            break;
+        case 'q': cli_verbosity = 0; break;
+        case 'v': cli_verbosity++; break;
+        case 'h': print_usage(stdout); *done = 1; return CLI_EXIT_OK;
+        case ':': return cli_usage_error("track", "option '%s' needs a value", argv[optind - 1]);
+        default: return cli_usage_error("track", "unknown option '%s'", argv[optind - 1]);
+        }
+    }
+    if (!a->rig_path)
+        return cli_usage_error("track", "--rig is required");
+    if (!a->output_path && !a->truth_path)
+        return cli_usage_error("track", "-o MOTION is required (it may be left out with --truth)");
+    if (resolution_given && a->grid.voxel_size > 0)
+        return cli_usage_error("track", "give --resolution or --voxel-size, not both");
+    if (optind >= argc)
+        return cli_usage_error("track", "no frames given");
+    return cli_collect_inputs(argc - optind, argv + optind, &a->frames, &a->frame_count);
+}
+
+static int same_file(const char *a, const char *b)
+{
+    if (strcmp(a, b) == 0)
+        return 1;
+    struct stat sa, sb;
+    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+static int output_overwrites_input(const track_args *a)
+{
+    if (!a->output_path)
+        return 0;
+    const char *others[] = {a->rig_path, a->labels_path, a->truth_path};
+    for (size_t i = 0; i < 3; i++) {
+        if (others[i] && same_file(a->output_path, others[i]))
+            return 1;
+    }
+    for (size_t i = 0; i < a->frame_count; i++) {
+        if (same_file(a->output_path, a->frames[i]))
+            return 1;
+    }
+    return 0;
+}
+
+/* The sequence grid: every frame is read once for its bounds first. */
+static int fit_sequence_grid(const track_args *a, mf_grid *out_grid)
+{
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    cli_progress progress;
+    cli_progress_begin(&progress, "bounds");
+    for (size_t i = 0; i < a->frame_count; i++) {
+        mf_error err = {0};
+        mf_mesh *mesh = NULL;
+        if (mf_mesh_read(a->frames[i], &mesh, NULL, &err) != MF_OK) {
+            cli_progress_end(&progress);
+            return cli_fail_input(&err);
+        }
+        float mlo[3], mhi[3];
+        mf_mesh_compute_bounds(mesh, mlo, mhi);
+        mf_mesh_free(mesh);
+        if (!(mlo[0] <= mhi[0])) {
+            cli_progress_end(&progress);
+            cli_error("%s: the mesh has no vertices", a->frames[i]);
+            return CLI_EXIT_INPUT;
+        }
+        for (int k = 0; k < 3; k++) {
+            lo[k] = mlo[k] < lo[k] ? mlo[k] : lo[k];
+            hi[k] = mhi[k] > hi[k] ? mhi[k] : hi[k];
+        }
+        cli_progress_update(&progress, i + 1, a->frame_count);
+    }
+    cli_progress_end(&progress);
+    mf_error err = {0};
+    if (mf_grid_fit(lo, hi, &a->grid, out_grid, &err) != MF_OK)
+        return cli_fail_input(&err);
+    cli_log(2, "grid: %d x %d x %d voxels of %g, origin (%g, %g, %g)", out_grid->dims[0], out_grid->dims[1],
+            out_grid->dims[2], out_grid->voxel_size, out_grid->origin[0], out_grid->origin[1],
+            out_grid->origin[2]);
+    return CLI_EXIT_OK;
+}
+
+/* Builds the reference body from frame 0 (its mesh, volume and the rig). */
+static int build_reference(const track_args *a, const mf_rig *rig, const mf_mesh *mesh0,
+                           const mf_volume *volume0, mf_reference_body **out_body)
+{
+    mf_error err = {0};
+    mf_status status;
+    if (a->labels_path) {
+        uint8_t *labels = NULL;
+        size_t count = 0;
+        if (mf_labels_read(a->labels_path, &labels, &count, &err) != MF_OK)
+            return cli_fail_input(&err);
+        status = mf_reference_build_from_labels(volume0, mesh0, labels, count, rig, out_body, &err);
+        free(labels);
+        if (status != MF_OK) {
+            cli_error("%s with %s and %s: %s", a->frames[0], a->labels_path, a->rig_path, err.message);
+            return status == MF_ERROR_NOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_INPUT;
+        }
+    } else {
+        status = mf_reference_build_from_rig(volume0, rig, out_body, &err);
+        if (status != MF_OK) {
+            cli_error("%s with %s: %s", a->frames[0], a->rig_path, err.message);
+            return status == MF_ERROR_NOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_INPUT;
+        }
+    }
+    /* Without labels the segmentation is a guess from the rig: show it. */
+    int level = a->labels_path ? 2 : 1;
+    cli_log(level, "frame 0: %zu reference voxels (%s):", (*out_body)->point_count,
+            a->labels_path ? "labels" : "nearest bone");
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        cli_log(level, "  %-16s %8zu voxels", mf_segment_name(s), mf_reference_segment_count(*out_body, s));
+    return CLI_EXIT_OK;
+}
+
+static void report_frame(size_t i, const mf_motion_frame *f)
+{
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        if (f->inside_share[s] > INSIDE_SHARE_WARNING)
+            cli_warning("frame %zu: %.0f%% of %s lies inside another segment (lost track?)", i,
+                        100 * f->inside_share[s], mf_segment_name(s));
+    }
+    if (cli_verbosity < 2)
+        return;
+    cli_log(2, "frame %zu: %llu evaluations, %.1f ms", i, (unsigned long long)f->evaluations, f->milliseconds);
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        cli_log(2, "  %-16s cost %.4f per voxel, inside share %.3f", mf_segment_name(s), f->cost[s],
+                f->inside_share[s]);
+}
+
+/* Streams the frames: read, voxelize, distance, track, free. */
+static int track_frames(const track_args *a, const mf_grid *grid, const mf_rig *rig, mf_motion *motion)
+{
+    mf_reference_body *body = NULL;
+    mf_tracker *tracker = NULL;
+    int code = CLI_EXIT_OK;
+    cli_progress progress;
+    cli_progress_begin(&progress, "track");
+    for (size_t i = 0; i < a->frame_count && code == CLI_EXIT_OK; i++) {
+        mf_error err = {0};
+        mf_mesh *mesh = NULL;
+        mf_volume *volume = NULL;
+        mf_distance_field *field = NULL;
+        if (mf_mesh_read(a->frames[i], &mesh, NULL, &err) != MF_OK ||
+            mf_volume_build(mesh, grid, NULL, &volume, &err) != MF_OK ||
+            mf_distance_build(volume, a->metric, &field, &err) != MF_OK) {
+            code = cli_fail_input(&err);
+        } else if (i == 0 && (code = build_reference(a, rig, mesh, volume, &body)) != CLI_EXIT_OK) {
+            /* reported */
+        } else if (i == 0 && mf_tracker_create(body, &a->track, &tracker, &err) != MF_OK) {
+            code = cli_fail_input(&err);
+        } else if (mf_tracker_track_frame(tracker, volume, field, &motion->frames[i], &err) != MF_OK) {
+            cli_error("%s: %s", a->frames[i], err.message);
+            code = err.status == MF_ERROR_NOMEM || err.status == MF_ERROR_INTERNAL ? CLI_EXIT_INTERNAL
+                                                                                    : CLI_EXIT_INPUT;
+        } else {
+            motion->frames[i].index = (int32_t)i;
+            motion->frames[i].time = (double)i / motion->fps;
+            report_frame(i, &motion->frames[i]);
+        }
+        mf_distance_free(field);
+        mf_volume_free(volume);
+        mf_mesh_free(mesh);
+        cli_progress_update(&progress, i + 1, a->frame_count);
+    }
+    cli_progress_end(&progress);
+    mf_tracker_free(tracker);
+    mf_reference_free(body);
+    return code;
+}
+
+/* Frame i of the input is truth frame i * step. */
+static int resolve_truth_step(track_args *a, const mf_motion *truth)
+{
+    if (a->truth_step == 0 && a->fps > 0) {
+        double ratio = truth->fps / a->fps;
+        long k = lround(ratio);
+        if (k < 1 || fabs(ratio - (double)k) > 1e-6 * ratio) {
+            cli_error("%s: its %g fps is not a whole multiple of --fps %g; give --truth-step", a->truth_path,
+                      truth->fps, a->fps);
+            return CLI_EXIT_USAGE;
+        }
+        a->truth_step = (int)k;
+    }
+    if (a->truth_step == 0)
+        a->truth_step = 1;
+    if (!(a->fps > 0))
+        a->fps = truth->fps / a->truth_step;
+    if ((a->frame_count - 1) * (size_t)a->truth_step >= truth->frame_count) {
+        cli_error("%s: %zu frames at step %d need %zu truth frames, the file has %zu", a->truth_path,
+                  a->frame_count, a->truth_step, (a->frame_count - 1) * (size_t)a->truth_step + 1,
+                  truth->frame_count);
+        return CLI_EXIT_INPUT;
+    }
+    return CLI_EXIT_OK;
+}
+
+static void print_error_row(const char *name, double mean, double max, double voxel)
+{
+    if (isnan(mean))
+        return;
+    printf("%-16s %9.3f %9.3f %12.5f %12.5f\n", name, mean / voxel, max / voxel, mean, max);
+}
+
+static int print_truth_report(const track_args *a, const mf_motion *motion, const mf_motion *truth,
+                              const mf_grid *grid)
+{
+    mf_joint_error *errors = calloc(motion->frame_count, sizeof *errors);
+    if (!errors) {
+        cli_error("out of memory");
+        return CLI_EXIT_INTERNAL;
+    }
+    mf_error err = {0};
+    if (mf_motion_compare_joints(motion, truth, (size_t)a->truth_step, errors, &err) != MF_OK) {
+        free(errors);
+        cli_error("%s: %s", a->truth_path, err.message);
+        return CLI_EXIT_INPUT;
+    }
+    double voxel = grid->voxel_size;
+    printf("joint position error against %s (truth step %d; voxel = %g mesh units)\n", a->truth_path,
+           a->truth_step, voxel);
+    printf("%-6s %-6s %9s %9s %12s %12s %-16s %9s\n", "frame", "truth", "mean_vox", "max_vox", "mean_mesh",
+           "max_mesh", "worst", "ends_vox");
+    for (size_t i = 0; i < motion->frame_count; i++) {
+        mf_joint_error_summary one;
+        mf_joint_error_summarize(errors, i + 1, i, &one);
+        int worst = 0;
+        for (int j = 1; j < MF_JOINT_COUNT; j++)
+            worst = errors[i].joints[j] > errors[i].joints[worst] ? j : worst;
+        printf("%-6zu %-6zu %9.3f %9.3f %12.5f %12.5f %-16s %9.3f\n", i, i * (size_t)a->truth_step,
+               one.mean / voxel, one.max / voxel, one.mean, one.max, mf_joint_name(worst),
+               one.end_mean_all / voxel);
+    }
+    mf_joint_error_summary all;
+    mf_joint_error_summarize(errors, motion->frame_count, 1, &all);
+    printf("\nper joint over frames 1..%zu:\n", motion->frame_count - 1);
+    printf("%-16s %9s %9s %12s %12s\n", "joint", "mean_vox", "max_vox", "mean_mesh", "max_mesh");
+    for (int j = 0; j < MF_JOINT_COUNT; j++)
+        print_error_row(mf_joint_name(j), all.joint_mean[j], all.joint_max[j], voxel);
+    for (int e = 0; e < MF_END_COUNT; e++)
+        print_error_row(mf_end_name(e), all.end_mean[e], all.end_max[e], voxel);
+    print_error_row("all joints", all.mean, all.max, voxel);
+    print_error_row("all ends", all.end_mean_all, all.end_max_all, voxel);
+    free(errors);
+    return CLI_EXIT_OK;
+}
+
+int cmd_track(int argc, char **argv)
+{
+    track_args a;
+    memset(&a, 0, sizeof a);
+    int done = 0;
+    int code = parse_args(argc, argv, &a, &done);
+    if (code != CLI_EXIT_OK || done)
+        return code;
+    mf_motion *truth = NULL, *motion = NULL;
+    mf_error err = {0};
+    mf_rig rig;
+    mf_grid grid;
+    if (output_overwrites_input(&a)) {
+        code = cli_usage_error("track", "-o %s is one of the inputs; refusing to overwrite it", a.output_path);
+        goto cleanup;
+    }
+    if (mf_rig_read(a.rig_path, &rig, &err) != MF_OK) {
+        code = cli_fail_input(&err);
+        goto cleanup;
+    }
+    if (a.truth_path) {
+        if (mf_motion_read(a.truth_path, &truth, &err) != MF_OK) {
+            code = cli_fail_input(&err);
+            goto cleanup;
+        }
+        if ((code = resolve_truth_step(&a, truth)) != CLI_EXIT_OK)
+            goto cleanup;
+    }
+    if (!(a.fps > 0))
+        a.fps = 30;
+    if ((code = fit_sequence_grid(&a, &grid)) != CLI_EXIT_OK)
+        goto cleanup;
+    if (mf_motion_create(a.frame_count, &motion, &err) != MF_OK) {
+        code = cli_fail_input(&err);
+        goto cleanup;
+    }
+    motion->kind = MF_MOTION_TRACKED;
+    motion->fps = a.fps;
+    if ((code = track_frames(&a, &grid, &rig, motion)) != CLI_EXIT_OK)
+        goto cleanup;
+    if (a.output_path) {
+        if (mf_motion_write(a.output_path, motion, &err) != MF_OK) {
+            code = cli_fail_output(&err);
+            goto cleanup;
+        }
+        cli_log(2, "wrote %s (%zu frames)", a.output_path, motion->frame_count);
+    }
+    if (truth)
+        code = print_truth_report(&a, motion, truth, &grid);
+cleanup:
+    mf_motion_free(motion);
+    mf_motion_free(truth);
+    cli_free_paths(a.frames, a.frame_count);
+    return code;
+}

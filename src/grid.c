@@ -1,0 +1,156 @@
+/* The sequence grid: one regular grid of cubic voxels around the union of all
+ * frames' bounding boxes (plus a margin for the motion search), shared by every
+ * volume of a sequence so that voxel positions map back to mesh coordinates
+ * through one origin and one voxel size.
+ *
+ * Voxel (i, j, k) covers [origin + i*s, origin + (i+1)*s) per axis; its centre
+ * is at the integer voxel coordinates (i, j, k), so
+ *   voxel = (world - origin) / s - 0.5,   world = origin + (voxel + 0.5) * s. */
+#include <math.h>
+#include <unistd.h>
+
+#include "internal.h"
+#include "volume_internal.h"
+
+#define DEFAULT_RESOLUTION 128
+#define DEFAULT_MARGIN 8
+
+size_t mf_grid_voxel_count(const mf_grid *grid)
+{
+    return (size_t)grid->dims[0] * (size_t)grid->dims[1] * (size_t)grid->dims[2];
+}
+
+void mf_grid_world_to_voxel(const mf_grid *grid, const double world[3], double out_voxel[3])
+{
+    for (int a = 0; a < 3; a++)
+        out_voxel[a] = (world[a] - grid->origin[a]) / grid->voxel_size - 0.5;
+}
+
+void mf_grid_voxel_to_world(const mf_grid *grid, const double voxel[3], double out_world[3])
+{
+    for (int a = 0; a < 3; a++)
+        out_world[a] = grid->origin[a] + (voxel[a] + 0.5) * grid->voxel_size;
+}
+
+double mf__grid_frame_bytes(const int32_t dims[3])
+{
+    double voxels = (double)dims[0] * (double)dims[1] * (double)dims[2];
+    double largest_plane = 0;
+    for (int a = 0; a < 3; a++) {
+        double plane = voxels / (double)dims[a];
+        if (plane > largest_plane)
+            largest_plane = plane;
+    }
+    /* Occupancy and vote byte, the widest distance value, both voxel lists in
+     * the worst case (every voxel occupied), and the per-ray crossing counts. */
+    return voxels * (1.0 + 4.0 + 2.0 * sizeof(uint32_t)) + (largest_plane + 1.0) * sizeof(uint32_t);
+}
+
+static double physical_memory_bytes(void)
+{
+    long pages = sysconf(_SC_PHYS_PAGES);
+    long page_size = sysconf(_SC_PAGESIZE);
+    if (pages <= 0 || page_size <= 0)
+        return 4.0 * 1024 * 1024 * 1024; /* unknown: assume a small machine */
+    return (double)pages * (double)page_size;
+}
+
+mf_status mf__grid_check(const mf_grid *grid, mf_error *err)
+{
+    if (!(isfinite(grid->voxel_size) && grid->voxel_size > 0))
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: voxel size %g is not a positive number",
+                             grid->voxel_size);
+    double voxels = 1;
+    for (int a = 0; a < 3; a++) {
+        if (!isfinite(grid->origin[a]))
+            return mf__error_set(err, MF_ERROR_INVALID, "grid: origin is not finite");
+        if (grid->dims[a] < 1 || grid->dims[a] > MF__GRID_MAX_DIM)
+            return mf__error_set(err, MF_ERROR_LIMIT, "grid: %d voxels along axis %d (allowed 1 to %d)",
+                                 (int)grid->dims[a], a, MF__GRID_MAX_DIM);
+        voxels *= grid->dims[a];
+    }
+    if (voxels > (double)UINT32_MAX)
+        return mf__error_set(err, MF_ERROR_LIMIT,
+                             "grid: %d x %d x %d = %.0f voxels do not fit 32-bit voxel indices",
+                             (int)grid->dims[0], (int)grid->dims[1], (int)grid->dims[2], voxels);
+    return MF_OK;
+}
+
+mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
+                      const mf_grid_options *options, mf_grid *out_grid, mf_error *err)
+{
+    static const mf_grid_options defaults = {0};
+    if (!options)
+        options = &defaults;
+    int margin = options->margin == 0 ? DEFAULT_MARGIN : (options->margin < 0 ? 0 : options->margin);
+    int resolution = options->resolution == 0 ? DEFAULT_RESOLUTION : options->resolution;
+
+    double extent[3], longest = 0;
+    int longest_axis = 0;
+    for (int a = 0; a < 3; a++) {
+        if (!isfinite(bounds_min[a]) || !isfinite(bounds_max[a]))
+            return mf__error_set(err, MF_ERROR_INVALID, "grid: the bounding box is not finite (empty mesh?)");
+        if (bounds_min[a] > bounds_max[a])
+            return mf__error_set(err, MF_ERROR_INVALID, "grid: bounding box min > max on axis %d", a);
+        extent[a] = (double)bounds_max[a] - (double)bounds_min[a];
+        if (extent[a] > longest) {
+            longest = extent[a];
+            longest_axis = a;
+        }
+    }
+    if (margin > MF__GRID_MAX_DIM)
+        return mf__error_set(err, MF_ERROR_LIMIT, "grid: margin of %d voxels is too large", margin);
+
+    double size;
+    if (options->voxel_size != 0) {
+        if (!(isfinite(options->voxel_size) && options->voxel_size > 0))
+            return mf__error_set(err, MF_ERROR_INVALID, "grid: voxel size %g is not a positive number",
+                                 options->voxel_size);
+        size = options->voxel_size;
+    } else {
+        if (resolution <= 2 * margin)
+            return mf__error_set(err, MF_ERROR_INVALID,
+                                 "grid: resolution %d leaves no voxels inside a margin of %d on each side",
+                                 resolution, margin);
+        if (resolution > MF__GRID_MAX_DIM)
+            return mf__error_set(err, MF_ERROR_LIMIT, "grid: resolution %d is above the limit of %d",
+                                 resolution, MF__GRID_MAX_DIM);
+        if (!(longest > 0))
+            return mf__error_set(err, MF_ERROR_INVALID,
+                                 "grid: the bounding box is a single point; give a voxel size");
+        size = longest / (double)(resolution - 2 * margin);
+    }
+
+    mf_grid grid;
+    grid.voxel_size = size;
+    for (int a = 0; a < 3; a++) {
+        double inner = ceil(extent[a] / size);
+        if (inner < 1)
+            inner = 1;
+        if (options->voxel_size == 0 && a == longest_axis)
+            inner = resolution - 2 * margin; /* exact, whatever the rounding of extent / size */
+        double dims = inner + 2.0 * margin;
+        if (!(dims <= MF__GRID_MAX_DIM))
+            return mf__error_set(err, MF_ERROR_LIMIT,
+                                 "grid: %.0f voxels along axis %d (voxel size %g) is above the limit of %d",
+                                 dims, a, size, MF__GRID_MAX_DIM);
+        grid.dims[a] = (int32_t)dims;
+        /* Centre the box in the grid so the margin is the same on both sides. */
+        double centre = 0.5 * ((double)bounds_min[a] + (double)bounds_max[a]);
+        grid.origin[a] = centre - 0.5 * dims * size;
+    }
+    mf_status status = mf__grid_check(&grid, err);
+    if (status != MF_OK)
+        return status;
+
+    double limit = options->max_memory > 0 ? options->max_memory : 0.5 * physical_memory_bytes();
+    double need = mf__grid_frame_bytes(grid.dims);
+    if (need > limit)
+        return mf__error_set(err, MF_ERROR_LIMIT,
+                             "grid: %d x %d x %d voxels would need up to %.1f MiB per frame, above the limit of "
+                             "%.1f MiB",
+                             (int)grid.dims[0], (int)grid.dims[1], (int)grid.dims[2], need / 1048576.0,
+                             limit / 1048576.0);
+    *out_grid = grid;
+    return MF_OK;
+}

@@ -1,0 +1,725 @@
+/* Motion estimation of the 10-segment model, frame after frame (Xu,
+ * Yamasaki and Aizawa, section 3): each frame starts from the previous
+ * frame's pose, the torso is searched first (translation and rotation
+ * alternately), then every segment parent before child, so only the
+ * current segment's motion is unknown when its cost is evaluated.
+ *
+ * Searches (the paper's and its baseline):
+ *  - gradient: full search of a 5x5x5 window of Euler-angle steps around a
+ *    centre; the centre moves to the window's minimum until it is the
+ *    minimum itself. The torso alternates that with a 5x5x5 window of
+ *    one-voxel translations until neither moves.
+ *  - full: every Euler-angle offset within +-range at the same step.
+ * Candidate rotations are R_delta * R_current with R_delta =
+ * mf_quat_from_euler_xyz(offset * step) about the segment's current joint
+ * in world axes; poses are stored as quaternions. A segment's correction
+ * carries its descendants along rigidly (the paper's relative rotations),
+ * so a child's search starts where its parent put it.
+ *
+ * The reference voxels are never moved in place: each frame applies the
+ * current pose to the rest (frame-0) positions, which is the paper's
+ * propagated reference without ever rounding it to the grid.
+ *
+ * Candidates are independent, so they are evaluated in parallel; the
+ * minimum is chosen serially with a fixed tie-break, and every cost is
+ * summed in one fixed order, so results never depend on the thread count. */
+#include <assert.h>
+#include <math.h>
+#include <omp.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "internal.h"
+#include "mathx.h"
+#include "point_grid.h"
+#include "track_internal.h"
+
+#define DEFAULT_STEP_DEGREES 2.0
+#define DEFAULT_RANGE_DEGREES 30.0
+#define DEFAULT_REVERSE_WEIGHT 2.0
+#define DEFAULT_CAP 8.0
+#define DEFAULT_MAX_ITERATIONS 50
+#define WINDOW_RADIUS 2 /* the paper's 5x5x5 window */
+#define WINDOW_SIZE ((2 * WINDOW_RADIUS + 1) * (2 * WINDOW_RADIUS + 1) * (2 * WINDOW_RADIUS + 1))
+#define ASSIGNMENT_CELL 2.0 /* voxels per bucket cell of the surface assignment */
+
+/* Levels of the tree: the torso, the segments hanging from it, their children. */
+static const int segment_level[MF_SEGMENT_COUNT] = {0, 1, 1, 2, 1, 2, 1, 2, 1, 2};
+#define LEVEL_COUNT 3
+
+/* A candidate motion: Euler-angle offsets (in steps) and a translation (in
+ * voxels), both relative to the segment's pose at the start of its search. */
+typedef struct candidate {
+    int16_t k[6];
+} candidate;
+
+typedef struct memo_entry {
+    candidate key;
+    uint8_t used;
+    double cost;
+} memo_entry;
+
+/* Costs already evaluated in this segment search: overlapping windows never
+ * pay twice for the same candidate. */
+typedef struct memo {
+    memo_entry *slots;
+    size_t capacity; /* a power of two */
+    size_t size;
+} memo;
+
+typedef struct search {
+    const mf__segment_problem *problem;
+    double step_radians;
+    double translation_step; /* voxels */
+    int threads;
+    memo memo;
+    uint64_t evaluations;
+    candidate *pending;
+    double *pending_cost;
+    size_t pending_capacity;
+} search;
+
+struct mf_tracker {
+    const mf_reference_body *body;
+    mf_track_options options; /* defaults resolved */
+    mf_rig rest;              /* the rest rig in voxel coordinates */
+    mf_pose pose;             /* current estimate; translation in voxels */
+    mf_pose previous;         /* the frame before, for --predict */
+    size_t frames_done;
+    double *moved;            /* 3 * point_count: reference voxels under the current pose */
+    double *relative;         /* 3 * largest segment: moved voxel - joint */
+    /* The frame's surface voxels grouped by the segment of their nearest moved voxel. */
+    size_t surface_capacity;
+    uint32_t *surface_order;
+    uint8_t *surface_label;
+    double *relative_surface;
+    size_t surface_start[MF_SEGMENT_COUNT + 1];
+    mf__segment_box box;
+    uint16_t *segment_mask; /* one bit per segment per voxel, for the inside share */
+    search search;
+};
+
+/* ---------------------------------------------------------------------
+ * Candidate memo.
+ * ------------------------------------------------------------------- */
+
+static uint64_t candidate_hash(const candidate *c)
+{
+    uint64_t h = 1469598103934665603ull;
+    for (int i = 0; i < 6; i++) {
+        h ^= (uint16_t)c->k[i];
+        h *= 1099511628211ull;
+    }
+    return h ^ (h >> 29);
+}
+
+static int candidate_equal(const candidate *a, const candidate *b)
+{
+    return memcmp(a->k, b->k, sizeof a->k) == 0;
+}
+
+static memo_entry *memo_slot(const memo *m, const candidate *c)
+{
+    size_t mask = m->capacity - 1;
+    for (size_t i = candidate_hash(c) & mask;; i = (i + 1) & mask) {
+        memo_entry *e = &m->slots[i];
+        if (!e->used || candidate_equal(&e->key, c))
+            return e;
+    }
+}
+
+static mf_status memo_reserve(memo *m, size_t extra, mf_error *err)
+{
+    size_t need = m->size + extra;
+    if (m->capacity && need * 2 <= m->capacity)
+        return MF_OK;
+    size_t capacity = m->capacity ? m->capacity : 1024;
+    while (need * 2 > capacity)
+        capacity *= 2;
+    memo grown = {calloc(capacity, sizeof *grown.slots), capacity, 0};
+    if (!grown.slots)
+        return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu candidates", capacity);
+    for (size_t i = 0; i < m->capacity; i++) {
+        if (m->slots[i].used) {
+            *memo_slot(&grown, &m->slots[i].key) = m->slots[i];
+            grown.size++;
+        }
+    }
+    free(m->slots);
+    *m = grown;
+    return MF_OK;
+}
+
+static void memo_clear(memo *m)
+{
+    if (m->slots)
+        memset(m->slots, 0, m->capacity * sizeof *m->slots);
+    m->size = 0;
+}
+
+/* ---------------------------------------------------------------------
+ * Candidate evaluation.
+ * ------------------------------------------------------------------- */
+
+static void candidate_rotation(double step_radians, const candidate *c, double out_q[4])
+{
+    mf_quat_from_euler_xyz(out_q, c->k[0] * step_radians, c->k[1] * step_radians, c->k[2] * step_radians);
+}
+
+static double evaluate_candidate(const search *s, const candidate *c)
+{
+    double q[4], r[9];
+    candidate_rotation(s->step_radians, c, q);
+    mf_quat_to_matrix(q, r);
+    const double t[3] = {c->k[3] * s->translation_step, c->k[4] * s->translation_step,
+                         c->k[5] * s->translation_step};
+    return mf__segment_cost(s->problem, r, t);
+}
+
+/* Fills costs[i] for every listed candidate, evaluating (in parallel) only
+ * those not in the memo. */
+static mf_status evaluate_list(search *s, const candidate *list, size_t count, double *costs, mf_error *err)
+{
+    mf_status status = memo_reserve(&s->memo, count, err);
+    if (status != MF_OK)
+        return status;
+    if (count > s->pending_capacity) {
+        free(s->pending);
+        free(s->pending_cost);
+        s->pending = malloc(count * sizeof *s->pending);
+        s->pending_cost = malloc(count * sizeof *s->pending_cost);
+        s->pending_capacity = count;
+        if (!s->pending || !s->pending_cost) {
+            s->pending_capacity = 0;
+            return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu candidates", count);
+        }
+    }
+    size_t pending = 0;
+    for (size_t i = 0; i < count; i++) {
+        memo_entry *e = memo_slot(&s->memo, &list[i]);
+        if (e->used)
+            continue;
+        /* Reserve the slot now so a candidate listed twice is evaluated once. */
+        e->used = 1;
+        e->key = list[i];
+        e->cost = NAN;
+        s->memo.size++;
+        s->pending[pending++] = list[i];
+    }
+    ptrdiff_t n = (ptrdiff_t)pending;
+    const search *shared = s;
+#pragma omp parallel for num_threads(s->threads) schedule(dynamic, 1) if (n > 1)
+    for (ptrdiff_t i = 0; i < n; i++)
+        shared->pending_cost[i] = evaluate_candidate(shared, &shared->pending[i]);
+    for (size_t i = 0; i < pending; i++)
+        memo_slot(&s->memo, &s->pending[i])->cost = s->pending_cost[i];
+    s->evaluations += pending;
+    for (size_t i = 0; i < count; i++)
+        costs[i] = memo_slot(&s->memo, &list[i])->cost;
+    return MF_OK;
+}
+
+static int offset_norm(const candidate *a, const candidate *centre)
+{
+    int n = 0;
+    for (int i = 0; i < 6; i++)
+        n += abs(a->k[i] - centre->k[i]);
+    return n;
+}
+
+/* Index of the best candidate: lowest cost, then closest to the centre
+ * (which therefore wins every tie it is part of), then first listed. */
+static size_t best_candidate(const candidate *list, const double *costs, size_t count, const candidate *centre)
+{
+    size_t best = 0;
+    int best_norm = offset_norm(&list[0], centre);
+    for (size_t i = 1; i < count; i++) {
+        int norm = offset_norm(&list[i], centre);
+        if (costs[i] < costs[best] || (costs[i] == costs[best] && norm < best_norm)) {
+            best = i;
+            best_norm = norm;
+        }
+    }
+    return best;
+}
+
+/* The paper's descent: search the 5x5x5 window of the three coordinates
+ * starting at `first` (0: rotation, 3: translation) around the centre, move
+ * to its minimum, repeat until the centre is the minimum. */
+static mf_status descend(search *s, int first, int max_iterations, candidate *centre, int *out_moved,
+                         mf_error *err)
+{
+    candidate window[WINDOW_SIZE];
+    double costs[WINDOW_SIZE];
+    *out_moved = 0;
+    for (int iteration = 0; iteration < max_iterations; iteration++) {
+        size_t n = 0;
+        for (int dz = -WINDOW_RADIUS; dz <= WINDOW_RADIUS; dz++) {
+            for (int dy = -WINDOW_RADIUS; dy <= WINDOW_RADIUS; dy++) {
+                for (int dx = -WINDOW_RADIUS; dx <= WINDOW_RADIUS; dx++) {
+                    candidate c = *centre;
+                    c.k[first] = (int16_t)(c.k[first] + dx);
+                    c.k[first + 1] = (int16_t)(c.k[first + 1] + dy);
+                    c.k[first + 2] = (int16_t)(c.k[first + 2] + dz);
+                    window[n++] = c;
+                }
+            }
+        }
+        mf_status status = evaluate_list(s, window, n, costs, err);
+        if (status != MF_OK)
+            return status;
+        size_t best = best_candidate(window, costs, n, centre);
+        if (candidate_equal(&window[best], centre))
+            break;
+        *centre = window[best];
+        *out_moved = 1;
+        for (int i = 0; i < 6; i++) {
+            if (abs(centre->k[i]) > INT16_MAX - 2 * WINDOW_RADIUS)
+                return mf__error_set(err, MF_ERROR_INTERNAL, "tracking: search left its range");
+        }
+    }
+    return MF_OK;
+}
+
+/* Exhaustive rotation search: every offset within +-range_steps around the
+ * segment's start rotation, at the centre's translation. */
+static mf_status search_full(search *s, int range_steps, candidate *centre, int *out_moved, mf_error *err)
+{
+    size_t side = (size_t)(2 * range_steps + 1), count = side * side * side;
+    candidate *list = malloc(count * sizeof *list);
+    double *costs = malloc(count * sizeof *costs);
+    mf_status status = MF_OK;
+    if (!list || !costs) {
+        status = mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu candidates", count);
+        goto cleanup;
+    }
+    size_t n = 0;
+    for (int z = -range_steps; z <= range_steps; z++) {
+        for (int y = -range_steps; y <= range_steps; y++) {
+            for (int x = -range_steps; x <= range_steps; x++) {
+                candidate c = *centre;
+                c.k[0] = (int16_t)x;
+                c.k[1] = (int16_t)y;
+                c.k[2] = (int16_t)z;
+                list[n++] = c;
+            }
+        }
+    }
+    status = evaluate_list(s, list, n, costs, err);
+    if (status != MF_OK)
+        goto cleanup;
+    size_t best = best_candidate(list, costs, n, centre);
+    *out_moved = !candidate_equal(&list[best], centre);
+    *centre = list[best];
+cleanup:
+    free(list);
+    free(costs);
+    return status;
+}
+
+/* Searches one segment; returns its best candidate and cost. */
+static mf_status search_segment(mf_tracker *t, int segment, candidate *out_best, double *out_cost,
+                                mf_error *err)
+{
+    search *s = &t->search;
+    const mf_track_options *o = &t->options;
+    candidate centre;
+    memset(&centre, 0, sizeof centre);
+    mf_status status = MF_OK;
+    int range_steps = (int)floor(o->range_degrees / o->step_degrees + 1e-9);
+    if (t->frames_done > 0) {
+        int rounds = segment == MF_SEGMENT_TORSO ? o->max_iterations : 1;
+        for (int round = 0; round < rounds; round++) {
+            int moved_translation = 0, moved_rotation = 0;
+            if (segment == MF_SEGMENT_TORSO) {
+                status = descend(s, 3, o->max_iterations, &centre, &moved_translation, err);
+                if (status != MF_OK)
+                    return status;
+            }
+            /* A full search re-run at the same translation would find the same rotation. */
+            if (o->search == MF_TRACK_SEARCH_FULL && round > 0 && !moved_translation)
+                break;
+            if (o->search == MF_TRACK_SEARCH_FULL && s->translation_step == 1.0)
+                status = search_full(s, range_steps, &centre, &moved_rotation, err);
+            else
+                status = descend(s, 0, o->max_iterations, &centre, &moved_rotation, err);
+            if (status != MF_OK)
+                return status;
+            if (!moved_translation && !moved_rotation)
+                break;
+        }
+    }
+    double cost;
+    status = evaluate_list(s, &centre, 1, &cost, err);
+    *out_best = centre;
+    *out_cost = cost;
+    return status;
+}
+
+/* ---------------------------------------------------------------------
+ * The tracker.
+ * ------------------------------------------------------------------- */
+
+static double elapsed_ms(const struct timespec *since)
+{
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return 1e3 * (double)(now.tv_sec - since->tv_sec) + 1e-6 * (double)(now.tv_nsec - since->tv_nsec);
+}
+
+static void resolve_options(const mf_track_options *in, mf_track_options *out)
+{
+    mf_track_options o;
+    memset(&o, 0, sizeof o);
+    if (in)
+        o = *in;
+    if (!(o.step_degrees > 0))
+        o.step_degrees = DEFAULT_STEP_DEGREES;
+    if (!(o.range_degrees > 0))
+        o.range_degrees = DEFAULT_RANGE_DEGREES;
+    if (!(o.reverse_weight > 0))
+        o.reverse_weight = DEFAULT_REVERSE_WEIGHT;
+    if (!(o.cap > 0))
+        o.cap = DEFAULT_CAP;
+    if (o.max_iterations <= 0)
+        o.max_iterations = DEFAULT_MAX_ITERATIONS;
+    if (o.threads <= 0)
+        o.threads = omp_get_max_threads();
+    *out = o;
+}
+
+void mf_tracker_free(mf_tracker *tracker)
+{
+    if (!tracker)
+        return;
+    free(tracker->moved);
+    free(tracker->relative);
+    free(tracker->surface_order);
+    free(tracker->surface_label);
+    free(tracker->relative_surface);
+    free(tracker->segment_mask);
+    mf__segment_box_free(&tracker->box);
+    free(tracker->search.memo.slots);
+    free(tracker->search.pending);
+    free(tracker->search.pending_cost);
+    free(tracker);
+}
+
+mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_options *options,
+                            mf_tracker **out_tracker, mf_error *err)
+{
+    assert(body && out_tracker);
+    *out_tracker = NULL;
+    mf_tracker *t = calloc(1, sizeof *t);
+    if (!t)
+        return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory");
+    t->body = body;
+    resolve_options(options, &t->options);
+    if (t->options.range_degrees / t->options.step_degrees > 1000 ||
+        t->options.step_degrees * (2 * WINDOW_RADIUS) >= 180) {
+        mf_tracker_free(t);
+        return mf__error_set(err, MF_ERROR_INVALID, "tracking: step %g and range %g degrees are unusable",
+                             t->options.step_degrees, t->options.range_degrees);
+    }
+    for (int j = 0; j < MF_JOINT_COUNT; j++)
+        mf_grid_world_to_voxel(&body->grid, body->rest.joints[j], t->rest.joints[j]);
+    for (int e = 0; e < MF_END_COUNT; e++) {
+        t->rest.has_end[e] = body->rest.has_end[e];
+        mf_grid_world_to_voxel(&body->grid, body->rest.ends[e], t->rest.ends[e]);
+    }
+    mf_pose_set_identity(&t->pose);
+    t->previous = t->pose;
+    size_t largest = 0;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        size_t n = mf_reference_segment_count(body, s);
+        largest = n > largest ? n : largest;
+    }
+    t->moved = malloc((body->point_count + 1) * 3 * sizeof *t->moved);
+    t->relative = malloc((largest + 1) * 3 * sizeof *t->relative);
+    t->segment_mask = calloc(mf_grid_voxel_count(&body->grid), sizeof *t->segment_mask);
+    if (!t->moved || !t->relative || !t->segment_mask) {
+        mf_tracker_free(t);
+        return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu reference voxels",
+                             body->point_count);
+    }
+    t->search.threads = t->options.threads;
+    t->search.step_radians = t->options.step_degrees * MF_PI / 180.0;
+    *out_tracker = t;
+    return MF_OK;
+}
+
+/* Moves every reference voxel by the current pose. */
+static void move_reference(mf_tracker *t)
+{
+    const mf_reference_body *b = t->body;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        double r[9], tr[3];
+        mf_pose_segment_transform(&t->rest, &t->pose, s, r, tr);
+        ptrdiff_t lo = (ptrdiff_t)b->segment_start[s], hi = (ptrdiff_t)b->segment_start[s + 1];
+#pragma omp parallel for num_threads(t->options.threads) schedule(static) if (hi - lo > 4096)
+        for (ptrdiff_t i = lo; i < hi; i++) {
+            const double p[3] = {b->points[3 * i], b->points[3 * i + 1], b->points[3 * i + 2]};
+            mf_mat3_apply(r, p, t->moved + 3 * i);
+            mf_v3_add(t->moved + 3 * i, t->moved + 3 * i, tr);
+        }
+    }
+}
+
+static void voxel_coordinates(const mf_grid *grid, uint32_t index, double out[3])
+{
+    uint32_t nx = (uint32_t)grid->dims[0], ny = (uint32_t)grid->dims[1];
+    out[0] = (double)(index % nx);
+    out[1] = (double)((index / nx) % ny);
+    out[2] = (double)(index / (nx * ny));
+}
+
+/* Gives each surface voxel of the frame the segment of its nearest moved
+ * reference voxel, and groups the surface voxels by segment. */
+static mf_status assign_surface(mf_tracker *t, const mf_volume *volume, mf_error *err)
+{
+    size_t n = volume->surface_count;
+    if (n > t->surface_capacity) {
+        free(t->surface_order);
+        free(t->surface_label);
+        free(t->relative_surface);
+        t->surface_order = malloc(n * sizeof *t->surface_order);
+        t->surface_label = malloc(n);
+        t->relative_surface = malloc(n * 3 * sizeof *t->relative_surface);
+        t->surface_capacity = n;
+        if (!t->surface_order || !t->surface_label || !t->relative_surface) {
+            t->surface_capacity = 0;
+            return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu surface voxels", n);
+        }
+    }
+    move_reference(t);
+    mf__point_grid buckets;
+    mf_status status = mf__point_grid_build(&buckets, volume->grid.dims, ASSIGNMENT_CELL, t->moved,
+                                            t->body->point_count, err);
+    if (status != MF_OK)
+        return status;
+    const uint8_t *labels = t->body->labels;
+    ptrdiff_t count = (ptrdiff_t)n;
+#pragma omp parallel for num_threads(t->options.threads) schedule(dynamic, 256)
+    for (ptrdiff_t k = 0; k < count; k++) {
+        double v[3];
+        voxel_coordinates(&volume->grid, volume->surface[k], v);
+        t->surface_label[k] = labels[mf__point_grid_nearest(&buckets, v, NULL)];
+    }
+    mf__point_grid_free(&buckets);
+    size_t next[MF_SEGMENT_COUNT], counts[MF_SEGMENT_COUNT] = {0};
+    for (size_t k = 0; k < n; k++)
+        counts[t->surface_label[k]]++;
+    t->surface_start[0] = 0;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        t->surface_start[s + 1] = t->surface_start[s] + counts[s];
+        next[s] = t->surface_start[s];
+    }
+    for (size_t k = 0; k < n; k++)
+        t->surface_order[next[t->surface_label[k]]++] = volume->surface[k];
+    return MF_OK;
+}
+
+/* Sets up the cost of one segment at the current pose. */
+static mf_status prepare_problem(mf_tracker *t, int segment, const mf_volume *volume,
+                                 const mf_distance_field *field, mf__segment_problem *p, mf_error *err)
+{
+    const mf_reference_body *b = t->body;
+    memset(p, 0, sizeof *p);
+    double r[9], tr[3];
+    mf_pose_segment_transform(&t->rest, &t->pose, segment, r, tr);
+    mf_mat3_apply(r, t->rest.joints[segment], p->joint);
+    mf_v3_add(p->joint, p->joint, tr);
+    size_t lo = b->segment_start[segment], n = b->segment_start[segment + 1] - lo;
+    for (size_t i = 0; i < n; i++) {
+        const float *q = b->points + 3 * (lo + i);
+        const double point[3] = {q[0], q[1], q[2]};
+        double *out = t->relative + 3 * i;
+        mf_mat3_apply(r, point, out);
+        for (int a = 0; a < 3; a++)
+            out[a] += tr[a] - p->joint[a];
+    }
+    p->point_count = n;
+    p->relative_points = t->relative;
+    mf__field_view_of(field, &p->frame);
+    int32_t longest = field->grid.dims[0];
+    for (int a = 1; a < 3; a++)
+        longest = field->grid.dims[a] > longest ? field->grid.dims[a] : longest;
+    /* Leaving the grid costs more than any distance inside it could. */
+    p->outside_cost = (double)longest;
+    p->trilinear = t->options.sample == MF_TRACK_SAMPLE_TRILINEAR;
+    p->reverse_weight = t->options.reverse_weight;
+    p->cap = t->options.cap;
+    if (t->options.cost != MF_TRACK_COST_TWO_SIDED)
+        return MF_OK;
+    size_t s_lo = t->surface_start[segment], m = t->surface_start[segment + 1] - s_lo;
+    for (size_t k = 0; k < m; k++) {
+        double v[3];
+        voxel_coordinates(&volume->grid, t->surface_order[s_lo + k], v);
+        mf_v3_sub(t->relative_surface + 3 * k, v, p->joint);
+    }
+    p->surface_count = m;
+    p->relative_surface = t->relative_surface;
+    if (m == 0)
+        return MF_OK;
+    return mf__segment_box_build(&t->box, p, field->metric, err);
+}
+
+static int is_descendant(int segment, int ancestor)
+{
+    for (int s = segment; s >= 0; s = mf_segment_parent(s)) {
+        if (s == ancestor)
+            return 1;
+    }
+    return 0;
+}
+
+/* Applies a segment's correction to it and to everything it carries. */
+static void apply_candidate(mf_tracker *t, int segment, const candidate *c)
+{
+    double q[4];
+    candidate_rotation(t->search.step_radians, c, q);
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        if (!is_descendant(s, segment))
+            continue;
+        double turned[4];
+        mf_quat_multiply(turned, q, t->pose.rotations[s]);
+        mf_quat_normalize(turned);
+        mf_quat_canonicalize(turned);
+        memcpy(t->pose.rotations[s], turned, sizeof turned);
+    }
+    if (segment == MF_SEGMENT_TORSO) {
+        for (int a = 0; a < 3; a++)
+            t->pose.translation[a] += c->k[3 + a] * t->search.translation_step;
+    }
+}
+
+/* Constant velocity: the last frame-to-frame motion repeated once more. */
+static void predict_pose(const mf_pose *current, const mf_pose *previous, mf_pose *out)
+{
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        double back[4], step[4], next[4];
+        mf_quat_conjugate(back, previous->rotations[s]);
+        mf_quat_multiply(step, current->rotations[s], back);
+        mf_quat_multiply(next, step, current->rotations[s]);
+        mf_quat_normalize(next);
+        mf_quat_canonicalize(next);
+        memcpy(out->rotations[s], next, sizeof next);
+    }
+    for (int a = 0; a < 3; a++)
+        out->translation[a] = 2 * current->translation[a] - previous->translation[a];
+}
+
+/* Segments other than `own` whose moved voxels fill voxel v and its six
+ * neighbours: v is then inside their region, not just touching it. */
+static uint16_t interior_others(const uint16_t *mask, const mf_grid *g, size_t v, uint16_t own)
+{
+    size_t x = v % (size_t)g->dims[0], y = (v / (size_t)g->dims[0]) % (size_t)g->dims[1];
+    size_t z = v / ((size_t)g->dims[0] * (size_t)g->dims[1]);
+    size_t sy = (size_t)g->dims[0], sz = sy * (size_t)g->dims[1];
+    if (x == 0 || y == 0 || z == 0 || x + 1 >= (size_t)g->dims[0] || y + 1 >= (size_t)g->dims[1] ||
+        z + 1 >= (size_t)g->dims[2])
+        return 0;
+    uint16_t others = (uint16_t)(mask[v] & ~own);
+    others &= mask[v - 1] & mask[v + 1] & mask[v - sy] & mask[v + sy] & mask[v - sz] & mask[v + sz];
+    return others;
+}
+
+/* Share of each segment's moved voxels that land inside another segment's
+ * moved region (in it with all six neighbours): near 0 for a body in one
+ * piece, whose segments only touch at the joints, near 1 for a limb the
+ * torso has swallowed. */
+static void measure_inside_share(mf_tracker *t, double out_share[MF_SEGMENT_COUNT])
+{
+    const mf_reference_body *b = t->body;
+    const mf_grid *g = &b->grid;
+    move_reference(t);
+    size_t n = b->point_count;
+    size_t inside[MF_SEGMENT_COUNT] = {0};
+    for (int pass = 0; pass < 3; pass++) {
+        for (size_t i = 0; i < n; i++) {
+            const double *p = t->moved + 3 * i;
+            double x = p[0] + 0.5, y = p[1] + 0.5, z = p[2] + 0.5;
+            if (!(x >= 0 && y >= 0 && z >= 0 && x < g->dims[0] && y < g->dims[1] && z < g->dims[2]))
+                continue;
+            size_t v = (size_t)x + (size_t)g->dims[0] * ((size_t)y + (size_t)g->dims[1] * (size_t)z);
+            uint16_t own = (uint16_t)(1u << b->labels[i]);
+            if (pass == 0)
+                t->segment_mask[v] |= own;
+            else if (pass == 1)
+                inside[b->labels[i]] += interior_others(t->segment_mask, g, v, own) != 0;
+            else
+                t->segment_mask[v] = 0; /* leave the mask clear for the next frame */
+        }
+    }
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        out_share[s] = (double)inside[s] / (double)mf_reference_segment_count(b, s);
+}
+
+static int same_grid(const mf_grid *a, const mf_grid *b)
+{
+    for (int i = 0; i < 3; i++) {
+        if (a->dims[i] != b->dims[i] || a->origin[i] != b->origin[i])
+            return 0;
+    }
+    return a->voxel_size == b->voxel_size;
+}
+
+mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
+                                 const mf_distance_field *field, mf_motion_frame *out_frame,
+                                 mf_error *err)
+{
+    assert(tracker && volume && field && out_frame);
+    mf_tracker *t = tracker;
+    if (!same_grid(&volume->grid, &t->body->grid) || !same_grid(&field->grid, &t->body->grid))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: frame %zu is not on the reference body's grid", t->frames_done);
+    struct timespec started;
+    clock_gettime(CLOCK_MONOTONIC, &started);
+    mf_pose last = t->pose;
+    if (t->options.predict && t->frames_done >= 2)
+        predict_pose(&t->pose, &t->previous, &t->pose);
+    t->search.evaluations = 0;
+    double costs[MF_SEGMENT_COUNT];
+    mf_status status = MF_OK;
+    int passes = getenv("MFX_PASSES") ? atoi(getenv("MFX_PASSES")) : 1;
+    for (int level = 0; level < LEVEL_COUNT * passes; level++) {
+        if (t->options.cost == MF_TRACK_COST_TWO_SIDED) {
+            status = assign_surface(t, volume, err);
+            if (status != MF_OK)
+                return status;
+        }
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+            if (segment_level[s] != level % LEVEL_COUNT)
+                continue;
+            int refine = getenv("MFX_REFINE") ? atoi(getenv("MFX_REFINE")) : 0;
+            for (int stage = 0; stage <= refine; stage++) {
+            t->search.step_radians = t->options.step_degrees * MF_PI / 180.0 / (1 << stage);
+            t->search.translation_step = 1.0 / (1 << stage);
+            mf__segment_problem problem;
+            status = prepare_problem(t, s, volume, field, &problem, err);
+            if (status != MF_OK)
+                return status;
+            t->search.problem = &problem;
+            memo_clear(&t->search.memo);
+            candidate best;
+            status = search_segment(t, s, &best, &costs[s], err);
+            t->search.problem = NULL;
+            if (status != MF_OK)
+                return status;
+            apply_candidate(t, s, &best);
+            }
+        }
+    }
+    memset(out_frame, 0, sizeof *out_frame);
+    measure_inside_share(t, out_frame->inside_share);
+    out_frame->pose = t->pose;
+    mf_v3_scale(out_frame->pose.translation, t->pose.translation, t->body->grid.voxel_size);
+    mf_pose_apply_rig(&t->body->rest, &out_frame->pose, &out_frame->posed);
+    memcpy(out_frame->cost, costs, sizeof costs);
+    out_frame->evaluations = t->search.evaluations;
+    t->previous = last;
+    t->frames_done++;
+    out_frame->milliseconds = elapsed_ms(&started);
+    return MF_OK;
+}

@@ -1,0 +1,18 @@
+/* Internal pieces shared by grid.c, voxelize.c and distance.c; not public. */
+#ifndef MF_VOLUME_INTERNAL_H
+#define MF_VOLUME_INTERNAL_H
+
+#include "midframe.h"
+
+/* Voxels along one axis at most: keeps ray-plane coordinates well inside the
+ * exact range of the voxelizer's 64-bit edge functions. */
+#define MF__GRID_MAX_DIM 65536
+
+/* Checks a grid built by hand: finite origin, positive size, dims in range,
+ * voxel count within 32-bit linear indices. */
+mf_status mf__grid_check(const mf_grid *grid, mf_error *err);
+
+/* Upper bound of the bytes one frame's volume and distance field take. */
+double mf__grid_frame_bytes(const int32_t dims[3]);
+
+#endif

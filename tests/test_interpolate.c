@@ -1,0 +1,597 @@
+/* Tests for the interpolation stage (interpolate.c): output timing, vertex
+ * binding against brute force, rigid versus linear mid-frames, joint
+ * blending, and thread-count independence. */
+#include "test_support.h"
+
+#include <math.h>
+#include <omp.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mathx.h"
+
+/* ------------------------------------------------------------ timing */
+
+static void test_factor_timing_places_two_midframes_per_pair(void **state)
+{
+    (void)state;
+    mf_timing timing;
+    mf_timing_from_factor(3, &timing);
+    assert_int_equal(mf_timing_output_count(&timing, 0), 0);
+    assert_int_equal(mf_timing_output_count(&timing, 1), 1);
+    assert_int_equal(mf_timing_output_count(&timing, 16), 46); /* 15 pairs x 3 + the last input */
+    for (uint64_t k = 0; k < 46; k++) {
+        uint64_t input;
+        double s;
+        int is_input;
+        mf_timing_locate(&timing, k, &input, &s, &is_input);
+        assert_int_equal(input, k / 3);
+        assert_int_equal(is_input, k % 3 == 0);
+        assert_true(fabs(s - (double)(k % 3) / 3.0) < 1e-15);
+    }
+    uint64_t last;
+    double s_last;
+    mf_timing_locate(&timing, 45, &last, &s_last, NULL);
+    assert_int_equal(last, 15);
+    assert_true(s_last == 0.0);
+}
+
+static void test_fps_timing_handles_any_ratio(void **state)
+{
+    (void)state;
+    mf_timing timing;
+    mf_error err;
+    assert_int_equal(mf_timing_from_fps(25, 60, &timing, &err), MF_OK);
+    assert_int_equal(timing.step_num, 5);
+    assert_int_equal(timing.step_den, 12);
+    /* One second of input (26 frames, times 0..25) gives 60 intervals at 60 fps. */
+    assert_int_equal(mf_timing_output_count(&timing, 26), 61);
+    size_t on_inputs = 0;
+    for (uint64_t k = 0; k < 61; k++) {
+        uint64_t input;
+        double s;
+        int is_input;
+        mf_timing_locate(&timing, k, &input, &s, &is_input);
+        double time = (double)k * 25.0 / 60.0;
+        assert_true(fabs((double)input + s - time) < 1e-12);
+        assert_true(s >= 0 && s < 1);
+        assert_int_equal(is_input, s == 0.0);
+        on_inputs += (size_t)is_input;
+    }
+    assert_int_equal(on_inputs, 6); /* k = 0, 12, 24, 36, 48, 60 */
+    /* 30000/1001 fps in, 60 out: still a ratio, output ends at the last input. */
+    assert_int_equal(mf_timing_from_fps(29.97, 59.94, &timing, &err), MF_OK);
+    assert_int_equal(timing.step_num, 1);
+    assert_int_equal(timing.step_den, 2);
+    assert_int_equal(mf_timing_from_fps(0, 30, &timing, &err), MF_ERROR_INVALID);
+    assert_int_equal(mf_timing_from_fps(30, -1, &timing, &err), MF_ERROR_INVALID);
+    assert_int_equal(mf_timing_from_fps(NAN, 30, &timing, &err), MF_ERROR_INVALID);
+    /* Down-conversion works too: 60 -> 25 keeps every 12/5-th frame. */
+    assert_int_equal(mf_timing_from_fps(60, 25, &timing, &err), MF_OK);
+    assert_int_equal(mf_timing_output_count(&timing, 61), 26);
+}
+
+static void test_timing_does_not_overflow_on_long_sequences(void **state)
+{
+    (void)state;
+    mf_timing timing;
+    assert_int_equal(mf_timing_from_fps(999.999999, 1000, &timing, NULL), MF_OK);
+    uint64_t k = (uint64_t)4000000000u;
+    uint64_t input;
+    double s;
+    mf_timing_locate(&timing, k, &input, &s, NULL);
+    double time = (double)k * 999.999999 / 1000.0;
+    assert_true(fabs((double)input + s - time) < 1e-3);
+}
+
+/* ------------------------------------------------------------ a body */
+
+/* A rest rig with the left arm straight along +x from the shoulder. */
+static void make_rig(mf_rig *rig)
+{
+    memset(rig, 0, sizeof *rig);
+    const double joints[MF_JOINT_COUNT][3] = {
+        {0, 0, 0},        /* torso_center */
+        {0, 0.5, 0},      /* neck */
+        {0.2, 0.45, 0},   /* left_shoulder */
+        {0.5, 0.45, 0},   /* left_elbow */
+        {-0.2, 0.45, 0},  /* right_shoulder */
+        {-0.5, 0.45, 0},  /* right_elbow */
+        {0.1, -0.1, 0},   /* left_hip */
+        {0.1, -0.5, 0},   /* left_knee */
+        {-0.1, -0.1, 0},  /* right_hip */
+        {-0.1, -0.5, 0},  /* right_knee */
+    };
+    memcpy(rig->joints, joints, sizeof joints);
+    const double hand[3] = {0.8, 0.45, 0};
+    memcpy(rig->ends[MF_END_LEFT_HAND], hand, sizeof hand);
+    rig->has_end[MF_END_LEFT_HAND] = 1;
+}
+
+/* Reference points filling the left arm (a square rod of half-width 0.06
+ * along x from 0.1 to 0.82), spacing 0.01, labelled torso / upper arm /
+ * forearm by the shoulder and elbow planes; as voxels would be. */
+static size_t make_arm_reference(double **out_points, uint8_t **out_labels)
+{
+    const double step = 0.01;
+    size_t capacity = 80 * 13 * 13, count = 0;
+    double *points = malloc(3 * capacity * sizeof *points);
+    uint8_t *labels = malloc(capacity);
+    assert_non_null(points);
+    assert_non_null(labels);
+    for (int i = 0; i <= 72; i++) {
+        for (int j = -6; j <= 6; j++) {
+            for (int k = -6; k <= 6; k++) {
+                double x = 0.1 + i * step;
+                points[3 * count + 0] = x;
+                points[3 * count + 1] = 0.45 + j * step;
+                points[3 * count + 2] = k * step;
+                labels[count] = x < 0.2 ? MF_SEGMENT_TORSO
+                                : x < 0.5 ? MF_SEGMENT_LEFT_UPPER_ARM
+                                          : MF_SEGMENT_LEFT_FOREARM;
+                count++;
+            }
+        }
+    }
+    *out_points = points;
+    *out_labels = labels;
+    return count;
+}
+
+/* Vertices on the arm's surface: rings of 8 at radius 0.06 every 0.005 in x,
+ * plus the axis end point (the "hand") as the last vertex. Triangles join
+ * consecutive rings. */
+#define RING 8
+static mf_mesh *make_arm_mesh(void)
+{
+    const int rings = 121; /* x = 0.2 .. 0.8 */
+    mf_mesh *mesh = NULL;
+    assert_int_equal(mf_mesh_create(rings * RING + 1, (rings - 1) * RING * 2, 1, &mesh, NULL), MF_OK);
+    for (int r = 0; r < rings; r++) {
+        for (int a = 0; a < RING; a++) {
+            float *p = mesh->positions + 3 * (r * RING + a);
+            double angle = 2 * MF_PI * a / RING;
+            p[0] = (float)(0.2 + 0.005 * r);
+            p[1] = (float)(0.45 + 0.06 * cos(angle));
+            p[2] = (float)(0.06 * sin(angle));
+            uint8_t *c = mesh->colors + 3 * (r * RING + a);
+            c[0] = (uint8_t)r;
+            c[1] = (uint8_t)a;
+            c[2] = 7;
+        }
+    }
+    float *hand = mesh->positions + 3 * (rings * RING);
+    hand[0] = 0.8f;
+    hand[1] = 0.45f;
+    hand[2] = 0.0f;
+    memset(mesh->colors + 3 * (rings * RING), 200, 3);
+    uint32_t t = 0;
+    for (int r = 0; r + 1 < rings; r++) {
+        for (int a = 0; a < RING; a++) {
+            uint32_t v00 = (uint32_t)(r * RING + a), v01 = (uint32_t)(r * RING + (a + 1) % RING);
+            uint32_t v10 = v00 + RING, v11 = v01 + RING;
+            uint32_t *tri = mesh->triangles + 3 * t;
+            tri[0] = v00; tri[1] = v10; tri[2] = v11;
+            tri[3] = v00; tri[4] = v11; tri[5] = v01;
+            t += 2;
+        }
+    }
+    return mesh;
+}
+
+static mf_binding *bind_arm(const mf_mesh *mesh, double blend_width)
+{
+    double *points;
+    uint8_t *labels;
+    size_t count = make_arm_reference(&points, &labels);
+    mf_binding_options options = {blend_width};
+    mf_binding *binding = NULL;
+    mf_error err;
+    assert_int_equal(mf_binding_compute(mesh, points, labels, count, &options, &binding, &err), MF_OK);
+    free(points);
+    free(labels);
+    return binding;
+}
+
+static double vertex_distance(const float *positions, uint32_t v, const double point[3])
+{
+    const double p[3] = {positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]};
+    return mf_v3_distance(p, point);
+}
+
+/* ------------------------------------------------------------ tests */
+
+static void test_rigid_keeps_a_turning_limb_long_and_linear_shortens_it(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    mf_mesh *mesh = make_arm_mesh();
+    mf_binding *binding = bind_arm(mesh, 0.0);
+    uint32_t hand = mesh->vertex_count - 1;
+    assert_int_equal(binding->segments[hand], MF_SEGMENT_LEFT_FOREARM);
+
+    mf_pose start, end;
+    mf_pose_set_identity(&start);
+    mf_pose_set_identity(&end);
+    const double z_axis[3] = {0, 0, 1};
+    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_UPPER_ARM], z_axis, MF_PI / 2);
+    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_FOREARM], z_axis, MF_PI / 2);
+
+    float *out = malloc(3 * mesh->vertex_count * sizeof *out);
+    const double *shoulder = rig.joints[MF_JOINT_LEFT_SHOULDER];
+    const double length = 0.6;
+    mf_interpolate_options rigid = {MF_INTERP_RIGID}, linear = {MF_INTERP_LINEAR};
+
+    /* End point: the arm points straight up, for both modes. */
+    mf_interpolate_positions(mesh, binding, &rig, &start, &end, 1.0, &rigid, out);
+    assert_true(fabs(out[3 * hand] - 0.2) < 1e-5 && fabs(out[3 * hand + 1] - 1.05) < 1e-5);
+
+    for (int step = 1; step < 4; step++) {
+        double s = step / 4.0;
+        mf_interpolate_positions(mesh, binding, &rig, &start, &end, s, &rigid, out);
+        double rigid_length = vertex_distance(out, hand, shoulder);
+        assert_true(fabs(rigid_length / length - 1) < 0.02);
+        mf_interpolate_positions(mesh, binding, &rig, &start, &end, s, &linear, out);
+        double linear_length = vertex_distance(out, hand, shoulder);
+        if (step == 2) /* the chord's midpoint of a quarter turn: cos(45 deg) */
+            assert_true(fabs(linear_length / length - cos(MF_PI / 4)) < 0.01);
+        assert_true(linear_length < rigid_length);
+    }
+    free(out);
+    mf_binding_free(binding);
+    mf_mesh_free(mesh);
+}
+
+static void test_midframe_keeps_triangles_colours_and_endpoints(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    mf_mesh *mesh = make_arm_mesh();
+    mf_binding *binding = bind_arm(mesh, 0.02);
+    mf_pose start, end;
+    mf_pose_set_identity(&start);
+    mf_pose_set_identity(&end);
+    const double axis[3] = {0.3, 0.2, 1};
+    mf_quat_from_axis_angle(start.rotations[MF_SEGMENT_LEFT_FOREARM], axis, 0.3);
+    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_FOREARM], axis, 1.2);
+    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_TORSO], axis, 0.2);
+    end.translation[0] = 0.1;
+    for (int mode = 0; mode < 2; mode++) {
+        mf_interpolate_options options = {(mf_interp_mode)mode};
+        mf_mesh *at_start = NULL, *at_end = NULL, *rigid_end = NULL;
+        mf_error err;
+        assert_int_equal(mf_interpolate_mesh(mesh, binding, &rig, &start, &end, 0.0, &options, &at_start, &err),
+                         MF_OK);
+        assert_int_equal(mf_interpolate_mesh(mesh, binding, &rig, &start, &end, 1.0, &options, &at_end, &err),
+                         MF_OK);
+        mf_interpolate_options rigid = {MF_INTERP_RIGID};
+        assert_int_equal(mf_interpolate_mesh(mesh, binding, &rig, &start, &end, 1.0, &rigid, &rigid_end, &err),
+                         MF_OK);
+        assert_int_equal(at_start->vertex_count, mesh->vertex_count);
+        assert_int_equal(at_start->triangle_count, mesh->triangle_count);
+        assert_memory_equal(at_start->triangles, mesh->triangles, 3 * sizeof(uint32_t) * mesh->triangle_count);
+        assert_memory_equal(at_start->colors, mesh->colors, 3 * (size_t)mesh->vertex_count);
+        for (uint32_t i = 0; i < 3 * mesh->vertex_count; i++) {
+            assert_true(fabsf(at_start->positions[i] - mesh->positions[i]) < 1e-6f);
+            /* s = 1 is the mesh moved to t2, the same on the arc and the chord. */
+            assert_true(fabsf(at_end->positions[i] - rigid_end->positions[i]) < 1e-6f);
+        }
+        mf_mesh_free(at_start);
+        mf_mesh_free(at_end);
+        mf_mesh_free(rigid_end);
+    }
+    mf_binding_free(binding);
+    mf_mesh_free(mesh);
+}
+
+/* The largest ratio of an edge's length after and before the motion. */
+static double largest_stretch(const mf_mesh *mesh, const float *positions)
+{
+    double largest = 0;
+    for (uint32_t t = 0; t < mesh->triangle_count; t++) {
+        for (int e = 0; e < 3; e++) {
+            uint32_t a = mesh->triangles[3 * t + e], b = mesh->triangles[3 * t + (e + 1) % 3];
+            const double pa[3] = {positions[3 * a], positions[3 * a + 1], positions[3 * a + 2]};
+            const double ra[3] = {mesh->positions[3 * a], mesh->positions[3 * a + 1], mesh->positions[3 * a + 2]};
+            largest = fmax(largest, vertex_distance(positions, b, pa) / vertex_distance(mesh->positions, b, ra));
+        }
+    }
+    return largest;
+}
+
+static void test_joint_blend_closes_the_tear_and_keeps_the_ring_round(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    mf_mesh *mesh = make_arm_mesh();
+    mf_binding *hard = bind_arm(mesh, 0.0);
+    mf_binding *blended = bind_arm(mesh, 0.04);
+    /* Bend the elbow by 90 degrees: the forearm turns, the upper arm stays. */
+    mf_pose start, end;
+    mf_pose_set_identity(&start);
+    mf_pose_set_identity(&end);
+    const double z_axis[3] = {0, 0, 1};
+    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_FOREARM], z_axis, MF_PI / 2);
+    float *out_hard = malloc(3 * mesh->vertex_count * sizeof(float));
+    float *out_blended = malloc(3 * mesh->vertex_count * sizeof(float));
+    mf_interpolate_positions(mesh, hard, &rig, &start, &end, 1.0, NULL, out_hard);
+    mf_interpolate_positions(mesh, blended, &rig, &start, &end, 1.0, NULL, out_blended);
+    /* Hard assignment tears the outside of the bend open: one ring of edges
+     * spans the gap the forearm's turn opens; blending spreads the turn. */
+    double hard_stretch = largest_stretch(mesh, out_hard);
+    double blended_stretch = largest_stretch(mesh, out_blended);
+    print_message("largest edge stretch: hard %.2f, blended %.2f\n", hard_stretch, blended_stretch);
+    assert_true(hard_stretch > 5.0);
+    assert_true(blended_stretch < 0.5 * hard_stretch);
+
+    /* Both motions turn about the elbow, so dual-quaternion blending keeps
+     * every blended vertex at its distance from the elbow (linear blending
+     * would pull the boundary ring in by 1 - cos 45 deg = 29%). */
+    const double *elbow = rig.joints[MF_JOINT_LEFT_ELBOW];
+    size_t blended_count = 0, half_weights = 0;
+    for (uint32_t v = 0; v < mesh->vertex_count; v++) {
+        if (blended->partner_weights[v] <= 0)
+            continue;
+        blended_count++;
+        half_weights += blended->partner_weights[v] > 0.4f;
+        assert_true(blended->partners[v] == MF_SEGMENT_LEFT_FOREARM ||
+                    blended->partners[v] == MF_SEGMENT_LEFT_UPPER_ARM ||
+                    blended->partners[v] == MF_SEGMENT_TORSO);
+        double before = vertex_distance(mesh->positions, v, elbow);
+        double after = vertex_distance(out_blended, v, elbow);
+        if (blended->partners[v] != MF_SEGMENT_TORSO && blended->segments[v] != MF_SEGMENT_TORSO)
+            assert_true(fabs(after / before - 1) < 1e-5);
+    }
+    assert_true(blended_count > 0);
+    assert_true(half_weights > 0);
+    free(out_hard);
+    free(out_blended);
+    mf_binding_free(hard);
+    mf_binding_free(blended);
+    mf_mesh_free(mesh);
+}
+
+/* xorshift: a fixed pseudo-random stream for the brute-force comparison. */
+static double next_random(uint64_t *state)
+{
+    *state ^= *state << 13;
+    *state ^= *state >> 7;
+    *state ^= *state << 17;
+    return (double)(*state >> 11) / 9007199254740992.0;
+}
+
+static void test_binding_matches_brute_force(void **state)
+{
+    (void)state;
+    uint64_t seed = 0x9E3779B97F4A7C15ull;
+    const size_t count = 3000;
+    double *points = malloc(3 * count * sizeof *points);
+    uint8_t *labels = malloc(count);
+    for (size_t i = 0; i < count; i++) {
+        /* Labels in slabs along x, so adjacent segments meet at planes. */
+        for (int a = 0; a < 3; a++)
+            points[3 * i + a] = next_random(&seed) * (a == 0 ? 2.0 : 0.5);
+        labels[i] = (uint8_t)(points[3 * i] < 0.7 ? MF_SEGMENT_TORSO
+                              : points[3 * i] < 1.4 ? MF_SEGMENT_LEFT_UPPER_ARM
+                                                    : MF_SEGMENT_LEFT_FOREARM);
+        if (i % 97 == 0)
+            labels[i] = MF_SEGMENT_HEAD; /* scattered, far from any joint boundary */
+    }
+    mf_mesh *mesh = NULL;
+    const uint32_t vertices = 2000;
+    assert_int_equal(mf_mesh_create(vertices, 0, 0, &mesh, NULL), MF_OK);
+    for (uint32_t v = 0; v < vertices; v++) {
+        /* Some queries lie well outside the points' box. */
+        mesh->positions[3 * v + 0] = (float)(next_random(&seed) * 3.0 - 0.5);
+        mesh->positions[3 * v + 1] = (float)(next_random(&seed) * 1.5 - 0.5);
+        mesh->positions[3 * v + 2] = (float)(next_random(&seed) * 1.5 - 0.5);
+    }
+    const double width = 0.08;
+    mf_binding_options options = {width};
+    mf_binding *binding = NULL;
+    assert_int_equal(mf_binding_compute(mesh, points, labels, count, &options, &binding, NULL), MF_OK);
+    for (uint32_t v = 0; v < vertices; v++) {
+        const double q[3] = {mesh->positions[3 * v], mesh->positions[3 * v + 1], mesh->positions[3 * v + 2]};
+        double best[MF_SEGMENT_COUNT];
+        double nearest = INFINITY;
+        int nearest_label = -1;
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+            best[s] = INFINITY;
+        for (size_t i = 0; i < count; i++) {
+            double d = mf_v3_distance(q, points + 3 * i);
+            if (d < best[labels[i]])
+                best[labels[i]] = d;
+            if (d < nearest) {
+                nearest = d;
+                nearest_label = labels[i];
+            }
+        }
+        assert_int_equal(binding->segments[v], nearest_label);
+        /* The partner: the adjacent segment (parent or child) with the nearest point. */
+        int partner = nearest_label;
+        double partner_distance = INFINITY;
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+            int adjacent = mf_segment_parent(s) == nearest_label || mf_segment_parent(nearest_label) == s;
+            if (adjacent && best[s] < partner_distance) {
+                partner_distance = best[s];
+                partner = s;
+            }
+        }
+        double gap = partner_distance - nearest;
+        if (gap < width) {
+            double t = gap / width;
+            double expected = 0.5 * (1 - t * t * (3 - 2 * t));
+            assert_int_equal(binding->partners[v], partner);
+            assert_true(fabs(binding->partner_weights[v] - expected) < 1e-6);
+        } else {
+            assert_int_equal(binding->partners[v], nearest_label);
+            assert_true(binding->partner_weights[v] == 0.0f);
+        }
+    }
+    mf_binding_free(binding);
+    mf_mesh_free(mesh);
+    free(points);
+    free(labels);
+}
+
+static void test_binding_rejects_bad_reference(void **state)
+{
+    (void)state;
+    const float lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
+    mf_mesh *box = mf_test_make_box(lo, hi);
+    mf_binding *binding = NULL;
+    mf_error err;
+    const double point[3] = {0.5, 0.5, 0.5};
+    const uint8_t bad_label = 10, good_label = 0;
+    assert_int_equal(mf_binding_compute(box, point, &good_label, 0, NULL, &binding, &err), MF_ERROR_INVALID);
+    assert_null(binding);
+    assert_int_equal(mf_binding_compute(box, point, &bad_label, 1, NULL, &binding, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "segment 10"));
+    mf_binding_options negative = {-1};
+    assert_int_equal(mf_binding_compute(box, point, &good_label, 1, &negative, &binding, &err), MF_ERROR_INVALID);
+    /* One point: every vertex takes it. */
+    assert_int_equal(mf_binding_compute(box, point, &good_label, 1, NULL, &binding, &err), MF_OK);
+    for (uint32_t v = 0; v < box->vertex_count; v++)
+        assert_int_equal(binding->segments[v], 0);
+    mf_binding_free(binding);
+    mf_binding_free(NULL);
+    mf_mesh_free(box);
+}
+
+static void test_results_do_not_depend_on_thread_count(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    mf_mesh *mesh = make_arm_mesh();
+    mf_pose start, end;
+    mf_pose_set_identity(&start);
+    mf_pose_set_identity(&end);
+    const double axis[3] = {1, 2, 3};
+    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_UPPER_ARM], axis, 0.7);
+    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_FOREARM], axis, -0.4);
+    float *results[2];
+    mf_binding *bindings[2];
+    int saved = omp_get_max_threads();
+    for (int run = 0; run < 2; run++) {
+        omp_set_num_threads(run + 1);
+        bindings[run] = bind_arm(mesh, 0.03);
+        results[run] = malloc(3 * mesh->vertex_count * sizeof(float));
+        mf_interpolate_positions(mesh, bindings[run], &rig, &start, &end, 0.37, NULL, results[run]);
+    }
+    omp_set_num_threads(saved);
+    assert_memory_equal(bindings[0]->partner_weights, bindings[1]->partner_weights,
+                        mesh->vertex_count * sizeof(float));
+    assert_memory_equal(results[0], results[1], 3 * mesh->vertex_count * sizeof(float));
+    for (int run = 0; run < 2; run++) {
+        free(results[run]);
+        mf_binding_free(bindings[run]);
+    }
+    mf_mesh_free(mesh);
+}
+
+/* Farthest vertex of a segment from a point: the reach of a limb. */
+static double segment_reach(const float *positions, const uint8_t *labels, uint32_t count, int segment,
+                            const double from[3])
+{
+    double reach = 0;
+    for (uint32_t v = 0; v < count; v++) {
+        if (labels[v] == segment)
+            reach = fmax(reach, vertex_distance(positions, v, from));
+    }
+    return reach;
+}
+
+/* On a synthetic body swinging its arms up: between two frames where the
+ * left upper arm turns by about 90 degrees, the rigid mid-frame keeps the
+ * arm's reach from the shoulder, the linear one shortens it. The true poses
+ * stand in for the tracked ones, so this measures interpolation alone. */
+static void test_synthetic_arm_keeps_its_length_with_rigid(void **state)
+{
+    (void)state;
+    mf_synth_options synth_options;
+    memset(&synth_options, 0, sizeof synth_options);
+    synth_options.motion = MF_SYNTH_MOTION_ARMS;
+    synth_options.frames = 25;
+    synth_options.resolution = 64;
+    mf_synth *synth = NULL;
+    mf_error err;
+    assert_int_equal(mf_synth_create(&synth_options, &synth, &err), MF_OK);
+    mf_rig rest;
+    mf_synth_rest_rig(synth, &rest);
+    mf_pose first, pose;
+    mf_synth_pose(synth, 0, &first);
+    int best = -1;
+    double best_gap = INFINITY;
+    for (int frame = 1; frame < synth_options.frames; frame++) {
+        mf_synth_pose(synth, frame, &pose);
+        double inverse[4], delta[4];
+        mf_quat_conjugate(inverse, first.rotations[MF_SEGMENT_LEFT_UPPER_ARM]);
+        mf_quat_multiply(delta, pose.rotations[MF_SEGMENT_LEFT_UPPER_ARM], inverse);
+        double gap = fabs(mf_quat_angle(delta) - MF_PI / 2);
+        if (gap < best_gap) {
+            best_gap = gap;
+            best = frame;
+        }
+    }
+    assert_true(best_gap < 10 * MF_PI / 180);
+    mf_pose last;
+    mf_synth_pose(synth, best, &last);
+
+    mf_mesh *mesh = NULL;
+    uint8_t *labels = NULL;
+    assert_int_equal(mf_synth_frame(synth, 0, &mesh, &labels, &err), MF_OK);
+    double *points = malloc(3 * (size_t)mesh->vertex_count * sizeof *points);
+    for (uint32_t i = 0; i < 3 * mesh->vertex_count; i++)
+        points[i] = mesh->positions[i];
+    mf_binding_options bind_options = {0.0};
+    mf_binding *binding = NULL;
+    assert_int_equal(mf_binding_compute(mesh, points, labels, mesh->vertex_count, &bind_options, &binding, &err),
+                     MF_OK);
+    mf_rig posed;
+    mf_pose_apply_rig(&rest, &first, &posed);
+    double rest_reach = segment_reach(mesh->positions, labels, mesh->vertex_count, MF_SEGMENT_LEFT_FOREARM,
+                                      posed.joints[MF_JOINT_LEFT_SHOULDER]);
+    mf_pose half;
+    mf_pose_interpolate(&first, &last, 0.5, &half);
+    mf_pose_apply_rig(&rest, &half, &posed);
+    float *out = malloc(3 * (size_t)mesh->vertex_count * sizeof *out);
+    mf_interpolate_options rigid = {MF_INTERP_RIGID}, linear = {MF_INTERP_LINEAR};
+    mf_interpolate_positions(mesh, binding, &rest, &first, &last, 0.5, &rigid, out);
+    double rigid_reach = segment_reach(out, labels, mesh->vertex_count, MF_SEGMENT_LEFT_FOREARM,
+                                       posed.joints[MF_JOINT_LEFT_SHOULDER]);
+    mf_interpolate_positions(mesh, binding, &rest, &first, &last, 0.5, &linear, out);
+    double linear_reach = segment_reach(out, labels, mesh->vertex_count, MF_SEGMENT_LEFT_FOREARM,
+                                        posed.joints[MF_JOINT_LEFT_SHOULDER]);
+    print_message("frames 0 -> %d: arm reach %.4f m; at s = 0.5 rigid %.4f (%.1f%%), linear %.4f (%.1f%%)\n", best,
+                  rest_reach, rigid_reach, 100 * (rigid_reach / rest_reach - 1), linear_reach,
+                  100 * (linear_reach / rest_reach - 1));
+    assert_true(fabs(rigid_reach / rest_reach - 1) < 0.02);
+    assert_true(linear_reach / rest_reach < 0.85);
+    free(out);
+    free(points);
+    free(labels);
+    mf_binding_free(binding);
+    mf_mesh_free(mesh);
+    mf_synth_free(synth);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_factor_timing_places_two_midframes_per_pair),
+        cmocka_unit_test(test_fps_timing_handles_any_ratio),
+        cmocka_unit_test(test_timing_does_not_overflow_on_long_sequences),
+        cmocka_unit_test(test_rigid_keeps_a_turning_limb_long_and_linear_shortens_it),
+        cmocka_unit_test(test_midframe_keeps_triangles_colours_and_endpoints),
+        cmocka_unit_test(test_joint_blend_closes_the_tear_and_keeps_the_ring_round),
+        cmocka_unit_test(test_binding_matches_brute_force),
+        cmocka_unit_test(test_binding_rejects_bad_reference),
+        cmocka_unit_test(test_results_do_not_depend_on_thread_count),
+        cmocka_unit_test(test_synthetic_arm_keeps_its_length_with_rigid),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,314 @@
+/* Tests for the streaming driver (sequence.c): output names, the output
+ * folder rules, and whole runs on the shared CesiumMan frames (skipped when
+ * ../shared/data is absent): frames at input times are the inputs, mid-frames
+ * keep the earlier input's triangles and colours, progress and interruption. */
+#include "test_support.h"
+
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static void test_frame_names(void **state)
+{
+    (void)state;
+    char name[64];
+    assert_int_equal(mf_sequence_frame_name(12, MF_MESH_FORMAT_AUTO, name, sizeof name), 16);
+    assert_string_equal(name, "frame_000012.ply");
+    mf_sequence_frame_name(1234567, MF_MESH_FORMAT_OBJ, name, sizeof name);
+    assert_string_equal(name, "frame_1234567.obj");
+    mf_sequence_frame_name(0, MF_MESH_FORMAT_OFF, name, sizeof name);
+    assert_string_equal(name, "frame_000000.off");
+    mf_sequence_frame_name(3, MF_MESH_FORMAT_PLY_ASCII, name, sizeof name);
+    assert_string_equal(name, "frame_000003.ply");
+    assert_string_equal(mf_sequence_stage_name(MF_STAGE_TRACK), "track");
+}
+
+static void test_output_folder_rules(void **state)
+{
+    (void)state;
+    const char *tmp = mf_test_make_tmpdir("sequence-out");
+    char dir[1024], input_dir[1024], input[1100], missing[1100], plain_file[1100];
+    snprintf(dir, sizeof dir, "%s/out", tmp);
+    snprintf(input_dir, sizeof input_dir, "%s/in", tmp);
+    snprintf(input, sizeof input, "%s/in/a.ply", tmp);
+    snprintf(missing, sizeof missing, "%s/not-yet", tmp);
+    snprintf(plain_file, sizeof plain_file, "%s/file.txt", tmp);
+    assert_int_equal(mkdir(dir, 0755), 0);
+    assert_int_equal(mkdir(input_dir, 0755), 0);
+    mf_test_write_text(input, "ply\n");
+    mf_test_write_text(plain_file, "x\n");
+    const char *inputs[1] = {input};
+    mf_error err;
+
+    assert_int_equal(mf_sequence_check_output(missing, inputs, 1, 0, &err), MF_OK);
+    assert_int_equal(mf_sequence_check_output(dir, inputs, 1, 0, &err), MF_OK);
+    /* Files that are not ours do not block. */
+    mf_test_write_text(mf_test_join(dir, "notes.txt"), "keep\n");
+    mf_test_write_text(mf_test_join(dir, "frame_12.png"), "keep\n");
+    assert_int_equal(mf_sequence_check_output(dir, inputs, 1, 0, &err), MF_OK);
+    /* An earlier run's frame or motion file does, unless forced. */
+    mf_test_write_text(mf_test_join(dir, "frame_000004.obj"), "v 0 0 0\n");
+    assert_int_equal(mf_sequence_check_output(dir, inputs, 1, 0, &err), MF_ERROR_IO);
+    assert_non_null(strstr(err.message, "frame_000004.obj"));
+    assert_non_null(strstr(err.message, "--force"));
+    assert_int_equal(mf_sequence_check_output(dir, inputs, 1, 1, &err), MF_OK);
+    remove(mf_test_join(dir, "frame_000004.obj"));
+    mf_test_write_text(mf_test_join(dir, "motion.json"), "{}\n");
+    assert_int_equal(mf_sequence_check_output(dir, inputs, 1, 0, &err), MF_ERROR_IO);
+    /* The inputs' own folder never, not even forced, and by any name. */
+    assert_int_equal(mf_sequence_check_output(input_dir, inputs, 1, 1, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "a.ply"));
+    char other_name[1100];
+    snprintf(other_name, sizeof other_name, "%s/in/../in", tmp);
+    assert_int_equal(mf_sequence_check_output(other_name, inputs, 1, 1, &err), MF_ERROR_INVALID);
+    /* A file where the folder should be. */
+    assert_int_equal(mf_sequence_check_output(plain_file, inputs, 1, 1, &err), MF_ERROR_INVALID);
+}
+
+/* ------------------------------------------------- runs on CesiumMan */
+
+#define CESIUM_INPUTS 4 /* frames 0, 3, 6, 9 */
+
+typedef struct cesium_fixture {
+    char paths[CESIUM_INPUTS][1024];
+    const char *inputs[CESIUM_INPUTS];
+    mf_rig rest;
+    uint8_t *labels;
+    size_t label_count;
+} cesium_fixture;
+
+static int load_cesium(cesium_fixture *f)
+{
+    const char *rig = mf_test_shared("cesiumman-walk/rig.json");
+    const char *labels = rig ? mf_test_shared("cesiumman-walk/labels.txt") : NULL;
+    if (!labels)
+        return 0;
+    assert_int_equal(mf_labels_read(labels, &f->labels, &f->label_count, NULL), MF_OK);
+    rig = mf_test_shared("cesiumman-walk/rig.json");
+    assert_int_equal(mf_rig_read(rig, &f->rest, NULL), MF_OK);
+    for (int i = 0; i < CESIUM_INPUTS; i++) {
+        char name[64];
+        snprintf(name, sizeof name, "cesiumman-walk/frames/frame_%03d.ply", 3 * i);
+        const char *path = mf_test_shared(name);
+        if (!path)
+            return 0;
+        snprintf(f->paths[i], sizeof f->paths[i], "%s", path);
+        f->inputs[i] = f->paths[i];
+    }
+    return 1;
+}
+
+static mf_mesh *read_output(const char *dir, uint64_t index)
+{
+    char name[64];
+    mf_sequence_frame_name(index, MF_MESH_FORMAT_PLY, name, sizeof name);
+    mf_mesh *mesh = NULL;
+    mf_error err;
+    if (mf_mesh_read(mf_test_join(dir, name), &mesh, NULL, &err) != MF_OK)
+        fail_msg("%s", err.message);
+    return mesh;
+}
+
+typedef struct progress_log {
+    size_t calls;
+    size_t last_done;
+    uint64_t last_written;
+    size_t stop_after; /* 0: never */
+} progress_log;
+
+static int record_progress(void *user, const mf_sequence_progress *p)
+{
+    progress_log *log = user;
+    log->calls++;
+    assert_int_equal(p->inputs_done, log->last_done + 1);
+    assert_true(p->outputs_written >= log->last_written);
+    assert_non_null(p->frame);
+    assert_int_equal(p->frame->index, (int32_t)p->inputs_done - 1);
+    log->last_done = p->inputs_done;
+    log->last_written = p->outputs_written;
+    return log->stop_after && p->inputs_done >= log->stop_after;
+}
+
+static void small_run_options(mf_sequence_options *options)
+{
+    memset(options, 0, sizeof *options);
+    options->grid.resolution = 64;
+    options->track.threads = 1;
+}
+
+static size_t count_entries(const char *dir, const char *prefix)
+{
+    DIR *d = opendir(dir);
+    assert_non_null(d);
+    size_t count = 0;
+    struct dirent *entry;
+    while ((entry = readdir(d)) != NULL)
+        count += strncmp(entry->d_name, prefix, strlen(prefix)) == 0;
+    closedir(d);
+    return count;
+}
+
+static void test_run_writes_inputs_and_midframes(void **state)
+{
+    (void)state;
+    cesium_fixture f;
+    memset(&f, 0, sizeof f);
+    MF_TEST_SKIP_UNLESS(load_cesium(&f));
+    const char *tmp = mf_test_make_tmpdir("sequence-run");
+    char out[1100];
+    snprintf(out, sizeof out, "%s/out", tmp);
+    mf_sequence_options options;
+    small_run_options(&options);
+    progress_log log = {0, 0, 0, 0};
+    options.progress = record_progress;
+    options.progress_user = &log;
+    mf_sequence_summary summary;
+    mf_error err;
+    mf_status status = mf_sequence_run(f.inputs, CESIUM_INPUTS, &f.rest, f.labels, f.label_count, out, &options,
+                                       &summary, &err);
+    if (status != MF_OK)
+        fail_msg("%s", err.message);
+    assert_int_equal(summary.output_count, 3 * (CESIUM_INPUTS - 1) + 1);
+    assert_int_equal(log.calls, CESIUM_INPUTS);
+    assert_int_equal(log.last_written, summary.output_count);
+    assert_true(summary.reference_points > 1000);
+    assert_int_equal(count_entries(out, "frame_"), summary.output_count);
+    assert_int_equal(count_entries(out, "."), 2); /* "." and "..": no temporary file left */
+
+    for (uint64_t k = 0; k < summary.output_count; k++) {
+        mf_mesh *frame = read_output(out, k);
+        mf_mesh *source = NULL;
+        assert_int_equal(mf_mesh_read(f.inputs[k / 3], &source, NULL, NULL), MF_OK);
+        assert_int_equal(frame->vertex_count, source->vertex_count);
+        assert_int_equal(frame->triangle_count, source->triangle_count);
+        assert_memory_equal(frame->triangles, source->triangles, 3 * sizeof(uint32_t) * source->triangle_count);
+        assert_memory_equal(frame->colors, source->colors, 3 * (size_t)source->vertex_count);
+        if (k % 3 == 0) {
+            assert_memory_equal(frame->positions, source->positions, 3 * sizeof(float) * source->vertex_count);
+        } else {
+            /* A mid-frame moved: it is not the earlier input. */
+            double moved = 0;
+            for (uint32_t i = 0; i < 3 * source->vertex_count; i++)
+                moved = fmax(moved, fabs(frame->positions[i] - source->positions[i]));
+            assert_true(moved > 1e-3);
+        }
+        mf_mesh_free(frame);
+        mf_mesh_free(source);
+    }
+    mf_motion *motion = NULL;
+    assert_int_equal(mf_motion_read(mf_test_join(out, "motion.json"), &motion, &err), MF_OK);
+    assert_int_equal(motion->frame_count, CESIUM_INPUTS);
+    assert_true(fabs(motion->fps - 8.0) < 1e-9);
+    mf_motion_free(motion);
+
+    /* A second run into the same folder is refused and changes nothing ... */
+    struct stat before, after;
+    assert_int_equal(stat(mf_test_join(out, "frame_000001.ply"), &before), 0);
+    options.progress = NULL;
+    status = mf_sequence_run(f.inputs, CESIUM_INPUTS, &f.rest, f.labels, f.label_count, out, &options, &summary,
+                             &err);
+    assert_int_equal(status, MF_ERROR_IO);
+    assert_true(summary.failed_writing);
+    assert_int_equal(stat(mf_test_join(out, "frame_000001.ply"), &after), 0);
+    assert_int_equal(before.st_ino, after.st_ino);
+    /* ... unless forced; a shorter forced run removes the longer run's extra frames. */
+    options.force = 1;
+    status = mf_sequence_run(f.inputs, 2, &f.rest, f.labels, f.label_count, out, &options, &summary, &err);
+    if (status != MF_OK)
+        fail_msg("%s", err.message);
+    assert_int_equal(summary.output_count, 4);
+    assert_int_equal(count_entries(out, "frame_"), 4);
+    free(f.labels);
+}
+
+static void test_run_with_fps_ratio_and_rig_only(void **state)
+{
+    (void)state;
+    cesium_fixture f;
+    memset(&f, 0, sizeof f);
+    MF_TEST_SKIP_UNLESS(load_cesium(&f));
+    const char *tmp = mf_test_make_tmpdir("sequence-fps");
+    char out[1100];
+    snprintf(out, sizeof out, "%s/out", tmp);
+    mf_sequence_options options;
+    small_run_options(&options);
+    options.interpolate.mode = MF_INTERP_LINEAR;
+    options.hard_assignment = 1;
+    options.format = MF_MESH_FORMAT_OBJ;
+    options.fps_in = 2;
+    assert_int_equal(mf_timing_from_fps(2, 5, &options.timing, NULL), MF_OK);
+    mf_sequence_summary summary;
+    mf_error err;
+    /* No labels: frame 0 is segmented from the rig's bones. */
+    mf_status status = mf_sequence_run(f.inputs, 3, &f.rest, NULL, 0, out, &options, &summary, &err);
+    if (status != MF_OK)
+        fail_msg("%s", err.message);
+    /* Times 0, 0.4, 0.8, 1.2, 1.6, 2.0 in input frames. */
+    assert_int_equal(summary.output_count, 6);
+    char name[64];
+    mf_sequence_frame_name(5, MF_MESH_FORMAT_OBJ, name, sizeof name);
+    mf_mesh *last = NULL, *source = NULL;
+    assert_int_equal(mf_mesh_read(mf_test_join(out, name), &last, NULL, &err), MF_OK);
+    assert_int_equal(mf_mesh_read(f.inputs[2], &source, NULL, &err), MF_OK);
+    assert_int_equal(last->vertex_count, source->vertex_count);
+    for (uint32_t i = 0; i < 3 * source->vertex_count; i++)
+        assert_true(fabsf(last->positions[i] - source->positions[i]) <= 1e-6f * (1 + fabsf(source->positions[i])));
+    mf_mesh_free(last);
+    mf_mesh_free(source);
+    free(f.labels);
+}
+
+static void test_run_stops_when_asked_and_refuses_bad_input(void **state)
+{
+    (void)state;
+    cesium_fixture f;
+    memset(&f, 0, sizeof f);
+    MF_TEST_SKIP_UNLESS(load_cesium(&f));
+    const char *tmp = mf_test_make_tmpdir("sequence-stop");
+    char out[1100];
+    snprintf(out, sizeof out, "%s/out", tmp);
+    mf_sequence_options options;
+    small_run_options(&options);
+    progress_log log = {0, 0, 0, 2};
+    options.progress = record_progress;
+    options.progress_user = &log;
+    mf_sequence_summary summary;
+    mf_error err;
+    mf_status status = mf_sequence_run(f.inputs, CESIUM_INPUTS, &f.rest, f.labels, f.label_count, out, &options,
+                                       &summary, &err);
+    assert_int_equal(status, MF_ERROR_INTERRUPTED);
+    assert_int_equal(log.calls, 2);
+    assert_int_equal(count_entries(out, "frame_"), summary.output_count);
+    assert_int_equal(count_entries(out, "."), 2);
+
+    /* Labels for another mesh. */
+    options.progress = NULL;
+    options.force = 1;
+    status = mf_sequence_run(f.inputs, 2, &f.rest, f.labels, f.label_count - 1, out, &options, &summary, &err);
+    assert_int_equal(status, MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "frame_000.ply"));
+    assert_false(summary.failed_writing);
+    /* A missing frame is named. */
+    const char *broken[2] = {f.inputs[0], "/nonexistent/frame.ply"};
+    status = mf_sequence_run(broken, 2, &f.rest, f.labels, f.label_count, out, &options, &summary, &err);
+    assert_int_equal(status, MF_ERROR_IO);
+    assert_non_null(strstr(err.message, "/nonexistent/frame.ply"));
+    assert_int_equal(mf_sequence_run(f.inputs, 0, &f.rest, NULL, 0, out, &options, &summary, &err),
+                     MF_ERROR_INVALID);
+    free(f.labels);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_frame_names),
+        cmocka_unit_test(test_output_folder_rules),
+        cmocka_unit_test(test_run_writes_inputs_and_midframes),
+        cmocka_unit_test(test_run_with_fps_ratio_and_rig_only),
+        cmocka_unit_test(test_run_stops_when_asked_and_refuses_bad_input),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
