@@ -19,6 +19,15 @@ static double now_seconds(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* CPU time of this process: on a busy shared machine it shows the reader's
+ * own cost where wall-clock time also counts waiting for a core. */
+static double cpu_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 /* A torus of rings x sides quads, two triangles each, with varied colours. */
 static mf_mesh *make_torus(uint32_t rings, uint32_t sides)
 {
@@ -77,8 +86,8 @@ int main(int argc, char **argv)
     };
     printf("mesh: %u vertices, %u triangles, with colours; files in %s\n", mesh->vertex_count,
            mesh->triangle_count, dir);
-    printf("%-14s %10s %10s %10s %10s %12s\n", "format", "size MB", "write ms", "read ms", "read MB/s",
-           "stats ms");
+    printf("%-14s %9s %9s %9s %10s %12s %13s %9s\n", "format", "size MB", "write ms", "read ms", "read MB/s",
+           "read cpu ms", "read cpu MB/s", "stats ms");
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         char path[512];
         snprintf(path, sizeof path, "%s/%s", dir, cases[k].file);
@@ -93,18 +102,22 @@ int main(int argc, char **argv)
         struct stat info;
         stat(path, &info);
         double megabytes = (double)info.st_size / 1e6;
-        double best = 1e30;
+        double best = 1e30, best_cpu = 1e30;
         double stats_ms = 0;
         for (int run = 0; run < 5; run++) {
             mf_mesh *back = NULL;
+            double c0 = cpu_seconds();
             t0 = now_seconds();
             if (mf_mesh_read(path, &back, NULL, &err) != MF_OK) {
                 fprintf(stderr, "%s\n", err.message);
                 return 1;
             }
             double seconds = now_seconds() - t0;
+            double cpu = cpu_seconds() - c0;
             if (seconds < best)
                 best = seconds;
+            if (cpu < best_cpu)
+                best_cpu = cpu;
             if (run == 0 && k == 0) {
                 mf_mesh_stats stats;
                 t0 = now_seconds();
@@ -113,10 +126,10 @@ int main(int argc, char **argv)
             }
             mf_mesh_free(back);
         }
-        printf("%-14s %10.1f %10.1f %10.1f %10.0f", cases[k].label, megabytes, write_ms, 1e3 * best,
-               megabytes / best);
+        printf("%-14s %9.1f %9.1f %9.1f %10.0f %12.1f %13.0f", cases[k].label, megabytes, write_ms, 1e3 * best,
+               megabytes / best, 1e3 * best_cpu, megabytes / best_cpu);
         if (k == 0)
-            printf(" %12.1f", stats_ms);
+            printf(" %9.1f", stats_ms);
         printf("\n");
         remove(path);
     }

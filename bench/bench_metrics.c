@@ -87,6 +87,21 @@ static double time_compare(const mf_mesh *a, const mf_mesh *b, int threads, int 
     return best;
 }
 
+/* The same with both indexes built beforehand: sampling and queries only. */
+static double time_compare_indexed(const mf_surface_index *a, const mf_surface_index *b, int threads, int repeats)
+{
+    omp_set_num_threads(threads);
+    double best = INFINITY;
+    for (int r = 0; r < repeats; r++) {
+        mf_surface_distance out;
+        double start = now_seconds();
+        if (mf_surface_compare_indexed(a, b, NULL, &out, NULL) != MF_OK)
+            exit(1);
+        best = fmin(best, now_seconds() - start);
+    }
+    return best;
+}
+
 /* Seconds per nearest-point query by looping over every triangle. */
 static double brute_force_query_seconds(const mf_mesh *mesh, int queries)
 {
@@ -132,11 +147,15 @@ int main(int argc, char **argv)
             return 1;
     }
     double build_ms = 1e3 * (now_seconds() - start) / builds;
-    mf_surface_index_free(index);
+    mf_surface_index *index_a = NULL;
+    if (mf_surface_index_build(a, &index_a, NULL) != MF_OK)
+        return 1;
 
     mf_surface_distance one, many;
     double t1 = time_compare(a, b, 1, 3, &one);
     double tn = time_compare(a, b, all, 3, &many);
+    double q1 = time_compare_indexed(index_a, index, 1, 5);
+    double qn = time_compare_indexed(index_a, index, all, 5);
     double brute = brute_force_query_seconds(b, 50);
     uint32_t queries = 2 * one.samples;
 
@@ -148,9 +167,13 @@ int main(int argc, char **argv)
     printf("%-34s %8d %12.2f %14s\n", "index build (one mesh)", 1, build_ms, "-");
     printf("%-34s %8d %12.2f %14.0f\n", "compare (2 builds + queries)", 1, 1e3 * t1, queries / t1);
     printf("%-34s %8d %12.2f %14.0f\n", "compare (2 builds + queries)", all, 1e3 * tn, queries / tn);
+    printf("%-34s %8d %12.2f %14.0f\n", "queries only (indexes prebuilt)", 1, 1e3 * q1, queries / q1);
+    printf("%-34s %8d %12.2f %14.0f\n", "queries only (indexes prebuilt)", all, 1e3 * qn, queries / qn);
     printf("%-34s %8d %12.2f %14.0f\n", "brute force (estimated)", 1, 1e3 * brute * queries, 1.0 / brute);
-    printf("\nspeed-up of all threads over one: %.2fx; of the index over brute force: %.0fx\n", t1 / tn,
-           brute * queries / t1);
+    printf("\nspeed-up of %d threads over one: %.2fx (compare), %.2fx (queries); index over brute force: %.0fx\n",
+           all, t1 / tn, q1 / qn, brute * queries / q1);
+    mf_surface_index_free(index_a);
+    mf_surface_index_free(index);
     mf_mesh_free(a);
     mf_mesh_free(b);
     return 0;

@@ -1,7 +1,8 @@
 /* Benchmark of the software renderer (render.c): one frame of a coloured
  * bumpy sphere of about 5k, 20k and 80k triangles, rendered at 256, 512 and
- * 1024 pixels square with 1x1 and 2x2 supersampling (median of several runs,
- * one thread); then a 16-frame contact sheet with one thread and with all.
+ * 1024 pixels square with 1x1 and 2x2 supersampling (CPU time of one thread,
+ * median and best of 15 runs); then the wall time of a 16-frame contact
+ * sheet with one thread and with all.
  * Usage: bench_render [MESH.ply] (a real mesh replaces the spheres when given). */
 #include <math.h>
 #include <omp.h>
@@ -16,6 +17,15 @@ static double now_seconds(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* CPU seconds of the calling thread: on a shared machine, unlike wall time,
+ * not inflated by the time other programs hold the core. */
+static double thread_cpu_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -62,8 +72,8 @@ static int compare_doubles(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-/* Milliseconds of rendering one frame: the median and the best of runs
- * (the best is the figure least disturbed by other load on the machine). */
+/* CPU milliseconds of rendering one frame on one thread: the median and
+ * the best of runs. */
 static double time_frame(const mf_mesh *mesh, int size, int supersample, int runs, double *out_best)
 {
     mf_render_frame frame = {.mesh = mesh};
@@ -76,9 +86,9 @@ static double time_frame(const mf_mesh *mesh, int size, int supersample, int run
     double times[32];
     for (int r = 0; r < runs; r++) {
         mf_image *image = NULL;
-        double start = now_seconds();
+        double start = thread_cpu_seconds();
         mf_status status = mf_render_image(&frame, &camera, &options, &image, NULL);
-        times[r] = 1e3 * (now_seconds() - start);
+        times[r] = 1e3 * (thread_cpu_seconds() - start);
         mf_image_free(image);
         if (status != MF_OK)
             return NAN;
@@ -121,7 +131,11 @@ int main(int argc, char **argv)
     }
     int max_threads = omp_get_max_threads();
     omp_set_num_threads(1);
-    printf("one frame, one thread, milliseconds (median and best of %d runs)\n", RUNS);
+    /* One large frame first: glibc then keeps the sample buffers on its heap
+     * instead of mapping fresh pages for each frame, as in a long run. */
+    double unused;
+    time_frame(meshes[0], 1024, 2, 1, &unused);
+    printf("one frame, one thread, CPU milliseconds (median and best of %d runs)\n", RUNS);
     printf("%10s %8s %8s %10s %10s %10s %10s\n", "triangles", "vertices", "pixels", "1x1 med", "1x1 best",
            "2x2 med", "2x2 best");
     for (int m = 0; m < mesh_count; m++) {
@@ -137,7 +151,8 @@ int main(int argc, char **argv)
         }
     }
     const mf_mesh *sheet_mesh = meshes[mesh_count > 1 ? 1 : 0];
-    printf("\n16-frame contact sheet of %u-triangle frames, 256x256 cells, 2x2\n", sheet_mesh->triangle_count);
+    printf("\n16-frame contact sheet of %u-triangle frames, 256x256 cells, 2x2, wall time\n",
+           sheet_mesh->triangle_count);
     printf("%8s %12s\n", "threads", "ms");
     printf("%8d %12.1f\n", 1, time_sheet(sheet_mesh, 16, 1));
     if (max_threads > 1)

@@ -182,7 +182,7 @@ static void quality_table(const dataset *sets, size_t set_count, const char *wor
         {"paper (linear, one-sided, blend 0)", MF_INTERP_LINEAR, MF_TRACK_COST_ONE_SIDED, 1},
     };
     char *out = join(work, "quality");
-    printf("quality: every %dth frame in, mean Chamfer of the mid-frames (mesh units), 128^3, L1 distance\n", STEP);
+    printf("quality: 1 frame in %d as input, mean Chamfer of the mid-frames (mesh units), 128^3, L1 distance\n", STEP);
     printf("%-14s %-40s %12s %12s %8s\n", "sequence", "setting", "program", "repeat", "ratio");
     for (size_t s = 0; s < set_count; s++) {
         for (size_t k = 0; k < sizeof settings / sizeof settings[0]; k++) {
@@ -210,7 +210,7 @@ static void speed_table(const dataset *sets, size_t set_count, const char *work)
     static const int resolutions[] = {128, 256};
     static const int threads[] = {1, 2};
     char *out = join(work, "speed");
-    printf("speed: end-to-end seconds per input frame (every %dth frame in, 3x out); stages in ms per input frame\n",
+    printf("speed: end-to-end seconds per input frame (1 frame in %d as input, 3x out); stages in ms per input frame\n",
            STEP);
     printf("%-14s %8s %5s %7s %8s", "sequence", "vertices", "grid", "threads", "s/frame");
     for (int stage = 0; stage < MF_STAGE_COUNT; stage++)

@@ -9,7 +9,8 @@
  * usage: bench_volume [MESH] [--no-scipy]
  *   MESH defaults to ../shared/data/cesiumman-walk/frames/frame_000.ply (beside
  *   the repository); without it a generated ellipsoid of ~50k triangles is used.
- *   The mesh is also subdivided (x4, x16 triangles) to show the scaling. */
+ *   A small mesh is also refined (x4, x12, x16 triangles) to show the scaling;
+ *   the scipy comparison uses the 256 grid and the x12 (~56k triangle) mesh. */
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -25,11 +26,14 @@
 #include "../tests/support/shapes.c"
 
 #define REPEATS 7
+#define EUCLIDEAN_REPEATS 3
 
+/* CPU time of this thread: on one core it equals the wall time of a quiet
+ * machine, and stays meaningful on a busy, shared one. */
 static double now_ms(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return 1e3 * (double)ts.tv_sec + 1e-6 * (double)ts.tv_nsec;
 }
 
@@ -91,14 +95,16 @@ static timing measure(const mf_mesh *mesh, const mf_grid *grid, mf_volume **keep
         double start = now_ms();
         mf_distance_compute_l1(vol->occupancy, grid->dims, l1);
         d1[r] = now_ms() - start;
-        start = now_ms();
+    }
+    for (int r = 0; r < EUCLIDEAN_REPEATS; r++) {
+        double start = now_ms();
         if (mf_distance_compute_euclidean(vol->occupancy, grid->dims, eu, &err) != MF_OK)
             fail("euclidean", &err);
         d2[r] = now_ms() - start;
     }
     t.voxelize = median(v, REPEATS);
     t.l1 = median(d1, REPEATS);
-    t.euclidean = median(d2, REPEATS);
+    t.euclidean = median(d2, EUCLIDEAN_REPEATS);
     t.occupied = vol->occupied_count;
     free(eu);
     if (keep_volume && keep_l1) {
@@ -197,17 +203,24 @@ int main(int argc, char **argv)
     omp_set_num_threads(1);
 
     const char *label = NULL;
-    mf_mesh *meshes[3] = {load_mesh(mesh_arg, &label), NULL, NULL};
-    int variants = 1;
+    /* The mesh, then for a small one (CesiumMan: 4672 triangles) finer copies
+     * of the same surface: x4, x12 (~56k, the benchmark's size) and x16. */
+    mf_mesh *meshes[4] = {load_mesh(mesh_arg, &label), NULL, NULL, NULL};
+    int variants = 1, headline = 0;
     if (meshes[0]->triangle_count < 20000) {
         meshes[1] = mf_shape_subdivide(meshes[0]);
-        meshes[2] = meshes[1] ? mf_shape_subdivide(meshes[1]) : NULL;
-        variants = meshes[2] ? 3 : 1;
+        meshes[2] = meshes[1] ? mf_shape_split_centroids(meshes[1]) : NULL;
+        meshes[3] = meshes[1] ? mf_shape_subdivide(meshes[1]) : NULL;
+        if (meshes[3]) {
+            variants = 4;
+            headline = 2;
+        }
     }
     float lo[3], hi[3];
     mf_mesh_compute_bounds(meshes[0], lo, hi);
     printf("mesh: %s\n", label);
-    printf("threads: 1 (omp_set_num_threads), median of %d runs, default margin 8\n\n", REPEATS);
+    printf("threads: 1 (omp_set_num_threads); thread CPU ms, median of %d runs (Euclidean %d); margin 8\n\n", REPEATS,
+           EUCLIDEAN_REPEATS);
     printf("%10s %9s %15s %9s %12s %8s %13s\n", "resolution", "triangles", "grid", "occupied", "voxelize_ms",
            "l1_ms", "euclidean_ms");
 
@@ -223,7 +236,9 @@ int main(int argc, char **argv)
         if (mf_grid_fit(lo, hi, &opt, &grid, &err) != MF_OK)
             fail("grid", &err);
         for (int m = 0; m < variants; m++) {
-            int keep = resolutions[r] == 256 && m == variants - 1;
+            if (resolutions[r] == 512 && m != headline)
+                continue; /* the largest grid once, to keep the run short */
+            int keep = resolutions[r] == 256 && m == headline;
             timing t = measure(meshes[m], &grid, keep ? &keep_volume : NULL, keep ? &keep_l1 : NULL);
             if (keep)
                 keep_l1_ms = t.l1;
@@ -234,12 +249,35 @@ int main(int argc, char **argv)
             fflush(stdout);
         }
     }
+    /* The same body in a full 256^3 grid (its box made a cube), the worst case
+     * for the passes that visit every voxel. */
+    {
+        float clo[3], chi[3], side = 0;
+        for (int a = 0; a < 3; a++)
+            side = hi[a] - lo[a] > side ? hi[a] - lo[a] : side;
+        for (int a = 0; a < 3; a++) {
+            float mid = 0.5f * (lo[a] + hi[a]);
+            clo[a] = mid - 0.5f * side;
+            chi[a] = mid + 0.5f * side;
+        }
+        mf_grid_options opt = {0};
+        opt.resolution = 256;
+        mf_grid grid;
+        mf_error err;
+        if (mf_grid_fit(clo, chi, &opt, &grid, &err) != MF_OK)
+            fail("grid", &err);
+        timing t = measure(meshes[headline], &grid, NULL, NULL);
+        char dims[48];
+        snprintf(dims, sizeof dims, "%dx%dx%d", (int)grid.dims[0], (int)grid.dims[1], (int)grid.dims[2]);
+        printf("%10s %9u %15s %9zu %12.2f %8.2f %13.2f\n", "256 cube", meshes[headline]->triangle_count, dims,
+               t.occupied, t.voxelize, t.l1, t.euclidean);
+    }
     printf("\n");
     if (scipy && keep_volume)
         compare_with_scipy(dir, keep_volume, keep_l1, keep_l1_ms);
     mf_volume_free(keep_volume);
     free(keep_l1);
-    for (int m = 0; m < 3; m++)
+    for (int m = 0; m < 4; m++)
         mf_mesh_free(meshes[m]);
     return 0;
 }

@@ -8,7 +8,7 @@ OURS.raw: midframe's uint16 little-endian distances for the same voxels
 (bench_volume writes both). Runs scipy.ndimage.distance_transform_cdt with
 metric='taxicab' (distance of every empty voxel to the nearest occupied one),
 checks that the values are equal (ours saturate at 65535) and prints scipy's
-best time and the ratio scipy / ours. Exit status 1 when the values differ.
+best CPU time and the ratio scipy / ours (OURS_MS: bench_volume's CPU time). Exit status 1 when the values differ.
 """
 import sys
 import time
@@ -31,9 +31,9 @@ def main(argv):
     best = float("inf")
     scipy_field = None
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = time.process_time()  # CPU time, as bench_volume measures its own
         scipy_field = ndimage.distance_transform_cdt(empty, metric="taxicab")
-        best = min(best, time.perf_counter() - start)
+        best = min(best, time.process_time() - start)
     if not occupied.any():
         expected = np.full(ours.shape, 65535, dtype=np.int64)
     else:

@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 
 #include "cli.h"
@@ -637,8 +638,8 @@ static int write_frame_files(const render_request *req, loaded_frames *set, cons
         if (mf_render_image(&frame, &camera, &req->options, &image, &err) != MF_OK) {
             code = cli_fail_input(&err);
         } else {
-            size_t slash = dir[strlen(dir) - 1] == '/' ? 0 : 1;
-            snprintf(path, length, "%s%sframe_%06zu.png", dir, slash ? "/" : "", i);
+            const char *separator = dir[strlen(dir) - 1] == '/' ? "" : "/";
+            snprintf(path, length, "%s%sframe_%06zu.png", dir, separator, i);
             if (mf_image_write_png(path, image, &err) != MF_OK)
                 code = cli_fail_output(&err);
         }
@@ -654,8 +655,16 @@ static int write_frame_files(const render_request *req, loaded_frames *set, cons
     return code;
 }
 
+static int ends_with_png(const char *path)
+{
+    size_t length = strlen(path);
+    return length >= 4 && strcasecmp(path + length - 4, ".png") == 0;
+}
+
 static int write_sheet(const render_request *req, const loaded_frames *set)
 {
+    if (!ends_with_png(req->output))
+        cli_warning("%s: writing one PNG contact sheet there (end it with '/' for one PNG a frame)", req->output);
     mf_image *sheet = NULL;
     mf_error err = {0};
     if (mf_render_sheet(set->frames, set->count, &req->options, &sheet, &err) != MF_OK)

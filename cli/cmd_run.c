@@ -318,7 +318,7 @@ static int write_preview(const run_args *args, const mf_rig *rest, const mf_sequ
             const mf_pose *a = &motion->frames[input].pose;
             const mf_pose *b = input + 1 < motion->frame_count ? &motion->frames[input + 1].pose : a;
             mf_pose between;
-            mf_pose_interpolate(a, b, s, &between);
+            mf_pose_interpolate(rest, a, b, s, &between);
             mf_pose_apply_rig(rest, &between, &skeletons[count]);
             memset(&frames[count], 0, sizeof frames[count]);
             frames[count].mesh = meshes[count];

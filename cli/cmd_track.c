@@ -56,6 +56,9 @@ static void print_usage(FILE *out)
             "      --range DEG         half-width of the full search in degrees (default 30)\n"
             "      --reverse-weight W  weight of the two-sided cost's mirror term (default 2)\n"
             "      --cap C             cap of the mirror term in voxels (default 8)\n"
+            "      --passes N          sweeps over the body per frame; a later sweep re-assigns\n"
+            "                          the surface voxels with the pose found so far (default 2;\n"
+            "                          1 is the paper's single sweep)\n"
             "      --predict           start each frame from a constant-velocity guess\n"
             "                          (default: from the previous frame's pose)\n"
             "      --fps F             frame rate written to MOTION (default: the truth's\n"
@@ -85,6 +88,7 @@ enum {
     OPT_REVERSE_WEIGHT,
     OPT_CAP,
     OPT_PREDICT,
+    OPT_PASSES,
     OPT_FPS,
     OPT_THREADS,
     OPT_TRUTH,
@@ -128,6 +132,7 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
         {"reverse-weight", required_argument, NULL, OPT_REVERSE_WEIGHT},
         {"cap", required_argument, NULL, OPT_CAP},
         {"predict", no_argument, NULL, OPT_PREDICT},
+        {"passes", required_argument, NULL, OPT_PASSES},
         {"fps", required_argument, NULL, OPT_FPS},
         {"threads", required_argument, NULL, OPT_THREADS},
         {"truth", required_argument, NULL, OPT_TRUTH},
@@ -196,6 +201,10 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
                 return CLI_EXIT_USAGE;
             break;
         case OPT_PREDICT: a->track.predict = 1; break;
+        case OPT_PASSES:
+            if (cli_parse_int("track", "--passes", optarg, 1, 100, &a->track.passes))
+                return CLI_EXIT_USAGE;
+            break;
         case OPT_FPS:
             if (cli_parse_double("track", "--fps", optarg, 1e-3, 1e6, &a->fps))
                 return CLI_EXIT_USAGE;

@@ -183,7 +183,10 @@ typedef struct mf_grid_options {
     double max_memory;   /* bytes a frame's volumes may take; 0 = half the machine's RAM */
 } mf_grid_options;
 
-/* Fits a grid around a bounding box (e.g. the union of a sequence's boxes).
+/* Fits a grid around a bounding box (e.g. the union of a sequence's boxes),
+ * centred on it. MF_ERROR_LIMIT, before anything is allocated, when a side would
+ * exceed 65536 voxels, the voxel count 2^32 - 1, or a frame's volumes
+ * (occupancy, lists and distance field, worst case) options->max_memory.
  * bounds_min/max: finite, min <= max. options: may be NULL. */
 mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
                       const mf_grid_options *options, mf_grid *out_grid, mf_error *err);
@@ -202,7 +205,7 @@ void mf_grid_voxel_to_world(const mf_grid *grid, const double voxel[3], double o
  * ==================================================================== */
 
 typedef struct mf_voxelize_options {
-    int directions;      /* ray directions voted over: 0 = 3 (the axes) */
+    int directions;      /* ray directions voted over, 1 to 3: x, then y, then z; 0 = 3 */
     int no_surface;      /* non-zero: do not add the voxels that triangles pass through */
 } mf_voxelize_options;
 
@@ -218,9 +221,17 @@ typedef struct mf_volume {
 } mf_volume;
 
 /* Voxelizes a mesh on a grid: a voxel is inside where the majority of the
- * ray directions cross the surface an odd number of times before reaching it.
- * mesh: not NULL, indices in range. grid: not NULL. options: may be NULL.
- * out_volume: receives the volume, owned by the caller. */
+ * ray directions cross the surface an odd number of times before reaching it
+ * (a ray with an odd total, leaking through a hole, votes for nothing; exactly
+ * coincident crossings of one orientation, a duplicated shell, count once).
+ * Ties are exact and consistent: a ray through an edge or vertex is counted
+ * once, and an axis-aligned box [a, b] holds the voxel centres a < c <= b.
+ * Then (unless options->no_surface) every voxel a triangle touches is added.
+ * Parts of the mesh outside the grid are clipped.
+ * mesh: not NULL; vertices within 98304 voxels of the grid origin, else
+ * MF_ERROR_INVALID (as for non-finite vertices or indices out of range).
+ * grid: not NULL. options: may be NULL.
+ * out_volume: receives the volume, owned by the caller; NULL on failure. */
 mf_status mf_volume_build(const mf_mesh *mesh, const mf_grid *grid,
                           const mf_voxelize_options *options, mf_volume **out_volume,
                           mf_error *err);
@@ -246,9 +257,10 @@ typedef struct mf_distance_field {
     float *euclidean;     /* MF_DISTANCE_EUCLIDEAN */
 } mf_distance_field;
 
-/* Builds the distance field of a volume in linear time.
+/* Builds the distance field of a volume in linear time (OpenMP over rows and
+ * planes; the result does not depend on the thread count).
  * volume: not NULL. out_field: receives the field, owned by the caller.
- * With no occupied voxel every distance is the saturation value (65535). */
+ * Both metrics saturate at 65535, so with no occupied voxel every distance is 65535. */
 mf_status mf_distance_build(const mf_volume *volume, mf_distance_metric metric,
                             mf_distance_field **out_field, mf_error *err);
 
@@ -259,16 +271,19 @@ void mf_distance_free(mf_distance_field *field);
  * occupancy: dims[0]*dims[1]*dims[2] bytes, non-zero = occupied. out: same count. */
 void mf_distance_compute_l1(const uint8_t *occupancy, const int32_t dims[3], uint16_t *out);
 
-/* Exact Euclidean distance transform (Felzenszwalb-Huttenlocher) into a caller buffer.
- * occupancy: as above. out: same count, distances in voxels. */
+/* Exact Euclidean distance transform (Felzenszwalb-Huttenlocher) into a caller buffer
+ * (squared distances are kept in float: exact below 4096 voxels).
+ * occupancy: as above. out: same count, distances in voxels. Fails only for memory. */
 mf_status mf_distance_compute_euclidean(const uint8_t *occupancy, const int32_t dims[3],
                                         float *out, mf_error *err);
 
-/* Value at the voxel nearest to a voxel-space point; outside the grid: outside_value. */
+/* Value at the voxel nearest to a voxel-space point (rounding halves up);
+ * outside the grid's box [-0.5, dims - 0.5] (or NaN): outside_value. */
 double mf_distance_sample_nearest(const mf_distance_field *field, const double voxel[3],
                                   double outside_value);
 
-/* Trilinear value at a voxel-space point; outside the grid: outside_value. */
+/* Trilinear value between the 8 voxel centres around a voxel-space point; within
+ * half a voxel of the border the border value holds; outside the grid's box: outside_value. */
 double mf_distance_sample_trilinear(const mf_distance_field *field, const double voxel[3],
                                     double outside_value);
 
@@ -499,7 +514,10 @@ void mf_synth_pose(const mf_synth *synth, int frame, mf_pose *out_pose);
 double mf_synth_field(const mf_synth *synth, int frame, const double point[3], int *out_segment);
 
 /* Extracts one frame's surface: a closed, consistently oriented (counter-
- * clockwise seen from outside) manifold with per-vertex colours.
+ * clockwise seen from outside) manifold with per-vertex colours (a checker
+ * per segment, fixed to the segment). On coarse grids (below ~64 cells) a
+ * thin part, or the blend between two nearly touching limbs, may come out as
+ * a separate small closed component.
  * out_mesh: owned by the caller. out_labels: may be NULL; receives one
  * segment index per vertex (malloc'd, the caller frees it). */
 mf_status mf_synth_frame(const mf_synth *synth, int frame, mf_mesh **out_mesh, uint8_t **out_labels,
@@ -595,6 +613,9 @@ typedef struct mf_track_options {
     double reverse_weight; /* weight of the mirror term; 0 = 2 */
     double cap;            /* mirror term cap in voxels; 0 = 8 */
     int predict;           /* non-zero: start each frame from a constant-velocity guess */
+    int passes;            /* sweeps over the body per frame; 0 = 2 (1 = the paper's single sweep):
+                            * a later sweep re-assigns the frame's surface voxels with the
+                            * pose found so far and searches every segment again from it */
     int max_iterations;    /* window moves per descent; 0 = 50 */
     int threads;           /* OpenMP threads for the candidates; 0 = the OpenMP default */
 } mf_track_options;
@@ -718,11 +739,15 @@ typedef struct mf_interpolate_options {
     mf_interp_mode mode; /* 0 = MF_INTERP_RIGID */
 } mf_interpolate_options;
 
-/* The pose at fraction s on the rigid path from pose a to pose b: each
- * segment's global rotation slerped, the torso translation lerped; forward
- * kinematics (mf_pose_apply_rig) then places every joint from its parent.
+/* The pose at fraction s on the rigid path from pose a to pose b: the torso's
+ * rotation slerped and its translation lerped; each limb's (and the head's)
+ * change of rotation split into a swing of its bone and a twist about it,
+ * each slerped, so the bone sweeps the great circle between its two
+ * directions; forward kinematics (mf_pose_apply_rig) then places every joint
+ * from its parent. rest: the frame-0 rig (for the bone directions).
  * a, b, out: not NULL (out may alias either). fraction: in [0, 1]. */
-void mf_pose_interpolate(const mf_pose *a, const mf_pose *b, double fraction, mf_pose *out);
+void mf_pose_interpolate(const mf_rig *rest, const mf_pose *a, const mf_pose *b, double fraction,
+                         mf_pose *out);
 
 /* Positions of mesh t1's vertices at fraction s between frames t1 and t2:
  * each vertex moves with its segment's motion T(t2) o T(t1)^-1 (poses as

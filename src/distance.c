@@ -110,45 +110,52 @@ void mf_distance_compute_l1(const uint8_t *occupancy, const int32_t dims[3], uin
 }
 
 /* Felzenszwalb-Huttenlocher 1-D squared distance transform of the sampled
- * function f (INFINITY = no sample) into d. v, z: scratch of n and n + 1. */
-static void envelope_1d(const double *f, size_t n, double *d, size_t *v, double *z)
+ * function f (INFINITY = no sample), in place. Scratch of n + 1 entries:
+ * the envelope's parabolas (vertex position, height, height + position^2)
+ * and their left bounds z. */
+typedef struct envelope_scratch {
+    double *position, *height, *lifted, *z;
+} envelope_scratch;
+
+static void envelope_1d(double *f, size_t n, const envelope_scratch *e)
 {
-    size_t first = 0;
-    while (first < n && isinf(f[first]))
-        first++;
-    if (first == n) {
-        for (size_t q = 0; q < n; q++)
-            d[q] = INFINITY;
-        return;
-    }
-    size_t k = 0;
-    v[0] = first;
+    double *position = e->position, *height = e->height, *lifted = e->lifted, *z = e->z;
+    size_t k = 0, q = 0;
+    while (q < n && isinf(f[q]))
+        q++;
+    if (q == n)
+        return; /* no sample: stays infinite */
+    position[0] = (double)q;
+    height[0] = f[q];
+    lifted[0] = f[q] + (double)q * (double)q;
     z[0] = -INFINITY;
     z[1] = INFINITY;
-    for (size_t q = first + 1; q < n; q++) {
+    for (q++; q < n; q++) {
         if (isinf(f[q]))
             continue;
-        const double fq = f[q] + (double)q * (double)q;
+        const double x = (double)q, fq = f[q] + x * x;
         double s;
         for (;;) {
             /* z[0] = -inf stops this at k = 0 at the latest */
-            size_t p = v[k];
-            s = (fq - (f[p] + (double)p * (double)p)) / (2.0 * ((double)q - (double)p));
+            s = (fq - lifted[k]) / (2.0 * (x - position[k]));
             if (s > z[k])
                 break;
             k--;
         }
         k++;
-        v[k] = q;
+        position[k] = x;
+        height[k] = f[q];
+        lifted[k] = fq;
         z[k] = s;
         z[k + 1] = INFINITY;
     }
     k = 0;
-    for (size_t q = 0; q < n; q++) {
-        while (z[k + 1] < (double)q)
+    for (q = 0; q < n; q++) {
+        const double x = (double)q;
+        while (z[k + 1] < x)
             k++;
-        double dq = (double)q - (double)v[k];
-        d[q] = dq * dq + f[v[k]];
+        const double dq = x - position[k];
+        f[q] = dq * dq + height[k];
     }
 }
 
@@ -161,33 +168,28 @@ static int envelope_pass(float *sq, size_t nx, size_t n, size_t line_stride, siz
 #pragma omp parallel
     {
         double *block = malloc(nx * n * sizeof *block);
-        double *line = malloc(n * sizeof *line);
-        size_t *v = malloc(n * sizeof *v);
-        double *z = malloc((n + 1) * sizeof *z);
-        if (!block || !line || !v || !z) {
+        double *scratch = malloc(4 * (n + 1) * sizeof *scratch);
+        envelope_scratch e = {scratch, scratch + (n + 1), scratch + 2 * (n + 1), scratch + 3 * (n + 1)};
+        if (!block || !scratch) {
 #pragma omp atomic write
             failed = 1;
         }
 #pragma omp for schedule(static)
         for (long o = 0; o < (long)outer_count; o++) {
-            if (!block || !line || !v || !z)
+            if (!block || !scratch)
                 continue;
             float *base = sq + (size_t)o * outer_stride;
             for (size_t m = 0; m < n; m++)
                 for (size_t i = 0; i < nx; i++)
                     block[i * n + m] = base[m * line_stride + i];
-            for (size_t i = 0; i < nx; i++) {
-                envelope_1d(block + i * n, n, line, v, z);
-                memcpy(block + i * n, line, n * sizeof *line);
-            }
+            for (size_t i = 0; i < nx; i++)
+                envelope_1d(block + i * n, n, &e);
             for (size_t m = 0; m < n; m++)
                 for (size_t i = 0; i < nx; i++)
                     base[m * line_stride + i] = (float)block[i * n + m];
         }
         free(block);
-        free(line);
-        free(v);
-        free(z);
+        free(scratch);
     }
     return failed ? -1 : 0;
 }
@@ -246,14 +248,14 @@ mf_status mf_distance_build(const mf_volume *volume, mf_distance_metric metric, 
     field->metric = metric;
     const size_t total = mf_grid_voxel_count(&volume->grid);
     if (metric == MF_DISTANCE_L1) {
-        field->l1 = malloc(total * sizeof *field->l1);
+        field->l1 = mf__volume_alloc(total * sizeof *field->l1, 0);
         if (!field->l1) {
             status = mf__error_set(err, MF_ERROR_NOMEM, "distance: out of memory for %zu voxels", total);
             goto cleanup;
         }
         mf_distance_compute_l1(volume->occupancy, volume->grid.dims, field->l1);
     } else {
-        field->euclidean = malloc(total * sizeof *field->euclidean);
+        field->euclidean = mf__volume_alloc(total * sizeof *field->euclidean, 0);
         if (!field->euclidean) {
             status = mf__error_set(err, MF_ERROR_NOMEM, "distance: out of memory for %zu voxels", total);
             goto cleanup;

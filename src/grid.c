@@ -7,6 +7,9 @@
  * is at the integer voxel coordinates (i, j, k), so
  *   voxel = (world - origin) / s - 0.5,   world = origin + (voxel + 0.5) * s. */
 #include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include "internal.h"
@@ -44,6 +47,23 @@ double mf__grid_frame_bytes(const int32_t dims[3])
     /* Occupancy and vote byte, the widest distance value, both voxel lists in
      * the worst case (every voxel occupied), and the per-ray crossing counts. */
     return voxels * (1.0 + 4.0 + 2.0 * sizeof(uint32_t)) + (largest_plane + 1.0) * sizeof(uint32_t);
+}
+
+void *mf__volume_alloc(size_t size, int zeroed)
+{
+#if defined(MADV_HUGEPAGE)
+    const size_t huge = (size_t)2 << 20;
+    if (size >= 2 * huge) {
+        void *p = NULL;
+        if (posix_memalign(&p, huge, size) != 0)
+            return NULL;
+        madvise(p, size - size % huge, MADV_HUGEPAGE); /* a hint: failure is harmless */
+        if (zeroed)
+            memset(p, 0, size);
+        return p;
+    }
+#endif
+    return zeroed ? calloc(size ? size : 1, 1) : malloc(size ? size : 1);
 }
 
 static double physical_memory_bytes(void)

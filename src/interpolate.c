@@ -125,6 +125,7 @@ typedef struct point_grid {
     double cell_size;
     int32_t dims[3];
     uint32_t *cell_start;
+    uint16_t *cell_labels; /* per cell: bit s set when it holds a point of segment s */
     double *points; /* 3 per point, in cell order */
     uint8_t *labels;
 } point_grid;
@@ -132,35 +133,23 @@ typedef struct point_grid {
 static void point_grid_release(point_grid *grid)
 {
     free(grid->cell_start);
+    free(grid->cell_labels);
     free(grid->points);
     free(grid->labels);
     memset(grid, 0, sizeof *grid);
 }
 
-/* About this many points per cell when the points fill their box, as voxels do. */
+/* About this many points per occupied cell. */
 #define POINTS_PER_CELL 8.0
 #define MAX_GRID_CELLS ((size_t)1 << 24)
 
-static void choose_cells(const double lo[3], const double hi[3], size_t count, point_grid *grid)
+/* Cells of edge `cell` over the box from lo, at most MAX_GRID_CELLS of them. */
+static void set_cells(point_grid *grid, const double lo[3], const double hi[3], double cell)
 {
-    double extent[3], longest = 0;
-    for (int a = 0; a < 3; a++) {
-        extent[a] = hi[a] - lo[a];
-        if (extent[a] > longest)
-            longest = extent[a];
-    }
-    if (!(longest > 0))
-        longest = 1.0;
-    double volume = 1;
-    for (int a = 0; a < 3; a++)
-        volume *= fmax(extent[a], longest * 1e-3);
-    double cell = cbrt(POINTS_PER_CELL * volume / (double)count);
-    if (!(cell > 0))
-        cell = longest;
     for (;;) {
         size_t cells = 1;
         for (int a = 0; a < 3; a++) {
-            grid->dims[a] = (int32_t)floor(extent[a] / cell) + 1;
+            grid->dims[a] = (int32_t)floor((hi[a] - lo[a]) / cell) + 1;
             cells *= (size_t)grid->dims[a];
         }
         if (cells <= MAX_GRID_CELLS)
@@ -169,6 +158,11 @@ static void choose_cells(const double lo[3], const double hi[3], size_t count, p
     }
     grid->cell_size = cell;
     memcpy(grid->origin, lo, sizeof grid->origin);
+}
+
+static size_t cell_total(const point_grid *grid)
+{
+    return (size_t)grid->dims[0] * (size_t)grid->dims[1] * (size_t)grid->dims[2];
 }
 
 static int32_t cell_coordinate(const point_grid *grid, const double p[3], int axis)
@@ -186,6 +180,32 @@ static size_t cell_index(const point_grid *grid, int32_t x, int32_t y, int32_t z
     return (size_t)x + (size_t)grid->dims[0] * ((size_t)y + (size_t)grid->dims[1] * (size_t)z);
 }
 
+/* Counts the points of every cell into cell_start[c + 1] (cell_start zeroed,
+ * cells + 1 entries) and records each point's cell; returns the number of
+ * occupied cells. */
+static size_t count_cells(point_grid *grid, const double *points, size_t count, uint32_t *cell_of)
+{
+    size_t occupied = 0;
+    for (size_t i = 0; i < count; i++) {
+        const double *p = points + 3 * i;
+        size_t c = cell_index(grid, cell_coordinate(grid, p, 0), cell_coordinate(grid, p, 1),
+                              cell_coordinate(grid, p, 2));
+        cell_of[i] = (uint32_t)c;
+        occupied += grid->cell_start[c + 1]++ == 0;
+    }
+    return occupied;
+}
+
+static mf_status grid_out_of_memory(point_grid *grid, uint32_t *cell_of, size_t count, mf_error *err)
+{
+    free(cell_of);
+    point_grid_release(grid);
+    return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for a grid of %zu reference points", count);
+}
+
+/* The cell size: first from the box as if the points filled it, then,
+ * since a body fills a small part of its box (arms out, legs apart), once
+ * more from the points per occupied cell actually found. */
 static mf_status point_grid_build(point_grid *grid, const double *points, const uint8_t *labels,
                                   size_t count, mf_error *err)
 {
@@ -202,38 +222,45 @@ static mf_status point_grid_build(point_grid *grid, const double *points, const 
             hi[a] = fmax(hi[a], v);
         }
     }
-    choose_cells(lo, hi, count, grid);
-    size_t cells = (size_t)grid->dims[0] * (size_t)grid->dims[1] * (size_t)grid->dims[2];
+    double longest = fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
+    if (!(longest > 0))
+        longest = 1.0;
+    double volume = 1;
+    for (int a = 0; a < 3; a++)
+        volume *= fmax(hi[a] - lo[a], longest * 1e-3);
+    set_cells(grid, lo, hi, cbrt(POINTS_PER_CELL * volume / (double)count));
     uint32_t *cell_of = malloc(count * sizeof *cell_of);
-    grid->cell_start = calloc(cells + 1, sizeof *grid->cell_start);
-    grid->points = malloc(3 * count * sizeof *grid->points);
-    grid->labels = malloc(count);
-    if (!cell_of || !grid->cell_start || !grid->points || !grid->labels) {
-        free(cell_of);
-        point_grid_release(grid);
-        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for a grid of %zu reference points", count);
+    grid->cell_start = calloc(cell_total(grid) + 1, sizeof *grid->cell_start);
+    if (!cell_of || !grid->cell_start)
+        return grid_out_of_memory(grid, cell_of, count, err);
+    size_t occupied = count_cells(grid, points, count, cell_of);
+    double per_cell = (double)count / (double)occupied;
+    if (per_cell > 2 * POINTS_PER_CELL) {
+        free(grid->cell_start);
+        set_cells(grid, lo, hi, grid->cell_size * cbrt(POINTS_PER_CELL / per_cell));
+        grid->cell_start = calloc(cell_total(grid) + 1, sizeof *grid->cell_start);
+        if (!grid->cell_start)
+            return grid_out_of_memory(grid, cell_of, count, err);
+        count_cells(grid, points, count, cell_of);
     }
-    for (size_t i = 0; i < count; i++) {
-        const double *p = points + 3 * i;
-        size_t c = cell_index(grid, cell_coordinate(grid, p, 0), cell_coordinate(grid, p, 1),
-                              cell_coordinate(grid, p, 2));
-        cell_of[i] = (uint32_t)c;
-        grid->cell_start[c + 1]++;
-    }
+    size_t cells = cell_total(grid);
     for (size_t c = 0; c < cells; c++)
         grid->cell_start[c + 1] += grid->cell_start[c];
     /* Counting sort, stable, so the search order and ties are deterministic. */
     uint32_t *fill = malloc(cells * sizeof *fill);
-    if (!fill) {
-        free(cell_of);
-        point_grid_release(grid);
-        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for a grid of %zu reference points", count);
+    grid->points = malloc(3 * count * sizeof *grid->points);
+    grid->labels = malloc(count);
+    grid->cell_labels = calloc(cells, sizeof *grid->cell_labels);
+    if (!fill || !grid->points || !grid->labels || !grid->cell_labels) {
+        free(fill);
+        return grid_out_of_memory(grid, cell_of, count, err);
     }
     memcpy(fill, grid->cell_start, cells * sizeof *fill);
     for (size_t i = 0; i < count; i++) {
         uint32_t slot = fill[cell_of[i]]++;
         memcpy(grid->points + 3 * (size_t)slot, points + 3 * i, 3 * sizeof(double));
         grid->labels[slot] = labels[i];
+        grid->cell_labels[cell_of[i]] |= (uint16_t)(1u << labels[i]);
     }
     free(fill);
     free(cell_of);
@@ -249,6 +276,8 @@ typedef struct nearest_hit {
 static void scan_cell(const point_grid *grid, size_t cell, const double q[3], uint32_t label_mask,
                       nearest_hit *best)
 {
+    if (!(grid->cell_labels[cell] & label_mask))
+        return;
     for (uint32_t i = grid->cell_start[cell]; i < grid->cell_start[cell + 1]; i++) {
         if (!(label_mask & (1u << grid->labels[i])))
             continue;
@@ -263,9 +292,25 @@ static void scan_cell(const point_grid *grid, size_t cell, const double q[3], ui
     }
 }
 
+/* How far from q the nearest point outside the searched box of cells
+ * [centre - r, centre + r] can be: the distance to the box's nearest face,
+ * leaving out faces at the grid's border (nothing lies beyond them);
+ * INFINITY once the box covers the whole grid. */
+static double unsearched_distance(const point_grid *grid, const double q[3], const int32_t centre[3], int32_t r)
+{
+    double bound = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        if (centre[a] - r > 0)
+            bound = fmin(bound, q[a] - (grid->origin[a] + (double)(centre[a] - r) * grid->cell_size));
+        if (centre[a] + r < grid->dims[a] - 1)
+            bound = fmin(bound, grid->origin[a] + (double)(centre[a] + r + 1) * grid->cell_size - q[a]);
+    }
+    return bound;
+}
+
 /* Nearest point whose label is in label_mask and no farther than max_distance
- * (INFINITY: no limit). Searches rings of cells around the query's cell; a
- * point in ring r + 1 is at least r cells away, which bounds the search. */
+ * (INFINITY: no limit): rings of cells around the query's cell, until no
+ * point outside the searched box can be closer than the best one found. */
 static nearest_hit point_grid_nearest(const point_grid *grid, const double q[3], uint32_t label_mask,
                                       double max_distance)
 {
@@ -273,12 +318,7 @@ static nearest_hit point_grid_nearest(const point_grid *grid, const double q[3],
     int32_t centre[3];
     for (int a = 0; a < 3; a++)
         centre[a] = cell_coordinate(grid, q, a);
-    int32_t max_ring = grid->dims[0];
-    if (grid->dims[1] > max_ring)
-        max_ring = grid->dims[1];
-    if (grid->dims[2] > max_ring)
-        max_ring = grid->dims[2];
-    for (int32_t r = 0; r <= max_ring; r++) {
+    for (int32_t r = 0;; r++) {
         int32_t lo[3], hi[3];
         for (int a = 0; a < 3; a++) {
             lo[a] = centre[a] - r < 0 ? 0 : centre[a] - r;
@@ -300,10 +340,10 @@ static nearest_hit point_grid_nearest(const point_grid *grid, const double q[3],
                 }
             }
         }
-        double reach = (double)r * grid->cell_size;
-        if (best.found && best.distance_squared <= reach * reach)
+        double reach = unsearched_distance(grid, q, centre, r);
+        if (reach == INFINITY || reach > max_distance)
             break;
-        if (reach > max_distance)
+        if (best.found && best.distance_squared <= reach * reach)
             break;
     }
     if (best.found && best.distance_squared > max_distance * max_distance)
@@ -417,7 +457,8 @@ mf_status mf_binding_compute(const mf_mesh *mesh, const double *points, const ui
         return status;
     }
     const long long vertex_count = (long long)mesh->vertex_count;
-#pragma omp parallel for schedule(dynamic, 256)
+    /* Small meshes bind faster than a team of threads starts. */
+#pragma omp parallel for schedule(dynamic, 256) if (vertex_count > 2048)
     for (long long v = 0; v < vertex_count; v++) {
         const float *p = mesh->positions + 3 * v;
         const double q[3] = {p[0], p[1], p[2]};
@@ -508,20 +549,85 @@ static void segment_motion(const mf_rig *rest, const mf_pose *from, const mf_pos
     dual_quat_from_motion(out->rotation, out->translation, &out->dq);
 }
 
-/* Slerped global rotations and a lerped torso translation; body.c's forward
- * kinematics then places every joint from its parent, so bones keep their
- * lengths. */
-void mf_pose_interpolate(const mf_pose *a, const mf_pose *b, double fraction, mf_pose *out)
+/* The rest direction of a limb's bone: from its joint to its only child's
+ * joint or to its end. 0 for the torso (several children) and for a
+ * segment whose end the rig does not give. */
+static int rest_bone(const mf_rig *rest, int segment, double out_direction[3])
 {
-    assert(a && b && out && fraction >= 0 && fraction <= 1);
+    const double *joint = rest->joints[segment];
+    const double *far = NULL;
+    int children = 0;
+    for (int child = 0; child < MF_SEGMENT_COUNT; child++) {
+        if (mf_segment_parent(child) == segment) {
+            far = rest->joints[child];
+            children++;
+        }
+    }
+    for (int end = 0; end < MF_END_COUNT; end++) {
+        if (mf_end_segment(end) == segment && rest->has_end[end]) {
+            far = rest->ends[end];
+            children++;
+        }
+    }
+    if (children != 1 || segment == MF_SEGMENT_TORSO)
+        return 0;
+    mf_v3_sub(out_direction, far, joint);
+    return mf_v3_normalize(out_direction) > 0;
+}
+
+/* Rotation by fraction s of the way from qa to qb, split into swing and twist
+ * about the bone: delta = qb qa^-1 = swing * twist, with twist about the
+ * bone's direction at qa and swing turning that direction the shortest way.
+ * Slerping each on its own moves the bone along the great circle from its
+ * first to its last direction. This matters for tracked poses: a limb is
+ * nearly a solid of revolution, so the tracker cannot see its twist and
+ * picks any, and slerping the whole delta would then swing the limb off
+ * the plane of its true motion midway, though both end poses are right. */
+static void swing_twist_slerp(const double qa[4], const double qb[4], const double bone_rest[3], double fraction,
+                              double out[4])
+{
+    double bone[3], inverse[4], delta[4];
+    mf_quat_rotate(qa, bone_rest, bone);
+    mf_quat_conjugate(inverse, qa);
+    mf_quat_multiply(delta, qb, inverse);
+    mf_quat_canonicalize(delta);
+    const double along = delta[1] * bone[0] + delta[2] * bone[1] + delta[3] * bone[2];
+    double twist[4] = {delta[0], along * bone[0], along * bone[1], along * bone[2]};
+    if (twist[0] * twist[0] + along * along < 1e-24) {
+        /* A half turn with no twist part: nothing to split. */
+        mf_quat_identity(twist);
+    }
+    mf_quat_normalize(twist);
+    double twist_inverse[4], swing[4];
+    mf_quat_conjugate(twist_inverse, twist);
+    mf_quat_multiply(swing, delta, twist_inverse);
+    double identity[4], swing_s[4], twist_s[4], delta_s[4];
+    mf_quat_identity(identity);
+    mf_quat_slerp(swing_s, identity, swing, fraction);
+    mf_quat_slerp(twist_s, identity, twist, fraction);
+    mf_quat_multiply(delta_s, swing_s, twist_s);
+    mf_quat_multiply(out, delta_s, qa);
+    mf_quat_normalize(out);
+}
+
+/* Per segment: the torso's rotation slerped and its translation lerped; each
+ * limb's rotation split into swing and twist about its bone, both slerped.
+ * body.c's forward kinematics then places every joint from its parent, so
+ * bones keep their lengths. */
+void mf_pose_interpolate(const mf_rig *rest, const mf_pose *a, const mf_pose *b, double fraction, mf_pose *out)
+{
+    assert(rest && a && b && out && fraction >= 0 && fraction <= 1);
     mf_pose between;
     for (int i = 0; i < MF_SEGMENT_COUNT; i++) {
-        double qa[4], qb[4];
+        double qa[4], qb[4], bone[3];
         memcpy(qa, a->rotations[i], sizeof qa);
         memcpy(qb, b->rotations[i], sizeof qb);
         mf_quat_normalize(qa);
         mf_quat_normalize(qb);
-        mf_quat_slerp(between.rotations[i], qa, qb, fraction);
+        if (rest_bone(rest, i, bone))
+            swing_twist_slerp(qa, qb, bone, fraction, between.rotations[i]);
+        else
+            mf_quat_slerp(between.rotations[i], qa, qb, fraction);
     }
     mf_v3_lerp(between.translation, a->translation, b->translation, fraction);
     *out = between;
@@ -551,7 +657,7 @@ void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding,
     rigid_motion motions[MF_SEGMENT_COUNT];
     if (mode == MF_INTERP_RIGID) {
         mf_pose between;
-        mf_pose_interpolate(pose_t1, pose_t2, fraction, &between);
+        mf_pose_interpolate(rest, pose_t1, pose_t2, fraction, &between);
         for (int i = 0; i < MF_SEGMENT_COUNT; i++)
             segment_motion(rest, pose_t1, &between, i, &motions[i]);
     } else {
@@ -559,7 +665,8 @@ void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding,
             segment_motion(rest, pose_t1, pose_t2, i, &motions[i]);
     }
     const long long vertex_count = (long long)mesh_t1->vertex_count;
-#pragma omp parallel for schedule(static)
+    /* A few hundred nanoseconds a vertex: threads pay off on large meshes only. */
+#pragma omp parallel for schedule(static) if (vertex_count > 16384)
     for (long long v = 0; v < vertex_count; v++) {
         const float *p = mesh_t1->positions + 3 * v;
         const double x1[3] = {p[0], p[1], p[2]};

@@ -103,6 +103,15 @@ size_t mf__point_grid_nearest(const mf__point_grid *grid, const double p[3], dou
         max_ring = grid->cells[1];
     if (grid->cells[2] > max_ring)
         max_ring = grid->cells[2];
+    /* How far p lies inside its own cell: every cell of ring r + 1 is at
+     * least ring * cell_size + margin away (zero on a clamped axis). */
+    double margin = grid->cell_size;
+    for (int a = 0; a < 3; a++) {
+        double lo = home[a] * grid->cell_size - 0.5, hi = lo + grid->cell_size;
+        double inside = p[a] - lo < hi - p[a] ? p[a] - lo : hi - p[a];
+        inside = inside > 0 ? inside : 0;
+        margin = inside < margin ? inside : margin;
+    }
     double best = DBL_MAX;
     size_t best_index = SIZE_MAX;
     for (int32_t ring = 0; ring <= max_ring; ring++) {
@@ -126,7 +135,7 @@ size_t mf__point_grid_nearest(const mf__point_grid *grid, const double p[3], dou
         /* Every cell of the next ring is at least ring cells away from p's
          * own along some axis (a p outside the grid, clamped into a border
          * cell, is only farther), so nothing closer remains. */
-        double reach = (double)ring * grid->cell_size;
+        double reach = (double)ring * grid->cell_size + margin;
         if (best_index != SIZE_MAX && best <= reach * reach)
             break;
     }

@@ -302,7 +302,8 @@ static void pose_reference(const run_state *run, const mf_pose *pose, double *ou
     for (int s = 0; s < MF_SEGMENT_COUNT; s++)
         mf_pose_segment_transform(run->rest, pose, s, rotation[s], translation[s]);
     const long long count = (long long)body->point_count;
-#pragma omp parallel for schedule(static)
+    /* Threads pay off on large reference bodies only. */
+#pragma omp parallel for schedule(static) if (count > 16384)
     for (long long i = 0; i < count; i++) {
         const double voxel[3] = {body->points[3 * i], body->points[3 * i + 1], body->points[3 * i + 2]};
         double world[3], moved[3];

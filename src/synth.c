@@ -100,10 +100,6 @@ typedef struct pattern {
     double hue;
 } pattern;
 
-typedef struct frame_pose {
-    mf_pose pose;                        /* relative to frame 0 */
-} frame_pose;
-
 struct mf_synth {
     mf_synth_options options;
     double cell;                         /* grid spacing, metres */
@@ -112,7 +108,7 @@ struct mf_synth {
     int primitive_count;
     primitive rest_primitives[MAX_PRIMITIVES]; /* frame 0 */
     pattern patterns[MF_SEGMENT_COUNT];
-    frame_pose *frames;
+    mf_pose *poses;                      /* per frame, relative to frame 0 */
     struct cell_case *cases;             /* marching-cubes cases, see build_case */
     uint8_t ambiguous_faces[256];        /* bit f: face f's inside corners are diagonal */
     uint8_t edge_base[12], edge_axis[12]; /* as in cube_geometry */
@@ -232,8 +228,9 @@ static void build_body(double height, double thickness, mf_rig *rig, primitive *
         double arm_dir[3];
         mf_v3_sub(arm_dir, wrist, elbow);
         mf_v3_normalize(arm_dir);
-        mf_v3_set(c, wrist[0] + 0.048 * H * arm_dir[0], wrist[1] + 0.048 * H * arm_dir[1], wrist[2]);
-        add_ellipsoid(list, count, forearm, c, arm_dir, 0.013 * H * w, 0.054 * H, 0.026 * H * w);
+        /* The hand overlaps the wrist sphere so that it stays attached on coarse grids. */
+        mf_v3_set(c, wrist[0] + 0.040 * H * arm_dir[0], wrist[1] + 0.040 * H * arm_dir[1], wrist[2]);
+        add_ellipsoid(list, count, forearm, c, arm_dir, 0.014 * H * w, 0.052 * H, 0.026 * H * w);
         add_round_cone(list, count, thigh, hip, knee, 0.045 * H * w, 0.032 * H * w);
         add_round_cone(list, count, shin, knee, ankle, 0.032 * H * w, 0.020 * H * w);
         mf_v3_set(c, knee[0], knee[1] - 0.075 * H, knee[2] - 0.008 * H);
@@ -544,7 +541,7 @@ typedef struct posed_body {
 
 static void pose_body(const mf_synth *synth, int frame, posed_body *out)
 {
-    compute_transforms(&synth->rest_rig, &synth->frames[frame].pose, &out->transforms);
+    compute_transforms(&synth->rest_rig, &synth->poses[frame], &out->transforms);
     out->count = synth->primitive_count;
     for (int i = 0; i < out->count; i++) {
         const primitive *rest = &synth->rest_primitives[i];
@@ -791,9 +788,9 @@ mf_status mf_synth_create(const mf_synth_options *options, mf_synth **out_synth,
     synth->options = o;
     synth->cell = o.height / o.resolution;
     synth->blend = 0.010 * o.height;
-    synth->frames = calloc((size_t)o.frames, sizeof *synth->frames);
+    synth->poses = calloc((size_t)o.frames, sizeof *synth->poses);
     synth->cases = malloc(CASE_COUNT * sizeof *synth->cases);
-    if (!synth->frames || !synth->cases) {
+    if (!synth->poses || !synth->cases) {
         mf_synth_free(synth);
         return mf__error_set(err, MF_ERROR_NOMEM, "synth: out of memory for %d frames", o.frames);
     }
@@ -832,7 +829,7 @@ mf_status mf_synth_create(const mf_synth_options *options, mf_synth **out_synth,
     build_patterns(synth);
     for (int f = 0; f < o.frames; f++) {
         evaluate_motion(o.motion, clip_phase(o.motion, f, o.frames), o.amplitude, o.height, &current);
-        mf_pose *pose = &synth->frames[f].pose;
+        mf_pose *pose = &synth->poses[f];
         for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
             double inverse_first[4];
             mf_quat_conjugate(inverse_first, first.rotations[s]);
@@ -850,7 +847,7 @@ void mf_synth_free(mf_synth *synth)
 {
     if (!synth)
         return;
-    free(synth->frames);
+    free(synth->poses);
     free(synth->cases);
     free(synth);
 }
@@ -870,7 +867,7 @@ void mf_synth_rest_rig(const mf_synth *synth, mf_rig *out_rig)
 void mf_synth_pose(const mf_synth *synth, int frame, mf_pose *out_pose)
 {
     assert(synth && out_pose && frame >= 0 && frame < synth->options.frames);
-    *out_pose = synth->frames[frame].pose;
+    *out_pose = synth->poses[frame];
 }
 
 double mf_synth_field(const mf_synth *synth, int frame, const double point[3], int *out_segment)
@@ -1381,7 +1378,7 @@ mf_status mf_synth_truth(const mf_synth *synth, mf_motion **out_motion, mf_error
         mf_motion_frame *record = &motion->frames[f];
         record->index = f;
         record->time = f / synth->options.fps;
-        record->pose = synth->frames[f].pose;
+        record->pose = synth->poses[f];
         mf_pose_apply_rig(&synth->rest_rig, &record->pose, &record->posed);
     }
     *out_motion = motion;

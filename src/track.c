@@ -40,6 +40,7 @@
 #define DEFAULT_REVERSE_WEIGHT 2.0
 #define DEFAULT_CAP 8.0
 #define DEFAULT_MAX_ITERATIONS 50
+#define DEFAULT_PASSES 2
 #define WINDOW_RADIUS 2 /* the paper's 5x5x5 window */
 #define WINDOW_SIZE ((2 * WINDOW_RADIUS + 1) * (2 * WINDOW_RADIUS + 1) * (2 * WINDOW_RADIUS + 1))
 #define ASSIGNMENT_CELL 2.0 /* voxels per bucket cell of the surface assignment */
@@ -71,7 +72,6 @@ typedef struct memo {
 typedef struct search {
     const mf__segment_problem *problem;
     double step_radians;
-    double translation_step; /* voxels */
     int threads;
     memo memo;
     uint64_t evaluations;
@@ -172,8 +172,7 @@ static double evaluate_candidate(const search *s, const candidate *c)
     double q[4], r[9];
     candidate_rotation(s->step_radians, c, q);
     mf_quat_to_matrix(q, r);
-    const double t[3] = {c->k[3] * s->translation_step, c->k[4] * s->translation_step,
-                         c->k[5] * s->translation_step};
+    const double t[3] = {c->k[3], c->k[4], c->k[5]};
     return mf__segment_cost(s->problem, r, t);
 }
 
@@ -340,7 +339,7 @@ static mf_status search_segment(mf_tracker *t, int segment, candidate *out_best,
             /* A full search re-run at the same translation would find the same rotation. */
             if (o->search == MF_TRACK_SEARCH_FULL && round > 0 && !moved_translation)
                 break;
-            if (o->search == MF_TRACK_SEARCH_FULL && s->translation_step == 1.0)
+            if (o->search == MF_TRACK_SEARCH_FULL)
                 status = search_full(s, range_steps, &centre, &moved_rotation, err);
             else
                 status = descend(s, 0, o->max_iterations, &centre, &moved_rotation, err);
@@ -382,6 +381,8 @@ static void resolve_options(const mf_track_options *in, mf_track_options *out)
         o.reverse_weight = DEFAULT_REVERSE_WEIGHT;
     if (!(o.cap > 0))
         o.cap = DEFAULT_CAP;
+    if (o.passes <= 0)
+        o.passes = DEFAULT_PASSES;
     if (o.max_iterations <= 0)
         o.max_iterations = DEFAULT_MAX_ITERATIONS;
     if (o.threads <= 0)
@@ -590,7 +591,7 @@ static void apply_candidate(mf_tracker *t, int segment, const candidate *c)
     }
     if (segment == MF_SEGMENT_TORSO) {
         for (int a = 0; a < 3; a++)
-            t->pose.translation[a] += c->k[3 + a] * t->search.translation_step;
+            t->pose.translation[a] += c->k[3 + a];
     }
 }
 
@@ -665,12 +666,9 @@ static int same_grid(const mf_grid *a, const mf_grid *b)
     return a->voxel_size == b->voxel_size;
 }
 
-mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
-                                 const mf_distance_field *field, mf_motion_frame *out_frame,
-                                 mf_error *err)
+static mf_status track_frame(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                             mf_motion_frame *out_frame, mf_error *err)
 {
-    assert(tracker && volume && field && out_frame);
-    mf_tracker *t = tracker;
     if (!same_grid(&volume->grid, &t->body->grid) || !same_grid(&field->grid, &t->body->grid))
         return mf__error_set(err, MF_ERROR_INVALID,
                              "tracking: frame %zu is not on the reference body's grid", t->frames_done);
@@ -682,8 +680,7 @@ mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
     t->search.evaluations = 0;
     double costs[MF_SEGMENT_COUNT];
     mf_status status = MF_OK;
-    int passes = getenv("MFX_PASSES") ? atoi(getenv("MFX_PASSES")) : 1;
-    for (int level = 0; level < LEVEL_COUNT * passes; level++) {
+    for (int level = 0; level < LEVEL_COUNT * t->options.passes; level++) {
         if (t->options.cost == MF_TRACK_COST_TWO_SIDED) {
             status = assign_surface(t, volume, err);
             if (status != MF_OK)
@@ -692,10 +689,6 @@ mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
         for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
             if (segment_level[s] != level % LEVEL_COUNT)
                 continue;
-            int refine = getenv("MFX_REFINE") ? atoi(getenv("MFX_REFINE")) : 0;
-            for (int stage = 0; stage <= refine; stage++) {
-            t->search.step_radians = t->options.step_degrees * MF_PI / 180.0 / (1 << stage);
-            t->search.translation_step = 1.0 / (1 << stage);
             mf__segment_problem problem;
             status = prepare_problem(t, s, volume, field, &problem, err);
             if (status != MF_OK)
@@ -708,7 +701,6 @@ mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
             if (status != MF_OK)
                 return status;
             apply_candidate(t, s, &best);
-            }
         }
     }
     memset(out_frame, 0, sizeof *out_frame);
@@ -722,4 +714,19 @@ mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
     t->frames_done++;
     out_frame->milliseconds = elapsed_ms(&started);
     return MF_OK;
+}
+
+mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
+                                 const mf_distance_field *field, mf_motion_frame *out_frame,
+                                 mf_error *err)
+{
+    assert(tracker && volume && field && out_frame);
+    /* The distance transforms of the segment boxes run the library's own
+     * parallel loops: give them the tracker's thread count too, and restore
+     * the caller's setting afterwards. */
+    int caller_threads = omp_get_max_threads();
+    omp_set_num_threads(tracker->options.threads);
+    mf_status status = track_frame(tracker, volume, field, out_frame, err);
+    omp_set_num_threads(caller_threads);
+    return status;
 }

@@ -26,54 +26,75 @@ void mf__field_view_of(const mf_distance_field *field, mf__field_view *out_view)
     memcpy(out_view->dims, field->grid.dims, sizeof out_view->dims);
 }
 
-static inline double view_value(const mf__field_view *view, size_t index)
+/* The cost loops are instantiated per storage type and sampling mode (the
+ * constant flags below), so the inner loops carry no dispatch. */
+#if defined(__GNUC__)
+#define MF_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define MF_ALWAYS_INLINE inline
+#endif
+
+static MF_ALWAYS_INLINE double view_value(const mf__field_view *view, size_t index, const int is_l1)
 {
-    return view->euclidean ? (double)view->euclidean[index] : (double)view->l1[index];
+    return is_l1 ? (double)view->l1[index] : (double)view->euclidean[index];
 }
 
-static inline double sample_nearest(const mf__field_view *view, const double p[3], double outside)
+/* Offset that makes truncation floor() for any coordinate above -4096. */
+#define FLOOR_OFFSET 4096.0
+
+/* Linear index of the voxel nearest to p, or SIZE_MAX outside the view. */
+static MF_ALWAYS_INLINE size_t nearest_index(const mf__field_view *view, const double p[3])
 {
-    double x = p[0] + 0.5, y = p[1] + 0.5, z = p[2] + 0.5;
-    if (!(x >= 0 && y >= 0 && z >= 0 && x < view->dims[0] && y < view->dims[1] && z < view->dims[2]))
-        return outside;
-    size_t i = (size_t)x + (size_t)view->dims[0] * ((size_t)y + (size_t)view->dims[1] * (size_t)z);
-    return view_value(view, i);
+    int64_t x = (int64_t)(p[0] + (0.5 + FLOOR_OFFSET)) - (int64_t)FLOOR_OFFSET;
+    int64_t y = (int64_t)(p[1] + (0.5 + FLOOR_OFFSET)) - (int64_t)FLOOR_OFFSET;
+    int64_t z = (int64_t)(p[2] + (0.5 + FLOOR_OFFSET)) - (int64_t)FLOOR_OFFSET;
+    if ((uint64_t)x >= (uint64_t)view->dims[0] || (uint64_t)y >= (uint64_t)view->dims[1] ||
+        (uint64_t)z >= (uint64_t)view->dims[2])
+        return SIZE_MAX;
+    return (size_t)x + (size_t)view->dims[0] * ((size_t)y + (size_t)view->dims[1] * (size_t)z);
 }
 
-static inline double sample_trilinear(const mf__field_view *view, const double p[3], double outside)
+static MF_ALWAYS_INLINE double sample_nearest(const mf__field_view *view, const double p[3], double outside,
+                                              const int is_l1)
 {
-    int32_t base[3];
+    size_t i = nearest_index(view, p);
+    return i == SIZE_MAX ? outside : view_value(view, i, is_l1);
+}
+
+/* Trilinear inside [0, dims - 1] per axis, outside beyond. */
+static MF_ALWAYS_INLINE double sample_trilinear(const mf__field_view *view, const double p[3], double outside,
+                                                const int is_l1)
+{
+    size_t base[3], stride[3] = {1, (size_t)view->dims[0], (size_t)view->dims[0] * (size_t)view->dims[1]};
     double frac[3];
     for (int a = 0; a < 3; a++) {
         if (!(p[a] >= 0 && p[a] <= (double)(view->dims[a] - 1)))
             return outside;
-        int32_t i = (int32_t)p[a];
-        if (i > view->dims[a] - 2)
-            i = view->dims[a] - 2 < 0 ? 0 : view->dims[a] - 2;
+        size_t i = (size_t)p[a];
+        /* The last sample of an axis blends with itself (and so does a one-voxel axis). */
+        if (i + 1 >= (size_t)view->dims[a]) {
+            i = (size_t)view->dims[a] - 1;
+            stride[a] = 0;
+        }
         base[a] = i;
-        frac[a] = p[a] - i;
+        frac[a] = p[a] - (double)i;
     }
-    size_t sx = 1, sy = (size_t)view->dims[0], sz = sy * (size_t)view->dims[1];
-    size_t i0 = (size_t)base[0] + sy * (size_t)base[1] + sz * (size_t)base[2];
-    /* A one-voxel-thick axis has no neighbour to blend with. */
-    if (view->dims[0] < 2)
-        sx = 0;
-    if (view->dims[1] < 2)
-        sy = 0;
-    if (view->dims[2] < 2)
-        sz = 0;
-    double c00 = view_value(view, i0) * (1 - frac[0]) + view_value(view, i0 + sx) * frac[0];
-    double c10 = view_value(view, i0 + sy) * (1 - frac[0]) + view_value(view, i0 + sy + sx) * frac[0];
-    double c01 = view_value(view, i0 + sz) * (1 - frac[0]) + view_value(view, i0 + sz + sx) * frac[0];
-    double c11 = view_value(view, i0 + sz + sy) * (1 - frac[0]) + view_value(view, i0 + sz + sy + sx) * frac[0];
+    size_t sx = stride[0], sy = stride[1], sz = stride[2];
+    size_t i0 = base[0] + (size_t)view->dims[0] * (base[1] + (size_t)view->dims[1] * base[2]);
+    double fx = frac[0], gx = 1 - fx;
+    double c00 = view_value(view, i0, is_l1) * gx + view_value(view, i0 + sx, is_l1) * fx;
+    double c10 = view_value(view, i0 + sy, is_l1) * gx + view_value(view, i0 + sy + sx, is_l1) * fx;
+    double c01 = view_value(view, i0 + sz, is_l1) * gx + view_value(view, i0 + sz + sx, is_l1) * fx;
+    double c11 = view_value(view, i0 + sz + sy, is_l1) * gx + view_value(view, i0 + sz + sy + sx, is_l1) * fx;
     double c0 = c00 * (1 - frac[1]) + c10 * frac[1];
     double c1 = c01 * (1 - frac[1]) + c11 * frac[1];
     return c0 * (1 - frac[2]) + c1 * frac[2];
 }
 
-static inline double sample(const mf__field_view *view, const double p[3], double outside, int trilinear)
+static MF_ALWAYS_INLINE double sample(const mf__field_view *view, const double p[3], double outside,
+                                      const int trilinear, const int is_l1)
 {
-    return trilinear ? sample_trilinear(view, p, outside) : sample_nearest(view, p, outside);
+    return trilinear ? sample_trilinear(view, p, outside, is_l1) : sample_nearest(view, p, outside, is_l1);
 }
 
 void mf__segment_box_free(mf__segment_box *box)
@@ -156,7 +177,8 @@ mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *probl
     return MF_OK;
 }
 
-static double forward_term(const mf__segment_problem *p, const double r[9], const double t[3])
+static MF_ALWAYS_INLINE double forward_sum(const mf__segment_problem *p, const double r[9], const double t[3],
+                                           const int trilinear, const int is_l1)
 {
     double sum = 0;
     for (size_t i = 0; i < p->point_count; i++) {
@@ -164,14 +186,46 @@ static double forward_term(const mf__segment_problem *p, const double r[9], cons
         double moved[3] = {r[0] * q[0] + r[1] * q[1] + r[2] * q[2] + t[0],
                            r[3] * q[0] + r[4] * q[1] + r[5] * q[2] + t[1],
                            r[6] * q[0] + r[7] * q[1] + r[8] * q[2] + t[2]};
-        sum += sample(&p->frame, moved, p->outside_cost, p->trilinear);
+        sum += sample(&p->frame, moved, p->outside_cost, trilinear, is_l1);
     }
+    return sum;
+}
+
+/* The paper's own configuration (L1 field, nearest voxel) in integers: exact,
+ * and free of the floating-point addition chain. */
+static uint64_t forward_sum_l1_nearest(const mf__segment_problem *p, const double r[9], const double t[3])
+{
+    uint64_t sum = 0, outside = (uint64_t)p->outside_cost;
+    size_t outside_count = 0;
+    for (size_t i = 0; i < p->point_count; i++) {
+        const double *q = p->relative_points + 3 * i;
+        double moved[3] = {r[0] * q[0] + r[1] * q[1] + r[2] * q[2] + t[0],
+                           r[3] * q[0] + r[4] * q[1] + r[5] * q[2] + t[1],
+                           r[6] * q[0] + r[7] * q[1] + r[8] * q[2] + t[2]};
+        size_t v = nearest_index(&p->frame, moved);
+        if (v == SIZE_MAX)
+            outside_count++;
+        else
+            sum += p->frame.l1[v];
+    }
+    return sum + outside * outside_count;
+}
+
+/* Mean frame distance at the moved reference voxels; t: the moved joint. */
+static double forward_term(const mf__segment_problem *p, const double r[9], const double t[3])
+{
+    double sum;
+    if (p->frame.l1)
+        sum = p->trilinear ? forward_sum(p, r, t, 1, 1) : (double)forward_sum_l1_nearest(p, r, t);
+    else
+        sum = p->trilinear ? forward_sum(p, r, t, 1, 0) : forward_sum(p, r, t, 0, 0);
     return sum / (double)p->point_count;
 }
 
 /* Surface voxel v lies at the same distance from the moved segment as
  * R^T (v - joint - translation) + joint from the segment at the start. */
-static double mirror_term(const mf__segment_problem *p, const double r[9], const double translation[3])
+static MF_ALWAYS_INLINE double mirror_sum(const mf__segment_problem *p, const double r[9],
+                                          const double translation[3], const int trilinear, const int is_l1)
 {
     double sum = 0;
     for (size_t k = 0; k < p->surface_count; k++) {
@@ -180,9 +234,39 @@ static double mirror_term(const mf__segment_problem *p, const double r[9], const
         double back[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2] + p->box_offset[0],
                           r[1] * u[0] + r[4] * u[1] + r[7] * u[2] + p->box_offset[1],
                           r[2] * u[0] + r[5] * u[1] + r[8] * u[2] + p->box_offset[2]};
-        double d = sample(&p->box, back, p->cap, p->trilinear);
+        double d = sample(&p->box, back, p->cap, trilinear, is_l1);
         sum += d < p->cap ? d : p->cap;
     }
+    return sum;
+}
+
+static double mirror_sum_l1_nearest(const mf__segment_problem *p, const double r[9], const double translation[3])
+{
+    uint64_t sum = 0;
+    size_t capped = 0;
+    for (size_t k = 0; k < p->surface_count; k++) {
+        const double *w = p->relative_surface + 3 * k;
+        double u[3] = {w[0] - translation[0], w[1] - translation[1], w[2] - translation[2]};
+        double back[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2] + p->box_offset[0],
+                          r[1] * u[0] + r[4] * u[1] + r[7] * u[2] + p->box_offset[1],
+                          r[2] * u[0] + r[5] * u[1] + r[8] * u[2] + p->box_offset[2]};
+        size_t v = nearest_index(&p->box, back);
+        if (v != SIZE_MAX && p->box.l1[v] < p->cap)
+            sum += p->box.l1[v];
+        else
+            capped++;
+    }
+    return (double)sum + p->cap * (double)capped;
+}
+
+/* Mean capped distance of the segment's frame surface voxels to the moved segment. */
+static double mirror_term(const mf__segment_problem *p, const double r[9], const double translation[3])
+{
+    double sum;
+    if (p->box.l1)
+        sum = p->trilinear ? mirror_sum(p, r, translation, 1, 1) : mirror_sum_l1_nearest(p, r, translation);
+    else
+        sum = p->trilinear ? mirror_sum(p, r, translation, 1, 0) : mirror_sum(p, r, translation, 0, 0);
     return sum / (double)p->surface_count;
 }
 

@@ -12,6 +12,11 @@
  * voxel count within 32-bit linear indices. */
 mf_status mf__grid_check(const mf_grid *grid, mf_error *err);
 
+/* Allocates a per-voxel array (zero-filled when zeroed), freed with free().
+ * Large ones are aligned and marked for transparent huge pages where the
+ * system has them: one page fault per 2 MiB instead of per 4 KiB. */
+void *mf__volume_alloc(size_t size, int zeroed);
+
 /* Upper bound of the bytes one frame's volume and distance field take. */
 double mf__grid_frame_bytes(const int32_t dims[3]);
 

@@ -250,16 +250,16 @@ static void vote_ray(voxelizer *vx, int a, uint32_t ray, const crossing *c, size
     }
 }
 
-static int ensure_capacity(void **buffer, size_t *capacity, size_t count, size_t item_size)
+/* Grows a buffer to hold count items (keeps it when large enough); NULL
+ * when out of memory, the old buffer then still owned by the caller. */
+static void *reserve(void *buffer, size_t *capacity, size_t count, size_t item_size)
 {
     if (count <= *capacity)
-        return 0;
-    void *grown = realloc(*buffer, count * item_size);
-    if (!grown)
-        return -1;
-    *buffer = grown;
-    *capacity = count;
-    return 0;
+        return buffer;
+    void *grown = realloc(buffer, count * item_size);
+    if (grown)
+        *capacity = count;
+    return grown;
 }
 
 /* Sorts the crossings of the rays along axis a by ray and adds their votes. */
@@ -271,9 +271,13 @@ static mf_status vote_direction(voxelizer *vx, int a, mf_error *err)
     const size_t n = list->count;
     if (n > UINT32_MAX)
         return mf__error_set(err, MF_ERROR_LIMIT, "voxelize: more than 2^32 ray crossings");
-    if (ensure_capacity((void **)&vx->ray_start, &vx->ray_start_capacity, rays + 1, sizeof(uint32_t)) != 0 ||
-        ensure_capacity((void **)&vx->sorted, &vx->sorted_capacity, n ? n : 1, sizeof(crossing)) != 0)
+    uint32_t *starts = reserve(vx->ray_start, &vx->ray_start_capacity, rays + 1, sizeof *starts);
+    if (starts)
+        vx->ray_start = starts;
+    crossing *sorted = starts ? reserve(vx->sorted, &vx->sorted_capacity, n ? n : 1, sizeof *sorted) : NULL;
+    if (!sorted)
         return mf__error_set(err, MF_ERROR_NOMEM, "voxelize: out of memory for ray crossings");
+    vx->sorted = sorted;
     /* Counting sort by ray. */
     uint32_t *start = vx->ray_start;
     memset(start, 0, (rays + 1) * sizeof *start);
@@ -573,7 +577,7 @@ mf_status mf_volume_build(const mf_mesh *mesh, const mf_grid *grid, const mf_vox
         return mf__error_set(err, MF_ERROR_NOMEM, "voxelize: out of memory");
     vol->grid = *grid;
     const size_t total = mf_grid_voxel_count(grid);
-    vol->occupancy = calloc(total, 1);
+    vol->occupancy = mf__volume_alloc(total, 1);
     if (!vol->occupancy) {
         status = mf__error_set(err, MF_ERROR_NOMEM, "voxelize: out of memory for %zu voxels", total);
         goto cleanup;

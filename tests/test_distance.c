@@ -2,6 +2,7 @@
 #include "test_support.h"
 
 #include <math.h>
+#include <omp.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -161,6 +162,37 @@ static void test_empty_volume_saturates(void **state)
     mf_mesh_free(none);
 }
 
+/* The passes run in parallel over rows, planes and column blocks: the result
+ * must not depend on the number of threads. */
+static void test_fields_do_not_depend_on_thread_count(void **state)
+{
+    (void)state;
+    const int32_t d[3] = {70, 45, 33};
+    size_t n = (size_t)d[0] * d[1] * d[2];
+    uint8_t *occ = calloc(n, 1);
+    uint64_t seed = 12345;
+    for (size_t i = 0; i < n; i++)
+        occ[i] = (uint8_t)(next_random(&seed) % 1000 < 3);
+    uint16_t *l1[2];
+    float *eu[2];
+    int saved = omp_get_max_threads();
+    for (int run = 0; run < 2; run++) {
+        omp_set_num_threads(run == 0 ? 1 : 4);
+        l1[run] = malloc(n * sizeof *l1[run]);
+        eu[run] = malloc(n * sizeof *eu[run]);
+        mf_distance_compute_l1(occ, d, l1[run]);
+        assert_int_equal(mf_distance_compute_euclidean(occ, d, eu[run], NULL), MF_OK);
+    }
+    omp_set_num_threads(saved);
+    assert_memory_equal(l1[0], l1[1], n * sizeof *l1[0]);
+    assert_memory_equal(eu[0], eu[1], n * sizeof *eu[0]);
+    for (int run = 0; run < 2; run++) {
+        free(l1[run]);
+        free(eu[run]);
+    }
+    free(occ);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -168,6 +200,7 @@ int main(void)
         cmocka_unit_test(test_build_on_a_box_matches_brute_force),
         cmocka_unit_test(test_samplers),
         cmocka_unit_test(test_empty_volume_saturates),
+        cmocka_unit_test(test_fields_do_not_depend_on_thread_count),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

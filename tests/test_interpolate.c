@@ -243,6 +243,64 @@ static void test_rigid_keeps_a_turning_limb_long_and_linear_shortens_it(void **s
     mf_mesh_free(mesh);
 }
 
+/* A tracker cannot see a limb's twist about its own axis. With a 90 degree
+ * swing plus an arbitrary 60 degree twist, the mid-frame's hand must still
+ * lie on the great circle of the swing, halfway, and the arm's surface ring
+ * must be turned by half the twist. */
+static void test_rigid_swings_the_bone_along_the_great_circle_whatever_the_twist(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    mf_mesh *mesh = make_arm_mesh();
+    mf_binding *binding = bind_arm(mesh, 0.0);
+    uint32_t hand = mesh->vertex_count - 1;
+    mf_pose start, end;
+    mf_pose_set_identity(&start);
+    mf_pose_set_identity(&end);
+    const double z_axis[3] = {0, 0, 1}, x_axis[3] = {1, 0, 0};
+    double swing[4], twist[4];
+    mf_quat_from_axis_angle(swing, z_axis, MF_PI / 2);
+    mf_quat_from_axis_angle(twist, x_axis, MF_PI / 3); /* about the rest bone, applied first */
+    for (int s = MF_SEGMENT_LEFT_UPPER_ARM; s <= MF_SEGMENT_LEFT_FOREARM; s++)
+        mf_quat_multiply(end.rotations[s], swing, twist);
+    float *out = malloc(3 * mesh->vertex_count * sizeof *out);
+    mf_interpolate_positions(mesh, binding, &rig, &start, &end, 0.5, NULL, out);
+    const double *shoulder = rig.joints[MF_JOINT_LEFT_SHOULDER];
+    double hand_direction[3] = {out[3 * hand] - shoulder[0], out[3 * hand + 1] - shoulder[1],
+                                out[3 * hand + 2] - shoulder[2]};
+    assert_true(fabs(mf_v3_normalize(hand_direction) - 0.6) < 1e-5);
+    assert_true(fabs(hand_direction[0] - cos(MF_PI / 4)) < 1e-5);
+    assert_true(fabs(hand_direction[1] - sin(MF_PI / 4)) < 1e-5);
+    assert_true(fabs(hand_direction[2]) < 1e-5);
+    /* The pose itself: the elbow on the great circle too. */
+    mf_pose half;
+    mf_rig posed;
+    mf_pose_interpolate(&rig, &start, &end, 0.5, &half);
+    mf_pose_apply_rig(&rig, &half, &posed);
+    assert_true(fabs(posed.joints[MF_JOINT_LEFT_ELBOW][2]) < 1e-9);
+    assert_true(fabs(posed.ends[MF_END_LEFT_HAND][2]) < 1e-9);
+    /* Half of the twist: the upper arm turned by swing(45) * twist(30). */
+    double expected[4], swing_half[4], twist_half[4];
+    mf_quat_from_axis_angle(swing_half, z_axis, MF_PI / 4);
+    mf_quat_from_axis_angle(twist_half, x_axis, MF_PI / 6);
+    mf_quat_multiply(expected, swing_half, twist_half);
+    double dot = 0;
+    for (int i = 0; i < 4; i++)
+        dot += expected[i] * half.rotations[MF_SEGMENT_LEFT_UPPER_ARM][i];
+    assert_true(fabs(fabs(dot) - 1) < 1e-9);
+    /* Out of the plane if the whole rotation were slerped instead. */
+    double whole[4], identity[4], moved[3];
+    const double bone[3] = {0.6, 0, 0};
+    mf_quat_identity(identity);
+    mf_quat_slerp(whole, identity, end.rotations[MF_SEGMENT_LEFT_UPPER_ARM], 0.5);
+    mf_quat_rotate(whole, bone, moved);
+    assert_true(fabs(moved[2]) > 0.05);
+    free(out);
+    mf_binding_free(binding);
+    mf_mesh_free(mesh);
+}
+
 static void test_midframe_keeps_triangles_colours_and_endpoints(void **state)
 {
     (void)state;
@@ -461,28 +519,43 @@ static void test_binding_rejects_bad_reference(void **state)
     mf_mesh_free(box);
 }
 
+/* A synthetic frame large enough (over 16k vertices) for every parallel loop
+ * to run threaded: one thread and two give the same bits. */
 static void test_results_do_not_depend_on_thread_count(void **state)
 {
     (void)state;
-    mf_rig rig;
-    make_rig(&rig);
-    mf_mesh *mesh = make_arm_mesh();
+    mf_synth_options synth_options;
+    memset(&synth_options, 0, sizeof synth_options);
+    synth_options.motion = MF_SYNTH_MOTION_DANCE;
+    synth_options.frames = 10;
+    mf_synth *synth = NULL;
+    mf_error err;
+    assert_int_equal(mf_synth_create(&synth_options, &synth, &err), MF_OK);
+    mf_rig rest;
+    mf_synth_rest_rig(synth, &rest);
     mf_pose start, end;
-    mf_pose_set_identity(&start);
-    mf_pose_set_identity(&end);
-    const double axis[3] = {1, 2, 3};
-    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_UPPER_ARM], axis, 0.7);
-    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_FOREARM], axis, -0.4);
+    mf_synth_pose(synth, 2, &start);
+    mf_synth_pose(synth, 9, &end);
+    mf_mesh *mesh = NULL;
+    uint8_t *labels = NULL;
+    assert_int_equal(mf_synth_frame(synth, 2, &mesh, &labels, &err), MF_OK);
+    assert_true(mesh->vertex_count > 16384);
+    double *points = malloc(3 * (size_t)mesh->vertex_count * sizeof *points);
+    for (uint32_t i = 0; i < 3 * mesh->vertex_count; i++)
+        points[i] = mesh->positions[i];
     float *results[2];
     mf_binding *bindings[2];
     int saved = omp_get_max_threads();
     for (int run = 0; run < 2; run++) {
         omp_set_num_threads(run + 1);
-        bindings[run] = bind_arm(mesh, 0.03);
+        mf_binding_options options = {0.03};
+        assert_int_equal(mf_binding_compute(mesh, points, labels, mesh->vertex_count, &options, &bindings[run], &err),
+                         MF_OK);
         results[run] = malloc(3 * mesh->vertex_count * sizeof(float));
-        mf_interpolate_positions(mesh, bindings[run], &rig, &start, &end, 0.37, NULL, results[run]);
+        mf_interpolate_positions(mesh, bindings[run], &rest, &start, &end, 0.37, NULL, results[run]);
     }
     omp_set_num_threads(saved);
+    assert_memory_equal(bindings[0]->partners, bindings[1]->partners, mesh->vertex_count);
     assert_memory_equal(bindings[0]->partner_weights, bindings[1]->partner_weights,
                         mesh->vertex_count * sizeof(float));
     assert_memory_equal(results[0], results[1], 3 * mesh->vertex_count * sizeof(float));
@@ -490,7 +563,10 @@ static void test_results_do_not_depend_on_thread_count(void **state)
         free(results[run]);
         mf_binding_free(bindings[run]);
     }
+    free(points);
+    free(labels);
     mf_mesh_free(mesh);
+    mf_synth_free(synth);
 }
 
 /* Farthest vertex of a segment from a point: the reach of a limb. */
@@ -556,7 +632,7 @@ static void test_synthetic_arm_keeps_its_length_with_rigid(void **state)
     double rest_reach = segment_reach(mesh->positions, labels, mesh->vertex_count, MF_SEGMENT_LEFT_FOREARM,
                                       posed.joints[MF_JOINT_LEFT_SHOULDER]);
     mf_pose half;
-    mf_pose_interpolate(&first, &last, 0.5, &half);
+    mf_pose_interpolate(&rest, &first, &last, 0.5, &half);
     mf_pose_apply_rig(&rest, &half, &posed);
     float *out = malloc(3 * (size_t)mesh->vertex_count * sizeof *out);
     mf_interpolate_options rigid = {MF_INTERP_RIGID}, linear = {MF_INTERP_LINEAR};
@@ -586,6 +662,7 @@ int main(void)
         cmocka_unit_test(test_fps_timing_handles_any_ratio),
         cmocka_unit_test(test_timing_does_not_overflow_on_long_sequences),
         cmocka_unit_test(test_rigid_keeps_a_turning_limb_long_and_linear_shortens_it),
+        cmocka_unit_test(test_rigid_swings_the_bone_along_the_great_circle_whatever_the_twist),
         cmocka_unit_test(test_midframe_keeps_triangles_colours_and_endpoints),
         cmocka_unit_test(test_joint_blend_closes_the_tear_and_keeps_the_ring_round),
         cmocka_unit_test(test_binding_matches_brute_force),

@@ -334,10 +334,13 @@ static void test_hole_is_voted_solid(void **state)
     assert_true(x_only->inside_count < closed->inside_count * 0.99);
     assert_true(voted->inside_count >= closed->inside_count * 0.999);
     assert_true(voted->inside_count <= closed->inside_count);
-    /* The centre of the sphere, right behind the hole along x, is inside. */
-    double origin_voxel[3];
-    mf_grid_world_to_voxel(&grid, centre, origin_voxel);
-    int ci = (int)lround(origin_voxel[0]), cj = (int)lround(origin_voxel[1]), ck = (int)lround(origin_voxel[2]);
+    /* The voxel in the middle of the tunnel behind the hole is inside. */
+    double behind[3] = {0, 0, 0}, voxel[3];
+    for (int c = 0; c < 3; c++)
+        for (int a = 1; a < 3; a++)
+            behind[a] += sphere->positions[3 * sphere->triangles[3 * facing_x + c] + a] / 3.0;
+    mf_grid_world_to_voxel(&grid, behind, voxel);
+    int ci = (int)lround(voxel[0]), cj = (int)lround(voxel[1]), ck = (int)lround(voxel[2]);
     assert_int_equal(occupied_at(voted, ci, cj, ck), 1);
     assert_int_equal(occupied_at(x_only, ci, cj, ck), 0);
     mf_volume_free(closed);
@@ -368,19 +371,44 @@ static void test_duplicated_shell_is_solid(void **state)
     mf_mesh_free(doubled);
 }
 
+/* Distance from p to triangle abc (closest point by regions, Ericson,
+ * "Real-Time Collision Detection", 5.1.5). */
 static double point_triangle_distance(const double p[3], const double a[3], const double b[3], const double c[3])
 {
-    /* Brute force over a fine barycentric lattice: enough for a test bound. */
-    double best = INFINITY;
-    const int n = 60;
-    for (int i = 0; i <= n; i++)
-        for (int j = 0; i + j <= n; j++) {
-            double u = (double)i / n, v = (double)j / n, w = 1 - u - v, q[3];
-            for (int k = 0; k < 3; k++)
-                q[k] = u * a[k] + v * b[k] + w * c[k];
-            best = fmin(best, mf_v3_distance(p, q));
-        }
-    return best;
+    double ab[3], ac[3], ap[3], bp[3], cp[3], q[3];
+    mf_v3_sub(ab, b, a);
+    mf_v3_sub(ac, c, a);
+    mf_v3_sub(ap, p, a);
+    double d1 = mf_v3_dot(ab, ap), d2 = mf_v3_dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0)
+        return mf_v3_distance(p, a);
+    mf_v3_sub(bp, p, b);
+    double d3 = mf_v3_dot(ab, bp), d4 = mf_v3_dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3)
+        return mf_v3_distance(p, b);
+    double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+        mf_v3_lerp(q, a, b, d1 / (d1 - d3));
+        return mf_v3_distance(p, q);
+    }
+    mf_v3_sub(cp, p, c);
+    double d5 = mf_v3_dot(ab, cp), d6 = mf_v3_dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6)
+        return mf_v3_distance(p, c);
+    double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+        mf_v3_lerp(q, a, c, d2 / (d2 - d6));
+        return mf_v3_distance(p, q);
+    }
+    double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
+        mf_v3_lerp(q, b, c, (d4 - d3) / ((d4 - d3) + (d5 - d6)));
+        return mf_v3_distance(p, q);
+    }
+    double denom = 1.0 / (va + vb + vc), v = vb * denom, w = vc * denom;
+    for (int k = 0; k < 3; k++)
+        q[k] = a[k] + ab[k] * v + ac[k] * w;
+    return mf_v3_distance(p, q);
 }
 
 /* An open, flat, tilted sheet: every ray crosses it once at most, so nothing
@@ -428,14 +456,14 @@ static void test_open_sheet_gives_surface_voxels_only(void **state)
         uint32_t v = vol->occupied[n];
         double centre[3] = {v % 16, v / 16 % 16, v / 256};
         double nearest = INFINITY;
-        for (uint32_t t = 0; t < sheet->triangle_count && nearest > 0.8661; t++) {
+        for (uint32_t t = 0; t < sheet->triangle_count; t++) {
             double p[3][3];
             for (int c = 0; c < 3; c++)
                 for (int a = 0; a < 3; a++)
                     p[c][a] = sheet->positions[3 * sheet->triangles[3 * t + c] + a];
             nearest = fmin(nearest, point_triangle_distance(centre, p[0], p[1], p[2]));
         }
-        assert_true(nearest <= 0.8661 + 0.05);
+        assert_true(nearest <= sqrt(3.0) / 2 + 1e-6);
     }
     free(sampled);
     mf_volume_free(bare);
@@ -448,7 +476,7 @@ static void test_open_sheet_gives_surface_voxels_only(void **state)
 static void test_thin_parts_are_kept(void **state)
 {
     (void)state;
-    const double lo[3] = {-0.1, -0.1, 0}, hi[3] = {0.1, 0.1, 14};
+    const double lo[3] = {-0.1, -0.1, 0}, hi[3] = {0.1, 0.1, 14}, offset[3] = {3.3, 9.3, 3.3};
     mf_mesh *rod = mf_shape_box(lo, hi, 1);
     double q[4], m[9];
     mf_quat_from_euler_xyz(q, 0.5, 0.3, 0.2);
@@ -457,7 +485,7 @@ static void test_thin_parts_are_kept(void **state)
         double p[3] = {rod->positions[3 * i], rod->positions[3 * i + 1], rod->positions[3 * i + 2]}, out[3];
         mf_mat3_apply(m, p, out);
         for (int a = 0; a < 3; a++)
-            rod->positions[3 * i + a] = (float)(out[a] + 3.3);
+            rod->positions[3 * i + a] = (float)(out[a] + offset[a]);
     }
     mf_grid grid = unit_grid(20);
     mf_volume *vol = voxelize(rod, &grid, 0, 0);
@@ -469,8 +497,8 @@ static void test_thin_parts_are_kept(void **state)
     for (int e = 0; e < 2; e++) {
         double out[3];
         mf_mat3_apply(m, ends[e], out);
-        assert_int_equal(occupied_at(vol, (int)lround(out[0] + 3.3), (int)lround(out[1] + 3.3),
-                                     (int)lround(out[2] + 3.3)),
+        assert_int_equal(occupied_at(vol, (int)lround(out[0] + offset[0]), (int)lround(out[1] + offset[1]),
+                                     (int)lround(out[2] + offset[2])),
                          1);
     }
     mf_volume_free(vol);

@@ -311,6 +311,27 @@ done:
     return m;
 }
 
+mf_mesh *mf_shape_split_centroids(const mf_mesh *mesh)
+{
+    mf_mesh *m = new_mesh(mesh->vertex_count + mesh->triangle_count, 3 * mesh->triangle_count);
+    if (!m)
+        return NULL;
+    memcpy(m->positions, mesh->positions, 3 * (size_t)mesh->vertex_count * sizeof(float));
+    for (uint32_t t = 0; t < mesh->triangle_count; t++) {
+        const uint32_t *v = mesh->triangles + 3 * (size_t)t;
+        uint32_t c = mesh->vertex_count + t;
+        double p[3] = {0, 0, 0};
+        for (int k = 0; k < 3; k++)
+            for (int a = 0; a < 3; a++)
+                p[a] += mesh->positions[3 * (size_t)v[k] + a] / 3.0;
+        set_vertex(m, c, p[0], p[1], p[2]);
+        set_triangle(m, 3 * t, v[0], v[1], c);
+        set_triangle(m, 3 * t + 1, v[1], v[2], c);
+        set_triangle(m, 3 * t + 2, v[2], v[0], c);
+    }
+    return m;
+}
+
 mf_mesh *mf_shape_remove_triangle(const mf_mesh *mesh, uint32_t triangle)
 {
     mf_mesh *m = new_mesh(mesh->vertex_count, mesh->triangle_count - 1);

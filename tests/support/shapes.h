@@ -34,6 +34,9 @@ mf_mesh *mf_shape_merge(const mf_mesh *a, const mf_mesh *b);
 /* Each triangle split in four at its edge midpoints (shared midpoints). */
 mf_mesh *mf_shape_subdivide(const mf_mesh *mesh);
 
+/* Each triangle split in three at its centroid (3x the triangles, same surface). */
+mf_mesh *mf_shape_split_centroids(const mf_mesh *mesh);
+
 /* A copy without triangle `triangle` (a hole). */
 mf_mesh *mf_shape_remove_triangle(const mf_mesh *mesh, uint32_t triangle);
 

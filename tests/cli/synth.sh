@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# midframe synth end to end: the files it writes, that `info` finds every
+# frame closed, determinism across thread counts, and its usage/output errors.
+# usage: synth.sh /path/to/midframe /path/to/repo
+set -u
+cli="$1"
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+
+fail() {
+    echo "FAIL: $*" >&2
+    failures=$((failures + 1))
+}
+
+# expect CODE DESCRIPTION COMMAND...: runs the command, checks its exit code.
+expect() {
+    local want="$1" what="$2"
+    shift 2
+    "$@" >"$tmp/out" 2>"$tmp/err"
+    local got=$?
+    if [ "$got" -ne "$want" ]; then
+        fail "$what: exit $got, expected $want"
+        sed 's/^/  stdout: /' "$tmp/out" >&2
+        sed 's/^/  stderr: /' "$tmp/err" >&2
+    fi
+}
+
+expect 0 "help" "$cli" synth --help
+grep -q -- "--resolution N" "$tmp/out" || fail "help lists --resolution"
+grep -q "default: 160" "$tmp/out" || fail "help gives the resolution default"
+
+expect 0 "arms" "$cli" synth --motion arms --frames 4 --resolution 48 --threads 1 -o "$tmp/a"
+for f in frame_0000.ply frame_0003.ply rig.json labels.txt joints.json; do
+    [ -s "$tmp/a/$f" ] || fail "arms: $f missing"
+done
+[ -e "$tmp/a/frame_0004.ply" ] && fail "arms: one frame too many"
+head -c 64 "$tmp/a/frame_0001.ply" | grep -q "binary_little_endian" || fail "frames are binary little-endian PLY"
+grep -q '"format":"midframe-joints/1","fps":30' "$tmp/a/joints.json" || fail "joints.json header"
+grep -q '"format":"midframe-rig/1"' "$tmp/a/rig.json" || fail "rig.json header"
+[ "$(grep -c '"rotations"' <(tr '}' '\n' <"$tmp/a/joints.json"))" -eq 4 ] || fail "joints.json has 4 frames"
+
+expect 0 "info on the frames" "$cli" info "$tmp/a"/frame_000*.ply
+[ "$(grep -c 'closed          yes' "$tmp/out")" -eq 4 ] || fail "every frame is closed"
+grep -q 'misoriented     0 edges' "$tmp/out" || fail "no misoriented edges"
+vertices=$(grep -m1 '  vertices' "$tmp/out" | awk '{print $2}')
+[ "$(wc -l <"$tmp/a/labels.txt")" -eq "$vertices" ] || fail "labels.txt has one line per vertex of frame 0"
+
+expect 0 "same options, two threads" "$cli" synth -q --motion arms --frames 4 --resolution 48 --threads 2 -o "$tmp/b"
+[ -s "$tmp/err" ] && fail "-q prints nothing"
+diff -r "$tmp/a" "$tmp/b" >/dev/null || fail "output depends on the thread count"
+expect 0 "another seed" "$cli" synth -q --motion arms --frames 4 --resolution 48 --seed 9 -o "$tmp/c"
+cmp -s "$tmp/a/frame_0002.ply" "$tmp/c/frame_0002.ply" && fail "the seed changes the frames"
+
+expect 0 "shorter sequence into the same folder warns" "$cli" synth --frames 2 --resolution 32 -o "$tmp/a"
+grep -q "left from an earlier" "$tmp/err" || fail "stale frame warning"
+
+expect 1 "unknown motion" "$cli" synth --motion jump -o "$tmp/x"
+grep -q "midframe: error: unknown motion 'jump'" "$tmp/err" || fail "unknown motion message"
+expect 1 "bad build" "$cli" synth --build fat -o "$tmp/x"
+expect 1 "no output" "$cli" synth --frames 3
+expect 1 "bad frames" "$cli" synth --frames 0 -o "$tmp/x"
+expect 1 "bad resolution" "$cli" synth --resolution 4 -o "$tmp/x"
+expect 1 "bad amplitude" "$cli" synth --amplitude 0 -o "$tmp/x"
+expect 1 "bad seed" "$cli" synth --seed -3 -o "$tmp/x"
+expect 1 "missing value" "$cli" synth -o
+expect 1 "unknown option" "$cli" synth --colour -o "$tmp/x"
+touch "$tmp/file"
+expect 3 "output is a file" "$cli" synth --frames 2 --resolution 32 -o "$tmp/file"
+grep -q "midframe: error: .*file.*not a directory" "$tmp/err" || fail "output-is-a-file message"
+expect 3 "output parent missing" "$cli" synth --frames 2 --resolution 32 -o "$tmp/none/deeper"
+
+if [ "$failures" -ne 0 ]; then
+    echo "$failures failure(s)" >&2
+    exit 1
+fi
+echo "synth: all checks passed"

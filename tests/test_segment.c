@@ -1,0 +1,368 @@
+/* Tests for the first-frame segmentation (segment.c) and the nearest-point
+ * bucket grid it shares with the tracker (point_grid.c). */
+#include "test_support.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "point_grid.h"
+
+/* Frame 0 of a synthetic body with its labels, voxelized on a 64 grid. */
+typedef struct frame0 {
+    mf_synth *synth;
+    mf_mesh *mesh;
+    uint8_t *labels;
+    mf_rig rig;
+    mf_grid grid;
+    mf_volume *volume;
+} frame0;
+
+static void frame0_make(frame0 *f, mf_synth_motion motion, int resolution)
+{
+    memset(f, 0, sizeof *f);
+    mf_synth_options o;
+    memset(&o, 0, sizeof o);
+    o.motion = motion;
+    o.frames = 4;
+    o.resolution = 96;
+    mf_error err;
+    if (mf_synth_create(&o, &f->synth, &err) != MF_OK ||
+        mf_synth_frame(f->synth, 0, &f->mesh, &f->labels, &err) != MF_OK)
+        fail_msg("synth: %s", err.message);
+    mf_synth_rest_rig(f->synth, &f->rig);
+    float lo[3], hi[3];
+    mf_mesh_compute_bounds(f->mesh, lo, hi);
+    mf_grid_options g;
+    memset(&g, 0, sizeof g);
+    g.resolution = resolution;
+    if (mf_grid_fit(lo, hi, &g, &f->grid, &err) != MF_OK ||
+        mf_volume_build(f->mesh, &f->grid, NULL, &f->volume, &err) != MF_OK)
+        fail_msg("volume: %s", err.message);
+}
+
+static void frame0_free(frame0 *f)
+{
+    mf_volume_free(f->volume);
+    free(f->labels);
+    mf_mesh_free(f->mesh);
+    mf_synth_free(f->synth);
+}
+
+static void voxel_of(const mf_grid *g, uint32_t index, double out[3])
+{
+    out[0] = index % (uint32_t)g->dims[0];
+    out[1] = (index / (uint32_t)g->dims[0]) % (uint32_t)g->dims[1];
+    out[2] = index / ((uint32_t)g->dims[0] * (uint32_t)g->dims[1]);
+}
+
+static int brute_nearest_label(const frame0 *f, const double voxel[3])
+{
+    double best = DBL_MAX;
+    int label = -1;
+    for (uint32_t v = 0; v < f->mesh->vertex_count; v++) {
+        const double world[3] = {f->mesh->positions[3 * v], f->mesh->positions[3 * v + 1],
+                                 f->mesh->positions[3 * v + 2]};
+        double p[3];
+        mf_grid_world_to_voxel(&f->grid, world, p);
+        double d = (p[0] - voxel[0]) * (p[0] - voxel[0]) + (p[1] - voxel[1]) * (p[1] - voxel[1]) +
+                   (p[2] - voxel[2]) * (p[2] - voxel[2]);
+        if (d < best) {
+            best = d;
+            label = f->labels[v];
+        }
+    }
+    return label;
+}
+
+static void assert_body_is_frame0(const mf_reference_body *body, const mf_volume *volume)
+{
+    assert_int_equal(body->point_count, volume->occupied_count);
+    assert_int_equal(body->segment_start[0], 0);
+    assert_int_equal(body->segment_start[MF_SEGMENT_COUNT], body->point_count);
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        assert_true(mf_reference_segment_count(body, s) > 0);
+        for (size_t i = body->segment_start[s]; i < body->segment_start[s + 1]; i++)
+            assert_int_equal(body->labels[i], s);
+    }
+    /* Every point is the exact centre of an occupied voxel, each voxel once. */
+    uint8_t *seen = calloc(mf_grid_voxel_count(&volume->grid), 1);
+    assert_non_null(seen);
+    for (size_t i = 0; i < body->point_count; i++) {
+        const float *p = body->points + 3 * i;
+        for (int a = 0; a < 3; a++)
+            assert_true(p[a] == floorf(p[a]) && p[a] >= 0 && p[a] < volume->grid.dims[a]);
+        size_t v = (size_t)p[0] + (size_t)volume->grid.dims[0] * ((size_t)p[1] + (size_t)volume->grid.dims[1] * (size_t)p[2]);
+        assert_int_equal(volume->occupancy[v], 1);
+        assert_int_equal(seen[v], 0);
+        seen[v] = 1;
+    }
+    free(seen);
+}
+
+static void test_labels_give_each_voxel_its_nearest_vertex_label(void **state)
+{
+    (void)state;
+    frame0 f;
+    frame0_make(&f, MF_SYNTH_MOTION_ARMS, 64);
+    mf_reference_body *body = NULL;
+    mf_error err;
+    assert_int_equal(mf_reference_build_from_labels(f.volume, f.mesh, f.labels, f.mesh->vertex_count, &f.rig,
+                                                    &body, &err),
+                     MF_OK);
+    assert_body_is_frame0(body, f.volume);
+    /* Against brute force on every 5th voxel (the bucket search must be exact). */
+    size_t checked = 0;
+    for (size_t i = 0; i < body->point_count; i += 5) {
+        const double p[3] = {body->points[3 * i], body->points[3 * i + 1], body->points[3 * i + 2]};
+        assert_int_equal(brute_nearest_label(&f, p), body->labels[i]);
+        checked++;
+    }
+    assert_true(checked > 100);
+    mf_reference_free(body);
+    frame0_free(&f);
+}
+
+/* Share of voxels whose label is the segment that dominates the synthetic
+ * body's implicit function there (the true segmentation). */
+static double agreement_with_truth(const frame0 *f, const mf_reference_body *body, double per_segment[MF_SEGMENT_COUNT])
+{
+    size_t agree = 0, counts[MF_SEGMENT_COUNT] = {0}, agree_segment[MF_SEGMENT_COUNT] = {0};
+    for (size_t i = 0; i < body->point_count; i++) {
+        const double voxel[3] = {body->points[3 * i], body->points[3 * i + 1], body->points[3 * i + 2]};
+        double world[3];
+        mf_grid_voxel_to_world(&f->grid, voxel, world);
+        int truth = -1;
+        mf_synth_field(f->synth, 0, world, &truth);
+        counts[truth]++;
+        if (truth == body->labels[i]) {
+            agree++;
+            agree_segment[truth]++;
+        }
+    }
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        per_segment[s] = counts[s] ? (double)agree_segment[s] / (double)counts[s] : 1.0;
+    return (double)agree / (double)body->point_count;
+}
+
+static void test_labels_and_bones_recover_the_true_segmentation(void **state)
+{
+    (void)state;
+    for (int motion = MF_SYNTH_MOTION_ARMS; motion <= MF_SYNTH_MOTION_WALK; motion++) {
+        frame0 f;
+        frame0_make(&f, (mf_synth_motion)motion, 96);
+        mf_reference_body *by_labels = NULL, *by_bones = NULL;
+        mf_error err;
+        assert_int_equal(mf_reference_build_from_labels(f.volume, f.mesh, f.labels, f.mesh->vertex_count, &f.rig,
+                                                        &by_labels, &err),
+                         MF_OK);
+        assert_int_equal(mf_reference_build_from_rig(f.volume, &f.rig, &by_bones, &err), MF_OK);
+        assert_body_is_frame0(by_bones, f.volume);
+        double labels_seg[MF_SEGMENT_COUNT], bones_seg[MF_SEGMENT_COUNT];
+        double labels_all = agreement_with_truth(&f, by_labels, labels_seg);
+        double bones_all = agreement_with_truth(&f, by_bones, bones_seg);
+        print_message("%s: voxels agreeing with the true segmentation: labels %.1f%%, nearest bone %.1f%%\n",
+                      mf_synth_motion_name((mf_synth_motion)motion), 100 * labels_all, 100 * bones_all);
+        assert_true(labels_all > 0.97);
+        assert_true(bones_all > 0.85);
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+            if (labels_seg[s] < 0.9 || bones_seg[s] < 0.6)
+                fail_msg("%s: labels %.3f, bones %.3f", mf_segment_name(s), labels_seg[s], bones_seg[s]);
+        }
+        mf_reference_free(by_labels);
+        mf_reference_free(by_bones);
+        frame0_free(&f);
+    }
+}
+
+static void test_rig_outside_the_grid_is_refused(void **state)
+{
+    (void)state;
+    frame0 f;
+    frame0_make(&f, MF_SYNTH_MOTION_ARMS, 48);
+    mf_rig rig = f.rig;
+    rig.joints[MF_JOINT_LEFT_ELBOW][0] += 100.0;
+    mf_reference_body *body = NULL;
+    mf_error err;
+    assert_int_equal(mf_reference_build_from_rig(f.volume, &rig, &body, &err), MF_ERROR_INVALID);
+    assert_null(body);
+    assert_non_null(strstr(err.message, "left_elbow"));
+    assert_int_equal(mf_reference_build_from_labels(f.volume, f.mesh, f.labels, f.mesh->vertex_count, &rig,
+                                                    &body, &err),
+                     MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "outside the grid"));
+    rig = f.rig;
+    rig.ends[MF_END_RIGHT_FOOT][1] -= 100.0;
+    assert_int_equal(mf_reference_build_from_rig(f.volume, &rig, &body, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "right_foot"));
+    frame0_free(&f);
+}
+
+static void test_a_segment_without_voxels_is_refused(void **state)
+{
+    (void)state;
+    frame0 f;
+    frame0_make(&f, MF_SYNTH_MOTION_ARMS, 48);
+    mf_reference_body *body = NULL;
+    mf_error err;
+    /* Relabel the head as torso: the head gets nothing. */
+    for (uint32_t v = 0; v < f.mesh->vertex_count; v++) {
+        if (f.labels[v] == MF_SEGMENT_HEAD)
+            f.labels[v] = MF_SEGMENT_TORSO;
+    }
+    assert_int_equal(mf_reference_build_from_labels(f.volume, f.mesh, f.labels, f.mesh->vertex_count, &f.rig,
+                                                    &body, &err),
+                     MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "head"));
+    /* An empty frame has no voxels at all. */
+    mf_volume empty = *f.volume;
+    empty.occupied_count = 0;
+    assert_int_equal(mf_reference_build_from_rig(&empty, &f.rig, &body, &err), MF_ERROR_INVALID);
+    frame0_free(&f);
+}
+
+static void test_label_count_must_match_the_vertices(void **state)
+{
+    (void)state;
+    frame0 f;
+    frame0_make(&f, MF_SYNTH_MOTION_ARMS, 48);
+    mf_reference_body *body = NULL;
+    mf_error err;
+    assert_int_equal(mf_reference_build_from_labels(f.volume, f.mesh, f.labels, f.mesh->vertex_count - 1, &f.rig,
+                                                    &body, &err),
+                     MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "labels"));
+    f.labels[7] = 10;
+    assert_int_equal(mf_reference_build_from_labels(f.volume, f.mesh, f.labels, f.mesh->vertex_count, &f.rig,
+                                                    &body, &err),
+                     MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "line 8"));
+    assert_null(body);
+    mf_reference_free(NULL);
+    frame0_free(&f);
+}
+
+static void test_point_grid_finds_the_nearest_point(void **state)
+{
+    (void)state;
+    const int32_t dims[3] = {40, 25, 31};
+    enum { POINTS = 700, QUERIES = 3000 };
+    double *points = malloc(POINTS * 3 * sizeof *points);
+    assert_non_null(points);
+    uint64_t seed = 12345;
+    for (int i = 0; i < POINTS * 3; i++) {
+        seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+        /* Some points a little outside the volume too, and a duplicate pair. */
+        points[i] = ((double)(seed >> 11) / 9007199254740992.0) * (dims[i % 3] + 6) - 3.5;
+    }
+    memcpy(points + 3 * 5, points + 3 * 9, 3 * sizeof *points);
+    for (int cell = 1; cell <= 3; cell++) {
+        mf__point_grid grid;
+        mf_error err;
+        assert_int_equal(mf__point_grid_build(&grid, dims, cell, points, POINTS, &err), MF_OK);
+        for (int q = 0; q < QUERIES; q++) {
+            double p[3];
+            for (int a = 0; a < 3; a++) {
+                seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+                p[a] = ((double)(seed >> 11) / 9007199254740992.0) * (dims[a] + 20) - 10;
+            }
+            if (q < 50)
+                memcpy(p, points + 3 * 9, sizeof p); /* equidistant pair: the lower index wins */
+            double best = DBL_MAX;
+            size_t best_index = 0;
+            for (size_t i = 0; i < POINTS; i++) {
+                const double *c = points + 3 * i;
+                double d = (c[0] - p[0]) * (c[0] - p[0]) + (c[1] - p[1]) * (c[1] - p[1]) + (c[2] - p[2]) * (c[2] - p[2]);
+                if (d < best) {
+                    best = d;
+                    best_index = i;
+                }
+            }
+            double found_d2;
+            size_t found = mf__point_grid_nearest(&grid, p, &found_d2);
+            assert_int_equal(found, best_index);
+            assert_true(found_d2 == best);
+        }
+        mf__point_grid_free(&grid);
+    }
+    mf__point_grid empty;
+    mf_error err;
+    assert_int_equal(mf__point_grid_build(&empty, dims, 2, points, 0, &err), MF_OK);
+    const double origin[3] = {0, 0, 0};
+    assert_int_equal(mf__point_grid_nearest(&empty, origin, NULL), SIZE_MAX);
+    mf__point_grid_free(&empty);
+    free(points);
+}
+
+static void test_cesiumman_labels_and_bones(void **state)
+{
+    (void)state;
+    const char *dir = mf_test_shared("cesiumman-walk/frames/frame_000.ply");
+    MF_TEST_SKIP_UNLESS(dir != NULL);
+    char mesh_path[2048], rig_path[2048], labels_path[2048];
+    snprintf(mesh_path, sizeof mesh_path, "%s", dir);
+    snprintf(rig_path, sizeof rig_path, "%s", mf_test_shared("cesiumman-walk/rig.json"));
+    snprintf(labels_path, sizeof labels_path, "%s", mf_test_shared("cesiumman-walk/labels.txt"));
+    mf_error err;
+    mf_mesh *mesh = NULL;
+    mf_rig rig;
+    uint8_t *labels = NULL;
+    size_t label_count = 0;
+    assert_int_equal(mf_mesh_read(mesh_path, &mesh, NULL, &err), MF_OK);
+    assert_int_equal(mf_rig_read(rig_path, &rig, &err), MF_OK);
+    assert_int_equal(mf_labels_read(labels_path, &labels, &label_count, &err), MF_OK);
+    float lo[3], hi[3];
+    mf_mesh_compute_bounds(mesh, lo, hi);
+    mf_grid grid;
+    mf_volume *volume = NULL;
+    assert_int_equal(mf_grid_fit(lo, hi, NULL, &grid, &err), MF_OK);
+    assert_int_equal(mf_volume_build(mesh, &grid, NULL, &volume, &err), MF_OK);
+    mf_reference_body *by_labels = NULL, *by_bones = NULL;
+    assert_int_equal(mf_reference_build_from_labels(volume, mesh, labels, label_count, &rig, &by_labels, &err), MF_OK);
+    assert_int_equal(mf_reference_build_from_rig(volume, &rig, &by_bones, &err), MF_OK);
+    assert_body_is_frame0(by_labels, volume);
+    assert_body_is_frame0(by_bones, volume);
+    /* Both orders are by voxel index within a segment: compare voxel by voxel. */
+    uint8_t *label_of = malloc(mf_grid_voxel_count(&grid));
+    assert_non_null(label_of);
+    for (size_t i = 0; i < by_labels->point_count; i++) {
+        const float *p = by_labels->points + 3 * i;
+        label_of[(size_t)p[0] + (size_t)grid.dims[0] * ((size_t)p[1] + (size_t)grid.dims[1] * (size_t)p[2])] =
+            by_labels->labels[i];
+    }
+    size_t agree = 0;
+    for (size_t i = 0; i < by_bones->point_count; i++) {
+        const float *p = by_bones->points + 3 * i;
+        agree += label_of[(size_t)p[0] + (size_t)grid.dims[0] * ((size_t)p[1] + (size_t)grid.dims[1] * (size_t)p[2])] ==
+                 by_bones->labels[i];
+    }
+    double share = (double)agree / (double)by_bones->point_count;
+    print_message("CesiumMan at 128: %zu voxels; nearest-bone labels agree with the manual labels on %.1f%%\n",
+                  by_bones->point_count, 100 * share);
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        print_message("  %-16s labels %6zu  bones %6zu\n", mf_segment_name(s), mf_reference_segment_count(by_labels, s),
+                      mf_reference_segment_count(by_bones, s));
+    assert_true(share > 0.8);
+    free(label_of);
+    mf_reference_free(by_labels);
+    mf_reference_free(by_bones);
+    mf_volume_free(volume);
+    free(labels);
+    mf_mesh_free(mesh);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_labels_give_each_voxel_its_nearest_vertex_label),
+        cmocka_unit_test(test_labels_and_bones_recover_the_true_segmentation),
+        cmocka_unit_test(test_rig_outside_the_grid_is_refused),
+        cmocka_unit_test(test_a_segment_without_voxels_is_refused),
+        cmocka_unit_test(test_label_count_must_match_the_vertices),
+        cmocka_unit_test(test_point_grid_finds_the_nearest_point),
+        cmocka_unit_test(test_cesiumman_labels_and_bones),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
