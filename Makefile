@@ -4,8 +4,11 @@ BUILD_DIR ?= build
 ASAN_DIR ?= build-asan
 JOBS ?= 2
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo
+FUZZ_DIR ?= build-fuzzers
+FUZZ_SECONDS ?= 60
+FUZZ_JOBS ?= 1
 
-.PHONY: all deps build test demo sanitize bench clean
+.PHONY: all deps build test demo sanitize fuzz valgrind bench clean
 
 all: build
 
@@ -25,6 +28,17 @@ sanitize: deps
 	@cmake --build $(ASAN_DIR) -j $(JOBS)
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS)
 
+# Every libFuzzer target (fuzz/fuzz_*.c, clang with ASan+UBSan) for FUZZ_SECONDS
+# each, seeded from tests/corpus/; FUZZ_JOBS of them at a time.
+fuzz: deps
+	@MF_EXTRA_PACKAGES="clang libclang-rt-14-dev libomp-dev" sh scripts/install-deps.sh
+	@FUZZ_JOBS=$(FUZZ_JOBS) JOBS=$(JOBS) bash scripts/fuzz.sh $(FUZZ_DIR) $(FUZZ_SECONDS)
+
+# A quick set of command lines under valgrind memcheck: no errors, no definite or indirect leaks.
+valgrind: build
+	@MF_EXTRA_PACKAGES="valgrind" sh scripts/install-deps.sh
+	@bash scripts/valgrind-cli.sh $(BUILD_DIR)
+
 demo: build
 	@sh scripts/demo.sh $(BUILD_DIR)/midframe
 
@@ -32,4 +46,4 @@ bench: build
 	@sh bench/run.sh $(BUILD_DIR)
 
 clean:
-	rm -rf $(BUILD_DIR) $(ASAN_DIR)
+	rm -rf $(BUILD_DIR) $(ASAN_DIR) $(FUZZ_DIR)

@@ -22,19 +22,23 @@ typedef struct fixture {
     mf_motion *truth;
     mf_grid grid;
     mf_volume **volumes;        /* count */
-    mf_distance_field **fields; /* count */
+    mf_distance_field **fields; /* count, the metric asked for */
+    mf_distance_field **euclidean_fields; /* count, or NULL until fixture_add_euclidean */
 } fixture;
 
-static void fixture_free(fixture *f)
+static inline void fixture_free(fixture *f)
 {
     for (size_t i = 0; i < f->count; i++) {
         if (f->volumes)
             mf_volume_free(f->volumes[i]);
         if (f->fields)
             mf_distance_free(f->fields[i]);
+        if (f->euclidean_fields)
+            mf_distance_free(f->euclidean_fields[i]);
     }
     free(f->volumes);
     free(f->fields);
+    free(f->euclidean_fields);
     free(f->labels);
     mf_mesh_free(f->mesh0);
     mf_motion_free(f->truth);
@@ -42,7 +46,7 @@ static void fixture_free(fixture *f)
 }
 
 /* Fits the grid over all meshes, then voxelizes each and builds its field. */
-static mf_status fixture_voxelize(fixture *f, mf_mesh **meshes, int resolution, mf_distance_metric metric,
+static inline mf_status fixture_voxelize(fixture *f, mf_mesh **meshes, int resolution, mf_distance_metric metric,
                                   mf_error *err)
 {
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -72,11 +76,11 @@ static mf_status fixture_voxelize(fixture *f, mf_mesh **meshes, int resolution, 
 }
 
 /* CesiumMan frames 0, step, 2 step, ... from dir (the data set's folder). */
-static mf_status fixture_load_cesiumman(const char *dir, size_t step, int resolution, mf_distance_metric metric,
+static inline mf_status fixture_load_cesiumman(const char *dir, size_t step, int resolution, mf_distance_metric metric,
                                         fixture *f, mf_error *err)
 {
     memset(f, 0, sizeof *f);
-    char path[4096];
+    char path[8192];
     mf_status status;
     snprintf(path, sizeof path, "%s/joints.json", dir);
     if ((status = mf_motion_read(path, &f->truth, err)) != MF_OK)
@@ -108,7 +112,7 @@ static mf_status fixture_load_cesiumman(const char *dir, size_t step, int resolu
 
 /* A synthetic sequence: frames 0, step, 2 step, ... of a clip of
  * clip_frames frames at fps. */
-static mf_status fixture_make_synth(mf_synth_motion motion, int clip_frames, double fps, size_t step,
+static inline mf_status fixture_make_synth(mf_synth_motion motion, int clip_frames, double fps, size_t step,
                                     int resolution, mf_distance_metric metric, fixture *f, mf_error *err)
 {
     memset(f, 0, sizeof *f);
@@ -142,11 +146,25 @@ static mf_status fixture_make_synth(mf_synth_motion motion, int clip_frames, dou
     return status;
 }
 
-/* Tracks the fixture's frames; out_motion: one tracked frame per frame,
- * index i. from_rig: segment by the nearest bone instead of the labels. */
-static mf_status fixture_track(const fixture *f, const mf_track_options *options, int from_rig,
-                               mf_motion **out_motion, mf_error *err)
+/* Adds exact Euclidean fields of every frame (for comparisons of metrics). */
+static inline mf_status fixture_add_euclidean(fixture *f, mf_error *err)
 {
+    f->euclidean_fields = calloc(f->count, sizeof *f->euclidean_fields);
+    if (!f->euclidean_fields)
+        return MF_ERROR_NOMEM;
+    mf_status status = MF_OK;
+    for (size_t i = 0; i < f->count && status == MF_OK; i++)
+        status = mf_distance_build(f->volumes[i], MF_DISTANCE_EUCLIDEAN, &f->euclidean_fields[i], err);
+    return status;
+}
+
+/* Tracks the fixture's frames; out_motion: one tracked frame per frame,
+ * index i. from_rig: segment by the nearest bone instead of the labels.
+ * euclidean: track on the fields of fixture_add_euclidean. */
+static inline mf_status fixture_track_on(const fixture *f, const mf_track_options *options, int from_rig, int euclidean,
+                                  mf_motion **out_motion, mf_error *err)
+{
+    mf_distance_field **fields = euclidean ? f->euclidean_fields : f->fields;
     mf_reference_body *body = NULL;
     mf_tracker *tracker = NULL;
     mf_motion *motion = NULL;
@@ -158,7 +176,7 @@ static mf_status fixture_track(const fixture *f, const mf_track_options *options
     if (status == MF_OK)
         status = mf_motion_create(f->count, &motion, err);
     for (size_t i = 0; i < f->count && status == MF_OK; i++) {
-        status = mf_tracker_track_frame(tracker, f->volumes[i], f->fields[i], &motion->frames[i], err);
+        status = mf_tracker_track_frame(tracker, f->volumes[i], fields[i], &motion->frames[i], err);
         motion->frames[i].index = (int32_t)i;
     }
     if (status == MF_OK) {
@@ -173,6 +191,12 @@ static mf_status fixture_track(const fixture *f, const mf_track_options *options
     return status;
 }
 
+static inline mf_status fixture_track(const fixture *f, const mf_track_options *options, int from_rig,
+                               mf_motion **out_motion, mf_error *err)
+{
+    return fixture_track_on(f, options, from_rig, 0, out_motion, err);
+}
+
 /* Errors in voxels of every frame, and their summary over frames 1.. */
 typedef struct fixture_score {
     mf_joint_error_summary summary; /* in voxels */
@@ -182,7 +206,7 @@ typedef struct fixture_score {
     double evaluations_per_frame;
 } fixture_score;
 
-static mf_status fixture_score_motion(const fixture *f, const mf_motion *motion, mf_joint_error *errors,
+static inline mf_status fixture_score_motion(const fixture *f, const mf_motion *motion, mf_joint_error *errors,
                                       fixture_score *out, mf_error *err)
 {
     mf_status status = mf_motion_compare_joints(motion, f->truth, f->truth_step, errors, err);

@@ -35,6 +35,19 @@ static void print_usage(FILE *out)
             "                          linear (the paper's Eq. 3); default rigid\n"
             "      --blend W           joint blend width in voxels; 0 = hard assignment (the\n"
             "                          paper's); default 1.5\n"
+            "      --refine on|off     non-rigid endpoint refinement: the fraction s of each\n"
+            "                          vertex's offset to mesh t2's surface at s = 1 is added to\n"
+            "                          the articulated motion, so mid-frames arrive on t2;\n"
+            "                          off = the paper's; default on\n"
+            "      --refine-distance V matches farther than V voxels are outliers; default 3\n"
+            "      --refine-normal C   matches whose normals' cosine is below C are outliers;\n"
+            "                          -1 = no normal test; default 0.3\n"
+            "      --refine-smooth N   Laplacian passes over the offsets per round; default 4\n"
+            "      --refine-iterations N  match-and-smooth rounds; default 2\n"
+            "      --color MODE        keep (mesh t1's colours, the paper's) or blend (towards\n"
+            "                          mesh t2's colour under each vertex by s); default blend\n"
+            "      --endpoint-stats    score each pair's s = 1 mesh against mesh t2 (Chamfer,\n"
+            "                          without and with the refinement; -v per pair); slower\n"
             "volume:\n"
             "      --resolution N      voxels along the longest side of the sequence box; default 128\n"
             "      --voxel-size S      voxel edge in mesh units (instead of --resolution)\n"
@@ -83,7 +96,14 @@ enum {
     OPT_PREDICT,
     OPT_THREADS,
     OPT_FORCE,
-    OPT_PREVIEW
+    OPT_PREVIEW,
+    OPT_REFINE,
+    OPT_REFINE_DISTANCE,
+    OPT_REFINE_NORMAL,
+    OPT_REFINE_SMOOTH,
+    OPT_REFINE_ITERATIONS,
+    OPT_COLOR,
+    OPT_ENDPOINT_STATS
 };
 
 /* Everything the command line chose. */
@@ -131,6 +151,8 @@ static int parse_option(int c, const char *value, run_args *args)
     static const char *const sample_names[] = {"nearest", "trilinear"};
     static const char *const search_names[] = {"gradient", "full"};
     static const char *const format_names[] = {"ply", "obj", "off"};
+    static const char *const switch_names[] = {"on", "off"};
+    static const char *const color_names[] = {"keep", "blend"};
     static const mf_mesh_format formats[] = {MF_MESH_FORMAT_PLY, MF_MESH_FORMAT_OBJ, MF_MESH_FORMAT_OFF};
     mf_sequence_options *o = &args->options;
     int choice = 0;
@@ -194,6 +216,36 @@ static int parse_option(int c, const char *value, run_args *args)
     case OPT_THREADS: return cli_parse_int("run", "--threads", value, 1, 1024, &args->threads);
     case OPT_FORCE: o->force = 1; return 0;
     case OPT_PREVIEW: args->preview_path = value; return 0;
+    case OPT_REFINE:
+        if (parse_choice("--refine", value, switch_names, 2, &choice))
+            return 1;
+        o->refine = choice == 0 ? MF_REFINE_ON : MF_REFINE_OFF;
+        return 0;
+    case OPT_REFINE_DISTANCE:
+        return cli_parse_double("run", "--refine-distance", value, 1e-3, 1000, &o->refine_options.max_distance);
+    case OPT_REFINE_NORMAL: {
+        double cosine = 0;
+        if (cli_parse_double("run", "--refine-normal", value, -1, 1, &cosine))
+            return 1;
+        /* The library reads 0 as its default and anything <= -1 as no test. */
+        o->refine_options.min_normal_dot = cosine == 0 ? 1e-12 : cosine;
+        return 0;
+    }
+    case OPT_REFINE_SMOOTH: {
+        int passes = 0;
+        if (cli_parse_int("run", "--refine-smooth", value, 0, 1000, &passes))
+            return 1;
+        o->refine_options.smoothing_passes = passes == 0 ? -1 : passes;
+        return 0;
+    }
+    case OPT_REFINE_ITERATIONS:
+        return cli_parse_int("run", "--refine-iterations", value, 1, 100, &o->refine_options.iterations);
+    case OPT_COLOR:
+        if (parse_choice("--color", value, color_names, 2, &choice))
+            return 1;
+        o->color = choice == 0 ? MF_COLOR_KEEP : MF_COLOR_BLEND;
+        return 0;
+    case OPT_ENDPOINT_STATS: o->measure_endpoints = 1; return 0;
     }
     return 1;
 }
@@ -263,6 +315,9 @@ static int on_progress(void *user, const mf_sequence_progress *p)
         cli_log(2, "%s ms (total %.1f ms, %llu evaluations, %llu/%llu frames written)", line, total,
                 (unsigned long long)frame->evaluations, (unsigned long long)p->outputs_written,
                 (unsigned long long)p->output_count);
+        if (!isnan(p->endpoint_chamfer_before))
+            cli_log(2, "  s = 1 against this frame: chamfer %.6g articulated, %.6g refined", p->endpoint_chamfer_before,
+                    p->endpoint_chamfer_after);
         if (crowded) {
             for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
                 if (frame->inside_share[s] > INSIDE_SHARE_WARNING)
@@ -377,6 +432,13 @@ int cmd_run(int argc, char **argv)
         {"format", required_argument, NULL, 'f'},
         {"force", no_argument, NULL, OPT_FORCE},
         {"preview", required_argument, NULL, OPT_PREVIEW},
+        {"refine", required_argument, NULL, OPT_REFINE},
+        {"refine-distance", required_argument, NULL, OPT_REFINE_DISTANCE},
+        {"refine-normal", required_argument, NULL, OPT_REFINE_NORMAL},
+        {"refine-smooth", required_argument, NULL, OPT_REFINE_SMOOTH},
+        {"refine-iterations", required_argument, NULL, OPT_REFINE_ITERATIONS},
+        {"color", required_argument, NULL, OPT_COLOR},
+        {"endpoint-stats", no_argument, NULL, OPT_ENDPOINT_STATS},
         {"quiet", no_argument, NULL, 'q'},
         {"verbose", no_argument, NULL, 'v'},
         {"help", no_argument, NULL, 'h'},
@@ -444,6 +506,9 @@ int cmd_run(int argc, char **argv)
             input_count, (unsigned long long)summary.output_count, args.output_dir, summary.grid.dims[0],
             summary.grid.dims[1], summary.grid.dims[2], summary.grid.voxel_size, summary.total_ms / 1e3,
             summary.total_ms / 1e3 / (double)input_count);
+    if (!isnan(summary.endpoint_chamfer_before))
+        cli_log(1, "mid-frames at s = 1 against the next input: mean chamfer %.6g articulated, %.6g refined",
+                summary.endpoint_chamfer_before, summary.endpoint_chamfer_after);
     if (cli_verbosity >= 2) {
         for (int s = 0; s < MF_STAGE_COUNT; s++)
             cli_log(2, "  %-12s %9.1f ms", mf_sequence_stage_name(s), summary.stage_ms[s]);

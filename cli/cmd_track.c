@@ -51,6 +51,8 @@ static void print_usage(FILE *out)
             "      --distance METRIC   l1 (the paper's) or euclidean (default l1)\n"
             "      --cost COST         two-sided or one-sided (the paper's) (default two-sided)\n"
             "      --sample MODE       nearest or trilinear distance lookup (default nearest)\n"
+            "      --voxels WHICH      reference voxels of the one-sided term: surface (frame 0's\n"
+            "                          surface) or all (the paper's) (default surface)\n"
             "      --search SEARCH     gradient (5x5x5 window descent) or full (default gradient)\n"
             "      --step DEG          rotation step in degrees (default 2)\n"
             "      --range DEG         half-width of the full search in degrees (default 30)\n"
@@ -83,6 +85,7 @@ enum {
     OPT_COST,
     OPT_SAMPLE,
     OPT_SEARCH,
+    OPT_VOXELS,
     OPT_STEP,
     OPT_RANGE,
     OPT_REVERSE_WEIGHT,
@@ -127,6 +130,7 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
         {"cost", required_argument, NULL, OPT_COST},
         {"sample", required_argument, NULL, OPT_SAMPLE},
         {"search", required_argument, NULL, OPT_SEARCH},
+        {"voxels", required_argument, NULL, OPT_VOXELS},
         {"step", required_argument, NULL, OPT_STEP},
         {"range", required_argument, NULL, OPT_RANGE},
         {"reverse-weight", required_argument, NULL, OPT_REVERSE_WEIGHT},
@@ -183,6 +187,11 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
             if (parse_choice("--search", optarg, "gradient", "full", &choice))
                 return CLI_EXIT_USAGE;
             a->track.search = choice ? MF_TRACK_SEARCH_FULL : MF_TRACK_SEARCH_GRADIENT;
+            break;
+        case OPT_VOXELS:
+            if (parse_choice("--voxels", optarg, "surface", "all", &choice))
+                return CLI_EXIT_USAGE;
+            a->track.voxels = choice ? MF_TRACK_VOXELS_ALL : MF_TRACK_VOXELS_SURFACE;
             break;
         case OPT_STEP:
             if (cli_parse_double("track", "--step", optarg, 0.01, 30, &a->track.step_degrees))

@@ -149,9 +149,32 @@ static int same_file(const char *a, const char *b)
     return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
-/* Refuses outputs that would overwrite an input or each other. */
+/* Whether the folder holding path is dir (the same folder by device and inode). */
+static int folder_holds(const char *dir, const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    if (!slash)
+        return same_file(dir, ".");
+    size_t length = slash == path ? 1 : (size_t)(slash - path);
+    char *parent = malloc(length + 1);
+    if (!parent)
+        return 0;
+    memcpy(parent, path, length);
+    parent[length] = '\0';
+    int same = same_file(dir, parent);
+    free(parent);
+    return same;
+}
+
+/* Refuses an output folder holding an input (the point clouds would mix with
+ * the frames and be read as frames next time) and outputs that would
+ * overwrite an input or each other. */
 static int check_outputs(const voxelize_args *a, char **outputs)
 {
+    for (size_t i = 0; i < a->input_count; i++)
+        if (folder_holds(a->output_dir, a->inputs[i]))
+            return cli_usage_error("voxelize", "the output folder %s holds the input %s; choose another folder",
+                                   a->output_dir, a->inputs[i]);
     for (size_t i = 0; i < a->input_count; i++) {
         for (size_t j = 0; j < a->input_count; j++)
             if (same_file(outputs[i], a->inputs[j]))
@@ -180,27 +203,36 @@ static int make_output_dir(const char *dir)
     return CLI_EXIT_OK;
 }
 
-/* The union of the frames' bounding boxes, reading each frame once. */
-static int sequence_bounds(const voxelize_args *a, float lo[3], float hi[3])
+/* The sequence grid: each frame is read once for its bounding box, then
+ * mf_grid_fit_frames checks that the frames agree (names an empty frame or
+ * one in other units) and fits the grid around their union. */
+static int fit_sequence_grid(const voxelize_args *a, mf_grid *out_grid)
 {
-    for (int k = 0; k < 3; k++) {
-        lo[k] = INFINITY;
-        hi[k] = -INFINITY;
+    float *lo = malloc(3 * a->input_count * sizeof *lo);
+    float *hi = malloc(3 * a->input_count * sizeof *hi);
+    int code = CLI_EXIT_OK;
+    mf_error err = {0};
+    if (!lo || !hi) {
+        cli_error("out of memory");
+        code = CLI_EXIT_INTERNAL;
+        goto cleanup;
     }
     for (size_t i = 0; i < a->input_count; i++) {
-        mf_error err = {0};
         mf_mesh *mesh = NULL;
-        if (mf_mesh_read(a->inputs[i], &mesh, NULL, &err) != MF_OK)
-            return cli_fail_input(&err);
-        float mlo[3], mhi[3];
-        mf_mesh_compute_bounds(mesh, mlo, mhi);
-        mf_mesh_free(mesh);
-        for (int k = 0; k < 3; k++) {
-            lo[k] = mlo[k] < lo[k] ? mlo[k] : lo[k];
-            hi[k] = mhi[k] > hi[k] ? mhi[k] : hi[k];
+        if (mf_mesh_read(a->inputs[i], &mesh, NULL, &err) != MF_OK) {
+            code = cli_fail_input(&err);
+            goto cleanup;
         }
+        mf_mesh_compute_bounds(mesh, lo + 3 * i, hi + 3 * i);
+        mf_mesh_free(mesh);
     }
-    return CLI_EXIT_OK;
+    if (mf_grid_fit_frames(lo, hi, a->input_count, (const char *const *)a->inputs, &a->grid, out_grid, &err) !=
+        MF_OK)
+        code = cli_fail_input(&err);
+cleanup:
+    free(lo);
+    free(hi);
+    return code;
 }
 
 /* The occupied voxel centres as a point cloud; surface voxels light. */
@@ -327,17 +359,11 @@ int cmd_voxelize(int argc, char **argv)
     if (code != CLI_EXIT_OK)
         goto cleanup;
 
-    float lo[3], hi[3];
     double start = cli_now_seconds();
-    code = sequence_bounds(&a, lo, hi);
+    mf_grid grid;
+    code = fit_sequence_grid(&a, &grid);
     if (code != CLI_EXIT_OK)
         goto cleanup;
-    mf_grid grid;
-    mf_error err = {0};
-    if (mf_grid_fit(lo, hi, &a.grid, &grid, &err) != MF_OK) {
-        code = cli_fail_input(&err);
-        goto cleanup;
-    }
     code = make_output_dir(a.output_dir);
     if (code != CLI_EXIT_OK)
         goto cleanup;

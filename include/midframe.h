@@ -181,6 +181,8 @@ typedef struct mf_grid_options {
     double voxel_size;   /* > 0: use this size (mesh units) instead of resolution */
     int margin;          /* empty voxels added on every side; 0 = 8, negative = none */
     double max_memory;   /* bytes a frame's volumes may take; 0 = half the machine's RAM */
+    double outlier_ratio; /* mf_grid_fit_frames: how far a frame may stray from the median
+                           * frame; 0 = 10, negative = no check */
 } mf_grid_options;
 
 /* Fits a grid around a bounding box (e.g. the union of a sequence's boxes),
@@ -190,6 +192,22 @@ typedef struct mf_grid_options {
  * bounds_min/max: finite, min <= max. options: may be NULL. */
 mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
                       const mf_grid_options *options, mf_grid *out_grid, mf_error *err);
+
+/* Fits the sequence grid around several frames' boxes: mf_grid_fit on their
+ * union, after checking that the frames belong together. MF_ERROR_INVALID,
+ * naming the frame, when a frame has no vertices (an empty or non-finite
+ * box), when its box diagonal is more than R = options->outlier_ratio times
+ * larger or smaller than the median frame's, or when its centre lies more
+ * than R median diagonals from the median centre -- e.g. one frame in
+ * millimetres among frames in metres, which would otherwise give a grid of
+ * billions of voxels or one too coarse to show the body.
+ * bounds_min, bounds_max: 3 * count floats, frame i's box at [3i, 3i + 3),
+ * as mf_mesh_compute_bounds gives it. count: >= 1.
+ * names: count names for messages (e.g. the file paths), or NULL ("frame i").
+ * options: may be NULL. */
+mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, size_t count,
+                             const char *const *names, const mf_grid_options *options,
+                             mf_grid *out_grid, mf_error *err);
 
 /* Number of voxels in a grid. */
 size_t mf_grid_voxel_count(const mf_grid *grid);
@@ -388,12 +406,23 @@ void mf_pose_apply_rig(const mf_rig *rest, const mf_pose *pose, mf_rig *out_pose
  * path: not NULL. out_rig: filled on success. */
 mf_status mf_rig_read(const char *path, mf_rig *out_rig, mf_error *err);
 
+/* Reads a midframe-rig/1 text from memory, as mf_rig_read does from a file.
+ * data: size bytes (not NUL-terminated necessarily). name: used in messages
+ * only; NULL gives "(memory)". */
+mf_status mf_rig_read_memory(const void *data, size_t size, const char *name, mf_rig *out_rig,
+                             mf_error *err);
+
 /* Writes a midframe-rig/1 file (atomically). */
 mf_status mf_rig_write(const char *path, const mf_rig *rig, mf_error *err);
 
 /* Reads a labels file: one segment index (0..9) per line, one line per vertex.
  * out_labels: receives out_count bytes, owned by the caller (free()). */
 mf_status mf_labels_read(const char *path, uint8_t **out_labels, size_t *out_count, mf_error *err);
+
+/* Reads a labels text from memory, as mf_labels_read does from a file.
+ * data, size, name: as for mf_rig_read_memory. */
+mf_status mf_labels_read_memory(const void *data, size_t size, const char *name, uint8_t **out_labels,
+                                size_t *out_count, mf_error *err);
 
 /* Writes a labels file (atomically). labels: count values in 0..9. */
 mf_status mf_labels_write(const char *path, const uint8_t *labels, size_t count, mf_error *err);
@@ -437,6 +466,11 @@ void mf_motion_free(mf_motion *motion);
  * frame's translation is its torso_center minus frame 0's; without "index"
  * it is the frame's position in the list; without "t" it is index / fps. */
 mf_status mf_motion_read(const char *path, mf_motion **out_motion, mf_error *err);
+
+/* Reads a midframe-joints/1 or midframe-motion/1 text from memory, as
+ * mf_motion_read does from a file. data, size, name: as for mf_rig_read_memory. */
+mf_status mf_motion_read_memory(const void *data, size_t size, const char *name, mf_motion **out_motion,
+                                mf_error *err);
 
 /* Writes motion->kind's format (atomically): one frame per line, 6 decimals,
  * rotations with w >= 0; cost/inside_share/ms that are NaN are written as null. */
@@ -593,6 +627,11 @@ typedef enum mf_track_sample {
     MF_TRACK_SAMPLE_TRILINEAR
 } mf_track_sample;
 
+typedef enum mf_track_voxels {
+    MF_TRACK_VOXELS_SURFACE = 0, /* the one-sided term runs over frame 0's surface voxels (default) */
+    MF_TRACK_VOXELS_ALL          /* over every reference voxel, as in the paper */
+} mf_track_voxels;
+
 typedef enum mf_track_search {
     MF_TRACK_SEARCH_GRADIENT = 0, /* the paper's 5x5x5 window descent */
     MF_TRACK_SEARCH_FULL          /* exhaustive +-range at step (the baseline) */
@@ -608,15 +647,17 @@ typedef struct mf_track_options {
     mf_track_cost cost;
     mf_track_sample sample;
     mf_track_search search;
+    mf_track_voxels voxels; /* which reference voxels pay the one-sided term */
     double step_degrees;   /* angle step; 0 = 2 */
-    double range_degrees;  /* half-width of the full search; 0 = 30 */
+    double range_degrees;  /* half-width of the full search, and how far (per Euler angle) the
+                            * gradient descent may turn a segment within one frame; 0 = 30 */
     double reverse_weight; /* weight of the mirror term; 0 = 2 */
     double cap;            /* mirror term cap in voxels; 0 = 8 */
     int predict;           /* non-zero: start each frame from a constant-velocity guess */
     int passes;            /* sweeps over the body per frame; 0 = 2 (1 = the paper's single sweep):
                             * a later sweep re-assigns the frame's surface voxels with the
                             * pose found so far and searches every segment again from it */
-    int max_iterations;    /* window moves per descent; 0 = 50 */
+    int max_iterations;    /* window moves per descent, and torso translation/rotation rounds; 0 = 50 */
     int threads;           /* OpenMP threads for the candidates; 0 = the OpenMP default */
 } mf_track_options;
 
@@ -630,8 +671,9 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
 
 /* Estimates the pose of the next frame. The first call is frame 0 (the
  * reference), whose pose is the identity; each later frame starts from the
- * previous frame's pose (or its constant-velocity prediction), searches the
- * torso, then each segment parent before child.
+ * previous frame's pose (or its constant-velocity prediction) and searches
+ * the torso, then each segment parent before child (a correction carries the
+ * segment's descendants along), options->passes times.
  * volume, field: the frame's volume and distance field on body->grid.
  * out_frame: receives pose and posed rig (mesh units, relative to frame 0),
  * per-segment cost per voxel and inside share, evaluations and milliseconds;
@@ -759,12 +801,93 @@ void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding,
                               const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
                               const mf_interpolate_options *options, float *out_positions);
 
+/* mf_interpolate_positions plus the fraction s of a non-rigid correction
+ * (an mf_refinement's displacements): a vertex adds s R(s) R(1)^-1 d, R(s)
+ * being the rotation its (blended) motion has reached at s, so the offset
+ * turns with the limb along the rigid arc (MF_INTERP_LINEAR adds s d: the
+ * chord to the corrected end point). At s = 1 the vertex lands on x2 + d.
+ * displacements: 3 * vertex_count floats, world offsets at t2 in mesh units,
+ * or NULL (none: the same as mf_interpolate_positions). Other arguments as
+ * for mf_interpolate_positions. */
+void mf_interpolate_positions_refined(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
+                                      const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
+                                      const mf_interpolate_options *options, const float *displacements,
+                                      float *out_positions);
+
 /* A mid-frame: mesh t1's triangles and colours at the interpolated positions.
  * Arguments as for mf_interpolate_positions. out_mesh: owned by the caller. */
 mf_status mf_interpolate_mesh(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
                               const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
                               const mf_interpolate_options *options, mf_mesh **out_mesh,
                               mf_error *err);
+
+/* ----------------------------------------------------------------------
+ * Non-rigid endpoint refinement (refine.c) -- interpolation stage
+ *
+ * The articulated motion moves mesh t1 onto mesh t2 only as far as ten
+ * rigid segments can (clothing, skin and breathing are not rigid). The
+ * refinement measures what is left: each moved vertex is matched with its
+ * closest point on mesh t2; matches too far away or facing another way are
+ * rejected; the field of offsets is filled in over rejected vertices from
+ * their neighbours and smoothed over mesh t1's edges; match and smooth
+ * repeat a few times from the corrected positions. Adding the fraction s of
+ * the field at mid-frame fraction s (mf_interpolate_positions_refined) puts
+ * the mid-frame at s = 1 on mesh t2, so the switch to the real t2 does not
+ * pop. The same matches give the colour of mesh t2 under every vertex, for
+ * blending colours towards t2 (mf_refine_blend_colors).
+ * ---------------------------------------------------------------------- */
+
+struct mf_surface_index; /* metrics.c's nearest-surface index, declared below */
+
+typedef struct mf_refine_options {
+    double max_distance;   /* a match farther than this is an outlier, in units of the scale
+                            * argument (the voxel size in a run); 0 = 3 */
+    double min_normal_dot; /* a match whose t2 triangle normal has a cosine below this with the
+                            * moved vertex's normal is rejected; 0 = 0.3; <= -1: no normal test */
+    int smoothing_passes;  /* Laplacian passes over the field per round; 0 = 4, negative = none */
+    int iterations;        /* match-and-smooth rounds; 0 = 2 */
+    int no_displacement;   /* non-zero: match for colours only; the field stays zero */
+    int no_colors;         /* non-zero: no target colours */
+} mf_refine_options;
+
+/* A correction of mesh t1 moved to t2, one entry per vertex of mesh t1. */
+typedef struct mf_refinement {
+    uint32_t vertex_count;
+    float *displacements;   /* 3 * vertex_count: offsets at t2, world axes, mesh units */
+    uint8_t *target_colors; /* 3 * vertex_count rgb of mesh t2 at each vertex's last match
+                             * (barycentric), mesh t1's own colour where it was rejected;
+                             * NULL when either mesh has no colours or options->no_colors */
+    uint32_t matched;       /* vertices whose last match passed both tests */
+    double first_distance;  /* mean distance to mesh t2 of the vertices matched in the first
+                             * round (before any correction), mesh units; 0 when none */
+    double last_distance;   /* the same in the last round (after the earlier rounds' corrections) */
+} mf_refinement;
+
+/* Computes the correction of mesh t1, moved to t2 by the articulated
+ * motion, towards mesh t2. Deterministic and independent of the thread
+ * count (matches run in parallel, each vertex on its own; the smoothing is
+ * Jacobi, in vertex order).
+ * mesh_t1: its triangles give the adjacency and normals, its colours the
+ * fallback colour. moved: 3 * mesh_t1->vertex_count floats, mesh t1's
+ * vertices at s = 1 (mf_interpolate_positions at fraction 1).
+ * mesh_t2, index_t2: mesh t2 and mf_surface_index_build of it.
+ * scale: > 0, the unit of options->max_distance (mesh units per voxel).
+ * options: may be NULL. out_refinement: owned by the caller
+ * (mf_refinement_free); MF_ERROR_INVALID for indices out of range. */
+mf_status mf_refine_compute(const mf_mesh *mesh_t1, const float *moved, const mf_mesh *mesh_t2,
+                            const struct mf_surface_index *index_t2, double scale,
+                            const mf_refine_options *options, mf_refinement **out_refinement,
+                            mf_error *err);
+
+/* Frees a refinement. refinement: may be NULL. */
+void mf_refinement_free(mf_refinement *refinement);
+
+/* Colours at fraction s: (1 - s) mesh t1's colour + s the target colour,
+ * rounded to the nearest integer. mesh_t1: with colours. refinement: from
+ * mesh_t1, with target_colors. fraction: in [0, 1].
+ * out_colors: 3 * vertex_count bytes, written. */
+void mf_refine_blend_colors(const mf_mesh *mesh_t1, const mf_refinement *refinement, double fraction,
+                            uint8_t *out_colors);
 
 /* ======================================================================
  * Metrics (metrics.c) -- section owned by the metrics stage
@@ -1004,6 +1127,7 @@ typedef enum mf_sequence_stage {
     MF_STAGE_DISTANCE,
     MF_STAGE_TRACK,       /* includes building the reference body on frame 0 */
     MF_STAGE_BIND,        /* deforming the reference and binding the vertices */
+    MF_STAGE_REFINE,      /* the pair's endpoint refinement and colour matches (refine.c) */
     MF_STAGE_INTERPOLATE,
     MF_STAGE_WRITE,       /* writing the output frames of the pair */
     MF_STAGE_COUNT
@@ -1021,11 +1145,29 @@ typedef struct mf_sequence_progress {
     const char *path;                /* the input frame just finished */
     const mf_motion_frame *frame;    /* its tracked pose and diagnostics */
     double stage_ms[MF_STAGE_COUNT]; /* time this frame spent in each stage */
+    /* With options->measure_endpoints, for the pair that ends at this frame
+     * (NaN otherwise, and for frame 0): Chamfer distance (mf_surface_compare,
+     * 20,000 samples) between mesh t2 and mesh t1 moved to t2 (s = 1) by the
+     * articulated motion alone, and with the refinement added. */
+    double endpoint_chamfer_before;
+    double endpoint_chamfer_after;
 } mf_sequence_progress;
 
 /* Called after each input frame; a non-zero return stops the run with
  * MF_ERROR_INTERRUPTED (files already written stay, all complete). */
 typedef int (*mf_sequence_progress_fn)(void *user, const mf_sequence_progress *progress);
+
+typedef enum mf_refine_mode {
+    MF_REFINE_DEFAULT = 0, /* MF_REFINE_ON */
+    MF_REFINE_ON,          /* non-rigid endpoint refinement (refine.c) */
+    MF_REFINE_OFF          /* articulated motion only (the paper's) */
+} mf_refine_mode;
+
+typedef enum mf_color_mode {
+    MF_COLOR_DEFAULT = 0,  /* MF_COLOR_BLEND */
+    MF_COLOR_KEEP,         /* mid-frames carry mesh t1's colours (the paper's) */
+    MF_COLOR_BLEND         /* blended by s towards mesh t2's colour under each vertex */
+} mf_color_mode;
 
 /* Options of a whole run; zero-initialised = the defaults. */
 typedef struct mf_sequence_options {
@@ -1038,6 +1180,10 @@ typedef struct mf_sequence_options {
     mf_interpolate_options interpolate;
     double blend_voxels;             /* joint blend width in voxels; 0 = 1.5 */
     int hard_assignment;             /* non-zero: no joint blend (the paper's) */
+    mf_refine_mode refine;
+    mf_refine_options refine_options; /* max_distance in voxels */
+    mf_color_mode color;
+    int measure_endpoints;           /* non-zero: score every pair's s = 1 mesh against t2 (slower) */
     mf_mesh_format format;           /* output frames; AUTO = binary PLY */
     int force;                       /* non-zero: overwrite an earlier run's files in output_dir */
     mf_sequence_progress_fn progress; /* may be NULL */
@@ -1053,6 +1199,9 @@ typedef struct mf_sequence_summary {
     double stage_ms[MF_STAGE_COUNT]; /* totals over the run */
     double total_ms;                 /* wall clock, including the bounds pass */
     int failed_writing;              /* non-zero when the run failed writing an output */
+    /* Means over the pairs of mf_sequence_progress's figures (NaN unless measured). */
+    double endpoint_chamfer_before;
+    double endpoint_chamfer_after;
 } mf_sequence_summary;
 
 /* Name of output frame `index` in format (AUTO = PLY): "frame_000012.ply".

@@ -1,12 +1,17 @@
 /* The sequence grid: one regular grid of cubic voxels around the union of all
  * frames' bounding boxes (plus a margin for the motion search), shared by every
  * volume of a sequence so that voxel positions map back to mesh coordinates
- * through one origin and one voxel size.
+ * through one origin and one voxel size. Before fitting, mf_grid_fit_frames
+ * compares each frame's box with the median frame's (a robust reference: a
+ * few bad frames cannot move it), so a frame in other units or another
+ * coordinate system is named instead of silently inflating the grid.
  *
  * Voxel (i, j, k) covers [origin + i*s, origin + (i+1)*s) per axis; its centre
  * is at the integer voxel coordinates (i, j, k), so
  *   voxel = (world - origin) / s - 0.5,   world = origin + (voxel + 0.5) * s. */
+#include <assert.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
@@ -17,6 +22,7 @@
 
 #define DEFAULT_RESOLUTION 128
 #define DEFAULT_MARGIN 8
+#define DEFAULT_OUTLIER_RATIO 10.0
 
 size_t mf_grid_voxel_count(const mf_grid *grid)
 {
@@ -173,4 +179,119 @@ mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
                              limit / 1048576.0);
     *out_grid = grid;
     return MF_OK;
+}
+
+static int compare_doubles(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Median of n values (sorted in place); the mean of the middle two when n is even. */
+static double median_of(double *values, size_t n)
+{
+    qsort(values, n, sizeof *values, compare_doubles);
+    return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+static const char *frame_name(const char *const *names, size_t i, char *buffer, size_t size)
+{
+    if (names && names[i])
+        return names[i];
+    snprintf(buffer, size, "frame %zu", i);
+    return buffer;
+}
+
+static int box_is_usable(const float *lo, const float *hi)
+{
+    for (int a = 0; a < 3; a++)
+        if (!isfinite(lo[a]) || !isfinite(hi[a]) || lo[a] > hi[a])
+            return 0;
+    return 1;
+}
+
+static double box_diagonal(const float *lo, const float *hi)
+{
+    double d[3];
+    for (int a = 0; a < 3; a++)
+        d[a] = (double)hi[a] - (double)lo[a];
+    return sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+}
+
+/* Names the first frame that strays more than ratio from the median frame. */
+static mf_status check_frames_agree(const float *bounds_min, const float *bounds_max, size_t count,
+                                    const char *const *names, double ratio, mf_error *err)
+{
+    double *scratch = malloc(count * sizeof *scratch);
+    if (!scratch)
+        return mf__error_set(err, MF_ERROR_NOMEM, "grid: out of memory for %zu frame boxes", count);
+    for (size_t i = 0; i < count; i++)
+        scratch[i] = box_diagonal(bounds_min + 3 * i, bounds_max + 3 * i);
+    double diagonal = median_of(scratch, count);
+    double centre[3];
+    for (int a = 0; a < 3; a++) {
+        for (size_t i = 0; i < count; i++)
+            scratch[i] = 0.5 * ((double)bounds_min[3 * i + a] + (double)bounds_max[3 * i + a]);
+        centre[a] = median_of(scratch, count);
+    }
+    free(scratch);
+    if (!(diagonal > 0))
+        return MF_OK; /* most frames are single points: nothing to compare with */
+    char buffer[32];
+    for (size_t i = 0; i < count; i++) {
+        const float *lo = bounds_min + 3 * i, *hi = bounds_max + 3 * i;
+        double d = box_diagonal(lo, hi);
+        if (d > ratio * diagonal || d * ratio < diagonal) {
+            char scale[48];
+            if (d > diagonal)
+                snprintf(scale, sizeof scale, "%.0f times", d / diagonal);
+            else if (d > 0)
+                snprintf(scale, sizeof scale, "1/%.0f of", diagonal / d);
+            else
+                snprintf(scale, sizeof scale, "nothing of");
+            return mf__error_set(err, MF_ERROR_INVALID,
+                                 "%s: its bounding box (diagonal %.6g) is %s the size of the median frame's "
+                                 "(%.6g); are the frames in different units?",
+                                 frame_name(names, i, buffer, sizeof buffer), d, scale, diagonal);
+        }
+        double offset[3];
+        for (int a = 0; a < 3; a++)
+            offset[a] = 0.5 * ((double)lo[a] + (double)hi[a]) - centre[a];
+        double distance = sqrt(offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2]);
+        if (distance > ratio * diagonal)
+            return mf__error_set(err, MF_ERROR_INVALID,
+                                 "%s: its centre lies %.6g from the median frame centre, %.0f times the median "
+                                 "frame's diagonal (%.6g); are the frames in different coordinate systems?",
+                                 frame_name(names, i, buffer, sizeof buffer), distance, distance / diagonal,
+                                 diagonal);
+    }
+    return MF_OK;
+}
+
+mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, size_t count,
+                             const char *const *names, const mf_grid_options *options, mf_grid *out_grid,
+                             mf_error *err)
+{
+    assert(bounds_min && bounds_max && out_grid);
+    if (count == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: no frames");
+    char buffer[32];
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t i = 0; i < count; i++) {
+        const float *flo = bounds_min + 3 * i, *fhi = bounds_max + 3 * i;
+        if (!box_is_usable(flo, fhi))
+            return mf__error_set(err, MF_ERROR_INVALID, "%s: no vertices to fit the grid around (an empty frame)",
+                                 frame_name(names, i, buffer, sizeof buffer));
+        for (int a = 0; a < 3; a++) {
+            lo[a] = flo[a] < lo[a] ? flo[a] : lo[a];
+            hi[a] = fhi[a] > hi[a] ? fhi[a] : hi[a];
+        }
+    }
+    double ratio = options && options->outlier_ratio != 0 ? options->outlier_ratio : DEFAULT_OUTLIER_RATIO;
+    if (ratio > 0) {
+        mf_status status = check_frames_agree(bounds_min, bounds_max, count, names, ratio, err);
+        if (status != MF_OK)
+            return status;
+    }
+    return mf_grid_fit(lo, hi, options, out_grid, err);
 }

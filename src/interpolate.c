@@ -8,10 +8,11 @@
  *   forward kinematics of Eq. 1 (body.c).
  * - MF_INTERP_LINEAR is the paper's Eq. 3, x(s) = (1 - s) x1 + s x2.
  *   MF_INTERP_RIGID (default) builds the intermediate pose instead: each
- *   segment's global rotation is slerped, the torso translation lerped, and
- *   forward kinematics chains every joint through its parent, so a turning
- *   limb follows its arc and keeps its length (the chord of a 90 degree turn
- *   is 29% shorter at s = 0.5).
+ *   segment's global rotation is slerped (a limb's as swing of its bone and
+ *   twist about it, see swing_twist_slerp), the torso translation lerped,
+ *   and forward kinematics chains every joint through its parent, so a
+ *   turning limb follows its arc and keeps its length (the chord of a 90
+ *   degree turn is 29% shorter at s = 0.5).
  * - Joint blending (beyond the paper): a vertex near the boundary between its
  *   segment and an adjacent one blends the two motions with a smoothstep
  *   weight that reaches 1/2 on the boundary, so triangles across a joint
@@ -646,34 +647,97 @@ static void move_vertex(const rigid_motion motions[MF_SEGMENT_COUNT], int segmen
                           out);
 }
 
+/* The rotation part of a vertex's (blended) motion, as DQS blends it. */
+static void vertex_rotation(const rigid_motion motions[MF_SEGMENT_COUNT], int segment, int partner,
+                            double partner_weight, double out[4])
+{
+    const double *a = motions[segment].rotation;
+    if (partner_weight <= 0 || partner == segment) {
+        memcpy(out, a, 4 * sizeof *out);
+        return;
+    }
+    const double *b = motions[partner].rotation;
+    double dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+    double weight_b = dot < 0 ? -partner_weight : partner_weight;
+    for (int i = 0; i < 4; i++)
+        out[i] = (1.0 - partner_weight) * a[i] + weight_b * b[i];
+    mf_quat_normalize(out);
+}
+
+/* Each segment's motion from pose_t1 to the pose at fraction s, or (chord)
+ * all the way to pose_t2. */
+static void segment_motions(const mf_rig *rest, const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
+                            mf_interp_mode mode, rigid_motion out[MF_SEGMENT_COUNT])
+{
+    if (mode == MF_INTERP_RIGID) {
+        mf_pose between;
+        mf_pose_interpolate(rest, pose_t1, pose_t2, fraction, &between);
+        for (int i = 0; i < MF_SEGMENT_COUNT; i++)
+            segment_motion(rest, pose_t1, &between, i, &out[i]);
+    } else {
+        for (int i = 0; i < MF_SEGMENT_COUNT; i++)
+            segment_motion(rest, pose_t1, pose_t2, i, &out[i]);
+    }
+}
+
+/* The share of a vertex's end-point correction reached at fraction s: on
+ * the arc it turns with the vertex, from its orientation at t2 (where it
+ * was measured) to the one at s. */
+static void add_correction(const rigid_motion at_s[MF_SEGMENT_COUNT], const rigid_motion at_end[MF_SEGMENT_COUNT],
+                           int segment, int partner, double partner_weight, double fraction, int turn,
+                           const float displacement[3], double inout[3])
+{
+    double d[3] = {displacement[0], displacement[1], displacement[2]};
+    if (turn) {
+        double q_s[4], q_end[4], q_end_inverse[4], relative[4], turned[3];
+        vertex_rotation(at_s, segment, partner, partner_weight, q_s);
+        vertex_rotation(at_end, segment, partner, partner_weight, q_end);
+        mf_quat_conjugate(q_end_inverse, q_end);
+        mf_quat_multiply(relative, q_s, q_end_inverse);
+        mf_quat_rotate(relative, d, turned);
+        mf_v3_copy(d, turned);
+    }
+    for (int a = 0; a < 3; a++)
+        inout[a] += fraction * d[a];
+}
+
 void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
                               const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
                               const mf_interpolate_options *options, float *out_positions)
+{
+    mf_interpolate_positions_refined(mesh_t1, binding, rest, pose_t1, pose_t2, fraction, options, NULL,
+                                     out_positions);
+}
+
+void mf_interpolate_positions_refined(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
+                                      const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
+                                      const mf_interpolate_options *options, const float *displacements,
+                                      float *out_positions)
 {
     assert(mesh_t1 && binding && rest && pose_t1 && pose_t2 && out_positions);
     assert(binding->vertex_count == mesh_t1->vertex_count);
     assert(fraction >= 0 && fraction <= 1);
     mf_interp_mode mode = options ? options->mode : MF_INTERP_RIGID;
-    rigid_motion motions[MF_SEGMENT_COUNT];
-    if (mode == MF_INTERP_RIGID) {
-        mf_pose between;
-        mf_pose_interpolate(rest, pose_t1, pose_t2, fraction, &between);
-        for (int i = 0; i < MF_SEGMENT_COUNT; i++)
-            segment_motion(rest, pose_t1, &between, i, &motions[i]);
-    } else {
-        for (int i = 0; i < MF_SEGMENT_COUNT; i++)
-            segment_motion(rest, pose_t1, pose_t2, i, &motions[i]);
-    }
+    rigid_motion motions[MF_SEGMENT_COUNT], at_end[MF_SEGMENT_COUNT];
+    memset(at_end, 0, sizeof at_end);
+    segment_motions(rest, pose_t1, pose_t2, fraction, mode, motions);
+    const int turn = displacements && mode == MF_INTERP_RIGID;
+    if (turn)
+        segment_motions(rest, pose_t1, pose_t2, 1.0, MF_INTERP_LINEAR, at_end);
     const long long vertex_count = (long long)mesh_t1->vertex_count;
     /* A few hundred nanoseconds a vertex: threads pay off on large meshes only. */
 #pragma omp parallel for schedule(static) if (vertex_count > 16384)
     for (long long v = 0; v < vertex_count; v++) {
         const float *p = mesh_t1->positions + 3 * v;
         const double x1[3] = {p[0], p[1], p[2]};
+        int segment = binding->segments[v], partner = binding->partners[v];
+        double weight = binding->partner_weights[v];
         double moved[3];
-        move_vertex(motions, binding->segments[v], binding->partners[v], binding->partner_weights[v], x1, moved);
+        move_vertex(motions, segment, partner, weight, x1, moved);
         if (mode != MF_INTERP_RIGID)
             mf_v3_lerp(moved, x1, moved, fraction);
+        if (displacements)
+            add_correction(motions, at_end, segment, partner, weight, fraction, turn, displacements + 3 * v, moved);
         for (int a = 0; a < 3; a++)
             out_positions[3 * v + a] = (float)moved[a];
     }

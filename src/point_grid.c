@@ -16,8 +16,8 @@ void mf__point_grid_free(mf__point_grid *grid)
         return;
     free(grid->start);
     free(grid->order);
-    grid->start = NULL;
-    grid->order = NULL;
+    free(grid->fill);
+    memset(grid, 0, sizeof *grid);
 }
 
 static int32_t cell_coordinate(const mf__point_grid *grid, double coordinate, int axis)
@@ -45,7 +45,6 @@ mf_status mf__point_grid_build(mf__point_grid *grid, const int32_t dims[3], doub
                                const double *points, size_t count, mf_error *err)
 {
     assert(grid && dims && cell_size > 0 && (points || count == 0));
-    memset(grid, 0, sizeof *grid);
     if (count >= UINT32_MAX)
         return mf__error_set(err, MF_ERROR_LIMIT, "point grid: %zu points are too many", count);
     size_t cell_count = 1;
@@ -58,22 +57,30 @@ mf_status mf__point_grid_build(mf__point_grid *grid, const int32_t dims[3], doub
     grid->cell_size = cell_size;
     grid->points = points;
     grid->count = count;
-    grid->start = calloc(cell_count + 1, sizeof *grid->start);
-    grid->order = malloc((count + 1) * sizeof *grid->order);
-    uint32_t *fill = malloc((cell_count + 1) * sizeof *fill);
-    if (!grid->start || !grid->order || !fill) {
-        free(fill);
+    if (cell_count + 1 > grid->cell_capacity) {
+        free(grid->start);
+        free(grid->fill);
+        grid->start = malloc((cell_count + 1) * sizeof *grid->start);
+        grid->fill = malloc((cell_count + 1) * sizeof *grid->fill);
+        grid->cell_capacity = grid->start && grid->fill ? cell_count + 1 : 0;
+    }
+    if (count + 1 > grid->point_capacity) {
+        free(grid->order);
+        grid->order = malloc((count + 1) * sizeof *grid->order);
+        grid->point_capacity = grid->order ? count + 1 : 0;
+    }
+    if (!grid->cell_capacity || !grid->point_capacity) {
         mf__point_grid_free(grid);
         return mf__error_set(err, MF_ERROR_NOMEM, "point grid: out of memory for %zu points", count);
     }
+    memset(grid->start, 0, (cell_count + 1) * sizeof *grid->start);
     for (size_t i = 0; i < count; i++)
         grid->start[cell_of_point(grid, points + 3 * i) + 1]++;
     for (size_t c = 0; c < cell_count; c++)
         grid->start[c + 1] += grid->start[c];
-    memcpy(fill, grid->start, (cell_count + 1) * sizeof *fill);
+    memcpy(grid->fill, grid->start, (cell_count + 1) * sizeof *grid->fill);
     for (size_t i = 0; i < count; i++)
-        grid->order[fill[cell_of_point(grid, points + 3 * i)]++] = (uint32_t)i;
-    free(fill);
+        grid->order[grid->fill[cell_of_point(grid, points + 3 * i)]++] = (uint32_t)i;
     return MF_OK;
 }
 

@@ -16,11 +16,14 @@ typedef struct mf__point_grid {
     uint32_t *order;        /* point indices grouped by cell */
     const double *points;   /* 3 * count coordinates, borrowed */
     size_t count;
+    uint32_t *fill;         /* scratch for the counting sort */
+    size_t cell_capacity, point_capacity;
 } mf__point_grid;
 
 /* Buckets count points (3 doubles each, voxel coordinates, borrowed: they
  * must outlive the grid) over a volume of dims voxels; points outside the
- * volume go to its border cells. cell_size: > 0, in voxels. */
+ * volume go to its border cells. cell_size: > 0, in voxels.
+ * grid: zeroed, or built before (its arrays are reused). */
 mf_status mf__point_grid_build(mf__point_grid *grid, const int32_t dims[3], double cell_size,
                                const double *points, size_t count, mf_error *err);
 

@@ -6,7 +6,6 @@
  * files are written by hand with 6 decimals, one frame per line, like the
  * shared files, through a temporary name that is renamed into place. */
 #include <assert.h>
-#include <errno.h>
 #include <inttypes.h>
 #include <math.h>
 #include <stdlib.h>
@@ -29,18 +28,15 @@ typedef struct json_place {
     char where[96]; /* "" or "frame 3: " */
 } json_place;
 
-static mf_status load_json(const char *path, json_t **out_root, mf_error *err)
+/* Parses a whole JSON text; jansson reports the line and column of a syntax error. */
+static mf_status load_json(const void *data, size_t size, const char *name, json_t **out_root, mf_error *err)
 {
     json_error_t jerr;
-    *out_root = json_load_file(path, JSON_REJECT_DUPLICATES, &jerr);
+    *out_root = json_loadb(data, size, JSON_REJECT_DUPLICATES, &jerr);
     if (*out_root)
         return MF_OK;
-    FILE *probe = fopen(path, "rb");
-    if (!probe)
-        return mf__error_set(err, MF_ERROR_IO, "%s: cannot open: %s", path, strerror(errno));
-    fclose(probe);
-    return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d, column %d: %s", path, jerr.line,
-                         jerr.column, jerr.text);
+    return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d, column %d: %s", name, jerr.line, jerr.column,
+                         jerr.text);
 }
 
 static mf_status check_object(const json_place *place, const json_t *value, const char *what,
@@ -141,20 +137,34 @@ static mf_status read_rig_object(const json_place *place, const json_t *parent, 
     return MF_OK;
 }
 
-mf_status mf_rig_read(const char *path, mf_rig *out_rig, mf_error *err)
+mf_status mf_rig_read_memory(const void *data, size_t size, const char *name, mf_rig *out_rig, mf_error *err)
 {
-    assert(path && out_rig);
+    assert((data || size == 0) && out_rig);
+    if (!name)
+        name = "(memory)";
     json_t *root = NULL;
-    mf_status status = load_json(path, &root, err);
+    mf_status status = load_json(data, size, name, &root, err);
     if (status != MF_OK)
         return status;
-    json_place place = {path, ""};
+    json_place place = {name, ""};
     static const char *const formats[] = {RIG_FORMAT};
     int which = 0;
     status = check_format(&place, root, formats, 1, &which, err);
     if (status == MF_OK)
         status = read_rig_object(&place, root, out_rig, err);
     json_decref(root);
+    return status;
+}
+
+mf_status mf_rig_read(const char *path, mf_rig *out_rig, mf_error *err)
+{
+    assert(path && out_rig);
+    char *text = NULL;
+    size_t size = 0;
+    mf_status status = mf__file_read_all(path, &text, &size, err);
+    if (status == MF_OK)
+        status = mf_rig_read_memory(text, size, path, out_rig, err);
+    free(text);
     return status;
 }
 
@@ -206,9 +216,10 @@ static mf_status read_motion_frame(const json_place *place, const json_t *frame,
                                  "(length %.6f)", place->path, place->where, name, norm);
     }
     const json_t *index = json_object_get(frame, "index");
-    if (index && !json_is_integer(index))
-        return mf__error_set(err, MF_ERROR_PARSE, "%s: %s\"index\" is not an integer", place->path,
-                             place->where);
+    if (index && (!json_is_integer(index) || json_integer_value(index) < 0 ||
+                  json_integer_value(index) > INT32_MAX))
+        return mf__error_set(err, MF_ERROR_PARSE, "%s: %s\"index\" is not an integer in 0..2147483647",
+                             place->path, place->where);
     out->index = index ? (int32_t)json_integer_value(index) : (int32_t)position;
     const json_t *time = json_object_get(frame, "t");
     if (time) {
@@ -217,6 +228,9 @@ static mf_status read_motion_frame(const json_place *place, const json_t *frame,
             return status;
     } else {
         out->time = fps > 0 ? out->index / fps : 0;
+        if (!isfinite(out->time)) /* a huge index over a tiny fps */
+            return mf__error_set(err, MF_ERROR_INVALID, "%s: %sindex %" PRId32 " / fps %g is not a finite time",
+                                 place->path, place->where, out->index, fps);
     }
     /* Without an explicit translation it is torso_center's offset from frame 0, set by the caller. */
     const json_t *translation = json_object_get(frame, "translation");
@@ -242,16 +256,19 @@ static mf_status read_motion_frame(const json_place *place, const json_t *frame,
     return MF_OK;
 }
 
-mf_status mf_motion_read(const char *path, mf_motion **out_motion, mf_error *err)
+mf_status mf_motion_read_memory(const void *data, size_t size, const char *name, mf_motion **out_motion,
+                                mf_error *err)
 {
-    assert(path && out_motion);
+    assert((data || size == 0) && out_motion);
     *out_motion = NULL;
+    if (!name)
+        name = "(memory)";
     json_t *root = NULL;
     mf_motion *motion = NULL;
-    mf_status status = load_json(path, &root, err);
+    mf_status status = load_json(data, size, name, &root, err);
     if (status != MF_OK)
         return status;
-    json_place place = {path, ""};
+    json_place place = {name, ""};
     static const char *const formats[] = {JOINTS_FORMAT, MOTION_FORMAT};
     int which = 0;
     status = check_format(&place, root, formats, 2, &which, err);
@@ -262,12 +279,12 @@ mf_status mf_motion_read(const char *path, mf_motion **out_motion, mf_error *err
     if (status != MF_OK)
         goto cleanup;
     if (!(fps > 0)) {
-        status = mf__error_set(err, MF_ERROR_INVALID, "%s: \"fps\" must be positive (got %g)", path, fps);
+        status = mf__error_set(err, MF_ERROR_INVALID, "%s: \"fps\" must be positive (got %g)", name, fps);
         goto cleanup;
     }
     const json_t *frames = json_object_get(root, "frames");
     if (!json_is_array(frames) || json_array_size(frames) == 0) {
-        status = mf__error_set(err, MF_ERROR_PARSE, "%s: \"frames\" is %s", path,
+        status = mf__error_set(err, MF_ERROR_PARSE, "%s: \"frames\" is %s", name,
                                frames ? "not a non-empty array" : "missing");
         goto cleanup;
     }
@@ -283,9 +300,16 @@ mf_status mf_motion_read(const char *path, mf_motion **out_motion, mf_error *err
         status = read_motion_frame(&place, frame, i, fps, record, err);
         if (status != MF_OK)
             goto cleanup;
-        if (!json_object_get(frame, "translation"))
-            mf_v3_sub(record->pose.translation, record->posed.joints[MF_JOINT_TORSO_CENTER],
+        if (!json_object_get(frame, "translation")) {
+            double *t = record->pose.translation;
+            mf_v3_sub(t, record->posed.joints[MF_JOINT_TORSO_CENTER],
                       motion->frames[0].posed.joints[MF_JOINT_TORSO_CENTER]);
+            if (!(isfinite(t[0]) && isfinite(t[1]) && isfinite(t[2]))) { /* two finite values 1e308 apart */
+                status = mf__error_set(err, MF_ERROR_INVALID, "%s: frame %zu: torso_center is too far from frame "
+                                       "0's for a finite translation", name, i);
+                goto cleanup;
+            }
+        }
     }
     *out_motion = motion;
     motion = NULL;
@@ -295,23 +319,36 @@ cleanup:
     return status;
 }
 
-mf_status mf_labels_read(const char *path, uint8_t **out_labels, size_t *out_count, mf_error *err)
+mf_status mf_motion_read(const char *path, mf_motion **out_motion, mf_error *err)
 {
-    assert(path && out_labels && out_count);
-    *out_labels = NULL;
-    *out_count = 0;
+    assert(path && out_motion);
+    *out_motion = NULL;
     char *text = NULL;
     size_t size = 0;
     mf_status status = mf__file_read_all(path, &text, &size, err);
-    if (status != MF_OK)
-        return status;
+    if (status == MF_OK)
+        status = mf_motion_read_memory(text, size, path, out_motion, err);
+    free(text);
+    return status;
+}
+
+mf_status mf_labels_read_memory(const void *data, size_t size, const char *name, uint8_t **out_labels,
+                                size_t *out_count, mf_error *err)
+{
+    assert((data || size == 0) && out_labels && out_count);
+    *out_labels = NULL;
+    *out_count = 0;
+    if (!name)
+        name = "(memory)";
+    const char *text = size ? data : ""; /* no arithmetic on a NULL pointer */
+    mf_status status = MF_OK;
     /* At most one label per newline plus a last unterminated line. */
     size_t capacity = 1;
     for (size_t i = 0; i < size; i++)
         capacity += text[i] == '\n';
     uint8_t *labels = malloc(capacity);
     if (!labels) {
-        status = mf__error_set(err, MF_ERROR_NOMEM, "%s: out of memory for %zu labels", path, capacity);
+        status = mf__error_set(err, MF_ERROR_NOMEM, "%s: out of memory for %zu labels", name, capacity);
         goto cleanup;
     }
     size_t count = 0, line = 1;
@@ -330,7 +367,7 @@ mf_status mf_labels_read(const char *path, uint8_t **out_labels, size_t *out_cou
             break;
         if (b - a != 1 || *a < '0' || *a > '9') {
             status = mf__error_set(err, MF_ERROR_PARSE, "%s: line %zu: expected one segment index 0..9, got "
-                                   "\"%.*s\"", path, line, (int)((b - a) > 40 ? 40 : (b - a)), a);
+                                   "\"%.*s\"", name, line, (int)((b - a) > 40 ? 40 : (b - a)), a);
             goto cleanup;
         }
         labels[count++] = (uint8_t)(*a - '0');
@@ -338,7 +375,7 @@ mf_status mf_labels_read(const char *path, uint8_t **out_labels, size_t *out_cou
         line++;
     }
     if (count == 0) {
-        status = mf__error_set(err, MF_ERROR_PARSE, "%s: no labels", path);
+        status = mf__error_set(err, MF_ERROR_PARSE, "%s: no labels", name);
         goto cleanup;
     }
     *out_labels = labels;
@@ -346,6 +383,19 @@ mf_status mf_labels_read(const char *path, uint8_t **out_labels, size_t *out_cou
     labels = NULL;
 cleanup:
     free(labels);
+    return status;
+}
+
+mf_status mf_labels_read(const char *path, uint8_t **out_labels, size_t *out_count, mf_error *err)
+{
+    assert(path && out_labels && out_count);
+    *out_labels = NULL;
+    *out_count = 0;
+    char *text = NULL;
+    size_t size = 0;
+    mf_status status = mf__file_read_all(path, &text, &size, err);
+    if (status == MF_OK)
+        status = mf_labels_read_memory(text, size, path, out_labels, out_count, err);
     free(text);
     return status;
 }

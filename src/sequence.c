@@ -26,7 +26,7 @@
 #define MOTION_FILE_NAME "motion.json"
 
 static const char *const stage_names[MF_STAGE_COUNT] = {
-    "read", "voxelize", "distance", "track", "bind", "interpolate", "write",
+    "read", "voxelize", "distance", "track", "bind", "refine", "interpolate", "write",
 };
 
 const char *mf_sequence_stage_name(mf_sequence_stage stage)
@@ -206,6 +206,10 @@ typedef struct run_state {
     mf_mesh *current;          /* frame i */
     mf_mesh *midframe;         /* scratch: the previous frame's triangles and colours */
     double *posed_points;      /* scratch: the reference deformed to one frame */
+    mf_refinement *refinement; /* the current pair's endpoint correction and colours, or NULL */
+    double endpoint_before, endpoint_after; /* the current pair's, NaN unless measured */
+    double endpoint_sum_before, endpoint_sum_after;
+    size_t endpoint_pairs;
 
     mf_sequence_summary summary;
     double stage_ms[MF_STAGE_COUNT]; /* this input frame */
@@ -220,6 +224,7 @@ static void run_release(run_state *run)
     mf_binding_free(run->previous_binding);
     mf_mesh_free(run->current);
     mf_mesh_free(run->midframe);
+    mf_refinement_free(run->refinement);
     free(run->posed_points);
     free(run->path_buffer);
 }
@@ -248,6 +253,10 @@ static void resolve_options(const mf_sequence_options *given, mf_sequence_option
         out->blend_voxels = DEFAULT_BLEND_VOXELS;
     if (out->format == MF_MESH_FORMAT_AUTO)
         out->format = MF_MESH_FORMAT_PLY;
+    if (out->refine == MF_REFINE_DEFAULT)
+        out->refine = MF_REFINE_ON;
+    if (out->color == MF_COLOR_DEFAULT)
+        out->color = MF_COLOR_BLEND;
 }
 
 /* Pass 1: the union of every frame's bounds, for one grid over the sequence. */
@@ -363,8 +372,13 @@ static mf_status write_pair_outputs(run_state *run, size_t pair_start, const mf_
                     memcpy(run->midframe->colors, mesh->colors, (size_t)mesh->vertex_count * 3);
             }
             double start = now_ms();
-            mf_interpolate_positions(mesh, run->previous_binding, run->rest, pose_a, pose_b, fraction,
-                                     &run->options.interpolate, run->midframe->positions);
+            const mf_refinement *refinement = run->refinement;
+            mf_interpolate_positions_refined(mesh, run->previous_binding, run->rest, pose_a, pose_b, fraction,
+                                             &run->options.interpolate,
+                                             refinement ? refinement->displacements : NULL,
+                                             run->midframe->positions);
+            if (refinement && refinement->target_colors && run->midframe->colors)
+                mf_refine_blend_colors(mesh, refinement, fraction, run->midframe->colors);
             double written = now_ms();
             run->stage_ms[MF_STAGE_INTERPOLATE] += written - start;
             status = write_frame(run, run->next_output, run->midframe, err);
@@ -378,6 +392,107 @@ static mf_status write_pair_outputs(run_state *run, size_t pair_start, const mf_
     mf_mesh_free(run->midframe);
     run->midframe = NULL;
     return MF_OK;
+}
+
+/* Does the pair starting at input pair_start get a mid-frame? */
+static int pair_has_midframes(const run_state *run, size_t pair_start)
+{
+    for (uint64_t k = run->next_output; k < run->output_count; k++) {
+        uint64_t input;
+        int is_input;
+        mf_timing_locate(&run->options.timing, k, &input, NULL, &is_input);
+        if (input != pair_start)
+            return 0;
+        if (!is_input)
+            return 1;
+    }
+    return 0;
+}
+
+/* Chamfer distance between mesh t2 (indexed) and mesh t1 at the given positions. */
+static mf_status endpoint_chamfer(const mf_mesh *mesh_t1, const float *positions, const mf_surface_index *index_t2,
+                                  double *out, mf_error *err)
+{
+    mf_mesh moved = *mesh_t1;
+    moved.positions = (float *)positions;
+    moved.colors = NULL;
+    mf_surface_index *index = NULL;
+    mf_status status = mf_surface_index_build(&moved, &index, err);
+    mf_surface_distance distance;
+    if (status == MF_OK)
+        status = mf_surface_compare_indexed(index, index_t2, NULL, &distance, err);
+    mf_surface_index_free(index);
+    *out = status == MF_OK ? distance.chamfer : NAN;
+    if (status == MF_OK && getenv("MF_DEBUG_EP")) fprintf(stderr, "EP %g %g\n", distance.a_to_b.mean, distance.b_to_a.mean);
+    return status;
+}
+
+/* Scores the pair's s = 1 mesh against t2, without and with the correction. */
+static mf_status measure_endpoints(run_state *run, const float *moved, const mf_surface_index *index_t2,
+                                   mf_error *err)
+{
+    const mf_mesh *mesh = run->previous;
+    size_t count = 3 * (size_t)mesh->vertex_count;
+    float *corrected = malloc((count + 1) * sizeof *corrected);
+    if (!corrected)
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory measuring the end point");
+    for (size_t i = 0; i < count; i++)
+        corrected[i] = moved[i] + (run->refinement ? run->refinement->displacements[i] : 0.0f);
+    mf_status status = endpoint_chamfer(mesh, moved, index_t2, &run->endpoint_before, err);
+    if (status == MF_OK)
+        status = endpoint_chamfer(mesh, corrected, index_t2, &run->endpoint_after, err);
+    free(corrected);
+    if (status == MF_OK) {
+        run->endpoint_sum_before += run->endpoint_before;
+        run->endpoint_sum_after += run->endpoint_after;
+        run->endpoint_pairs++;
+    }
+    return status;
+}
+
+/* The pair (previous, current)'s endpoint correction and target colours:
+ * mesh t1 moved to t2 by the tracked motion, matched against mesh t2.
+ * Nothing to do without mid-frames or when neither is asked for. */
+static mf_status refine_pair(run_state *run, size_t pair_start, const mf_pose *pose_a, const mf_pose *pose_b,
+                             mf_error *err)
+{
+    mf_refinement_free(run->refinement);
+    run->refinement = NULL;
+    run->endpoint_before = run->endpoint_after = NAN;
+    const mf_sequence_options *o = &run->options;
+    const mf_mesh *mesh = run->previous;
+    int displace = o->refine == MF_REFINE_ON;
+    int colors = o->color == MF_COLOR_BLEND && mesh->colors && run->current->colors;
+    if ((!displace && !colors && !o->measure_endpoints) || !pair_has_midframes(run, pair_start))
+        return MF_OK;
+    double start = now_ms();
+    size_t count = 3 * (size_t)mesh->vertex_count;
+    float *moved = malloc((count + 1) * sizeof *moved);
+    if (!moved)
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory refining %u vertices", mesh->vertex_count);
+    mf_interpolate_positions(mesh, run->previous_binding, run->rest, pose_a, pose_b, 1.0, &o->interpolate, moved);
+    mf_surface_index *index_t2 = NULL;
+    mf_status status = mf_surface_index_build(run->current, &index_t2, err);
+    if (status == MF_ERROR_INVALID) {
+        /* No surface to match (every triangle degenerate): the articulated motion alone. */
+        free(moved);
+        run->stage_ms[MF_STAGE_REFINE] += now_ms() - start;
+        return MF_OK;
+    }
+    if (status == MF_OK && (displace || colors)) {
+        mf_refine_options refine = o->refine_options;
+        refine.no_displacement = !displace;
+        refine.no_colors = !colors;
+        status = mf_refine_compute(mesh, moved, run->current, index_t2, run->grid.voxel_size, &refine,
+                                   &run->refinement, err);
+        if (status == MF_OK && getenv("MF_DEBUG_EP")) fprintf(stderr, "RF %u/%u first %g last %g\n", run->refinement->matched, mesh->vertex_count, run->refinement->first_distance, run->refinement->last_distance);
+    }
+    run->stage_ms[MF_STAGE_REFINE] += now_ms() - start;
+    if (status == MF_OK && o->measure_endpoints)
+        status = measure_endpoints(run, moved, index_t2, err);
+    mf_surface_index_free(index_t2);
+    free(moved);
+    return status;
 }
 
 /* Frame 0: the reference body (from the labels or the rig) and the tracker. */
@@ -445,6 +560,8 @@ static mf_status report_progress(run_state *run, size_t inputs_done, mf_error *e
         progress.path = run->inputs[inputs_done - 1];
         progress.frame = &run->motion->frames[inputs_done - 1];
         memcpy(progress.stage_ms, run->stage_ms, sizeof progress.stage_ms);
+        progress.endpoint_chamfer_before = run->endpoint_before;
+        progress.endpoint_chamfer_after = run->endpoint_after;
         if (run->options.progress(run->options.progress_user, &progress))
             return mf__error_set(err, MF_ERROR_INTERRUPTED, "stopped after %zu of %zu input frames", inputs_done,
                                  run->input_count);
@@ -460,14 +577,18 @@ static mf_status run_frames(run_state *run, mf_error *err)
         if (status != MF_OK)
             return status;
         if (i > 0) {
-            status = write_pair_outputs(run, i - 1, &run->motion->frames[i - 1].pose, &run->motion->frames[i].pose,
-                                        err);
+            const mf_pose *pose_a = &run->motion->frames[i - 1].pose, *pose_b = &run->motion->frames[i].pose;
+            status = blame_file(refine_pair(run, i - 1, pose_a, pose_b, err), run->inputs[i], err);
+            if (status == MF_OK)
+                status = write_pair_outputs(run, i - 1, pose_a, pose_b, err);
             if (status != MF_OK)
                 return status;
             mf_mesh_free(run->previous);
             mf_binding_free(run->previous_binding);
+            mf_refinement_free(run->refinement);
             run->previous = NULL;
             run->previous_binding = NULL;
+            run->refinement = NULL;
         }
         if (i + 1 < run->input_count) {
             double start = now_ms();
@@ -507,6 +628,7 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
     run.output_dir = output_dir;
     resolve_options(options, &run.options);
     run.summary.input_count = input_count;
+    run.endpoint_before = run.endpoint_after = NAN;
     mf_status status = MF_OK;
     if (input_count == 0) {
         status = mf__error_set(err, MF_ERROR_INVALID, "no input frames");
@@ -555,6 +677,8 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
         remove_stale_frames(output_dir, run.output_count, run.options.format);
 cleanup:
     run.summary.total_ms = now_ms() - start;
+    run.summary.endpoint_chamfer_before = run.endpoint_pairs ? run.endpoint_sum_before / (double)run.endpoint_pairs : NAN;
+    run.summary.endpoint_chamfer_after = run.endpoint_pairs ? run.endpoint_sum_after / (double)run.endpoint_pairs : NAN;
     if (out_summary)
         *out_summary = run.summary;
     run_release(&run);

@@ -16,6 +16,20 @@
  * carries its descendants along rigidly (the paper's relative rotations),
  * so a child's search starts where its parent put it.
  *
+ * Extensions of the paper, each measured in bench/bench_track.c:
+ *  - the two-sided cost (track_cost.c); the frame's surface voxels are
+ *    given to segments by their nearest moved reference voxel before each
+ *    level of the tree (torso; head, upper limbs; lower limbs);
+ *  - passes: the whole sweep runs again from the pose found, with the
+ *    surface voxels re-assigned (with large motions the first sweep places
+ *    the torso while the limbs still sit where they were);
+ *  - the descent's rotations stay within the full search's +-range box;
+ *  - by default only frame 0's surface voxels pay the one-sided term
+ *    (interior ones pay only once a segment has moved by their depth):
+ *    as accurate, and a third of the work.
+ * Bounded evaluations (track_cost.c) give up on a candidate as soon as it
+ * costs more than the window's centre, which changes no result.
+ *
  * The reference voxels are never moved in place: each frame applies the
  * current pose to the rest (frame-0) positions, which is the paper's
  * propagated reference without ever rounding it to the grid.
@@ -96,7 +110,11 @@ struct mf_tracker {
     double *relative_surface;
     size_t surface_start[MF_SEGMENT_COUNT + 1];
     mf__segment_box box;
+    mf__point_grid buckets; /* the moved reference voxels, for the assignment */
     uint16_t *segment_mask; /* one bit per segment per voxel, for the inside share */
+    uint8_t *rest_labels;   /* per voxel: the segment of frame 0's voxel there, 255 outside the body */
+    uint32_t *point_order;  /* reference voxels by segment, frame-0 surface first, then far from the joint first */
+    size_t surface_points[MF_SEGMENT_COUNT]; /* how many of each segment's voxels are on frame 0's surface */
     search search;
 };
 
@@ -167,18 +185,22 @@ static void candidate_rotation(double step_radians, const candidate *c, double o
     mf_quat_from_euler_xyz(out_q, c->k[0] * step_radians, c->k[1] * step_radians, c->k[2] * step_radians);
 }
 
-static double evaluate_candidate(const search *s, const candidate *c)
+static double evaluate_candidate(const search *s, const candidate *c, double bound)
 {
     double q[4], r[9];
     candidate_rotation(s->step_radians, c, q);
     mf_quat_to_matrix(q, r);
     const double t[3] = {c->k[3], c->k[4], c->k[5]};
-    return mf__segment_cost(s->problem, r, t);
+    return mf__segment_cost(s->problem, r, t, bound);
 }
 
 /* Fills costs[i] for every listed candidate, evaluating (in parallel) only
- * those not in the memo. */
-static mf_status evaluate_list(search *s, const candidate *list, size_t count, double *costs, mf_error *err)
+ * those not in the memo. A candidate found to cost more than bound records
+ * INFINITY: bound is always the cost of a candidate already in hand, and the
+ * costs of the candidates kept in hand only decrease during a search, so
+ * such a candidate can never be chosen later either. */
+static mf_status evaluate_list(search *s, const candidate *list, size_t count, double bound, double *costs,
+                               mf_error *err)
 {
     mf_status status = memo_reserve(&s->memo, count, err);
     if (status != MF_OK)
@@ -210,7 +232,7 @@ static mf_status evaluate_list(search *s, const candidate *list, size_t count, d
     const search *shared = s;
 #pragma omp parallel for num_threads(s->threads) schedule(dynamic, 1) if (n > 1)
     for (ptrdiff_t i = 0; i < n; i++)
-        shared->pending_cost[i] = evaluate_candidate(shared, &shared->pending[i]);
+        shared->pending_cost[i] = evaluate_candidate(shared, &shared->pending[i], bound);
     for (size_t i = 0; i < pending; i++)
         memo_slot(&s->memo, &s->pending[i])->cost = s->pending_cost[i];
     s->evaluations += pending;
@@ -245,8 +267,11 @@ static size_t best_candidate(const candidate *list, const double *costs, size_t 
 
 /* The paper's descent: search the 5x5x5 window of the three coordinates
  * starting at `first` (0: rotation, 3: translation) around the centre, move
- * to its minimum, repeat until the centre is the minimum. */
-static mf_status descend(search *s, int first, int max_iterations, candidate *centre, int *out_moved,
+ * to its minimum, repeat until the centre is the minimum. limit > 0 keeps
+ * every coordinate within +-limit steps of the start (the rotations stay in
+ * the full search's box, so a limb that has lost its frame voxels cannot
+ * swing round into its neighbour within one frame). */
+static mf_status descend(search *s, int first, int max_iterations, int limit, candidate *centre, int *out_moved,
                          mf_error *err)
 {
     candidate window[WINDOW_SIZE];
@@ -261,11 +286,17 @@ static mf_status descend(search *s, int first, int max_iterations, candidate *ce
                     c.k[first] = (int16_t)(c.k[first] + dx);
                     c.k[first + 1] = (int16_t)(c.k[first + 1] + dy);
                     c.k[first + 2] = (int16_t)(c.k[first + 2] + dz);
+                    if (limit > 0 && (abs(c.k[first]) > limit || abs(c.k[first + 1]) > limit ||
+                                      abs(c.k[first + 2]) > limit))
+                        continue;
                     window[n++] = c;
                 }
             }
         }
-        mf_status status = evaluate_list(s, window, n, costs, err);
+        double centre_cost;
+        mf_status status = evaluate_list(s, centre, 1, INFINITY, &centre_cost, err);
+        if (status == MF_OK)
+            status = evaluate_list(s, window, n, centre_cost, costs, err);
         if (status != MF_OK)
             return status;
         size_t best = best_candidate(window, costs, n, centre);
@@ -305,7 +336,10 @@ static mf_status search_full(search *s, int range_steps, candidate *centre, int 
             }
         }
     }
-    status = evaluate_list(s, list, n, costs, err);
+    double centre_cost;
+    status = evaluate_list(s, centre, 1, INFINITY, &centre_cost, err);
+    if (status == MF_OK)
+        status = evaluate_list(s, list, n, centre_cost, costs, err);
     if (status != MF_OK)
         goto cleanup;
     size_t best = best_candidate(list, costs, n, centre);
@@ -317,9 +351,11 @@ cleanup:
     return status;
 }
 
-/* Searches one segment; returns its best candidate and cost. */
-static mf_status search_segment(mf_tracker *t, int segment, candidate *out_best, double *out_cost,
-                                mf_error *err)
+/* Searches one segment around its current pose (candidates relative to it,
+ * one cost function throughout, so the descent always ends): the torso
+ * alternates its translation and rotation windows until neither moves; the
+ * other segments search their rotation once. */
+static mf_status search_segment(mf_tracker *t, int segment, candidate *out_best, double *out_cost, mf_error *err)
 {
     search *s = &t->search;
     const mf_track_options *o = &t->options;
@@ -327,33 +363,25 @@ static mf_status search_segment(mf_tracker *t, int segment, candidate *out_best,
     memset(&centre, 0, sizeof centre);
     mf_status status = MF_OK;
     int range_steps = (int)floor(o->range_degrees / o->step_degrees + 1e-9);
-    if (t->frames_done > 0) {
-        int rounds = segment == MF_SEGMENT_TORSO ? o->max_iterations : 1;
-        for (int round = 0; round < rounds; round++) {
-            int moved_translation = 0, moved_rotation = 0;
-            if (segment == MF_SEGMENT_TORSO) {
-                status = descend(s, 3, o->max_iterations, &centre, &moved_translation, err);
-                if (status != MF_OK)
-                    return status;
-            }
-            /* A full search re-run at the same translation would find the same rotation. */
-            if (o->search == MF_TRACK_SEARCH_FULL && round > 0 && !moved_translation)
-                break;
-            if (o->search == MF_TRACK_SEARCH_FULL)
-                status = search_full(s, range_steps, &centre, &moved_rotation, err);
-            else
-                status = descend(s, 0, o->max_iterations, &centre, &moved_rotation, err);
-            if (status != MF_OK)
-                return status;
-            if (!moved_translation && !moved_rotation)
-                break;
-        }
+    int rounds = segment == MF_SEGMENT_TORSO ? o->max_iterations : 1;
+    for (int round = 0; round < rounds && status == MF_OK; round++) {
+        int moved_translation = 0, moved_rotation = 0;
+        if (segment == MF_SEGMENT_TORSO)
+            status = descend(s, 3, o->max_iterations, 0, &centre, &moved_translation, err);
+        /* A full search re-run at the same translation would find the same rotation. */
+        if (status != MF_OK || (o->search == MF_TRACK_SEARCH_FULL && round > 0 && !moved_translation))
+            break;
+        if (o->search == MF_TRACK_SEARCH_FULL)
+            status = search_full(s, range_steps, &centre, &moved_rotation, err);
+        else
+            status = descend(s, 0, o->max_iterations, range_steps, &centre, &moved_rotation, err);
+        if (!moved_translation && !moved_rotation)
+            break;
     }
-    double cost;
-    status = evaluate_list(s, &centre, 1, &cost, err);
+    if (status != MF_OK)
+        return status;
     *out_best = centre;
-    *out_cost = cost;
-    return status;
+    return evaluate_list(s, &centre, 1, INFINITY, out_cost, err);
 }
 
 /* ---------------------------------------------------------------------
@@ -400,11 +428,73 @@ void mf_tracker_free(mf_tracker *tracker)
     free(tracker->surface_label);
     free(tracker->relative_surface);
     free(tracker->segment_mask);
+    free(tracker->rest_labels);
+    free(tracker->point_order);
     mf__segment_box_free(&tracker->box);
+    mf__point_grid_free(&tracker->buckets);
     free(tracker->search.memo.slots);
     free(tracker->search.pending);
     free(tracker->search.pending_cost);
     free(tracker);
+}
+
+typedef struct point_key {
+    uint32_t index;
+    uint32_t interior;  /* 0 on frame 0's surface */
+    double distance2;   /* from the segment's joint */
+} point_key;
+
+static int compare_point_keys(const void *a, const void *b)
+{
+    const point_key *x = a, *y = b;
+    if (x->interior != y->interior)
+        return x->interior < y->interior ? -1 : 1;
+    if (x->distance2 != y->distance2)
+        return x->distance2 > y->distance2 ? -1 : 1;
+    return x->index < y->index ? -1 : (x->index > y->index);
+}
+
+static int rest_voxel_on_surface(const mf_tracker *t, const float p[3])
+{
+    const int32_t *d = t->body->grid.dims;
+    int32_t x = (int32_t)p[0], y = (int32_t)p[1], z = (int32_t)p[2];
+    if (x == 0 || y == 0 || z == 0 || x + 1 == d[0] || y + 1 == d[1] || z + 1 == d[2])
+        return 1;
+    size_t v = (size_t)x + (size_t)d[0] * ((size_t)y + (size_t)d[1] * (size_t)z);
+    size_t sy = (size_t)d[0], sz = sy * (size_t)d[1];
+    return t->rest_labels[v - 1] == 0xff || t->rest_labels[v + 1] == 0xff || t->rest_labels[v - sy] == 0xff ||
+           t->rest_labels[v + sy] == 0xff || t->rest_labels[v - sz] == 0xff || t->rest_labels[v + sz] == 0xff;
+}
+
+/* Orders each segment's voxels so that a candidate's cost grows fastest:
+ * the surface (where the cost is paid) first, far from the joint (where a
+ * turn moves voxels most) first. The order is fixed, so sums stay
+ * deterministic; a bounded evaluation then gives up early. */
+static mf_status order_points(mf_tracker *t)
+{
+    const mf_reference_body *b = t->body;
+    point_key *keys = malloc((b->point_count + 1) * sizeof *keys);
+    if (!keys)
+        return MF_ERROR_NOMEM;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        size_t lo = b->segment_start[s], hi = b->segment_start[s + 1];
+        t->surface_points[s] = 0;
+        for (size_t i = lo; i < hi; i++) {
+            const float *p = b->points + 3 * i;
+            const double q[3] = {p[0], p[1], p[2]};
+            double d[3];
+            mf_v3_sub(d, q, t->rest.joints[s]);
+            keys[i].index = (uint32_t)i;
+            keys[i].interior = !rest_voxel_on_surface(t, p);
+            keys[i].distance2 = mf_v3_dot(d, d);
+            t->surface_points[s] += !keys[i].interior;
+        }
+        qsort(keys + lo, hi - lo, sizeof *keys, compare_point_keys);
+    }
+    for (size_t i = 0; i < b->point_count; i++)
+        t->point_order[i] = keys[i].index;
+    free(keys);
+    return MF_OK;
 }
 
 mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_options *options,
@@ -438,8 +528,22 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
     }
     t->moved = malloc((body->point_count + 1) * 3 * sizeof *t->moved);
     t->relative = malloc((largest + 1) * 3 * sizeof *t->relative);
-    t->segment_mask = calloc(mf_grid_voxel_count(&body->grid), sizeof *t->segment_mask);
-    if (!t->moved || !t->relative || !t->segment_mask) {
+    size_t voxels = mf_grid_voxel_count(&body->grid);
+    t->segment_mask = calloc(voxels, sizeof *t->segment_mask);
+    t->rest_labels = malloc(voxels);
+    t->point_order = malloc((body->point_count + 1) * sizeof *t->point_order);
+    if (!t->moved || !t->relative || !t->segment_mask || !t->rest_labels || !t->point_order) {
+        mf_tracker_free(t);
+        return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu reference voxels",
+                             body->point_count);
+    }
+    memset(t->rest_labels, 0xff, voxels);
+    for (size_t i = 0; i < body->point_count; i++) {
+        const float *p = body->points + 3 * i;
+        size_t v = (size_t)p[0] + (size_t)body->grid.dims[0] * ((size_t)p[1] + (size_t)body->grid.dims[1] * (size_t)p[2]);
+        t->rest_labels[v] = body->labels[i];
+    }
+    if (order_points(t) != MF_OK) {
         mf_tracker_free(t);
         return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu reference voxels",
                              body->point_count);
@@ -494,8 +598,8 @@ static mf_status assign_surface(mf_tracker *t, const mf_volume *volume, mf_error
         }
     }
     move_reference(t);
-    mf__point_grid buckets;
-    mf_status status = mf__point_grid_build(&buckets, volume->grid.dims, ASSIGNMENT_CELL, t->moved,
+    mf__point_grid *buckets = &t->buckets;
+    mf_status status = mf__point_grid_build(buckets, volume->grid.dims, ASSIGNMENT_CELL, t->moved,
                                             t->body->point_count, err);
     if (status != MF_OK)
         return status;
@@ -505,9 +609,8 @@ static mf_status assign_surface(mf_tracker *t, const mf_volume *volume, mf_error
     for (ptrdiff_t k = 0; k < count; k++) {
         double v[3];
         voxel_coordinates(&volume->grid, volume->surface[k], v);
-        t->surface_label[k] = labels[mf__point_grid_nearest(&buckets, v, NULL)];
+        t->surface_label[k] = labels[mf__point_grid_nearest(buckets, v, NULL)];
     }
-    mf__point_grid_free(&buckets);
     size_t next[MF_SEGMENT_COUNT], counts[MF_SEGMENT_COUNT] = {0};
     for (size_t k = 0; k < n; k++)
         counts[t->surface_label[k]]++;
@@ -532,8 +635,13 @@ static mf_status prepare_problem(mf_tracker *t, int segment, const mf_volume *vo
     mf_mat3_apply(r, t->rest.joints[segment], p->joint);
     mf_v3_add(p->joint, p->joint, tr);
     size_t lo = b->segment_start[segment], n = b->segment_start[segment + 1] - lo;
+    /* Interior voxels pay only once the segment has moved by their depth;
+     * the surface carries the fit (and a cost per voxel comparable with the
+     * mirror term's, which is over surface voxels too). */
+    if (t->options.voxels == MF_TRACK_VOXELS_SURFACE && t->surface_points[segment] > 0)
+        n = t->surface_points[segment];
     for (size_t i = 0; i < n; i++) {
-        const float *q = b->points + 3 * (lo + i);
+        const float *q = b->points + 3 * (size_t)t->point_order[lo + i];
         const double point[3] = {q[0], q[1], q[2]};
         double *out = t->relative + 3 * i;
         mf_mat3_apply(r, point, out);
@@ -563,7 +671,13 @@ static mf_status prepare_problem(mf_tracker *t, int segment, const mf_volume *vo
     p->relative_surface = t->relative_surface;
     if (m == 0)
         return MF_OK;
-    return mf__segment_box_build(&t->box, p, field->metric, err);
+    mf__segment_shape shape;
+    shape.rest_labels = t->rest_labels;
+    memcpy(shape.dims, b->grid.dims, sizeof shape.dims);
+    shape.segment = segment;
+    memcpy(shape.rotation, r, sizeof shape.rotation);
+    memcpy(shape.translation, tr, sizeof shape.translation);
+    return mf__segment_box_build(&t->box, p, field->metric, &shape, err);
 }
 
 static int is_descendant(int segment, int ancestor)
@@ -666,6 +780,28 @@ static int same_grid(const mf_grid *a, const mf_grid *b)
     return a->voxel_size == b->voxel_size;
 }
 
+/* Searches one segment (frame 0 is only scored) and moves the pose there. */
+static mf_status track_segment(mf_tracker *t, int segment, const mf_volume *volume, const mf_distance_field *field,
+                               double *out_cost, mf_error *err)
+{
+    mf__segment_problem problem;
+    mf_status status = prepare_problem(t, segment, volume, field, &problem, err);
+    if (status != MF_OK)
+        return status;
+    t->search.problem = &problem;
+    memo_clear(&t->search.memo);
+    candidate best;
+    memset(&best, 0, sizeof best);
+    if (t->frames_done == 0)
+        status = evaluate_list(&t->search, &best, 1, INFINITY, out_cost, err);
+    else
+        status = search_segment(t, segment, &best, out_cost, err);
+    t->search.problem = NULL;
+    if (status == MF_OK)
+        apply_candidate(t, segment, &best);
+    return status;
+}
+
 static mf_status track_frame(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
                              mf_motion_frame *out_frame, mf_error *err)
 {
@@ -689,18 +825,9 @@ static mf_status track_frame(mf_tracker *t, const mf_volume *volume, const mf_di
         for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
             if (segment_level[s] != level % LEVEL_COUNT)
                 continue;
-            mf__segment_problem problem;
-            status = prepare_problem(t, s, volume, field, &problem, err);
+            status = track_segment(t, s, volume, field, &costs[s], err);
             if (status != MF_OK)
                 return status;
-            t->search.problem = &problem;
-            memo_clear(&t->search.memo);
-            candidate best;
-            status = search_segment(t, s, &best, &costs[s], err);
-            t->search.problem = NULL;
-            if (status != MF_OK)
-                return status;
-            apply_candidate(t, s, &best);
         }
     }
     memset(out_frame, 0, sizeof *out_frame);

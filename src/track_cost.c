@@ -123,10 +123,10 @@ static mf_status box_reserve(mf__segment_box *box, size_t voxels, mf_error *err)
     return MF_OK;
 }
 
-mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *problem,
-                                mf_distance_metric metric, mf_error *err)
+mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *problem, mf_distance_metric metric,
+                                const mf__segment_shape *shape, mf_error *err)
 {
-    assert(box && problem && problem->point_count > 0);
+    assert(box && problem && shape && problem->point_count > 0);
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (size_t i = 0; i < problem->point_count; i++) {
         for (int a = 0; a < 3; a++) {
@@ -153,15 +153,26 @@ mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *probl
     mf_status status = box_reserve(box, voxels, err);
     if (status != MF_OK)
         return status;
-    memset(box->occupancy, 0, voxels);
-    for (size_t i = 0; i < problem->point_count; i++) {
-        size_t index = 0, stride = 1;
-        for (int a = 0; a < 3; a++) {
-            double c = floor(problem->relative_points[3 * i + a] + problem->box_offset[a] + 0.5);
-            index += stride * (size_t)c;
-            stride *= (size_t)dims[a];
+    /* The moved segment as a solid: a box voxel is inside when the inverse
+     * motion takes it to one of the segment's rest voxels. (Rounding the
+     * moved points instead would leave holes wherever a rotation spreads
+     * them apart, and the holes would read as distance.) */
+    const double *r = shape->rotation;
+    const mf__field_view rest = {NULL, NULL, {shape->dims[0], shape->dims[1], shape->dims[2]}};
+    ptrdiff_t slices = dims[2];
+#pragma omp parallel for schedule(static) if (voxels > 65536)
+    for (ptrdiff_t z = 0; z < slices; z++) {
+        for (int32_t y = 0; y < dims[1]; y++) {
+            for (int32_t x = 0; x < dims[0]; x++) {
+                double u[3] = {origin[0] + x - shape->translation[0], origin[1] + y - shape->translation[1],
+                               origin[2] + (double)z - shape->translation[2]};
+                double p[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2], r[1] * u[0] + r[4] * u[1] + r[7] * u[2],
+                               r[2] * u[0] + r[5] * u[1] + r[8] * u[2]};
+                size_t v = nearest_index(&rest, p);
+                box->occupancy[(size_t)x + (size_t)dims[0] * ((size_t)y + (size_t)dims[1] * (size_t)z)] =
+                    v != SIZE_MAX && shape->rest_labels[v] == shape->segment;
+            }
         }
-        box->occupancy[index] = 1;
     }
     memset(&problem->box, 0, sizeof problem->box);
     memcpy(problem->box.dims, dims, sizeof dims);
@@ -177,8 +188,14 @@ mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *probl
     return MF_OK;
 }
 
+/* Every sum below gives up (returns INFINITY) once it exceeds `limit`: all
+ * terms are non-negative, so such a candidate cannot beat the one that set
+ * the limit. The check runs every CHECK_EVERY points, in a fixed order, so
+ * whether a candidate gives up never depends on timing. */
+#define CHECK_EVERY 64
+
 static MF_ALWAYS_INLINE double forward_sum(const mf__segment_problem *p, const double r[9], const double t[3],
-                                           const int trilinear, const int is_l1)
+                                           double limit, const int trilinear, const int is_l1)
 {
     double sum = 0;
     for (size_t i = 0; i < p->point_count; i++) {
@@ -187,45 +204,48 @@ static MF_ALWAYS_INLINE double forward_sum(const mf__segment_problem *p, const d
                            r[3] * q[0] + r[4] * q[1] + r[5] * q[2] + t[1],
                            r[6] * q[0] + r[7] * q[1] + r[8] * q[2] + t[2]};
         sum += sample(&p->frame, moved, p->outside_cost, trilinear, is_l1);
+        if (i % CHECK_EVERY == CHECK_EVERY - 1 && sum > limit)
+            return INFINITY;
     }
     return sum;
 }
 
 /* The paper's own configuration (L1 field, nearest voxel) in integers: exact,
  * and free of the floating-point addition chain. */
-static uint64_t forward_sum_l1_nearest(const mf__segment_problem *p, const double r[9], const double t[3])
+static double forward_sum_l1_nearest(const mf__segment_problem *p, const double r[9], const double t[3],
+                                     double limit)
 {
     uint64_t sum = 0, outside = (uint64_t)p->outside_cost;
-    size_t outside_count = 0;
     for (size_t i = 0; i < p->point_count; i++) {
         const double *q = p->relative_points + 3 * i;
         double moved[3] = {r[0] * q[0] + r[1] * q[1] + r[2] * q[2] + t[0],
                            r[3] * q[0] + r[4] * q[1] + r[5] * q[2] + t[1],
                            r[6] * q[0] + r[7] * q[1] + r[8] * q[2] + t[2]};
         size_t v = nearest_index(&p->frame, moved);
-        if (v == SIZE_MAX)
-            outside_count++;
-        else
-            sum += p->frame.l1[v];
+        sum += v == SIZE_MAX ? outside : p->frame.l1[v];
+        if (i % CHECK_EVERY == CHECK_EVERY - 1 && (double)sum > limit)
+            return INFINITY;
     }
-    return sum + outside * outside_count;
+    return (double)sum;
 }
 
-/* Mean frame distance at the moved reference voxels; t: the moved joint. */
-static double forward_term(const mf__segment_problem *p, const double r[9], const double t[3])
+/* Mean frame distance at the moved reference voxels (the problem's points:
+ * all of the segment's, or its frame-0 surface ones); t: the moved joint. */
+static double forward_term(const mf__segment_problem *p, const double r[9], const double t[3], double bound)
 {
-    double sum;
+    double n = (double)p->point_count, limit = bound * n, sum;
     if (p->frame.l1)
-        sum = p->trilinear ? forward_sum(p, r, t, 1, 1) : (double)forward_sum_l1_nearest(p, r, t);
+        sum = p->trilinear ? forward_sum(p, r, t, limit, 1, 1) : forward_sum_l1_nearest(p, r, t, limit);
     else
-        sum = p->trilinear ? forward_sum(p, r, t, 1, 0) : forward_sum(p, r, t, 0, 0);
-    return sum / (double)p->point_count;
+        sum = p->trilinear ? forward_sum(p, r, t, limit, 1, 0) : forward_sum(p, r, t, limit, 0, 0);
+    return sum / n;
 }
 
 /* Surface voxel v lies at the same distance from the moved segment as
  * R^T (v - joint - translation) + joint from the segment at the start. */
 static MF_ALWAYS_INLINE double mirror_sum(const mf__segment_problem *p, const double r[9],
-                                          const double translation[3], const int trilinear, const int is_l1)
+                                          const double translation[3], double limit, const int trilinear,
+                                          const int is_l1)
 {
     double sum = 0;
     for (size_t k = 0; k < p->surface_count; k++) {
@@ -236,11 +256,15 @@ static MF_ALWAYS_INLINE double mirror_sum(const mf__segment_problem *p, const do
                           r[2] * u[0] + r[5] * u[1] + r[8] * u[2] + p->box_offset[2]};
         double d = sample(&p->box, back, p->cap, trilinear, is_l1);
         sum += d < p->cap ? d : p->cap;
+        if (k % CHECK_EVERY == CHECK_EVERY - 1 && sum > limit)
+            return INFINITY;
     }
     return sum;
 }
 
-static double mirror_sum_l1_nearest(const mf__segment_problem *p, const double r[9], const double translation[3])
+/* Capped distances counted as a whole sum plus a number of caps, both exact. */
+static double mirror_sum_l1_nearest(const mf__segment_problem *p, const double r[9], const double translation[3],
+                                    double limit)
 {
     uint64_t sum = 0;
     size_t capped = 0;
@@ -255,29 +279,36 @@ static double mirror_sum_l1_nearest(const mf__segment_problem *p, const double r
             sum += p->box.l1[v];
         else
             capped++;
+        if (k % CHECK_EVERY == CHECK_EVERY - 1 && (double)sum + p->cap * (double)capped > limit)
+            return INFINITY;
     }
     return (double)sum + p->cap * (double)capped;
 }
 
 /* Mean capped distance of the segment's frame surface voxels to the moved segment. */
-static double mirror_term(const mf__segment_problem *p, const double r[9], const double translation[3])
+static double mirror_term(const mf__segment_problem *p, const double r[9], const double translation[3],
+                          double bound)
 {
-    double sum;
+    double m = (double)p->surface_count, limit = bound * m, sum;
     if (p->box.l1)
-        sum = p->trilinear ? mirror_sum(p, r, translation, 1, 1) : mirror_sum_l1_nearest(p, r, translation);
+        sum = p->trilinear ? mirror_sum(p, r, translation, limit, 1, 1)
+                           : mirror_sum_l1_nearest(p, r, translation, limit);
     else
-        sum = p->trilinear ? mirror_sum(p, r, translation, 1, 0) : mirror_sum(p, r, translation, 0, 0);
-    return sum / (double)p->surface_count;
+        sum = p->trilinear ? mirror_sum(p, r, translation, limit, 1, 0)
+                           : mirror_sum(p, r, translation, limit, 0, 0);
+    return sum / m;
 }
 
 double mf__segment_cost(const mf__segment_problem *problem, const double rotation[9],
-                        const double translation[3])
+                        const double translation[3], double bound)
 {
     double moved_joint[3];
     for (int a = 0; a < 3; a++)
         moved_joint[a] = problem->joint[a] + translation[a];
-    double cost = forward_term(problem, rotation, moved_joint);
-    if (problem->surface_count > 0)
-        cost += problem->reverse_weight * mirror_term(problem, rotation, translation);
-    return cost;
+    double cost = forward_term(problem, rotation, moved_joint, bound);
+    if (problem->surface_count > 0 && cost <= bound) {
+        double mirror_bound = (bound - cost) / problem->reverse_weight;
+        cost += problem->reverse_weight * mirror_term(problem, rotation, translation, mirror_bound);
+    }
+    return cost > bound ? INFINITY : cost;
 }

@@ -44,19 +44,30 @@ typedef struct mf__segment_problem {
 /* A view of a frame's distance field. */
 void mf__field_view_of(const mf_distance_field *field, mf__field_view *out_view);
 
+/* Where a segment's rest voxels are and how they are moved at the start
+ * of its search: moved = rotation * rest + translation (row-major). */
+typedef struct mf__segment_shape {
+    const uint8_t *rest_labels; /* per voxel of the grid: segment of the rest voxel, 255 outside the body */
+    int32_t dims[3];
+    int segment;
+    double rotation[9];
+    double translation[3];
+} mf__segment_shape;
+
 /* Builds the distance field of the segment's start position in a box
  * around it, padded by more than cap, and points problem->box at it.
  * problem: relative_points, point_count and joint set. metric: the frame's. */
 mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *problem,
-                                mf_distance_metric metric, mf_error *err);
+                                mf_distance_metric metric, const mf__segment_shape *shape, mf_error *err);
 
 void mf__segment_box_free(mf__segment_box *box);
 
 /* Cost per voxel of moving the segment by rotation (about the start joint,
  * row-major) and translation: the mean frame distance at the moved
  * reference voxels, plus reverse_weight times the mean capped distance of
- * the segment's frame surface voxels to the moved segment. */
+ * the segment's frame surface voxels to the moved segment. Returns INFINITY
+ * as soon as the cost is known to exceed bound (INFINITY: always exact). */
 double mf__segment_cost(const mf__segment_problem *problem, const double rotation[9],
-                        const double translation[3]);
+                        const double translation[3], double bound);
 
 #endif

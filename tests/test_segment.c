@@ -51,13 +51,6 @@ static void frame0_free(frame0 *f)
     mf_synth_free(f->synth);
 }
 
-static void voxel_of(const mf_grid *g, uint32_t index, double out[3])
-{
-    out[0] = index % (uint32_t)g->dims[0];
-    out[1] = (index / (uint32_t)g->dims[0]) % (uint32_t)g->dims[1];
-    out[2] = index / ((uint32_t)g->dims[0] * (uint32_t)g->dims[1]);
-}
-
 static int brute_nearest_label(const frame0 *f, const double voxel[3])
 {
     double best = DBL_MAX;
@@ -258,10 +251,14 @@ static void test_point_grid_finds_the_nearest_point(void **state)
         points[i] = ((double)(seed >> 11) / 9007199254740992.0) * (dims[i % 3] + 6) - 3.5;
     }
     memcpy(points + 3 * 5, points + 3 * 9, 3 * sizeof *points);
-    for (int cell = 1; cell <= 3; cell++) {
-        mf__point_grid grid;
+    /* One grid rebuilt with several cell sizes and point counts reuses its arrays. */
+    mf__point_grid grid;
+    memset(&grid, 0, sizeof grid);
+    for (int round = 0; round < 6; round++) {
+        int cell = 1 + round % 3;
+        size_t count = round < 3 ? POINTS : POINTS / 2 + 10;
         mf_error err;
-        assert_int_equal(mf__point_grid_build(&grid, dims, cell, points, POINTS, &err), MF_OK);
+        assert_int_equal(mf__point_grid_build(&grid, dims, cell, points, count, &err), MF_OK);
         for (int q = 0; q < QUERIES; q++) {
             double p[3];
             for (int a = 0; a < 3; a++) {
@@ -272,7 +269,7 @@ static void test_point_grid_finds_the_nearest_point(void **state)
                 memcpy(p, points + 3 * 9, sizeof p); /* equidistant pair: the lower index wins */
             double best = DBL_MAX;
             size_t best_index = 0;
-            for (size_t i = 0; i < POINTS; i++) {
+            for (size_t i = 0; i < count; i++) {
                 const double *c = points + 3 * i;
                 double d = (c[0] - p[0]) * (c[0] - p[0]) + (c[1] - p[1]) * (c[1] - p[1]) + (c[2] - p[2]) * (c[2] - p[2]);
                 if (d < best) {
@@ -285,9 +282,10 @@ static void test_point_grid_finds_the_nearest_point(void **state)
             assert_int_equal(found, best_index);
             assert_true(found_d2 == best);
         }
-        mf__point_grid_free(&grid);
     }
+    mf__point_grid_free(&grid);
     mf__point_grid empty;
+    memset(&empty, 0, sizeof empty);
     mf_error err;
     assert_int_equal(mf__point_grid_build(&empty, dims, 2, points, 0, &err), MF_OK);
     const double origin[3] = {0, 0, 0};

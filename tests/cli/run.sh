@@ -80,21 +80,19 @@ grep -q -- "--force" "$tmp/stderr" || fail "refusal to overwrite does not mentio
 [ "$(cksum <"$tmp/out/frame_000001.ply")" = "$before" ] || fail "a refused run changed an output"
 
 # Acceptance: rigid mid-frames at most 30% of the repeat baseline's Chamfer.
-expect 0 "$midframe" eval -q --step 3 --result "$tmp/out" "${truth[@]}"
+expect 0 "$midframe" eval -q --samples 5000 --step 3 --result "$tmp/out" "${truth[@]}"
 rigid=$(ratio_of "$tmp/out/eval.json")
 echo "synthetic arms, every 3rd frame: rigid chamfer ratio $rigid"
 at_most "$rigid" 0.30 || fail "synthetic arms: rigid chamfer ratio $rigid > 0.30"
 at_most "$(jq -r '.summary.input_chamfer_max' "$tmp/out/eval.json")" 1e-9 ||
     fail "output frames at input times differ from the inputs"
 
-# The same folder with --force and the paper's chord: linear, reported.
-expect 0 "$midframe" run "${rig[@]}" -q --force --interp linear "${inputs[@]}" -o "$tmp/out"
+# The same folder with --force and the paper's chord (bench_run reports its figures).
+expect 0 "$midframe" run "${rig[@]}" -q --force --interp linear --resolution 64 "${inputs[@]}" -o "$tmp/out"
 [ "$(cksum <"$tmp/out/frame_000001.ply")" != "$before" ] || fail "--force --interp linear changed nothing"
-expect 0 "$midframe" eval -q --step 3 --result "$tmp/out" "${truth[@]}"
-echo "synthetic arms, every 3rd frame: linear chamfer ratio $(ratio_of "$tmp/out/eval.json")"
 
 # Any frame-rate ratio: 11 inputs at 10 fps to 25 fps gives 26 frames (t = 0 .. 10).
-expect 0 "$midframe" run "${rig[@]}" -q --fps-in 10 --fps-out 25 --format obj "${inputs[@]}" -o "$tmp/fps"
+expect 0 "$midframe" run "${rig[@]}" -q --fps-in 10 --fps-out 25 --format obj --resolution 64 "${inputs[@]}" -o "$tmp/fps"
 outputs=("$tmp"/fps/frame_*.obj)
 [ "${#outputs[@]}" -eq 26 ] || fail "--fps-in 10 --fps-out 25 wrote ${#outputs[@]} frames, not 26"
 [ "$(jq '.fps' "$tmp/fps/motion.json")" = 10 ] || fail "motion.json fps is not --fps-in"
@@ -112,7 +110,7 @@ if [ -d "$data/frames" ]; then
     expect 0 "$midframe" run -q --rig "$data/rig.json" --labels "$data/labels.txt" "${cesium[@]}" -o "$tmp/cesium"
     truth=()
     for ((i = 0; i <= 45; i++)); do truth+=("$(printf '%s/frames/frame_%03d.ply' "$data" "$i")"); done
-    expect 0 "$midframe" eval -q --step 3 --result "$tmp/cesium" "${truth[@]}"
+    expect 0 "$midframe" eval -q --samples 5000 --step 3 --result "$tmp/cesium" "${truth[@]}"
     ratio=$(ratio_of "$tmp/cesium/eval.json")
     echo "cesiumman, every 3rd frame: rigid chamfer ratio $ratio"
     at_most "$ratio" 0.60 || fail "cesiumman: chamfer ratio $ratio > 0.60"

@@ -1,0 +1,82 @@
+#!/usr/bin/env bash
+# A quick set of midframe command lines under valgrind memcheck: every
+# command on tiny inputs, the success paths and a few error paths (where
+# leaks hide). Fails on any memory error, and on any definite or indirect
+# leak, of any invocation; also when a command's exit code is not the one
+# expected. OMP_NUM_THREADS=1: no worker threads, so no thread-pool noise.
+# valgrind is 20-50x slower than the program, so every input is small.
+#
+# usage: scripts/valgrind-cli.sh [BUILD_DIR]   (default build; needs BUILD_DIR/midframe)
+set -uo pipefail
+cd "$(dirname "$0")/.."
+build="${1:-build}"
+cli="$(pwd)/$build/midframe"
+[ -x "$cli" ] || { echo "valgrind-cli: $cli is missing (make build first)" >&2; exit 1; }
+command -v valgrind >/dev/null || { echo "valgrind-cli: valgrind is needed (apt-get install valgrind)" >&2; exit 1; }
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+export OMP_NUM_THREADS=1
+failures=0
+runs=0
+start=$(date +%s)
+
+# vg CODE COMMAND_ARGS...: runs midframe under memcheck, expects exit CODE.
+vg() {
+    local want="$1"
+    shift
+    runs=$((runs + 1))
+    local log="$tmp/vg-$runs.log" got=0
+    local t0=$(date +%s.%N)
+    valgrind --tool=memcheck --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+        --show-leak-kinds=definite,indirect --track-origins=yes --log-file="$log" -q \
+        "$cli" "$@" >"$tmp/out" 2>"$tmp/err" || got=$?
+    local seconds=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
+    if [ "$got" -eq 99 ] || [ -s "$log" ]; then
+        echo "FAIL (memcheck): midframe $*" >&2
+        sed 's/^/  | /' "$log" >&2
+        failures=$((failures + 1))
+    elif [ "$got" -ne "$want" ]; then
+        echo "FAIL (exit $got, expected $want): midframe $*" >&2
+        sed 's/^/  | /' "$tmp/err" >&2
+        failures=$((failures + 1))
+    else
+        printf '  ok %5s s  midframe %s\n' "$seconds" "$*"
+    fi
+}
+
+printf 'ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n' >"$tmp/tetra.ply"
+printf 'v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n' >"$tmp/nan.obj"
+
+echo "valgrind memcheck of $cli"
+vg 0 --help
+vg 0 synth -q --motion walk --frames 4 --resolution 24 --threads 1 -o "$tmp/seq"
+vg 0 info "$tmp/tetra.ply" "$tmp/seq/frame_0000.ply"
+vg 2 info "$tmp/nan.obj"
+vg 2 info "$tmp/tetra.ply" tests/corpus/ply/broken-2pow31-faces-binary.ply
+vg 0 convert "$tmp/seq/frame_0001.ply" "$tmp/f1.obj"
+vg 0 convert "$tmp/f1.obj" "$tmp/f1.off"
+vg 0 convert --format ply-be "$tmp/f1.off" "$tmp/f1-be.ply"
+vg 0 convert --format ply-ascii "$tmp/f1-be.ply" "$tmp/f1-ascii.ply"
+vg 1 convert "$tmp/tetra.ply" "$tmp/tetra.ply"
+vg 0 voxelize -q -r 32 "$tmp/seq" -o "$tmp/vox"
+vg 0 voxelize -q -r 32 -d euclidean "$tmp/seq/frame_0000.ply" -o "$tmp/vox-euclidean"
+vg 2 voxelize -q -r 32 "$tmp/seq/frame_0000.ply" "$tmp/nan.obj" -o "$tmp/vox-bad"
+vg 2 voxelize -q -s 0.0001 --max-memory 16 "$tmp/tetra.ply" -o "$tmp/vox-big"
+vg 0 render -q --size 48 "$tmp/seq/frame_0000.ply" "$tmp/seq/frame_0002.ply" -o "$tmp/sheet.png"
+# Inputs every 2nd frame, one mid-frame between each pair.
+inputs=("$tmp/seq/frame_0000.ply" "$tmp/seq/frame_0002.ply")
+rig=(--rig "$tmp/seq/rig.json" --labels "$tmp/seq/labels.txt")
+if "$cli" track --help >/dev/null 2>&1; then
+    vg 0 track -q "${rig[@]}" --resolution 32 --threads 1 "${inputs[@]}" -o "$tmp/motion.json"
+fi
+if "$cli" run --help >/dev/null 2>&1; then
+    vg 0 run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "${inputs[@]}" -o "$tmp/run"
+    vg 2 run -q --rig "$tmp/seq/rig.json" "$tmp/seq/frame_0000.ply" "$tmp/nan.obj" -o "$tmp/run-bad"
+    if "$cli" eval --help >/dev/null 2>&1 && [ -d "$tmp/run" ]; then
+        vg 0 eval -q --step 2 --result "$tmp/run" --samples 2000 "$tmp/seq/frame_0000.ply" "$tmp/seq/frame_0001.ply" \
+            "$tmp/seq/frame_0002.ply" -o "$tmp/eval.json"
+    fi
+fi
+
+echo "valgrind-cli: $runs command(s), $failures failure(s), $(($(date +%s) - start)) s"
+[ "$failures" -eq 0 ]

@@ -1,0 +1,457 @@
+/* Non-rigid endpoint refinement: a correction on top of the articulated
+ * motion of Xu, Yamasaki and Aizawa, "Frame Rate Up-conversion in Time-
+ * Varying Mesh by Motion Information" (section 4 moves mesh t1 to t2 by the
+ * ten segments' rigid motions, Eq. 1, and blends, Eq. 3). Beyond the paper:
+ * what ten rigid segments cannot follow (clothing, skin, breathing, and the
+ * tracker's residual) is measured at s = 1 and spread over the mid-frames.
+ *
+ * One round, as in one step of non-rigid ICP with a membrane prior:
+ *  1. match: every moved vertex takes its closest point on mesh t2
+ *     (mf_surface_index_nearest, exact); the match is rejected when it lies
+ *     farther than max_distance (a limb the fit lost, a part of t2 that t1
+ *     does not have) or when mesh t2's triangle there faces away from the
+ *     moved vertex's normal (the far side of a thin part, a neighbouring
+ *     limb);
+ *  2. fill: rejected vertices take the mean offset of their already known
+ *     neighbours, ring after ring outwards from the matched ones (a breadth-
+ *     first order, so the result does not depend on the vertex order of a
+ *     ring); a component with no match at all keeps a zero offset;
+ *  3. smooth: Jacobi passes of the umbrella operator,
+ *     d_i <- d_i + lambda (mean_j d_j - d_i), lambda = 1/2, over mesh t1's
+ *     edges: closest points on a coarse t2 jump from one triangle to the next,
+ *     and the smoothing keeps neighbouring vertices moving together.
+ * The next round matches again from the corrected positions, so the field
+ * converges onto the surface while each round's residual is smoothed.
+ * Every step writes only its own vertex's entry (reads come from the
+ * previous state), so the result is the same for any number of threads. */
+#include <assert.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "internal.h"
+#include "mathx.h"
+
+#define DEFAULT_MAX_DISTANCE 3.0
+#define DEFAULT_MIN_NORMAL_DOT 0.3
+#define DEFAULT_SMOOTHING_PASSES 4
+#define DEFAULT_ITERATIONS 2
+#define SMOOTHING_LAMBDA 0.5
+/* Queries are ~1 us each: threads pay off above a few thousand vertices. */
+#define PARALLEL_VERTICES 2048
+
+typedef struct refine_params {
+    double max_distance; /* mesh units */
+    double min_normal_dot;
+    int smoothing_passes;
+    int iterations;
+    int displacement;
+    int colors;
+} refine_params;
+
+static void resolve_params(const mf_refine_options *options, double scale, refine_params *out)
+{
+    mf_refine_options o;
+    if (options)
+        o = *options;
+    else
+        memset(&o, 0, sizeof o);
+    out->max_distance = (o.max_distance > 0 ? o.max_distance : DEFAULT_MAX_DISTANCE) * scale;
+    out->min_normal_dot = o.min_normal_dot != 0 ? o.min_normal_dot : DEFAULT_MIN_NORMAL_DOT;
+    out->smoothing_passes = o.smoothing_passes > 0 ? o.smoothing_passes
+                            : o.smoothing_passes < 0 ? 0
+                                                     : DEFAULT_SMOOTHING_PASSES;
+    out->iterations = o.iterations > 0 ? o.iterations : DEFAULT_ITERATIONS;
+    out->displacement = !o.no_displacement;
+    out->colors = !o.no_colors;
+}
+
+/* ------------------------------------------------------ mesh adjacency */
+
+/* Vertex neighbours over the triangle edges, compressed rows, each row
+ * ascending and without repeats. */
+typedef struct adjacency {
+    uint32_t *start; /* vertex_count + 1 */
+    uint32_t *neighbours;
+} adjacency;
+
+static void adjacency_release(adjacency *a)
+{
+    free(a->start);
+    free(a->neighbours);
+    memset(a, 0, sizeof *a);
+}
+
+static int compare_u32(const void *x, const void *y)
+{
+    uint32_t a = *(const uint32_t *)x, b = *(const uint32_t *)y;
+    return (a > b) - (a < b);
+}
+
+static mf_status adjacency_build(const mf_mesh *mesh, adjacency *out, mf_error *err)
+{
+    memset(out, 0, sizeof *out);
+    const uint32_t n = mesh->vertex_count;
+    size_t slots;
+    if (mf__mul_size(mesh->triangle_count, 6, &slots) || slots > UINT32_MAX)
+        return mf__error_set(err, MF_ERROR_LIMIT, "too many triangles (%u) for the refinement", mesh->triangle_count);
+    out->start = calloc((size_t)n + 1, sizeof *out->start);
+    out->neighbours = malloc((slots + 1) * sizeof *out->neighbours);
+    uint32_t *fill = malloc(((size_t)n + 1) * sizeof *fill);
+    if (!out->start || !out->neighbours || !fill) {
+        free(fill);
+        adjacency_release(out);
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for the adjacency of %u vertices", n);
+    }
+    for (uint32_t t = 0; t < mesh->triangle_count; t++) {
+        const uint32_t *tri = mesh->triangles + 3 * (size_t)t;
+        for (int e = 0; e < 3; e++) {
+            if (tri[e] == tri[(e + 1) % 3])
+                continue;
+            out->start[tri[e] + 1]++;
+            out->start[tri[(e + 1) % 3] + 1]++;
+        }
+    }
+    for (uint32_t v = 0; v < n; v++)
+        out->start[v + 1] += out->start[v];
+    memcpy(fill, out->start, ((size_t)n + 1) * sizeof *fill);
+    for (uint32_t t = 0; t < mesh->triangle_count; t++) {
+        const uint32_t *tri = mesh->triangles + 3 * (size_t)t;
+        for (int e = 0; e < 3; e++) {
+            uint32_t a = tri[e], b = tri[(e + 1) % 3];
+            if (a == b)
+                continue;
+            out->neighbours[fill[a]++] = b;
+            out->neighbours[fill[b]++] = a;
+        }
+    }
+    /* Sort and compact each row in place. */
+    uint32_t write = 0;
+    for (uint32_t v = 0; v < n; v++) {
+        uint32_t begin = out->start[v], end = out->start[v + 1];
+        qsort(out->neighbours + begin, end - begin, sizeof *out->neighbours, compare_u32);
+        out->start[v] = write;
+        for (uint32_t i = begin; i < end; i++) {
+            if (i > begin && out->neighbours[i] == out->neighbours[i - 1])
+                continue;
+            out->neighbours[write++] = out->neighbours[i];
+        }
+    }
+    out->start[n] = write;
+    free(fill);
+    return MF_OK;
+}
+
+/* -------------------------------------------------------------- normals */
+
+static void triangle_normal(const float *positions, const uint32_t *tri, double out[3])
+{
+    double a[3], b[3], c[3], ab[3], ac[3];
+    for (int k = 0; k < 3; k++) {
+        a[k] = positions[3 * (size_t)tri[0] + k];
+        b[k] = positions[3 * (size_t)tri[1] + k];
+        c[k] = positions[3 * (size_t)tri[2] + k];
+    }
+    mf_v3_sub(ab, b, a);
+    mf_v3_sub(ac, c, a);
+    mf_v3_cross(out, ab, ac);
+}
+
+/* Area-weighted vertex normals of mesh t1's triangles at the moved
+ * positions (unit length, zero for a vertex in no triangle of non-zero
+ * area). Accumulated in triangle order, so deterministic. */
+static void vertex_normals(const mf_mesh *mesh, const float *positions, double *out)
+{
+    memset(out, 0, 3 * (size_t)mesh->vertex_count * sizeof *out);
+    for (uint32_t t = 0; t < mesh->triangle_count; t++) {
+        const uint32_t *tri = mesh->triangles + 3 * (size_t)t;
+        double normal[3];
+        triangle_normal(positions, tri, normal);
+        for (int k = 0; k < 3; k++)
+            mf_v3_add(out + 3 * (size_t)tri[k], out + 3 * (size_t)tri[k], normal);
+    }
+    for (uint32_t v = 0; v < mesh->vertex_count; v++)
+        mf_v3_normalize(out + 3 * (size_t)v);
+}
+
+/* ------------------------------------------------------------- matching */
+
+/* The state of one refinement, released in one place. */
+typedef struct refine_work {
+    adjacency adj;
+    double *position; /* 3 per vertex: moved + the field so far */
+    double *normal;   /* 3 per vertex */
+    double *offset;   /* 3 per vertex: this round's field */
+    double *scratch;  /* 3 per vertex: Jacobi buffer */
+    double *distance; /* per vertex: this round's match distance, NaN where rejected */
+    uint32_t *order;  /* breadth-first fill order */
+    int32_t *ring;    /* per vertex: fill ring, -1 unknown */
+    mf_surface_hit *hits;
+} refine_work;
+
+static void work_release(refine_work *w)
+{
+    adjacency_release(&w->adj);
+    free(w->position);
+    free(w->normal);
+    free(w->offset);
+    free(w->scratch);
+    free(w->distance);
+    free(w->order);
+    free(w->ring);
+    free(w->hits);
+}
+
+/* Matches every vertex at w->position: offset to its closest point on
+ * mesh t2, or NaN distance when rejected. */
+static void match_vertices(const mf_mesh *mesh_t1, const mf_mesh *mesh_t2, const mf_surface_index *index_t2,
+                           const refine_params *p, refine_work *w)
+{
+    const long long n = (long long)mesh_t1->vertex_count;
+#pragma omp parallel for schedule(dynamic, 256) if (n > PARALLEL_VERTICES)
+    for (long long v = 0; v < n; v++) {
+        const double *x = w->position + 3 * v;
+        mf_surface_hit *hit = &w->hits[v];
+        double *offset = w->offset + 3 * v;
+        w->distance[v] = NAN;
+        mf_v3_set(offset, 0, 0, 0);
+        if (!mf_surface_index_nearest(index_t2, x, p->max_distance, hit)) {
+            hit->triangle = UINT32_MAX;
+            continue;
+        }
+        if (p->min_normal_dot > -1) {
+            double target[3];
+            triangle_normal(mesh_t2->positions, mesh_t2->triangles + 3 * (size_t)hit->triangle, target);
+            const double *own = w->normal + 3 * v;
+            /* A vertex without a normal (in no proper triangle) has no side to check. */
+            if (mf_v3_normalize(target) > 0 && mf_v3_dot(own, own) > 0 && mf_v3_dot(own, target) < p->min_normal_dot) {
+                hit->triangle = UINT32_MAX;
+                continue;
+            }
+        }
+        mf_v3_sub(offset, hit->point, x);
+        w->distance[v] = hit->distance;
+    }
+}
+
+/* Rejected vertices take the mean of their known neighbours, ring by ring
+ * outwards from the matched ones (each ring reads only earlier rings). */
+static void fill_rejected(uint32_t n, refine_work *w)
+{
+    const adjacency *a = &w->adj;
+    uint32_t head = 0, tail = 0;
+    for (uint32_t v = 0; v < n; v++) {
+        w->ring[v] = isnan(w->distance[v]) ? -1 : 0;
+        if (w->ring[v] == 0)
+            w->order[tail++] = v;
+    }
+    while (head < tail) {
+        uint32_t v = w->order[head++];
+        for (uint32_t i = a->start[v]; i < a->start[v + 1]; i++) {
+            uint32_t u = a->neighbours[i];
+            if (w->ring[u] >= 0)
+                continue;
+            w->ring[u] = w->ring[v] + 1;
+            w->order[tail++] = u;
+        }
+    }
+    for (uint32_t k = 0; k < tail; k++) {
+        uint32_t v = w->order[k];
+        int32_t ring = w->ring[v];
+        if (ring == 0)
+            continue;
+        double sum[3] = {0, 0, 0};
+        int count = 0;
+        for (uint32_t i = a->start[v]; i < a->start[v + 1]; i++) {
+            uint32_t u = a->neighbours[i];
+            if (w->ring[u] >= 0 && w->ring[u] < ring) {
+                mf_v3_add(sum, sum, w->offset + 3 * (size_t)u);
+                count++;
+            }
+        }
+        assert(count > 0);
+        mf_v3_scale(w->offset + 3 * (size_t)v, sum, 1.0 / count);
+    }
+}
+
+/* Jacobi passes of the umbrella operator over the field. */
+static void smooth_field(uint32_t n, int passes, refine_work *w)
+{
+    const adjacency *a = &w->adj;
+    const long long count = (long long)n;
+    for (int pass = 0; pass < passes; pass++) {
+#pragma omp parallel for schedule(static) if (count > PARALLEL_VERTICES)
+        for (long long v = 0; v < count; v++) {
+            const double *own = w->offset + 3 * v;
+            double *out = w->scratch + 3 * v;
+            uint32_t begin = a->start[v], end = a->start[v + 1];
+            if (begin == end) {
+                mf_v3_copy(out, own);
+                continue;
+            }
+            double mean[3] = {0, 0, 0};
+            for (uint32_t i = begin; i < end; i++)
+                mf_v3_add(mean, mean, w->offset + 3 * (size_t)a->neighbours[i]);
+            mf_v3_scale(mean, mean, 1.0 / (double)(end - begin));
+            for (int k = 0; k < 3; k++)
+                out[k] = own[k] + SMOOTHING_LAMBDA * (mean[k] - own[k]);
+        }
+        double *swap = w->offset;
+        w->offset = w->scratch;
+        w->scratch = swap;
+    }
+}
+
+/* Mean match distance and number of matched vertices of the last match. */
+static double mean_match_distance(uint32_t n, const refine_work *w, uint32_t *out_matched)
+{
+    double sum = 0;
+    uint32_t matched = 0;
+    for (uint32_t v = 0; v < n; v++) {
+        if (!isnan(w->distance[v])) {
+            sum += w->distance[v];
+            matched++;
+        }
+    }
+    *out_matched = matched;
+    return matched ? sum / matched : 0.0;
+}
+
+/* Barycentric colour of mesh t2 at each vertex's last match; mesh t1's own
+ * colour where the match was rejected. */
+static void match_colors(const mf_mesh *mesh_t1, const mf_mesh *mesh_t2, const refine_work *w, uint8_t *out)
+{
+    for (uint32_t v = 0; v < mesh_t1->vertex_count; v++) {
+        const mf_surface_hit *hit = &w->hits[v];
+        uint8_t *c = out + 3 * (size_t)v;
+        if (isnan(w->distance[v])) {
+            memcpy(c, mesh_t1->colors + 3 * (size_t)v, 3);
+            continue;
+        }
+        const uint32_t *tri = mesh_t2->triangles + 3 * (size_t)hit->triangle;
+        for (int k = 0; k < 3; k++) {
+            double value = 0;
+            for (int corner = 0; corner < 3; corner++)
+                value += hit->barycentric[corner] * mesh_t2->colors[3 * (size_t)tri[corner] + k];
+            value = floor(value + 0.5);
+            c[k] = (uint8_t)(value < 0 ? 0 : value > 255 ? 255 : value);
+        }
+    }
+}
+
+/* ---------------------------------------------------------------- API */
+
+void mf_refinement_free(mf_refinement *refinement)
+{
+    if (!refinement)
+        return;
+    free(refinement->displacements);
+    free(refinement->target_colors);
+    free(refinement);
+}
+
+static mf_status check_triangles(const mf_mesh *mesh, const char *name, mf_error *err)
+{
+    for (size_t i = 0; i < 3 * (size_t)mesh->triangle_count; i++) {
+        if (mesh->triangles[i] >= mesh->vertex_count)
+            return mf__error_set(err, MF_ERROR_INVALID, "%s: triangle %zu uses vertex %u of %u", name, i / 3,
+                                 mesh->triangles[i], mesh->vertex_count);
+    }
+    return MF_OK;
+}
+
+static mf_status allocate(uint32_t n, int colors, refine_work *w, mf_refinement **out, mf_error *err)
+{
+    size_t vec = 3 * ((size_t)n + 1) * sizeof(double);
+    w->position = malloc(vec);
+    w->normal = malloc(vec);
+    w->offset = malloc(vec);
+    w->scratch = malloc(vec);
+    w->distance = malloc(((size_t)n + 1) * sizeof *w->distance);
+    w->order = malloc(((size_t)n + 1) * sizeof *w->order);
+    w->ring = malloc(((size_t)n + 1) * sizeof *w->ring);
+    w->hits = malloc(((size_t)n + 1) * sizeof *w->hits);
+    mf_refinement *r = calloc(1, sizeof *r);
+    if (r) {
+        r->vertex_count = n;
+        r->displacements = calloc(3 * (size_t)n + 1, sizeof *r->displacements);
+        if (colors)
+            r->target_colors = malloc(3 * (size_t)n + 1);
+    }
+    if (!w->position || !w->normal || !w->offset || !w->scratch || !w->distance || !w->order || !w->ring ||
+        !w->hits || !r || !r->displacements || (colors && !r->target_colors)) {
+        mf_refinement_free(r);
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory refining %u vertices", n);
+    }
+    *out = r;
+    return MF_OK;
+}
+
+mf_status mf_refine_compute(const mf_mesh *mesh_t1, const float *moved, const mf_mesh *mesh_t2,
+                            const struct mf_surface_index *index_t2, double scale,
+                            const mf_refine_options *options, mf_refinement **out_refinement, mf_error *err)
+{
+    assert(mesh_t1 && moved && mesh_t2 && index_t2 && out_refinement);
+    assert(scale > 0);
+    *out_refinement = NULL;
+    refine_params p;
+    resolve_params(options, scale, &p);
+    const uint32_t n = mesh_t1->vertex_count;
+    refine_work w;
+    memset(&w, 0, sizeof w);
+    mf_refinement *r = NULL;
+    mf_status status = check_triangles(mesh_t1, "mesh t1", err);
+    if (status == MF_OK)
+        status = check_triangles(mesh_t2, "mesh t2", err);
+    if (status == MF_OK)
+        status = allocate(n, p.colors && mesh_t1->colors && mesh_t2->colors, &w, &r, err);
+    if (status == MF_OK)
+        status = adjacency_build(mesh_t1, &w.adj, err);
+    if (status != MF_OK)
+        goto cleanup;
+    for (size_t i = 0; i < 3 * (size_t)n; i++)
+        w.position[i] = moved[i];
+    /* The field is zero without displacement: one match, for the colours. */
+    int rounds = p.displacement ? p.iterations : 1;
+    for (int round = 0; round < rounds; round++) {
+        float *positions = r->displacements; /* reused as float positions for the normals */
+        for (size_t i = 0; i < 3 * (size_t)n; i++)
+            positions[i] = (float)w.position[i];
+        vertex_normals(mesh_t1, positions, w.normal);
+        match_vertices(mesh_t1, mesh_t2, index_t2, &p, &w);
+        double distance = mean_match_distance(n, &w, &r->matched);
+        if (round == 0)
+            r->first_distance = distance;
+        r->last_distance = distance;
+        if (!p.displacement)
+            break;
+        fill_rejected(n, &w);
+        smooth_field(n, p.smoothing_passes, &w);
+        for (size_t i = 0; i < 3 * (size_t)n; i++)
+            w.position[i] += w.offset[i];
+    }
+    for (size_t i = 0; i < 3 * (size_t)n; i++)
+        r->displacements[i] = p.displacement ? (float)(w.position[i] - (double)moved[i]) : 0.0f;
+    if (r->target_colors)
+        match_colors(mesh_t1, mesh_t2, &w, r->target_colors);
+cleanup:
+    work_release(&w);
+    if (status != MF_OK) {
+        mf_refinement_free(r);
+        r = NULL;
+    }
+    *out_refinement = r;
+    return status;
+}
+
+void mf_refine_blend_colors(const mf_mesh *mesh_t1, const mf_refinement *refinement, double fraction,
+                            uint8_t *out_colors)
+{
+    assert(mesh_t1 && mesh_t1->colors && refinement && refinement->target_colors && out_colors);
+    assert(refinement->vertex_count == mesh_t1->vertex_count);
+    assert(fraction >= 0 && fraction <= 1);
+    for (size_t i = 0; i < 3 * (size_t)mesh_t1->vertex_count; i++) {
+        double value = (1.0 - fraction) * mesh_t1->colors[i] + fraction * refinement->target_colors[i];
+        out_colors[i] = (uint8_t)floor(value + 0.5);
+    }
+}

@@ -1,0 +1,606 @@
+/* Tests for the motion estimation (track.c, track_cost.c, track_error.c)
+ * and `midframe track`: exact cases (a frame tracked against itself, a
+ * whole-voxel shift), the accuracy targets on synthetic and CesiumMan
+ * sequences, gradient versus full search, one- versus two-sided cost,
+ * thread-count independence and the command line. The full sweeps with
+ * timings live in bench/bench_track.c. */
+#include "test_support.h"
+
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../bench/track_fixture.h"
+#include "internal.h"
+#include "mathx.h"
+
+static void fixture_synth(mf_synth_motion motion, size_t step, int resolution, fixture *f)
+{
+    mf_error err;
+    if (fixture_make_synth(motion, 30, 30.0, step, resolution, MF_DISTANCE_L1, f, &err) != MF_OK)
+        fail_msg("synthetic %s: %s", mf_synth_motion_name(motion), err.message);
+}
+
+/* Tracks and scores; errors in voxels. */
+static void track_and_score(const fixture *f, const mf_track_options *options, fixture_score *score,
+                            mf_motion **out_motion)
+{
+    mf_motion *motion = NULL;
+    mf_error err;
+    if (fixture_track(f, options, 0, &motion, &err) != MF_OK)
+        fail_msg("tracking: %s", err.message);
+    mf_joint_error *errors = calloc(f->count, sizeof *errors);
+    assert_non_null(errors);
+    if (fixture_score_motion(f, motion, errors, score, &err) != MF_OK)
+        fail_msg("scoring: %s", err.message);
+    free(errors);
+    if (out_motion)
+        *out_motion = motion;
+    else
+        mf_motion_free(motion);
+}
+
+static void print_score(const char *what, const fixture_score *s)
+{
+    print_message("%-34s joints mean %.3f max %.3f | ends mean %.3f max %.3f | frame 1 %.3f, last %.3f | "
+                  "%.0f evaluations/frame (voxels)\n",
+                  what, s->summary.mean, s->summary.max, s->summary.end_mean_all, s->summary.end_max_all,
+                  s->first_frame_mean, s->last_frame_mean, s->evaluations_per_frame);
+}
+
+static void print_joints(const fixture_score *s)
+{
+    for (int j = 0; j < MF_JOINT_COUNT; j++)
+        print_message("    %-16s mean %.3f max %.3f\n", mf_joint_name(j), s->summary.joint_mean[j],
+                      s->summary.joint_max[j]);
+    for (int e = 0; e < MF_END_COUNT; e++)
+        print_message("    %-16s mean %.3f max %.3f\n", mf_end_name(e), s->summary.end_mean[e], s->summary.end_max[e]);
+}
+
+/* ---------------------------------------------------------------------
+ * Exact cases.
+ * ------------------------------------------------------------------- */
+
+static void test_frame_tracked_against_itself_stays_put(void **state)
+{
+    (void)state;
+    fixture f;
+    fixture_synth(MF_SYNTH_MOTION_ARMS, 1, 64, &f);
+    /* Frame 1 := frame 0 again. */
+    mf_volume *keep_volume = f.volumes[1];
+    mf_distance_field *keep_field = f.fields[1];
+    f.volumes[1] = f.volumes[0];
+    f.fields[1] = f.fields[0];
+    size_t keep_count = f.count;
+    f.count = 2;
+    mf_motion *motion = NULL;
+    mf_error err;
+    assert_int_equal(fixture_track(&f, NULL, 0, &motion, &err), MF_OK);
+    for (size_t i = 0; i < 2; i++) {
+        const mf_motion_frame *fr = &motion->frames[i];
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+            assert_true(fr->pose.rotations[s][0] == 1.0);
+            assert_true(fr->cost[s] == 0.0);
+            assert_true(fr->inside_share[s] < 0.05);
+        }
+        for (int a = 0; a < 3; a++)
+            assert_true(fr->pose.translation[a] == 0.0);
+        for (int j = 0; j < MF_JOINT_COUNT; j++)
+            for (int a = 0; a < 3; a++)
+                assert_true(fabs(fr->posed.joints[j][a] - f.rest.joints[j][a]) < 1e-12);
+    }
+    assert_true(motion->frames[1].evaluations > 10);
+    mf_motion_free(motion);
+    f.volumes[1] = keep_volume;
+    f.fields[1] = keep_field;
+    f.count = keep_count;
+    fixture_free(&f);
+}
+
+static void test_whole_voxel_shift_is_found_exactly(void **state)
+{
+    (void)state;
+    mf_synth_options o;
+    memset(&o, 0, sizeof o);
+    o.frames = 2;
+    o.resolution = 96;
+    mf_synth *synth = NULL;
+    mf_mesh *mesh = NULL, *shifted = NULL;
+    uint8_t *labels = NULL;
+    mf_error err;
+    assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
+    assert_int_equal(mf_synth_frame(synth, 0, &mesh, &labels, &err), MF_OK);
+    mf_rig rig;
+    mf_synth_rest_rig(synth, &rig);
+    float lo[3], hi[3];
+    mf_mesh_compute_bounds(mesh, lo, hi);
+    mf_grid grid;
+    mf_grid_options g;
+    memset(&g, 0, sizeof g);
+    g.resolution = 64;
+    assert_int_equal(mf_grid_fit(lo, hi, &g, &grid, &err), MF_OK);
+    const int shift[3] = {2, -1, 3};
+    assert_int_equal(mf_mesh_copy(mesh, &shifted, &err), MF_OK);
+    for (uint32_t v = 0; v < shifted->vertex_count; v++)
+        for (int a = 0; a < 3; a++)
+            shifted->positions[3 * v + a] += (float)(shift[a] * grid.voxel_size);
+    mf_volume *v0 = NULL, *v1 = NULL;
+    mf_distance_field *d0 = NULL, *d1 = NULL;
+    assert_int_equal(mf_volume_build(mesh, &grid, NULL, &v0, &err), MF_OK);
+    assert_int_equal(mf_volume_build(shifted, &grid, NULL, &v1, &err), MF_OK);
+    assert_int_equal(mf_distance_build(v0, MF_DISTANCE_L1, &d0, &err), MF_OK);
+    assert_int_equal(mf_distance_build(v1, MF_DISTANCE_L1, &d1, &err), MF_OK);
+    mf_reference_body *body = NULL;
+    mf_tracker *tracker = NULL;
+    assert_int_equal(mf_reference_build_from_labels(v0, mesh, labels, mesh->vertex_count, &rig, &body, &err), MF_OK);
+    for (int cost = 0; cost < 2; cost++) {
+        mf_track_options options;
+        memset(&options, 0, sizeof options);
+        options.cost = (mf_track_cost)cost;
+        assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_OK);
+        mf_motion_frame frame;
+        assert_int_equal(mf_tracker_track_frame(tracker, v0, d0, &frame, &err), MF_OK);
+        assert_int_equal(mf_tracker_track_frame(tracker, v1, d1, &frame, &err), MF_OK);
+        for (int a = 0; a < 3; a++)
+            assert_true(fabs(frame.pose.translation[a] - shift[a] * grid.voxel_size) < 1e-9);
+        /* The one-sided cost finds the shift exactly. The two-sided one first
+         * places the torso with the surface voxels given out before the
+         * shift, and may keep a small turn where the cost is flat (the
+         * round head); the joints still land within a voxel. */
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+            if (options.cost == MF_TRACK_COST_ONE_SIDED) {
+                assert_true(frame.cost[s] == 0.0);
+                assert_true(mf_quat_angle(frame.pose.rotations[s]) < 1e-12);
+            }
+        }
+        for (int j = 0; j < MF_JOINT_COUNT; j++) {
+            double expected[3];
+            for (int a = 0; a < 3; a++)
+                expected[a] = rig.joints[j][a] + shift[a] * grid.voxel_size;
+            assert_true(mf_v3_distance(frame.posed.joints[j], expected) < grid.voxel_size);
+        }
+        mf_tracker_free(tracker);
+        tracker = NULL;
+    }
+    /* A frame on another grid is refused. */
+    mf_volume other = *v1;
+    other.grid.dims[0]++;
+    assert_int_equal(mf_tracker_create(body, NULL, &tracker, &err), MF_OK);
+    mf_motion_frame frame;
+    assert_int_equal(mf_tracker_track_frame(tracker, &other, d1, &frame, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "grid"));
+    mf_tracker_free(tracker);
+    mf_reference_free(body);
+    mf_distance_free(d0);
+    mf_distance_free(d1);
+    mf_volume_free(v0);
+    mf_volume_free(v1);
+    free(labels);
+    mf_mesh_free(mesh);
+    mf_mesh_free(shifted);
+    mf_synth_free(synth);
+}
+
+/* ---------------------------------------------------------------------
+ * Accuracy targets (errors in voxels of the 128 grid).
+ * ------------------------------------------------------------------- */
+
+static void check_synthetic(mf_synth_motion motion, size_t step)
+{
+    fixture f;
+    fixture_synth(motion, step, 128, &f);
+    fixture_score score;
+    track_and_score(&f, NULL, &score, NULL);
+    char what[64];
+    snprintf(what, sizeof what, "%s, every %zu%s frame, 30 fps", mf_synth_motion_name(motion), step,
+             step == 1 ? "st" : "rd");
+    print_score(what, &score);
+    assert_true(score.summary.mean <= 1.0);
+    assert_true(score.summary.max <= 3.0);
+    /* No drift: the error does not build up over the sequence. */
+    assert_true(score.last_frame_mean <= 2 * score.first_frame_mean);
+    fixture_free(&f);
+}
+
+static void test_synthetic_arms_every_frame(void **state)
+{
+    (void)state;
+    check_synthetic(MF_SYNTH_MOTION_ARMS, 1);
+}
+
+static void test_synthetic_arms_every_third_frame(void **state)
+{
+    (void)state;
+    check_synthetic(MF_SYNTH_MOTION_ARMS, 3);
+}
+
+static void test_synthetic_walk_every_frame(void **state)
+{
+    (void)state;
+    check_synthetic(MF_SYNTH_MOTION_WALK, 1);
+}
+
+static void test_synthetic_walk_every_third_frame(void **state)
+{
+    (void)state;
+    check_synthetic(MF_SYNTH_MOTION_WALK, 3);
+}
+
+static int load_cesiumman(size_t step, int resolution, fixture *f)
+{
+    const char *dir = mf_test_shared("cesiumman-walk/joints.json");
+    if (!dir)
+        return 0;
+    char folder[2048];
+    snprintf(folder, sizeof folder, "%s", mf_test_shared("cesiumman-walk"));
+    mf_error err;
+    if (fixture_load_cesiumman(folder, step, resolution, MF_DISTANCE_L1, f, &err) != MF_OK)
+        fail_msg("CesiumMan: %s", err.message);
+    return 1;
+}
+
+static void check_cesiumman(size_t step)
+{
+    fixture f;
+    MF_TEST_SKIP_UNLESS(load_cesiumman(step, 128, &f));
+    fixture_score two, one;
+    track_and_score(&f, NULL, &two, NULL);
+    mf_track_options options;
+    memset(&options, 0, sizeof options);
+    options.cost = MF_TRACK_COST_ONE_SIDED;
+    track_and_score(&f, &options, &one, NULL);
+    char what[64];
+    snprintf(what, sizeof what, "CesiumMan every %zu, two-sided", step);
+    print_score(what, &two);
+    print_joints(&two);
+    snprintf(what, sizeof what, "CesiumMan every %zu, one-sided", step);
+    print_score(what, &one);
+    assert_true(two.summary.mean <= 1.2);
+    assert_true(two.summary.max <= 4.0);
+    assert_true(two.summary.end_mean_all <= 2.0);
+    /* The paper's one-sided cost loses limbs; the two-sided one must not be worse. */
+    assert_true(two.summary.mean <= one.summary.mean);
+    assert_true(two.summary.end_mean_all <= one.summary.end_mean_all);
+    fixture_free(&f);
+}
+
+static void test_cesiumman_every_frame(void **state)
+{
+    (void)state;
+    check_cesiumman(1);
+}
+
+static void test_cesiumman_every_third_frame(void **state)
+{
+    (void)state;
+    check_cesiumman(3);
+}
+
+/* Without the manual labels, the nearest-bone segmentation of the rig. */
+static void test_cesiumman_every_third_frame_from_the_rig_alone(void **state)
+{
+    (void)state;
+    fixture f;
+    MF_TEST_SKIP_UNLESS(load_cesiumman(3, 128, &f));
+    mf_motion *motion = NULL;
+    mf_error err;
+    assert_int_equal(fixture_track(&f, NULL, 1, &motion, &err), MF_OK);
+    mf_joint_error *errors = calloc(f.count, sizeof *errors);
+    assert_non_null(errors);
+    fixture_score score;
+    assert_int_equal(fixture_score_motion(&f, motion, errors, &score, &err), MF_OK);
+    print_score("CesiumMan every 3, nearest bone", &score);
+    assert_true(score.summary.mean <= 1.2);
+    assert_true(score.summary.max <= 4.0);
+    assert_true(score.summary.end_mean_all <= 2.0);
+    free(errors);
+    mf_motion_free(motion);
+    fixture_free(&f);
+}
+
+static void test_two_sided_is_not_worse_on_synthetic_walk(void **state)
+{
+    (void)state;
+    fixture f;
+    fixture_synth(MF_SYNTH_MOTION_WALK, 3, 128, &f);
+    mf_track_options options;
+    memset(&options, 0, sizeof options);
+    fixture_score two, one;
+    track_and_score(&f, &options, &two, NULL);
+    options.cost = MF_TRACK_COST_ONE_SIDED;
+    track_and_score(&f, &options, &one, NULL);
+    print_score("walk every 3rd, two-sided", &two);
+    print_score("walk every 3rd, one-sided", &one);
+    assert_true(two.summary.mean <= one.summary.mean);
+    fixture_free(&f);
+}
+
+/* The paper's claim: the window descent needs far fewer evaluations than an
+ * exhaustive search for the same accuracy. Few frames on a coarse grid keep
+ * the exhaustive search affordable. */
+static void test_gradient_matches_full_search_with_far_fewer_evaluations(void **state)
+{
+    (void)state;
+    for (int motion = MF_SYNTH_MOTION_ARMS; motion <= MF_SYNTH_MOTION_WALK; motion++) {
+        fixture f;
+        fixture_synth((mf_synth_motion)motion, 3, 64, &f);
+        size_t all = f.count;
+        f.count = 3;
+        mf_track_options options;
+        memset(&options, 0, sizeof options);
+        fixture_score gradient, full;
+        mf_motion *mg = NULL, *mfull = NULL;
+        track_and_score(&f, &options, &gradient, &mg);
+        options.search = MF_TRACK_SEARCH_FULL;
+        track_and_score(&f, &options, &full, &mfull);
+        char what[64];
+        snprintf(what, sizeof what, "%s at 64, gradient", mf_synth_motion_name((mf_synth_motion)motion));
+        print_score(what, &gradient);
+        snprintf(what, sizeof what, "%s at 64, full", mf_synth_motion_name((mf_synth_motion)motion));
+        print_score(what, &full);
+        /* One 2-degree step moves a point 30 voxels out by about one voxel. */
+        double one_step = 30 * 2 * MF_PI / 180;
+        assert_true(fabs(gradient.summary.mean - full.summary.mean) <= one_step);
+        assert_true(full.evaluations_per_frame >= 20 * gradient.evaluations_per_frame);
+        mf_motion_free(mg);
+        mf_motion_free(mfull);
+        f.count = all;
+        fixture_free(&f);
+    }
+}
+
+/* ---------------------------------------------------------------------
+ * Determinism, diagnostics, joint errors.
+ * ------------------------------------------------------------------- */
+
+static void test_results_do_not_depend_on_the_thread_count(void **state)
+{
+    (void)state;
+    fixture f;
+    fixture_synth(MF_SYNTH_MOTION_WALK, 3, 64, &f);
+    f.count = 4 < f.count ? 4 : f.count;
+    mf_motion *motions[2] = {NULL, NULL};
+    for (int k = 0; k < 2; k++) {
+        mf_track_options options;
+        memset(&options, 0, sizeof options);
+        options.threads = k + 1;
+        options.sample = MF_TRACK_SAMPLE_TRILINEAR; /* the floating-point sums */
+        mf_error err;
+        assert_int_equal(fixture_track(&f, &options, 0, &motions[k], &err), MF_OK);
+    }
+    for (size_t i = 0; i < f.count; i++) {
+        const mf_motion_frame *a = &motions[0]->frames[i], *b = &motions[1]->frames[i];
+        assert_memory_equal(&a->pose, &b->pose, sizeof a->pose);
+        assert_memory_equal(a->cost, b->cost, sizeof a->cost);
+        assert_memory_equal(a->inside_share, b->inside_share, sizeof a->inside_share);
+        assert_int_equal(a->evaluations, b->evaluations);
+    }
+    mf_motion_free(motions[0]);
+    mf_motion_free(motions[1]);
+    /* restore the count so every volume is freed */
+    f.count = (30 + 2) / 3;
+    fixture_free(&f);
+}
+
+/* A frame without its left arm: the paper's one-sided cost lets the arm
+ * hide inside the torso, where it costs nothing; the inside share shows it. */
+static void test_inside_share_reveals_a_limb_hidden_in_the_body(void **state)
+{
+    (void)state;
+    fixture f;
+    fixture_synth(MF_SYNTH_MOTION_WALK, 1, 64, &f);
+    mf_error err;
+    mf_reference_body *body = NULL;
+    assert_int_equal(mf_reference_build_from_labels(f.volumes[0], f.mesh0, f.labels, f.label_count, &f.rest, &body,
+                                                    &err),
+                     MF_OK);
+    /* Cut the arm's voxels out of frame 0's occupancy and rebuild the volume's field. */
+    mf_volume *cut = f.volumes[1];
+    const mf_grid *g = &cut->grid;
+    memcpy(cut->occupancy, f.volumes[0]->occupancy, mf_grid_voxel_count(g));
+    for (size_t i = body->segment_start[MF_SEGMENT_LEFT_UPPER_ARM]; i < body->segment_start[MF_SEGMENT_LEFT_FOREARM + 1];
+         i++) {
+        const float *p = body->points + 3 * i;
+        cut->occupancy[(size_t)p[0] + (size_t)g->dims[0] * ((size_t)p[1] + (size_t)g->dims[1] * (size_t)p[2])] = 0;
+    }
+    size_t n = 0, m = 0, voxels = mf_grid_voxel_count(g);
+    for (size_t v = 0; v < voxels; v++) {
+        if (!cut->occupancy[v])
+            continue;
+        cut->occupied[n++] = (uint32_t)v;
+        size_t x = v % (size_t)g->dims[0], y = (v / (size_t)g->dims[0]) % (size_t)g->dims[1];
+        size_t z = v / ((size_t)g->dims[0] * (size_t)g->dims[1]), sy = (size_t)g->dims[0], sz = sy * (size_t)g->dims[1];
+        int border = x == 0 || y == 0 || z == 0 || x + 1 == (size_t)g->dims[0] || y + 1 == (size_t)g->dims[1] ||
+                     z + 1 == (size_t)g->dims[2];
+        if (border || !cut->occupancy[v - 1] || !cut->occupancy[v + 1] || !cut->occupancy[v - sy] ||
+            !cut->occupancy[v + sy] || !cut->occupancy[v - sz] || !cut->occupancy[v + sz])
+            cut->surface[m++] = (uint32_t)v;
+    }
+    cut->occupied_count = n;
+    cut->surface_count = m;
+    mf_distance_field *field = NULL;
+    assert_int_equal(mf_distance_build(cut, MF_DISTANCE_L1, &field, &err), MF_OK);
+    mf_track_options options;
+    memset(&options, 0, sizeof options);
+    options.cost = MF_TRACK_COST_ONE_SIDED;
+    mf_tracker *tracker = NULL;
+    assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_OK);
+    mf_motion_frame frame;
+    assert_int_equal(mf_tracker_track_frame(tracker, f.volumes[0], f.fields[0], &frame, &err), MF_OK);
+    assert_int_equal(mf_tracker_track_frame(tracker, cut, field, &frame, &err), MF_OK);
+    double hidden = frame.inside_share[MF_SEGMENT_LEFT_UPPER_ARM] > frame.inside_share[MF_SEGMENT_LEFT_FOREARM]
+                        ? frame.inside_share[MF_SEGMENT_LEFT_UPPER_ARM]
+                        : frame.inside_share[MF_SEGMENT_LEFT_FOREARM];
+    print_message("left arm cut away: inside share upper arm %.2f, forearm %.2f (right arm %.2f)\n",
+                  frame.inside_share[MF_SEGMENT_LEFT_UPPER_ARM], frame.inside_share[MF_SEGMENT_LEFT_FOREARM],
+                  frame.inside_share[MF_SEGMENT_RIGHT_UPPER_ARM]);
+    assert_true(hidden > 0.3);
+    assert_true(frame.inside_share[MF_SEGMENT_RIGHT_UPPER_ARM] < 0.3);
+    mf_tracker_free(tracker);
+    mf_distance_free(field);
+    mf_reference_free(body);
+    fixture_free(&f);
+}
+
+static void test_joint_errors_and_their_summary(void **state)
+{
+    (void)state;
+    mf_motion *truth = NULL, *tracked = NULL;
+    mf_error err;
+    assert_int_equal(mf_motion_create(7, &truth, &err), MF_OK);
+    assert_int_equal(mf_motion_create(3, &tracked, &err), MF_OK);
+    for (size_t i = 0; i < 7; i++) {
+        memset(&truth->frames[i].posed, 0, sizeof truth->frames[i].posed);
+        for (int e = 0; e < MF_END_COUNT; e++)
+            truth->frames[i].posed.has_end[e] = 1;
+        truth->frames[i].posed.joints[MF_JOINT_NECK][1] = (double)i; /* neck rises one unit a frame */
+    }
+    for (size_t i = 0; i < 3; i++) {
+        mf_motion_frame *fr = &tracked->frames[i];
+        memset(&fr->posed, 0, sizeof fr->posed);
+        fr->index = (int32_t)i;
+        fr->posed.joints[MF_JOINT_NECK][1] = 3.0 * (double)i + 0.5;           /* truth step 3: off by 0.5 */
+        fr->posed.joints[MF_JOINT_LEFT_KNEE][0] = (double)i;                    /* off by i */
+        fr->posed.has_end[MF_END_LEFT_HAND] = 1;
+        fr->posed.ends[MF_END_LEFT_HAND][2] = 2.0;                               /* off by 2 */
+    }
+    mf_joint_error errors[3];
+    assert_int_equal(mf_motion_compare_joints(tracked, truth, 3, errors, &err), MF_OK);
+    for (size_t i = 0; i < 3; i++) {
+        assert_true(fabs(errors[i].joints[MF_JOINT_NECK] - 0.5) < 1e-12);
+        assert_true(fabs(errors[i].joints[MF_JOINT_LEFT_KNEE] - (double)i) < 1e-12);
+        assert_true(errors[i].joints[MF_JOINT_TORSO_CENTER] == 0);
+        assert_true(fabs(errors[i].ends[MF_END_LEFT_HAND] - 2.0) < 1e-12);
+        assert_true(isnan(errors[i].ends[MF_END_RIGHT_HAND])); /* the tracked rig has no such end */
+    }
+    mf_joint_error_summary s;
+    mf_joint_error_summarize(errors, 3, 1, &s);
+    assert_int_equal(s.frame_count, 2);
+    assert_true(fabs(s.joint_mean[MF_JOINT_LEFT_KNEE] - 1.5) < 1e-12);
+    assert_true(fabs(s.joint_max[MF_JOINT_LEFT_KNEE] - 2.0) < 1e-12);
+    assert_true(fabs(s.mean - (0.5 + 1.5) / MF_JOINT_COUNT) < 1e-12);
+    assert_true(fabs(s.max - 2.0) < 1e-12);
+    assert_true(fabs(s.end_mean_all - 2.0) < 1e-12);
+    assert_true(isnan(s.end_mean[MF_END_HEAD_TOP]));
+    /* Step 4 would need truth frame 8 of 7. */
+    assert_int_equal(mf_motion_compare_joints(tracked, truth, 4, errors, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "8"));
+    mf_motion_free(truth);
+    mf_motion_free(tracked);
+}
+
+/* ---------------------------------------------------------------------
+ * The command.
+ * ------------------------------------------------------------------- */
+
+static void test_command_tracks_and_reports_against_truth(void **state)
+{
+    (void)state;
+    const char *data = mf_test_shared("cesiumman-walk/joints.json");
+    MF_TEST_SKIP_UNLESS(data != NULL);
+    char dir[2048];
+    snprintf(dir, sizeof dir, "%s", mf_test_shared("cesiumman-walk"));
+    const char *tmp = mf_test_make_tmpdir("track");
+    char out[2048], report[2048], log[2048];
+    snprintf(out, sizeof out, "%s/motion.json", tmp);
+    snprintf(report, sizeof report, "%s/report.txt", tmp);
+    snprintf(log, sizeof log, "%s/log.txt", tmp);
+    const char *cli = mf_test_cli();
+    int rc = mf_test_system("'%s' track --rig '%s/rig.json' --labels '%s/labels.txt' --truth '%s/joints.json' --fps 8 "
+                            "--resolution 64 '%s/frames/frame_000.ply' '%s/frames/frame_003.ply' "
+                            "'%s/frames/frame_006.ply' -o '%s' >'%s' 2>'%s'",
+                            cli, dir, dir, dir, dir, dir, dir, out, report, log);
+    assert_int_equal(rc, 0);
+    mf_motion *motion = NULL;
+    mf_error err;
+    assert_int_equal(mf_motion_read(out, &motion, &err), MF_OK);
+    assert_int_equal(motion->kind, MF_MOTION_TRACKED);
+    assert_int_equal(motion->frame_count, 3);
+    assert_true(fabs(motion->fps - 8) < 1e-12);
+    assert_true(motion->frames[2].evaluations > 0);
+    mf_motion_free(motion);
+    char *text = NULL;
+    size_t size = 0;
+    assert_int_equal(mf__file_read_all(report, &text, &size, &err), MF_OK);
+    assert_non_null(strstr(text, "truth step 3"));
+    assert_non_null(strstr(text, "all joints"));
+    assert_non_null(strstr(text, "left_knee"));
+    free(text);
+    /* Nearest-bone segmentation (no labels) reports its voxel counts. */
+    rc = mf_test_system("'%s' track --rig '%s/rig.json' --resolution 48 '%s/frames/frame_000.ply' "
+                        "'%s/frames/frame_001.ply' -o '%s' >/dev/null 2>'%s'",
+                        cli, dir, dir, dir, out, log);
+    assert_int_equal(rc, 0);
+    assert_int_equal(mf__file_read_all(log, &text, &size, &err), MF_OK);
+    assert_non_null(strstr(text, "nearest bone"));
+    assert_non_null(strstr(text, "right_shin"));
+    free(text);
+}
+
+static void test_command_refuses_bad_usage_and_inputs(void **state)
+{
+    (void)state;
+    const char *cli = mf_test_cli();
+    const char *tmp = mf_test_make_tmpdir("track-usage");
+    char rig[2048], mesh[2048], out[2048];
+    snprintf(rig, sizeof rig, "%s/rig.json", tmp);
+    snprintf(mesh, sizeof mesh, "%s/box.ply", tmp);
+    snprintf(out, sizeof out, "%s/out.json", tmp);
+    const float lo[3] = {0, 0, 0}, hi[3] = {1, 2, 1};
+    mf_mesh *box = mf_test_make_box(lo, hi);
+    mf_error err;
+    assert_int_equal(mf_mesh_write(mesh, box, NULL, &err), MF_OK);
+    mf_mesh_free(box);
+    mf_rig r;
+    memset(&r, 0, sizeof r);
+    for (int j = 0; j < MF_JOINT_COUNT; j++)
+        mf_v3_set(r.joints[j], 0.5, 1.0, 0.5);
+    r.joints[MF_JOINT_LEFT_KNEE][0] = 40.0; /* far outside the grid */
+    assert_int_equal(mf_rig_write(rig, &r, &err), MF_OK);
+    assert_int_equal(mf_test_system("'%s' track --help >/dev/null", cli), 0);
+    assert_int_equal(mf_test_system("'%s' track '%s' -o '%s' 2>/dev/null", cli, mesh, out), 1);       /* no --rig */
+    assert_int_equal(mf_test_system("'%s' track --rig '%s' '%s' 2>/dev/null", cli, rig, mesh), 1);   /* no -o */
+    assert_int_equal(mf_test_system("'%s' track --rig '%s' --cost both '%s' -o '%s' 2>/dev/null", cli, rig, mesh, out),
+                     1);
+    assert_int_equal(mf_test_system("'%s' track --rig '%s' '%s' -o '%s' 2>/dev/null", cli, rig, mesh, mesh), 1);
+    assert_int_equal(mf_test_system("'%s' track --rig '%s' '%s/missing.ply' -o '%s' 2>/dev/null", cli, rig, tmp, out),
+                     2);
+    assert_int_equal(mf_test_system("'%s' track --rig '%s' --resolution 32 '%s' -o '%s' 2>'%s/log'", cli, rig, mesh,
+                                    out, tmp),
+                     2);
+    char *text = NULL;
+    size_t size = 0;
+    char log[2048];
+    snprintf(log, sizeof log, "%s/log", tmp);
+    assert_int_equal(mf__file_read_all(log, &text, &size, &err), MF_OK);
+    assert_non_null(strstr(text, "left_knee"));
+    free(text);
+}
+
+int main(void)
+{
+    /* One thread: CI machines are small and shared; the thread-count test
+     * asks for two explicitly. */
+    omp_set_num_threads(1);
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_frame_tracked_against_itself_stays_put),
+        cmocka_unit_test(test_whole_voxel_shift_is_found_exactly),
+        cmocka_unit_test(test_synthetic_arms_every_frame),
+        cmocka_unit_test(test_synthetic_arms_every_third_frame),
+        cmocka_unit_test(test_synthetic_walk_every_frame),
+        cmocka_unit_test(test_synthetic_walk_every_third_frame),
+        cmocka_unit_test(test_cesiumman_every_frame),
+        cmocka_unit_test(test_cesiumman_every_third_frame),
+        cmocka_unit_test(test_cesiumman_every_third_frame_from_the_rig_alone),
+        cmocka_unit_test(test_two_sided_is_not_worse_on_synthetic_walk),
+        cmocka_unit_test(test_gradient_matches_full_search_with_far_fewer_evaluations),
+        cmocka_unit_test(test_results_do_not_depend_on_the_thread_count),
+        cmocka_unit_test(test_inside_share_reveals_a_limb_hidden_in_the_body),
+        cmocka_unit_test(test_joint_errors_and_their_summary),
+        cmocka_unit_test(test_command_tracks_and_reports_against_truth),
+        cmocka_unit_test(test_command_refuses_bad_usage_and_inputs),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
