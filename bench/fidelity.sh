@@ -50,7 +50,7 @@ if [ -z "$work" ]; then
     work="$(mktemp -d "${TMPDIR:-/tmp}/mf-fidelity.XXXXXX")"
     trap 'rm -rf "$work"' EXIT
 fi
-mkdir -p "$work"
+mkdir -p "$work/synth"
 
 samples=20000
 paper="--cost one-sided --interp linear --blend 0 --refine off"

@@ -37,6 +37,8 @@
 #define DEFAULT_SMOOTHING_PASSES 4
 #define DEFAULT_ITERATIONS 2
 #define SMOOTHING_LAMBDA 0.5
+#define MAX_OBLIQUITY_DEGREES 60.0
+#define OBLIQUE_FLOOR_VOXELS 0.05
 /* Queries are ~1 us each: threads pay off above a few thousand vertices. */
 #define PARALLEL_VERTICES 2048
 
@@ -47,6 +49,8 @@ typedef struct refine_params {
     int iterations;
     int displacement;
     int colors;
+    double max_obliquity_cos; /* offsets leaving the t2 triangle more obliquely are rejected */
+    double oblique_floor;     /* mesh units: shorter offsets have no direction to test */
 } refine_params;
 
 static void resolve_params(const mf_refine_options *options, double scale, refine_params *out)
@@ -64,6 +68,8 @@ static void resolve_params(const mf_refine_options *options, double scale, refin
     out->iterations = o.iterations > 0 ? o.iterations : DEFAULT_ITERATIONS;
     out->displacement = !o.no_displacement;
     out->colors = !o.no_colors;
+    out->max_obliquity_cos = cos(MAX_OBLIQUITY_DEGREES * MF_PI / 180.0);
+    out->oblique_floor = OBLIQUE_FLOOR_VOXELS * scale;
 }
 
 /* ------------------------------------------------------ mesh adjacency */
@@ -219,17 +225,23 @@ static void match_vertices(const mf_mesh *mesh_t1, const mf_mesh *mesh_t2, const
             hit->triangle = UINT32_MAX;
             continue;
         }
-        if (p->min_normal_dot > -1) {
-            double target[3];
-            triangle_normal(mesh_t2->positions, mesh_t2->triangles + 3 * (size_t)hit->triangle, target);
-            const double *own = w->normal + 3 * v;
-            /* A vertex without a normal (in no proper triangle) has no side to check. */
-            if (mf_v3_normalize(target) > 0 && mf_v3_dot(own, own) > 0 && mf_v3_dot(own, target) < p->min_normal_dot) {
-                hit->triangle = UINT32_MAX;
-                continue;
-            }
+        double target[3];
+        triangle_normal(mesh_t2->positions, mesh_t2->triangles + 3 * (size_t)hit->triangle, target);
+        int has_normal = mf_v3_normalize(target) > 0;
+        const double *own = w->normal + 3 * v;
+        /* A vertex without a normal (in no proper triangle) has no side to check. */
+        if (p->min_normal_dot > -1 && has_normal && mf_v3_dot(own, own) > 0 &&
+            mf_v3_dot(own, target) < p->min_normal_dot) {
+            hit->triangle = UINT32_MAX;
+            continue;
         }
         mf_v3_sub(offset, hit->point, x);
+        if (has_normal && hit->distance > p->oblique_floor &&
+            fabs(mf_v3_dot(offset, target)) < p->max_obliquity_cos * hit->distance) {
+            mf_v3_set(offset, 0, 0, 0);
+            hit->triangle = UINT32_MAX;
+            continue;
+        }
         w->distance[v] = hit->distance;
     }
 }

@@ -561,9 +561,9 @@ static void move_reference(mf_tracker *t)
     for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
         double r[9], tr[3];
         mf_pose_segment_transform(&t->rest, &t->pose, s, r, tr);
-        ptrdiff_t lo = (ptrdiff_t)b->segment_start[s], hi = (ptrdiff_t)b->segment_start[s + 1];
-#pragma omp parallel for num_threads(t->options.threads) schedule(static) if (hi - lo > 4096)
-        for (ptrdiff_t i = lo; i < hi; i++) {
+        /* Serial: a few microseconds of work, less than a parallel region costs. */
+        size_t lo = b->segment_start[s], hi = b->segment_start[s + 1];
+        for (size_t i = lo; i < hi; i++) {
             const double p[3] = {b->points[3 * i], b->points[3 * i + 1], b->points[3 * i + 2]};
             mf_mat3_apply(r, p, t->moved + 3 * i);
             mf_v3_add(t->moved + 3 * i, t->moved + 3 * i, tr);
@@ -651,11 +651,9 @@ static mf_status prepare_problem(mf_tracker *t, int segment, const mf_volume *vo
     p->point_count = n;
     p->relative_points = t->relative;
     mf__field_view_of(field, &p->frame);
-    int32_t longest = field->grid.dims[0];
-    for (int a = 1; a < 3; a++)
-        longest = field->grid.dims[a] > longest ? field->grid.dims[a] : longest;
-    /* Leaving the grid costs more than any distance inside it could. */
-    p->outside_cost = (double)longest;
+    /* Leaving the grid costs more than any distance inside it could (a
+     * whole number, so the L1 sums stay integers). */
+    p->outside_cost = (double)field->grid.dims[0] + field->grid.dims[1] + field->grid.dims[2];
     p->trilinear = t->options.sample == MF_TRACK_SAMPLE_TRILINEAR;
     p->reverse_weight = t->options.reverse_weight;
     p->cap = t->options.cap;
@@ -808,6 +806,8 @@ static mf_status track_frame(mf_tracker *t, const mf_volume *volume, const mf_di
     if (!same_grid(&volume->grid, &t->body->grid) || !same_grid(&field->grid, &t->body->grid))
         return mf__error_set(err, MF_ERROR_INVALID,
                              "tracking: frame %zu is not on the reference body's grid", t->frames_done);
+    if (volume->occupied_count == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "tracking: frame %zu has no occupied voxel", t->frames_done);
     struct timespec started;
     clock_gettime(CLOCK_MONOTONIC, &started);
     mf_pose last = t->pose;

@@ -160,7 +160,7 @@ mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *probl
     const double *r = shape->rotation;
     const mf__field_view rest = {NULL, NULL, {shape->dims[0], shape->dims[1], shape->dims[2]}};
     ptrdiff_t slices = dims[2];
-#pragma omp parallel for schedule(static) if (voxels > 65536)
+#pragma omp parallel for schedule(static) if (voxels > (1u << 20))
     for (ptrdiff_t z = 0; z < slices; z++) {
         for (int32_t y = 0; y < dims[1]; y++) {
             for (int32_t x = 0; x < dims[0]; x++) {

@@ -171,6 +171,11 @@ static void test_whole_voxel_shift_is_found_exactly(void **state)
     mf_motion_frame frame;
     assert_int_equal(mf_tracker_track_frame(tracker, &other, d1, &frame, &err), MF_ERROR_INVALID);
     assert_non_null(strstr(err.message, "grid"));
+    /* So is an empty frame. */
+    other = *v1;
+    other.occupied_count = 0;
+    assert_int_equal(mf_tracker_track_frame(tracker, &other, d1, &frame, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "no occupied voxel"));
     mf_tracker_free(tracker);
     mf_reference_free(body);
     mf_distance_free(d0);
