@@ -14,6 +14,7 @@
 int cmd_track(int argc, char **argv); /* called from main.c */
 
 #define INSIDE_SHARE_WARNING 0.3
+#define JOINT_OFF_BODY_WARNING 2.0 /* voxels */
 
 typedef struct track_args {
     const char *rig_path;
@@ -39,6 +40,9 @@ static void print_usage(FILE *out)
             "to MOTION (midframe-motion/1: joints, ends and rotations relative to frame 0,\n"
             "with per-segment cost, inside share, evaluations and ms per frame).\n"
             "Frame 0 is segmented by --labels, or by the nearest bone of RIG without them.\n"
+            "A frame far off the others in size or place (other units?) is refused by name;\n"
+            "a segment none of whose voxels lies on a frame's body is held at its last\n"
+            "motion, with a warning.\n"
             "\n"
             "options:\n"
             "  -r, --rig FILE          frame 0's joints and ends (midframe-rig/1); required\n"
@@ -271,37 +275,44 @@ static int output_overwrites_input(const track_args *a)
     return 0;
 }
 
-/* The sequence grid: every frame is read once for its bounds first. */
+/* The sequence grid: every frame is read once for its bounds first, and a
+ * frame far off the others in scale or place (one in millimetres among
+ * metres) is refused by name instead of blowing up the grid. */
 static int fit_sequence_grid(const track_args *a, mf_grid *out_grid)
 {
-    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    int code = CLI_EXIT_OK;
+    float *lo = malloc((a->frame_count * 3 + 3) * sizeof *lo);
+    float *hi = malloc((a->frame_count * 3 + 3) * sizeof *hi);
+    if (!lo || !hi) {
+        free(lo);
+        free(hi);
+        cli_error("out of memory for the bounds of %zu frames", a->frame_count);
+        return CLI_EXIT_INTERNAL;
+    }
     cli_progress progress;
     cli_progress_begin(&progress, "bounds");
-    for (size_t i = 0; i < a->frame_count; i++) {
+    for (size_t i = 0; i < a->frame_count && code == CLI_EXIT_OK; i++) {
         mf_error err = {0};
         mf_mesh *mesh = NULL;
         if (mf_mesh_read(a->frames[i], &mesh, NULL, &err) != MF_OK) {
-            cli_progress_end(&progress);
-            return cli_fail_input(&err);
+            code = cli_fail_input(&err);
+            break;
         }
-        float mlo[3], mhi[3];
-        mf_mesh_compute_bounds(mesh, mlo, mhi);
+        mf_mesh_compute_bounds(mesh, lo + 3 * i, hi + 3 * i);
         mf_mesh_free(mesh);
-        if (!(mlo[0] <= mhi[0])) {
-            cli_progress_end(&progress);
-            cli_error("%s: the mesh has no vertices", a->frames[i]);
-            return CLI_EXIT_INPUT;
-        }
-        for (int k = 0; k < 3; k++) {
-            lo[k] = mlo[k] < lo[k] ? mlo[k] : lo[k];
-            hi[k] = mhi[k] > hi[k] ? mhi[k] : hi[k];
-        }
         cli_progress_update(&progress, i + 1, a->frame_count);
     }
     cli_progress_end(&progress);
-    mf_error err = {0};
-    if (mf_grid_fit(lo, hi, &a->grid, out_grid, &err) != MF_OK)
-        return cli_fail_input(&err);
+    if (code == CLI_EXIT_OK) {
+        mf_error err = {0};
+        if (mf_grid_fit_frames(lo, hi, a->frame_count, (const char *const *)a->frames, &a->grid, out_grid,
+                               &err) != MF_OK)
+            code = cli_fail_input(&err);
+    }
+    free(lo);
+    free(hi);
+    if (code != CLI_EXIT_OK)
+        return code;
     cli_log(2, "grid: %d x %d x %d voxels of %g, origin (%g, %g, %g)", out_grid->dims[0], out_grid->dims[1],
             out_grid->dims[2], out_grid->voxel_size, out_grid->origin[0], out_grid->origin[1],
             out_grid->origin[2]);
@@ -341,9 +352,28 @@ static int build_reference(const track_args *a, const mf_rig *rig, const mf_mesh
     return CLI_EXIT_OK;
 }
 
-static void report_frame(size_t i, const mf_motion_frame *f)
+/* A joint well off frame 0's body pivots its segment about empty space:
+ * usually a rig of another pose, size or units than the frames. */
+static void warn_joints_off_body(const track_args *a, const mf_rig *rig, const mf_distance_field *field0)
+{
+    for (int j = 0; j < MF_JOINT_COUNT; j++) {
+        double voxel[3];
+        mf_grid_world_to_voxel(&field0->grid, rig->joints[j], voxel);
+        double distance = mf_distance_sample_nearest(field0, voxel, INFINITY);
+        if (distance > JOINT_OFF_BODY_WARNING && isfinite(distance))
+            cli_warning("%s: joint %s at (%g, %g, %g) lies %.0f voxels outside the body of %s", a->rig_path,
+                        mf_joint_name(j), rig->joints[j][0], rig->joints[j][1], rig->joints[j][2], distance,
+                        a->frames[0]);
+    }
+}
+
+static void report_frame(const track_args *a, size_t i, const mf_motion_frame *f)
 {
     for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        if (i > 0 && isnan(f->cost[s]))
+            cli_warning("%s: frame %zu: segment %s lost all its voxels (none lies on the frame's body); "
+                        "held at its last motion",
+                        a->frames[i], i, mf_segment_name(s));
         if (f->inside_share[s] > INSIDE_SHARE_WARNING)
             cli_warning("frame %zu: %.0f%% of %s lies inside another segment (lost track?)", i,
                         100 * f->inside_share[s], mf_segment_name(s));
@@ -354,6 +384,21 @@ static void report_frame(size_t i, const mf_motion_frame *f)
     for (int s = 0; s < MF_SEGMENT_COUNT; s++)
         cli_log(2, "  %-16s cost %.4f per voxel, inside share %.3f", mf_segment_name(s), f->cost[s],
                 f->inside_share[s]);
+}
+
+/* Frame 0: checks the rig against the body, builds the reference body and
+ * the tracker. */
+static int start_tracking(const track_args *a, const mf_rig *rig, const mf_mesh *mesh0, const mf_volume *volume0,
+                          const mf_distance_field *field0, mf_reference_body **out_body, mf_tracker **out_tracker)
+{
+    warn_joints_off_body(a, rig, field0);
+    int code = build_reference(a, rig, mesh0, volume0, out_body);
+    if (code != CLI_EXIT_OK)
+        return code;
+    mf_error err = {0};
+    if (mf_tracker_create(*out_body, &a->track, out_tracker, &err) != MF_OK)
+        return cli_fail_input(&err);
+    return CLI_EXIT_OK;
 }
 
 /* Streams the frames: read, voxelize, distance, track, free. */
@@ -373,10 +418,8 @@ static int track_frames(const track_args *a, const mf_grid *grid, const mf_rig *
             mf_volume_build(mesh, grid, NULL, &volume, &err) != MF_OK ||
             mf_distance_build(volume, a->metric, &field, &err) != MF_OK) {
             code = cli_fail_input(&err);
-        } else if (i == 0 && (code = build_reference(a, rig, mesh, volume, &body)) != CLI_EXIT_OK) {
+        } else if (i == 0 && (code = start_tracking(a, rig, mesh, volume, field, &body, &tracker)) != CLI_EXIT_OK) {
             /* reported */
-        } else if (i == 0 && mf_tracker_create(body, &a->track, &tracker, &err) != MF_OK) {
-            code = cli_fail_input(&err);
         } else if (mf_tracker_track_frame(tracker, volume, field, &motion->frames[i], &err) != MF_OK) {
             cli_error("%s: %s", a->frames[i], err.message);
             code = err.status == MF_ERROR_NOMEM || err.status == MF_ERROR_INTERNAL ? CLI_EXIT_INTERNAL
@@ -384,7 +427,7 @@ static int track_frames(const track_args *a, const mf_grid *grid, const mf_rig *
         } else {
             motion->frames[i].index = (int32_t)i;
             motion->frames[i].time = (double)i / motion->fps;
-            report_frame(i, &motion->frames[i]);
+            report_frame(a, i, &motion->frames[i]);
         }
         mf_distance_free(field);
         mf_volume_free(volume);

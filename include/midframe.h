@@ -673,7 +673,11 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
  * reference), whose pose is the identity; each later frame starts from the
  * previous frame's pose (or its constant-velocity prediction) and searches
  * the torso, then each segment parent before child (a correction carries the
- * segment's descendants along), options->passes times.
+ * segment's descendants along), options->passes times. A segment none of
+ * whose moved voxels lands on an occupied voxel of the frame at the pose
+ * found (it left the grid, or the frame lacks that part) is lost: it is held
+ * at the previous frame's rotation (the torso also at its translation) and
+ * its cost is NaN.
  * volume, field: the frame's volume and distance field on body->grid.
  * out_frame: receives pose and posed rig (mesh units, relative to frame 0),
  * per-segment cost per voxel and inside share, evaluations and milliseconds;
@@ -841,11 +845,12 @@ struct mf_surface_index; /* metrics.c's nearest-surface index, declared below */
 
 typedef struct mf_refine_options {
     double max_distance;   /* a match farther than this is an outlier, in units of the scale
-                            * argument (the voxel size in a run); 0 = 3 */
+                            * argument (the voxel size in a run); 0 = 10 */
     double min_normal_dot; /* a match whose t2 triangle normal has a cosine below this with the
                             * moved vertex's normal is rejected; 0 = 0.3; <= -1: no normal test */
     int smoothing_passes;  /* Laplacian passes over the field per round; 0 = 4, negative = none */
-    int iterations;        /* match-and-smooth rounds; 0 = 2 */
+    int iterations;        /* match-and-smooth rounds (the first searches mesh t2, the others
+                            * re-project onto the triangle matched first); 0 = 4 */
     int no_displacement;   /* non-zero: match for colours only; the field stays zero */
     int no_colors;         /* non-zero: no target colours */
 } mf_refine_options;

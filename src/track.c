@@ -769,6 +769,44 @@ static void measure_inside_share(mf_tracker *t, double out_share[MF_SEGMENT_COUN
         out_share[s] = (double)inside[s] / (double)mf_reference_segment_count(b, s);
 }
 
+/* Moved voxels of a segment that land on an occupied voxel of the frame. */
+static size_t segment_voxels_found(const mf_tracker *t, const mf_volume *volume, int segment)
+{
+    const mf_reference_body *b = t->body;
+    const mf_grid *g = &volume->grid;
+    size_t found = 0;
+    for (size_t i = b->segment_start[segment]; i < b->segment_start[segment + 1]; i++) {
+        const double *p = t->moved + 3 * i;
+        double x = p[0] + 0.5, y = p[1] + 0.5, z = p[2] + 0.5;
+        if (!(x >= 0 && y >= 0 && z >= 0 && x < g->dims[0] && y < g->dims[1] && z < g->dims[2]))
+            continue;
+        size_t v = (size_t)x + (size_t)g->dims[0] * ((size_t)y + (size_t)g->dims[1] * (size_t)z);
+        found += volume->occupancy[v] != 0;
+    }
+    return found;
+}
+
+/* A segment none of whose voxels the frame holds at the pose found (it left
+ * the grid, or that part is missing from the frame) has nothing to fit: its
+ * search result is noise. Holds it at the previous frame's motion and marks
+ * its cost NaN, so the caller can warn. */
+static void hold_lost_segments(mf_tracker *t, const mf_volume *volume, const mf_pose *last,
+                               double cost[MF_SEGMENT_COUNT])
+{
+    move_reference(t);
+    int lost[MF_SEGMENT_COUNT];
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        lost[s] = segment_voxels_found(t, volume, s) == 0;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        if (!lost[s])
+            continue;
+        memcpy(t->pose.rotations[s], last->rotations[s], sizeof t->pose.rotations[s]);
+        if (s == MF_SEGMENT_TORSO)
+            memcpy(t->pose.translation, last->translation, sizeof t->pose.translation);
+        cost[s] = NAN;
+    }
+}
+
 static int same_grid(const mf_grid *a, const mf_grid *b)
 {
     for (int i = 0; i < 3; i++) {
@@ -831,11 +869,13 @@ static mf_status track_frame(mf_tracker *t, const mf_volume *volume, const mf_di
         }
     }
     memset(out_frame, 0, sizeof *out_frame);
+    memcpy(out_frame->cost, costs, sizeof costs);
+    if (t->frames_done > 0)
+        hold_lost_segments(t, volume, &last, out_frame->cost);
     measure_inside_share(t, out_frame->inside_share);
     out_frame->pose = t->pose;
     mf_v3_scale(out_frame->pose.translation, t->pose.translation, t->body->grid.voxel_size);
     mf_pose_apply_rig(&t->body->rest, &out_frame->pose, &out_frame->posed);
-    memcpy(out_frame->cost, costs, sizeof costs);
     out_frame->evaluations = t->search.evaluations;
     t->previous = last;
     t->frames_done++;

@@ -301,6 +301,68 @@ static void test_rigid_swings_the_bone_along_the_great_circle_whatever_the_twist
     mf_mesh_free(mesh);
 }
 
+/* The end-point correction: none at s = 0, all of it at s = 1 (x2 + d),
+ * and in between the fraction s of it, turned with the limb on the arc
+ * (s R(s) R(1)^-1 d) and straight on the chord (s d). */
+static void test_correction_grows_with_s_and_turns_with_the_limb(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    mf_mesh *mesh = make_arm_mesh();
+    mf_binding *binding = bind_arm(mesh, 0.02);
+    mf_pose start, end;
+    mf_pose_set_identity(&start);
+    mf_pose_set_identity(&end);
+    const double z_axis[3] = {0, 0, 1};
+    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_UPPER_ARM], z_axis, MF_PI / 2);
+    mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_FOREARM], z_axis, MF_PI / 2);
+    const size_t n = 3 * (size_t)mesh->vertex_count;
+    float *plain = malloc(n * sizeof *plain), *refined = malloc(n * sizeof *refined);
+    float *correction = malloc(n * sizeof *correction);
+    assert_non_null(plain);
+    assert_non_null(refined);
+    assert_non_null(correction);
+    /* At t2 the arm points up (+y): a 1 cm push along the bone, +y, for every vertex. */
+    for (size_t v = 0; v < mesh->vertex_count; v++) {
+        correction[3 * v] = 0.0f;
+        correction[3 * v + 1] = 0.01f;
+        correction[3 * v + 2] = 0.0f;
+    }
+    mf_interpolate_options rigid = {MF_INTERP_RIGID}, linear = {MF_INTERP_LINEAR};
+    uint32_t hand = mesh->vertex_count - 1; /* a forearm vertex, far from any joint */
+    assert_true(binding->partner_weights[hand] == 0.0f);
+    for (int mode = 0; mode < 2; mode++) {
+        const mf_interpolate_options *options = mode == 0 ? &rigid : &linear;
+        for (int step = 0; step <= 4; step++) {
+            double s = step / 4.0;
+            mf_interpolate_positions(mesh, binding, &rig, &start, &end, s, options, plain);
+            mf_interpolate_positions_refined(mesh, binding, &rig, &start, &end, s, options, NULL, refined);
+            assert_memory_equal(plain, refined, n * sizeof *plain);
+            mf_interpolate_positions_refined(mesh, binding, &rig, &start, &end, s, options, correction, refined);
+            double added[3];
+            for (int k = 0; k < 3; k++)
+                added[k] = refined[3 * hand + k] - plain[3 * hand + k];
+            /* On the arc the push follows the bone, turned 90 s degrees from +x at s;
+             * on the chord it stays +y. */
+            double angle = mode == 0 ? MF_PI / 2 * s : MF_PI / 2;
+            double expected[3] = {0.01 * s * cos(angle), 0.01 * s * sin(angle), 0};
+            for (int k = 0; k < 3; k++)
+                assert_true(fabs(added[k] - expected[k]) < 1e-6);
+        }
+    }
+    /* At s = 1 every vertex is x2 + d, blended vertices too. */
+    mf_interpolate_positions(mesh, binding, &rig, &start, &end, 1.0, &rigid, plain);
+    mf_interpolate_positions_refined(mesh, binding, &rig, &start, &end, 1.0, &rigid, correction, refined);
+    for (size_t i = 0; i < n; i++)
+        assert_true(fabsf(refined[i] - (plain[i] + correction[i])) < 1e-6f);
+    free(plain);
+    free(refined);
+    free(correction);
+    mf_binding_free(binding);
+    mf_mesh_free(mesh);
+}
+
 static void test_midframe_keeps_triangles_colours_and_endpoints(void **state)
 {
     (void)state;
@@ -663,6 +725,7 @@ int main(void)
         cmocka_unit_test(test_timing_does_not_overflow_on_long_sequences),
         cmocka_unit_test(test_rigid_keeps_a_turning_limb_long_and_linear_shortens_it),
         cmocka_unit_test(test_rigid_swings_the_bone_along_the_great_circle_whatever_the_twist),
+        cmocka_unit_test(test_correction_grows_with_s_and_turns_with_the_limb),
         cmocka_unit_test(test_midframe_keeps_triangles_colours_and_endpoints),
         cmocka_unit_test(test_joint_blend_closes_the_tear_and_keeps_the_ring_round),
         cmocka_unit_test(test_binding_matches_brute_force),

@@ -6,6 +6,7 @@
 
 #include <dirent.h>
 #include <math.h>
+#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -162,6 +163,7 @@ static void test_run_writes_inputs_and_midframes(void **state)
     snprintf(out, sizeof out, "%s/out", tmp);
     mf_sequence_options options;
     small_run_options(&options);
+    options.color = MF_COLOR_KEEP; /* the paper's: mid-frames carry t1's colours */
     progress_log log = {0, 0, 0, 0};
     options.progress = record_progress;
     options.progress_user = &log;
@@ -221,6 +223,82 @@ static void test_run_writes_inputs_and_midframes(void **state)
         fail_msg("%s", err.message);
     assert_int_equal(summary.output_count, 4);
     assert_int_equal(count_entries(out, "frame_"), 4);
+    free(f.labels);
+}
+
+/* Byte-for-byte equality of two files. */
+static int same_bytes(const char *a, const char *b)
+{
+    FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
+    int same = fa && fb;
+    while (same) {
+        int ca = fgetc(fa), cb = fgetc(fb);
+        same = ca == cb;
+        if (ca == EOF || cb == EOF)
+            break;
+    }
+    if (fa)
+        fclose(fa);
+    if (fb)
+        fclose(fb);
+    return same;
+}
+
+static void test_refined_run_is_thread_independent_and_blends_colours(void **state)
+{
+    (void)state;
+    cesium_fixture f;
+    memset(&f, 0, sizeof f);
+    MF_TEST_SKIP_UNLESS(load_cesium(&f));
+    const char *tmp = mf_test_make_tmpdir("sequence-refine");
+    char out[2][1100];
+    mf_sequence_summary summary[2];
+    for (int run = 0; run < 2; run++) {
+        snprintf(out[run], sizeof out[run], "%s/threads%d", tmp, run + 1);
+        mf_sequence_options options;
+        small_run_options(&options); /* the defaults: refinement on, colours blended */
+        options.track.threads = run + 1;
+        options.measure_endpoints = 1;
+        omp_set_num_threads(run + 1);
+        mf_error err;
+        if (mf_sequence_run(f.inputs, 3, &f.rest, f.labels, f.label_count, out[run], &options, &summary[run], &err) !=
+            MF_OK)
+            fail_msg("%s", err.message);
+    }
+    omp_set_num_threads(1);
+    assert_int_equal(summary[0].output_count, 7);
+    for (uint64_t k = 0; k < summary[0].output_count; k++) {
+        char name[64], a[1200], b[1200];
+        mf_sequence_frame_name(k, MF_MESH_FORMAT_PLY, name, sizeof name);
+        snprintf(a, sizeof a, "%s/%s", out[0], name);
+        snprintf(b, sizeof b, "%s/%s", out[1], name);
+        assert_true(same_bytes(a, b));
+    }
+    /* motion.json also holds each frame's tracking time: compare the poses. */
+    mf_motion *motions[2];
+    for (int run = 0; run < 2; run++)
+        assert_int_equal(mf_motion_read(mf_test_join(out[run], "motion.json"), &motions[run], NULL), MF_OK);
+    for (size_t i = 0; i < motions[0]->frame_count; i++)
+        assert_memory_equal(&motions[0]->frames[i].pose, &motions[1]->frames[i].pose, sizeof(mf_pose));
+    mf_motion_free(motions[0]);
+    mf_motion_free(motions[1]);
+    /* The mid-frames arrive on the next input: the s = 1 mesh is much nearer to it. */
+    assert_true(summary[0].endpoint_chamfer_before > 0);
+    assert_true(summary[0].endpoint_chamfer_after < 0.6 * summary[0].endpoint_chamfer_before);
+    assert_true(summary[0].stage_ms[MF_STAGE_REFINE] > 0);
+    /* Colours go linearly from t1's (s = 0) towards t2's: the change at
+     * s = 2/3 is twice the change at s = 1/3, to rounding. */
+    mf_mesh *input = read_output(out[0], 0), *third = read_output(out[0], 1), *two_thirds = read_output(out[0], 2);
+    size_t changed = 0;
+    for (size_t i = 0; i < 3 * (size_t)input->vertex_count; i++) {
+        int first = third->colors[i] - input->colors[i], second = two_thirds->colors[i] - input->colors[i];
+        assert_true(abs(second - 2 * first) <= 2);
+        changed += first != 0;
+    }
+    assert_true(changed > input->vertex_count / 10);
+    mf_mesh_free(input);
+    mf_mesh_free(third);
+    mf_mesh_free(two_thirds);
     free(f.labels);
 }
 
@@ -307,6 +385,7 @@ int main(void)
         cmocka_unit_test(test_frame_names),
         cmocka_unit_test(test_output_folder_rules),
         cmocka_unit_test(test_run_writes_inputs_and_midframes),
+        cmocka_unit_test(test_refined_run_is_thread_independent_and_blends_colours),
         cmocka_unit_test(test_run_with_fps_ratio_and_rig_only),
         cmocka_unit_test(test_run_stops_when_asked_and_refuses_bad_input),
     };

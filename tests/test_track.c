@@ -2,7 +2,8 @@
  * and `midframe track`: exact cases (a frame tracked against itself, a
  * whole-voxel shift), the accuracy targets on synthetic and CesiumMan
  * sequences, gradient versus full search, one- versus two-sided cost,
- * thread-count independence and the command line. The full sweeps with
+ * thread-count independence, a segment missing from a frame (held, its
+ * cost NaN) and the command line. The full sweeps with
  * timings live in bench/bench_track.c. */
 #include "test_support.h"
 
@@ -449,6 +450,103 @@ static void test_inside_share_reveals_a_limb_hidden_in_the_body(void **state)
     fixture_free(&f);
 }
 
+/* Ten 3-voxel boxes 10 voxels apart, one per segment, each with its joint
+ * at its centre: turning a segment about its joint keeps it on its own box.
+ * missing: the segment whose box is left out, or -1. */
+static mf_mesh *make_box_body(int missing, uint8_t **out_labels)
+{
+    uint32_t vertices = 0, triangles = 0;
+    mf_mesh *boxes[MF_SEGMENT_COUNT] = {NULL};
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        const float lo[3] = {10.0f * (float)s - 1.5f, -1.5f, -1.5f}, hi[3] = {10.0f * (float)s + 1.5f, 1.5f, 1.5f};
+        boxes[s] = mf_test_make_box(lo, hi);
+        if (s != missing) {
+            vertices += boxes[s]->vertex_count;
+            triangles += boxes[s]->triangle_count;
+        }
+    }
+    mf_mesh *mesh = NULL;
+    mf_error err;
+    assert_int_equal(mf_mesh_create(vertices, triangles, 0, &mesh, &err), MF_OK);
+    uint8_t *labels = malloc(vertices);
+    assert_non_null(labels);
+    uint32_t v = 0, t = 0;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        const mf_mesh *b = boxes[s];
+        if (s != missing) {
+            memcpy(mesh->positions + 3 * (size_t)v, b->positions, 3 * sizeof(float) * b->vertex_count);
+            for (uint32_t k = 0; k < 3 * b->triangle_count; k++)
+                mesh->triangles[3 * (size_t)t + k] = b->triangles[k] + v;
+            memset(labels + v, s, b->vertex_count);
+            v += b->vertex_count;
+            t += b->triangle_count;
+        }
+        mf_mesh_free(boxes[s]);
+    }
+    *out_labels = labels;
+    return mesh;
+}
+
+static void test_segment_missing_from_a_frame_is_held_and_flagged(void **state)
+{
+    (void)state;
+    const int lost = MF_SEGMENT_LEFT_FOREARM;
+    uint8_t *labels = NULL, *unused = NULL;
+    mf_mesh *whole = make_box_body(-1, &labels);
+    mf_mesh *partial = make_box_body(lost, &unused);
+    free(unused);
+    mf_rig rig;
+    memset(&rig, 0, sizeof rig);
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        mf_v3_set(rig.joints[s], 10.0 * s, 0.0, 0.0);
+    float lo[3], hi[3];
+    mf_mesh_compute_bounds(whole, lo, hi);
+    mf_grid_options g;
+    memset(&g, 0, sizeof g);
+    g.voxel_size = 1.0;
+    mf_grid grid;
+    mf_error err;
+    assert_int_equal(mf_grid_fit(lo, hi, &g, &grid, &err), MF_OK);
+    mf_volume *volumes[2] = {NULL, NULL};
+    mf_distance_field *fields[2] = {NULL, NULL};
+    const mf_mesh *meshes[2] = {whole, partial};
+    for (int i = 0; i < 2; i++) {
+        assert_int_equal(mf_volume_build(meshes[i], &grid, NULL, &volumes[i], &err), MF_OK);
+        assert_int_equal(mf_distance_build(volumes[i], MF_DISTANCE_L1, &fields[i], &err), MF_OK);
+    }
+    mf_reference_body *body = NULL;
+    assert_int_equal(mf_reference_build_from_labels(volumes[0], whole, labels, whole->vertex_count, &rig, &body, &err),
+                     MF_OK);
+    mf_tracker *tracker = NULL;
+    assert_int_equal(mf_tracker_create(body, NULL, &tracker, &err), MF_OK);
+    /* Frames: whole, the forearm missing, whole again. */
+    const int order[3] = {0, 1, 0};
+    mf_motion_frame frames[3];
+    for (int i = 0; i < 3; i++)
+        assert_int_equal(mf_tracker_track_frame(tracker, volumes[order[i]], fields[order[i]], &frames[i], &err), MF_OK);
+    for (int i = 0; i < 3; i++) {
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+            if (i == 1 && s == lost)
+                assert_true(isnan(frames[i].cost[s]));
+            else
+                assert_true(isfinite(frames[i].cost[s]));
+        }
+    }
+    /* Held at frame 0's motion: the identity, exactly. */
+    assert_true(frames[1].pose.rotations[lost][0] == 1.0);
+    for (int a = 0; a < 3; a++)
+        assert_true(frames[1].posed.joints[lost][a] == frames[0].posed.joints[lost][a]);
+    mf_tracker_free(tracker);
+    mf_reference_free(body);
+    for (int i = 0; i < 2; i++) {
+        mf_distance_free(fields[i]);
+        mf_volume_free(volumes[i]);
+    }
+    mf_mesh_free(whole);
+    mf_mesh_free(partial);
+    free(labels);
+}
+
 static void test_joint_errors_and_their_summary(void **state)
 {
     (void)state;
@@ -603,6 +701,7 @@ int main(void)
         cmocka_unit_test(test_gradient_matches_full_search_with_far_fewer_evaluations),
         cmocka_unit_test(test_results_do_not_depend_on_the_thread_count),
         cmocka_unit_test(test_inside_share_reveals_a_limb_hidden_in_the_body),
+        cmocka_unit_test(test_segment_missing_from_a_frame_is_held_and_flagged),
         cmocka_unit_test(test_joint_errors_and_their_summary),
         cmocka_unit_test(test_command_tracks_and_reports_against_truth),
         cmocka_unit_test(test_command_refuses_bad_usage_and_inputs),

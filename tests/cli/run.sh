@@ -37,7 +37,8 @@ at_most() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a <= b) }'; }
 
 # --- help and usage ---------------------------------------------------------
 expect 0 "$midframe" run --help
-for option in --rig --labels --factor --fps-in --fps-out --interp --blend --resolution --cost --search \
+for option in --rig --labels --factor --fps-in --fps-out --interp --blend --refine --refine-distance \
+    --refine-normal --refine-smooth --refine-iterations --color --endpoint-stats --resolution --cost --search \
     --format --force --preview --quiet --verbose; do
     grep -q -- "$option" "$tmp/stdout" || fail "run --help does not list $option"
 done
@@ -47,6 +48,10 @@ expect 1 "$midframe" run --rig r.json --factor 3 --fps-out 24 a.ply -o "$tmp/x"
 expect 1 "$midframe" run --rig r.json --fps-out 24 a.ply -o "$tmp/x"
 expect 1 "$midframe" run --rig r.json --interp cubic a.ply -o "$tmp/x"
 expect 1 "$midframe" run --rig r.json --blend -1 a.ply -o "$tmp/x"
+expect 1 "$midframe" run --rig r.json --refine maybe a.ply -o "$tmp/x"
+grep -q "on or off" "$tmp/stderr" || fail "a bad --refine value is not explained"
+expect 1 "$midframe" run --rig r.json --color red a.ply -o "$tmp/x"
+expect 1 "$midframe" run --rig r.json --refine-distance 0 a.ply -o "$tmp/x"
 expect 1 "$midframe" run --rig r.json a.ply
 expect 1 "$midframe" run --rig r.json --bogus a.ply -o "$tmp/x"
 expect 2 "$midframe" run --rig "$tmp/missing.json" "$tmp/missing.ply" -o "$tmp/x"
@@ -87,8 +92,9 @@ at_most "$rigid" 0.30 || fail "synthetic arms: rigid chamfer ratio $rigid > 0.30
 at_most "$(jq -r '.summary.input_chamfer_max' "$tmp/out/eval.json")" 1e-9 ||
     fail "output frames at input times differ from the inputs"
 
-# The same folder with --force and the paper's chord (bench_run reports its figures).
-expect 0 "$midframe" run "${rig[@]}" -q --force --interp linear --resolution 64 "${inputs[@]}" -o "$tmp/out"
+# The same folder with --force and the paper's mid-frames (bench/fidelity.sh reports their figures).
+expect 0 "$midframe" run "${rig[@]}" -q --force --interp linear --blend 0 --refine off --color keep \
+    --resolution 64 "${inputs[@]}" -o "$tmp/out"
 [ "$(cksum <"$tmp/out/frame_000001.ply")" != "$before" ] || fail "--force --interp linear changed nothing"
 
 # Any frame-rate ratio: 11 inputs at 10 fps to 25 fps gives 26 frames (t = 0 .. 10).
@@ -97,10 +103,15 @@ outputs=("$tmp"/fps/frame_*.obj)
 [ "${#outputs[@]}" -eq 26 ] || fail "--fps-in 10 --fps-out 25 wrote ${#outputs[@]} frames, not 26"
 [ "$(jq '.fps' "$tmp/fps/motion.json")" = 10 ] || fail "motion.json fps is not --fps-in"
 
-# -v reports every frame's stage timings.
-expect 0 "$midframe" run "${rig[@]}" -v --resolution 64 "${inputs[@]:0:3}" -o "$tmp/verbose"
+# -v reports every frame's stage timings; --endpoint-stats scores each pair's s = 1 mesh.
+expect 0 "$midframe" run "${rig[@]}" -v --endpoint-stats --resolution 64 "${inputs[@]:0:3}" -o "$tmp/verbose"
 [ "$(grep -c '^frame [0-9]*/3 ' "$tmp/stderr")" -eq 3 ] || fail "-v did not report 3 frames"
 grep -q "track" "$tmp/stderr" || fail "-v did not give stage timings"
+grep -q "refine" "$tmp/stderr" || fail "-v did not time the refinement"
+endpoints=$(sed -n 's/.*mean chamfer \([0-9.e+-]*\) articulated, \([0-9.e+-]*\) refined.*/\1 \2/p' "$tmp/stderr")
+[ -n "$endpoints" ] || fail "--endpoint-stats printed no summary"
+# shellcheck disable=SC2086 # two numbers
+at_most $(echo $endpoints | awk '{print $2, $1}') || fail "the refinement moved the s = 1 mesh away from the next input: $endpoints"
 
 # --- CesiumMan, every 3rd frame (8 -> 24 fps) --------------------------------
 data="$repo/../shared/data/cesiumman-walk"
