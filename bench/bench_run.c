@@ -170,20 +170,24 @@ typedef struct setting {
     mf_interp_mode interp;
     mf_track_cost cost;
     int hard;
+    mf_refine_mode refine;
 } setting;
 
 static void quality_table(const dataset *sets, size_t set_count, const char *work)
 {
     static const setting settings[] = {
-        {"default (rigid, two-sided, blend 1.5)", MF_INTERP_RIGID, MF_TRACK_COST_TWO_SIDED, 0},
-        {"--interp linear", MF_INTERP_LINEAR, MF_TRACK_COST_TWO_SIDED, 0},
-        {"--cost one-sided", MF_INTERP_RIGID, MF_TRACK_COST_ONE_SIDED, 0},
-        {"--blend 0", MF_INTERP_RIGID, MF_TRACK_COST_TWO_SIDED, 1},
-        {"paper (linear, one-sided, blend 0)", MF_INTERP_LINEAR, MF_TRACK_COST_ONE_SIDED, 1},
+        {"default (rigid, two-sided, blend 1.5, refine)", MF_INTERP_RIGID, MF_TRACK_COST_TWO_SIDED, 0,
+         MF_REFINE_ON},
+        {"--refine off", MF_INTERP_RIGID, MF_TRACK_COST_TWO_SIDED, 0, MF_REFINE_OFF},
+        {"--interp linear", MF_INTERP_LINEAR, MF_TRACK_COST_TWO_SIDED, 0, MF_REFINE_ON},
+        {"--cost one-sided", MF_INTERP_RIGID, MF_TRACK_COST_ONE_SIDED, 0, MF_REFINE_ON},
+        {"--blend 0", MF_INTERP_RIGID, MF_TRACK_COST_TWO_SIDED, 1, MF_REFINE_ON},
+        {"paper (linear, one-sided, blend 0, no refine)", MF_INTERP_LINEAR, MF_TRACK_COST_ONE_SIDED, 1,
+         MF_REFINE_OFF},
     };
     char *out = join(work, "quality");
     printf("quality: 1 frame in %d as input, mean Chamfer of the mid-frames (mesh units), 128^3, L1 distance\n", STEP);
-    printf("%-14s %-40s %12s %12s %8s\n", "sequence", "setting", "program", "repeat", "ratio");
+    printf("%-14s %-46s %12s %12s %8s\n", "sequence", "setting", "program", "repeat", "ratio");
     for (size_t s = 0; s < set_count; s++) {
         for (size_t k = 0; k < sizeof settings / sizeof settings[0]; k++) {
             mf_sequence_options options;
@@ -191,11 +195,12 @@ static void quality_table(const dataset *sets, size_t set_count, const char *wor
             options.interpolate.mode = settings[k].interp;
             options.track.cost = settings[k].cost;
             options.hard_assignment = settings[k].hard;
+            options.refine = settings[k].refine;
             mf_sequence_summary summary;
             double program, repeat;
             if (!run_sequence(&sets[s], &options, out, &summary) || !score(&sets[s], out, &program, &repeat))
                 continue;
-            printf("%-14s %-40s %12.6f %12.6f %8.3f\n", sets[s].name, settings[k].name, program, repeat,
+            printf("%-14s %-46s %12.6f %12.6f %8.3f\n", sets[s].name, settings[k].name, program, repeat,
                    program / repeat);
             fflush(stdout);
         }
@@ -205,35 +210,63 @@ static void quality_table(const dataset *sets, size_t set_count, const char *wor
     printf("\n");
 }
 
+/* The faster of two runs, so a busy machine disturbs the figures less. */
+static int best_of_two(const dataset *d, const mf_sequence_options *options, const char *out,
+                       mf_sequence_summary *best)
+{
+    mf_sequence_summary summary;
+    for (int attempt = 0; attempt < 2; attempt++) {
+        if (!run_sequence(d, options, out, &summary))
+            return 0;
+        if (attempt == 0 || summary.total_ms < best->total_ms)
+            *best = summary;
+    }
+    return 1;
+}
+
 static void speed_table(const dataset *sets, size_t set_count, const char *work)
 {
     static const int resolutions[] = {128, 256};
     static const int threads[] = {1, 2};
     char *out = join(work, "speed");
-    printf("speed: end-to-end seconds per input frame (1 frame in %d as input, 3x out); stages in ms per input frame\n",
+    printf("speed: end-to-end seconds per input frame (1 frame in %d as input, 3x out; the faster of two runs);\n"
+           "stages in ms per input frame; 'articulated' = --refine off --color keep; 'refine +' = the refine\n"
+           "stage (refinement and colour matching) over the rest of the same run's time\n",
            STEP);
-    printf("%-14s %8s %5s %7s %8s", "sequence", "vertices", "grid", "threads", "s/frame");
+    printf("%-14s %8s %5s %7s %-12s %8s %9s", "sequence", "vertices", "grid", "threads", "mode", "s/frame", "refine +");
     for (int stage = 0; stage < MF_STAGE_COUNT; stage++)
         printf(" %11s", mf_sequence_stage_name((mf_sequence_stage)stage));
     printf("\n");
     for (size_t s = 0; s < set_count; s++) {
         for (size_t r = 0; r < 2; r++) {
             for (size_t t = 0; t < 2; t++) {
-                omp_set_num_threads(threads[t]);
-                mf_sequence_options options;
-                memset(&options, 0, sizeof options);
-                options.grid.resolution = resolutions[r];
-                options.track.threads = threads[t];
-                mf_sequence_summary summary;
-                if (!run_sequence(&sets[s], &options, out, &summary))
-                    continue;
-                double frames = (double)summary.input_count;
-                printf("%-14s %8u %5d %7d %8.3f", sets[s].name, sets[s].vertices, resolutions[r], threads[t],
-                       summary.total_ms / 1e3 / frames);
-                for (int stage = 0; stage < MF_STAGE_COUNT; stage++)
-                    printf(" %11.1f", summary.stage_ms[stage] / frames);
-                printf("\n");
-                fflush(stdout);
+                for (int mode = 0; mode < 2; mode++) {
+                    omp_set_num_threads(threads[t]);
+                    mf_sequence_options options;
+                    memset(&options, 0, sizeof options);
+                    options.grid.resolution = resolutions[r];
+                    options.track.threads = threads[t];
+                    if (mode == 0) {
+                        options.refine = MF_REFINE_OFF;
+                        options.color = MF_COLOR_KEEP;
+                    }
+                    mf_sequence_summary summary;
+                    if (!best_of_two(&sets[s], &options, out, &summary))
+                        continue;
+                    double frames = (double)summary.input_count;
+                    double seconds = summary.total_ms / 1e3 / frames;
+                    printf("%-14s %8u %5d %7d %-12s %8.3f", sets[s].name, sets[s].vertices, resolutions[r], threads[t],
+                           mode == 0 ? "articulated" : "default", seconds);
+                    double refine_ms = summary.stage_ms[MF_STAGE_REFINE];
+                    if (mode == 0)
+                        printf(" %9s", "");
+                    else
+                        printf(" %8.0f%%", 100 * refine_ms / (summary.total_ms - refine_ms));
+                    for (int stage = 0; stage < MF_STAGE_COUNT; stage++)
+                        printf(" %11.1f", summary.stage_ms[stage] / frames);
+                    printf("\n");
+                    fflush(stdout);
+                }
             }
         }
     }

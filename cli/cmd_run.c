@@ -1,6 +1,9 @@
 /* midframe run: the whole job. Tracks the body through the input frames and
  * writes the up-converted sequence (inputs and mid-frames) plus motion.json,
- * streaming through mf_sequence_run; optionally a contact sheet preview. */
+ * streaming through mf_sequence_run (with the endpoint refinement and colour
+ * blending of refine.c by default; --refine off --color keep and the paper's
+ * search and interpolation options give the paper's method); optionally a
+ * contact sheet preview. */
 #include <getopt.h>
 #include <math.h>
 #include <omp.h>
@@ -42,8 +45,10 @@ static void print_usage(FILE *out)
             "      --refine-distance V matches farther than V voxels are outliers; default 10\n"
             "      --refine-normal C   matches whose normals' cosine is below C are outliers;\n"
             "                          -1 = no normal test; default 0.3\n"
-            "      --refine-smooth N   Laplacian passes over the offsets per round; default 4\n"
-            "      --refine-iterations N  match-and-smooth rounds; default 4\n"
+            "      --refine-smooth N   Laplacian passes over the offsets per round (0 = none);\n"
+            "                          default 4\n"
+            "      --refine-iterations N\n"
+            "                          match-and-smooth rounds; default 4\n"
             "      --color MODE        keep (mesh t1's colours, the paper's) or blend (towards\n"
             "                          mesh t2's colour under each vertex by s); default blend\n"
             "      --endpoint-stats    score each pair's s = 1 mesh against mesh t2 (Chamfer,\n"

@@ -477,7 +477,7 @@ mf_status mf_motion_read_memory(const void *data, size_t size, const char *name,
 mf_status mf_motion_write(const char *path, const mf_motion *motion, mf_error *err);
 
 /* ======================================================================
- * Synthetic sequences (synth.c)  -- section owned by the synth stage
+ * Synthetic sequences (synth.c)
  * ==================================================================== */
 
 /* A synthetic time-varying mesh with exact ground truth: an implicit
@@ -573,7 +573,7 @@ mf_status mf_synth_write(const mf_synth *synth, const char *dir, mf_synth_progre
 
 /* ======================================================================
  * First-frame segmentation and tracking (segment.c, track.c)
- * -- section owned by the tracking stage
+ *
  * ==================================================================== */
 
 /* The reference body: frame 0's occupied voxels, each labelled with its
@@ -717,7 +717,7 @@ void mf_joint_error_summarize(const mf_joint_error *errors, size_t count, size_t
                               mf_joint_error_summary *out_summary);
 
 /* ======================================================================
- * Interpolation (interpolate.c) -- section owned by the interpolation stage
+ * Interpolation (interpolate.c)
  * ==================================================================== */
 
 /* Output timing as an exact ratio: output frame k lies at input time
@@ -895,7 +895,7 @@ void mf_refine_blend_colors(const mf_mesh *mesh_t1, const mf_refinement *refinem
                             uint8_t *out_colors);
 
 /* ======================================================================
- * Metrics (metrics.c) -- section owned by the metrics stage
+ * Metrics (metrics.c)
  * ==================================================================== */
 
 /* Closest point on triangle (a, b, c) to p (Ericson, "Real-Time Collision
@@ -981,7 +981,7 @@ mf_status mf_surface_compare(const mf_mesh *a, const mf_mesh *b, const mf_metric
                              mf_surface_distance *out, mf_error *err);
 
 /* ======================================================================
- * Rendering (render.c, render_image.c) -- section owned by the render stage
+ * Rendering (render.c, render_image.c)
  * ==================================================================== */
 
 /* An RGB image, 8 bits a channel, rows top to bottom. Owns its pixels. */
@@ -1122,7 +1122,7 @@ mf_status mf_render_write_gif(const char *path, const mf_render_frame *frames, s
                               const mf_render_options *options, mf_error *err);
 
 /* ======================================================================
- * The streaming driver (sequence.c) -- section owned by the run stage
+ * The streaming driver (sequence.c)
  * ==================================================================== */
 
 /* The stages of one input frame, as timed in mf_sequence_progress. */
@@ -1222,10 +1222,13 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
 
 /* The whole job of `midframe run`, streaming: a first pass reads every
  * frame's bounds to fit the sequence grid; then, frame by frame: read ->
- * voxelize -> distance -> track -> bind -> interpolate -> write, holding only
+ * voxelize -> distance -> track -> bind -> refine -> interpolate -> write, holding only
  * the previous and the current frame. Writes output_dir/frame_NNNNNN.<ext>
  * (frames at input times are the input meshes themselves; mid-frames keep the
- * earlier input's triangles and colours) and output_dir/motion.json
+ * earlier input's triangles, move by the tracked motion plus the fraction s
+ * of the pair's endpoint refinement unless options->refine is off, and carry
+ * the earlier input's colours, blended by s towards the later input's under
+ * each vertex unless options->color is MF_COLOR_KEEP) and output_dir/motion.json
  * (midframe-motion/1, one record per input frame), every file atomically.
  * inputs: input_count >= 1 mesh paths in time order. rest: frame 0's rig.
  * labels: label_count = frame 0's vertex count segment indices, or NULL to

@@ -13,6 +13,11 @@
  *   and forward kinematics chains every joint through its parent, so a
  *   turning limb follows its arc and keeps its length (the chord of a 90
  *   degree turn is 29% shorter at s = 0.5).
+ * - End-point correction (beyond the paper, refine.c computes it): the
+ *   fraction s of a vertex's offset d at t2 is added at s, turned on the
+ *   rigid path by R(s) R(1)^-1 (the vertex's blended rotation at s against
+ *   its rotation at t2) so the offset stays fixed to the limb; on the chord
+ *   it is s d, i.e. Eq. 3 towards the corrected end point x2 + d.
  * - Joint blending (beyond the paper): a vertex near the boundary between its
  *   segment and an adjacent one blends the two motions with a smoothstep
  *   weight that reaches 1/2 on the boundary, so triangles across a joint

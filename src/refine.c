@@ -276,7 +276,7 @@ static void match_vertices(const mf_mesh *mesh_t1, const mf_mesh *mesh_t2, const
             hit->triangle = UINT32_MAX;
             continue;
         }
-        /* Rejections below keep hit->triangle: it bounds the next round's search. */
+        /* Rejections below keep hit->triangle: the next round projects onto it again. */
         double target[3];
         triangle_normal(mesh_t2->positions, mesh_t2->triangles + 3 * (size_t)hit->triangle, target);
         int has_normal = mf_v3_normalize(target) > 0;

@@ -2,7 +2,8 @@
  * and Aizawa, "Frame Rate Up-conversion in Time-Varying Mesh by Motion
  * Information", frame after frame:
  *   read -> voxelize (parity count) -> distance field -> track (section 3)
- *   -> bind + interpolate (section 4) -> write.
+ *   -> bind + interpolate (section 4; plus the non-rigid endpoint refinement and
+ *   colour matching of refine.c, beyond the paper) -> write.
  * A first pass reads only the frames' bounds to fit one sequence grid. The
  * loop then holds the previous frame (mesh, pose, vertex binding) and the
  * current one, never the sequence, so memory stays bounded however long
@@ -423,7 +424,6 @@ static mf_status endpoint_chamfer(const mf_mesh *mesh_t1, const float *positions
         status = mf_surface_compare_indexed(index, index_t2, NULL, &distance, err);
     mf_surface_index_free(index);
     *out = status == MF_OK ? distance.chamfer : NAN;
-    if (status == MF_OK && getenv("MF_DEBUG_EP")) fprintf(stderr, "EP %g %g\n", distance.a_to_b.mean, distance.b_to_a.mean);
     return status;
 }
 
@@ -485,7 +485,6 @@ static mf_status refine_pair(run_state *run, size_t pair_start, const mf_pose *p
         refine.no_colors = !colors;
         status = mf_refine_compute(mesh, moved, run->current, index_t2, run->grid.voxel_size, &refine,
                                    &run->refinement, err);
-        if (status == MF_OK && getenv("MF_DEBUG_EP")) fprintf(stderr, "RF %u/%u first %g last %g\n", run->refinement->matched, mesh->vertex_count, run->refinement->first_distance, run->refinement->last_distance);
     }
     run->stage_ms[MF_STAGE_REFINE] += now_ms() - start;
     if (status == MF_OK && o->measure_endpoints)
