@@ -573,7 +573,6 @@ mf_status mf_synth_write(const mf_synth *synth, const char *dir, mf_synth_progre
 
 /* ======================================================================
  * First-frame segmentation and tracking (segment.c, track.c)
- *
  * ==================================================================== */
 
 /* The reference body: frame 0's occupied voxels, each labelled with its

@@ -8,23 +8,7 @@ tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 failures=0
 
-fail() {
-    echo "FAIL: $*" >&2
-    failures=$((failures + 1))
-}
-
-# expect CODE DESCRIPTION COMMAND...: runs the command, checks its exit code.
-expect() {
-    local want="$1" what="$2"
-    shift 2
-    "$@" >"$tmp/out" 2>"$tmp/err"
-    local got=$?
-    if [ "$got" -ne "$want" ]; then
-        fail "$what: exit $got, expected $want"
-        sed 's/^/  stdout: /' "$tmp/out" >&2
-        sed 's/^/  stderr: /' "$tmp/err" >&2
-    fi
-}
+source "$(dirname "${BASH_SOURCE[0]}")/lib.bash"
 
 expect 0 "help" "$cli" synth --help
 grep -q -- "--resolution N" "$tmp/out" || fail "help lists --resolution"
