@@ -14,8 +14,10 @@
 # moved mesh t1 against mesh t2 (articulated / refined, `run --endpoint-stats`);
 # the pop (bench_pop: mean Chamfer from the last mid-frame into the next input,
 # between consecutive mid-frames, and their ratio); the mid-frames' colour
-# error against the truth (RGB distance, 0..441); seconds per input frame
-# (the run's stages, without the end-point scoring).
+# error against the truth (RGB distance, 0..441, to the truth's colour at the
+# nearest point of its surface); seconds per input frame (the run's stages,
+# without the end-point scoring: wall clock, so only indicative on a busy
+# machine -- bench_run --speed measures speed).
 #
 # Usage: bench/fidelity.sh [--quick] [--build DIR] [--data DIR] [--work DIR]
 #   --quick   CesiumMan every 3rd and 6th and synthetic dance every 3rd, the
@@ -53,7 +55,7 @@ fi
 mkdir -p "$work/synth"
 
 samples=20000
-paper="--cost one-sided --interp linear --blend 0 --refine off"
+paper="--cost one-sided --interp linear --blend 0 --refine off --color keep"
 if [ "$quick" -eq 1 ]; then
     samples=5000
     sequences="cesiumman:3 cesiumman:6 dance:3"

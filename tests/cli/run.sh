@@ -76,7 +76,7 @@ outputs=("$tmp"/out/frame_*.ply)
 [ "$(jq '.frames | length' "$tmp/out/motion.json")" -eq 11 ] || fail "motion.json does not hold 11 frames"
 [ -s "$tmp/sheet.png" ] || fail "no preview sheet"
 head -c 8 "$tmp/sheet.png" | od -An -c | grep -q "P   N   G" || fail "the preview is not a PNG"
-ls -A "$tmp/out" | grep -q '^\.' && fail "temporary files left in the output folder"
+find "$tmp/out" -mindepth 1 -maxdepth 1 -name '.*' | grep -q . && fail "temporary files left in the output folder"
 
 # Never over an earlier run without --force; the files stay as they were.
 before=$(cksum <"$tmp/out/frame_000001.ply")
@@ -110,8 +110,8 @@ grep -q "track" "$tmp/stderr" || fail "-v did not give stage timings"
 grep -q "refine" "$tmp/stderr" || fail "-v did not time the refinement"
 endpoints=$(sed -n 's/.*mean chamfer \([0-9.e+-]*\) articulated, \([0-9.e+-]*\) refined.*/\1 \2/p' "$tmp/stderr")
 [ -n "$endpoints" ] || fail "--endpoint-stats printed no summary"
-# shellcheck disable=SC2086 # two numbers
-at_most $(echo $endpoints | awk '{print $2, $1}') || fail "the refinement moved the s = 1 mesh away from the next input: $endpoints"
+read -r articulated refined <<<"$endpoints"
+at_most "$refined" "$articulated" || fail "the refinement moved the s = 1 mesh away from the next input: $endpoints"
 
 # --- CesiumMan, every 3rd frame (8 -> 24 fps) --------------------------------
 data="$repo/../shared/data/cesiumman-walk"
