@@ -10,8 +10,12 @@
  * Data: ../shared/data/cesiumman-walk (skipped when absent) and a synthetic
  * sequence made here with mf_synth (arms for quality, about 20k vertices
  * a frame for speed).
- * Usage: bench_run [--quality | --speed] [CESIUMMAN_DIR]
- * (default ../shared/data/cesiumman-walk, relative to the working folder). */
+ * Usage: bench_run [--quality | --speed] [--grid N] [--threads N] [--repeats N] [CESIUMMAN_DIR]
+ *   --grid N     speed at this resolution only (default 128 and 256)
+ *   --threads N  speed with this many threads only (default 1 and 2)
+ *   --repeats N  speed: the fastest of N runs (default 2)
+ * (CESIUMMAN_DIR: default ../shared/data/cesiumman-walk, relative to the
+ * working folder). */
 #include <dirent.h>
 #include <math.h>
 #include <omp.h>
@@ -19,6 +23,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "midframe.h"
@@ -210,60 +215,90 @@ static void quality_table(const dataset *sets, size_t set_count, const char *wor
     printf("\n");
 }
 
-/* The faster of two runs, so a busy machine disturbs the figures less. */
-static int best_of_two(const dataset *d, const mf_sequence_options *options, const char *out,
-                       mf_sequence_summary *best)
+/* What the speed table measures. */
+typedef struct speed_plan {
+    int resolutions[2];
+    int resolution_count;
+    int threads[2];
+    int thread_count;
+    int repeats;
+} speed_plan;
+
+static double cpu_seconds(void)
 {
-    mf_sequence_summary summary;
-    for (int attempt = 0; attempt < 2; attempt++) {
-        if (!run_sequence(d, options, out, &summary))
-            return 0;
-        if (attempt == 0 || summary.total_ms < best->total_ms)
-            *best = summary;
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The fastest of several runs of each mode, the two modes taking turns so
+ * that a busy machine (other users, clock changes) disturbs both alike:
+ * best[mode] is the run of least wall time, cpu[mode] the least process CPU
+ * time (seconds; with one thread the work itself, whatever else runs). */
+static int best_of(const dataset *d, const mf_sequence_options options[2], const char *out, int repeats,
+                   mf_sequence_summary best[2], double cpu[2])
+{
+    for (int attempt = 0; attempt < repeats; attempt++) {
+        for (int mode = 0; mode < 2; mode++) {
+            mf_sequence_summary summary;
+            double start = cpu_seconds();
+            if (!run_sequence(d, &options[mode], out, &summary))
+                return 0;
+            double used = cpu_seconds() - start;
+            if (attempt == 0 || summary.total_ms < best[mode].total_ms)
+                best[mode] = summary;
+            if (attempt == 0 || used < cpu[mode])
+                cpu[mode] = used;
+        }
     }
     return 1;
 }
 
-static void speed_table(const dataset *sets, size_t set_count, const char *work)
+static void speed_table(const dataset *sets, size_t set_count, const char *work, const speed_plan *plan)
 {
-    static const int resolutions[] = {128, 256};
-    static const int threads[] = {1, 2};
+    const int *resolutions = plan->resolutions, *threads = plan->threads;
     char *out = join(work, "speed");
-    printf("speed: end-to-end seconds per input frame (1 frame in %d as input, 3x out; the faster of two runs);\n"
-           "stages in ms per input frame; 'articulated' = --refine off --color keep; 'refine +' = the refine\n"
-           "stage (refinement and colour matching) over the rest of the same run's time\n",
-           STEP);
-    printf("%-14s %8s %5s %7s %-12s %8s %9s", "sequence", "vertices", "grid", "threads", "mode", "s/frame", "refine +");
+    printf("speed: end-to-end seconds per input frame (1 frame in %d as input, 3x out; the fastest of %d runs, the\n"
+           "two modes taking turns); 'cpu' = process CPU seconds per input frame (the least of the runs);\n"
+           "'articulated' = --refine off --color keep; 'added' = default over articulated - 1, by wall time and\n"
+           "by CPU time; 'refine +' = the refine stage (refinement and colour matching) over the rest of the\n"
+           "same run's time; stages in ms per input frame\n",
+           STEP, plan->repeats);
+    printf("%-14s %8s %5s %7s %-12s %8s %8s %7s %7s %9s", "sequence", "vertices", "grid", "threads", "mode", "s/frame",
+           "cpu", "added", "(cpu)", "refine +");
     for (int stage = 0; stage < MF_STAGE_COUNT; stage++)
         printf(" %11s", mf_sequence_stage_name((mf_sequence_stage)stage));
     printf("\n");
     for (size_t s = 0; s < set_count; s++) {
-        for (size_t r = 0; r < 2; r++) {
-            for (size_t t = 0; t < 2; t++) {
+        for (int r = 0; r < plan->resolution_count; r++) {
+            for (int t = 0; t < plan->thread_count; t++) {
+                omp_set_num_threads(threads[t]);
+                mf_sequence_options options[2];
+                memset(options, 0, sizeof options);
                 for (int mode = 0; mode < 2; mode++) {
-                    omp_set_num_threads(threads[t]);
-                    mf_sequence_options options;
-                    memset(&options, 0, sizeof options);
-                    options.grid.resolution = resolutions[r];
-                    options.track.threads = threads[t];
-                    if (mode == 0) {
-                        options.refine = MF_REFINE_OFF;
-                        options.color = MF_COLOR_KEEP;
-                    }
-                    mf_sequence_summary summary;
-                    if (!best_of_two(&sets[s], &options, out, &summary))
-                        continue;
-                    double frames = (double)summary.input_count;
-                    double seconds = summary.total_ms / 1e3 / frames;
-                    printf("%-14s %8u %5d %7d %-12s %8.3f", sets[s].name, sets[s].vertices, resolutions[r], threads[t],
-                           mode == 0 ? "articulated" : "default", seconds);
-                    double refine_ms = summary.stage_ms[MF_STAGE_REFINE];
+                    options[mode].grid.resolution = resolutions[r];
+                    options[mode].track.threads = threads[t];
+                }
+                options[0].refine = MF_REFINE_OFF;
+                options[0].color = MF_COLOR_KEEP;
+                mf_sequence_summary summary[2];
+                double cpu[2] = {0, 0};
+                memset(summary, 0, sizeof summary);
+                if (!best_of(&sets[s], options, out, plan->repeats, summary, cpu))
+                    continue;
+                for (int mode = 0; mode < 2; mode++) {
+                    double frames = (double)summary[mode].input_count;
+                    printf("%-14s %8u %5d %7d %-12s %8.3f %8.3f", sets[s].name, sets[s].vertices, resolutions[r],
+                           threads[t], mode == 0 ? "articulated" : "default", summary[mode].total_ms / 1e3 / frames,
+                           cpu[mode] / frames);
+                    double refine_ms = summary[mode].stage_ms[MF_STAGE_REFINE];
                     if (mode == 0)
-                        printf(" %9s", "");
+                        printf(" %7s %7s %9s", "", "", "");
                     else
-                        printf(" %8.0f%%", 100 * refine_ms / (summary.total_ms - refine_ms));
+                        printf(" %6.0f%% %6.0f%% %8.0f%%", 100 * (summary[1].total_ms / summary[0].total_ms - 1),
+                               100 * (cpu[1] / cpu[0] - 1), 100 * refine_ms / (summary[mode].total_ms - refine_ms));
                     for (int stage = 0; stage < MF_STAGE_COUNT; stage++)
-                        printf(" %11.1f", summary.stage_ms[stage] / frames);
+                        printf(" %11.1f", summary[mode].stage_ms[stage] / frames);
                     printf("\n");
                     fflush(stdout);
                 }
@@ -295,12 +330,29 @@ int main(int argc, char **argv)
 {
     int quality = 1, speed = 1;
     const char *cesium_dir = "../shared/data/cesiumman-walk";
+    speed_plan plan = {{128, 256}, 2, {1, 2}, 2, 2};
     for (int i = 1; i < argc; i++) {
+        int value = i + 1 < argc ? atoi(argv[i + 1]) : 0;
         if (strcmp(argv[i], "--quality") == 0)
             speed = 0;
         else if (strcmp(argv[i], "--speed") == 0)
             quality = 0;
-        else
+        else if (strcmp(argv[i], "--grid") == 0 && value >= 16) {
+            plan.resolutions[0] = value;
+            plan.resolution_count = 1;
+            i++;
+        } else if (strcmp(argv[i], "--threads") == 0 && value >= 1) {
+            plan.threads[0] = value;
+            plan.thread_count = 1;
+            i++;
+        } else if (strcmp(argv[i], "--repeats") == 0 && value >= 1) {
+            plan.repeats = value;
+            i++;
+        } else if (argv[i][0] == '-') {
+            fprintf(stderr, "usage: bench_run [--quality | --speed] [--grid N] [--threads N] [--repeats N] "
+                            "[CESIUMMAN_DIR]\n");
+            return 1;
+        } else
             cesium_dir = argv[i];
     }
     char work[] = "/tmp/mf-bench-run-XXXXXX";
@@ -333,7 +385,7 @@ int main(int argc, char **argv)
             sets[speed_count++] = cesium;
         if (have_synth)
             sets[speed_count++] = synth20k;
-        speed_table(sets, speed_count, work);
+        speed_table(sets, speed_count, work, &plan);
         if (have_synth)
             dataset_release(&synth20k);
     }

@@ -7,6 +7,7 @@
 #include <getopt.h>
 #include <math.h>
 #include <omp.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -36,6 +37,9 @@ static void print_usage(FILE *out)
             "mid-frames:\n"
             "      --interp MODE       rigid (slerp per segment, limbs keep their length) or\n"
             "                          linear (the paper's Eq. 3); default rigid\n"
+            "      --timing MODE       smooth (rigid mid-frames follow a Catmull-Rom spline\n"
+            "                          through the poses of the inputs around the pair) or\n"
+            "                          constant (constant speed from t1 to t2); default smooth\n"
             "      --blend W           joint blend width in voxels; 0 = hard assignment (the\n"
             "                          paper's); default 1.5\n"
             "      --refine on|off     non-rigid endpoint refinement: the fraction s of each\n"
@@ -67,6 +71,14 @@ static void print_usage(FILE *out)
             "      --step DEG          angle step of the search; default 2\n"
             "      --range DEG         half-width of the full search; default 30\n"
             "      --max-iterations N  window moves per descent; default 50\n"
+            "      --voxels WHICH      reference voxels of the one-sided term: surface or all\n"
+            "                          (the paper's); default surface\n"
+            "      --passes N          sweeps over the body per frame (1 = the paper's); default 3\n"
+            "      --recover T         lost-limb recovery: wide search for a limb whose cost per\n"
+            "                          voxel exceeds T after the first sweep; off = never (the\n"
+            "                          paper's); default 2\n"
+            "      --recover-range DEG half-width of that search per Euler angle; default 90\n"
+            "      --recover-step DEG  its angle step, a multiple of --step; default 16\n"
             "      --predict           start each frame from a constant-velocity guess\n"
             "      --threads N         OpenMP threads; default: the OpenMP default\n"
             "output:\n"
@@ -78,7 +90,13 @@ static void print_usage(FILE *out)
             "  -v, --verbose           per-frame timing and diagnostics on stderr\n"
             "  -h, --help              show this help and exit\n"
             "\n"
-            "exit codes: 0 ok, 1 usage, 2 bad input, 3 output failure, 4 internal error\n");
+            "\n"
+            "A run that stops early (a bad frame, a failed write, Ctrl-C) leaves its output\n"
+            "frames so far, each complete, and no motion.json: motion.json is written last.\n"
+            "SIGINT or SIGTERM stops the run after the step in progress (a second one at once).\n"
+            "\n"
+            "exit codes: 0 ok, 1 usage, 2 bad input, 3 output failure, 4 internal error,\n"
+            "            130 interrupted (SIGINT), 143 terminated (SIGTERM)\n");
 }
 
 enum {
@@ -108,7 +126,13 @@ enum {
     OPT_REFINE_SMOOTH,
     OPT_REFINE_ITERATIONS,
     OPT_COLOR,
-    OPT_ENDPOINT_STATS
+    OPT_ENDPOINT_STATS,
+    OPT_TIMING,
+    OPT_VOXELS,
+    OPT_PASSES,
+    OPT_RECOVER,
+    OPT_RECOVER_RANGE,
+    OPT_RECOVER_STEP
 };
 
 /* Everything the command line chose. */
@@ -151,6 +175,8 @@ static int parse_choice(const char *option, const char *text, const char *const 
 static int parse_option(int c, const char *value, run_args *args)
 {
     static const char *const interp_names[] = {"rigid", "linear"};
+    static const char *const timing_names[] = {"smooth", "constant"};
+    static const char *const voxels_names[] = {"surface", "all"};
     static const char *const distance_names[] = {"l1", "euclidean"};
     static const char *const cost_names[] = {"two-sided", "one-sided"};
     static const char *const sample_names[] = {"nearest", "trilinear"};
@@ -251,6 +277,27 @@ static int parse_option(int c, const char *value, run_args *args)
         o->color = choice == 0 ? MF_COLOR_KEEP : MF_COLOR_BLEND;
         return 0;
     case OPT_ENDPOINT_STATS: o->measure_endpoints = 1; return 0;
+    case OPT_TIMING:
+        if (parse_choice("--timing", value, timing_names, 2, &choice))
+            return 1;
+        o->interpolate.timing = (mf_interp_timing)choice;
+        return 0;
+    case OPT_VOXELS:
+        if (parse_choice("--voxels", value, voxels_names, 2, &choice))
+            return 1;
+        o->track.voxels = (mf_track_voxels)choice;
+        return 0;
+    case OPT_PASSES: return cli_parse_int("run", "--passes", value, 1, 100, &o->track.passes);
+    case OPT_RECOVER:
+        if (strcmp(value, "off") == 0) {
+            o->track.recover_threshold = -1;
+            return 0;
+        }
+        return cli_parse_double("run", "--recover", value, 1e-6, 1e6, &o->track.recover_threshold);
+    case OPT_RECOVER_RANGE:
+        return cli_parse_double("run", "--recover-range", value, 1, 180, &o->track.recover_range_degrees);
+    case OPT_RECOVER_STEP:
+        return cli_parse_double("run", "--recover-step", value, 0.01, 90, &o->track.recover_step_degrees);
     }
     return 1;
 }
@@ -335,6 +382,65 @@ static int on_progress(void *user, const mf_sequence_progress *p)
     return 0;
 }
 
+/* ------------------------------------------------------------ signals */
+
+/* The signal that asked the run to stop, or 0; set by the handler only. */
+static volatile sig_atomic_t stop_signal;
+
+static void on_stop_signal(int signo)
+{
+    stop_signal = signo;
+}
+
+static int run_cancelled(void *user)
+{
+    (void)user;
+    return stop_signal != 0;
+}
+
+typedef struct saved_signals {
+    struct sigaction interrupt, terminate;
+} saved_signals;
+
+/* SIGINT and SIGTERM set stop_signal, so the run ends between two steps and
+ * no temporary file is left behind. SA_RESETHAND: a second signal acts at
+ * once (the default action). A signal the caller ignores (SIGINT in a
+ * script's background job) stays ignored. */
+static void catch_stop_signals(saved_signals *saved)
+{
+    struct sigaction action;
+    memset(&action, 0, sizeof action);
+    action.sa_handler = on_stop_signal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESTART | SA_RESETHAND;
+    stop_signal = 0;
+    sigaction(SIGINT, NULL, &saved->interrupt);
+    sigaction(SIGTERM, NULL, &saved->terminate);
+    if (saved->interrupt.sa_handler != SIG_IGN)
+        sigaction(SIGINT, &action, NULL);
+    if (saved->terminate.sa_handler != SIG_IGN)
+        sigaction(SIGTERM, &action, NULL);
+}
+
+static void restore_signals(const saved_signals *saved)
+{
+    sigaction(SIGINT, &saved->interrupt, NULL);
+    sigaction(SIGTERM, &saved->terminate, NULL);
+}
+
+/* What is left after a run that stopped early. */
+static void report_partial_run(const run_args *args, const mf_sequence_summary *summary)
+{
+    if (summary->output_count == 0) {
+        cli_log(1, "midframe: no output frame was written");
+        return;
+    }
+    char last[64];
+    mf_sequence_frame_name(summary->output_count - 1, args->options.format, last, sizeof last);
+    cli_log(1, "midframe: %s/ holds the %llu complete output frames up to %s; no motion.json (the run did not "
+            "finish)", args->output_dir, (unsigned long long)summary->output_count, last);
+}
+
 /* ------------------------------------------------------------- preview */
 
 #define PREVIEW_PAIRS 2
@@ -378,7 +484,14 @@ static int write_preview(const run_args *args, const mf_rig *rest, const mf_sequ
             const mf_pose *a = &motion->frames[input].pose;
             const mf_pose *b = input + 1 < motion->frame_count ? &motion->frames[input + 1].pose : a;
             mf_pose between;
-            mf_pose_interpolate(rest, a, b, s, &between);
+            if (o->interpolate.timing == MF_INTERP_TIMING_SMOOTH && o->interpolate.mode == MF_INTERP_RIGID) {
+                /* The skeleton on the mid-frames' own path. */
+                const mf_pose *before = input > 0 ? &motion->frames[input - 1].pose : NULL;
+                const mf_pose *after = input + 2 < motion->frame_count ? &motion->frames[input + 2].pose : NULL;
+                mf_pose_interpolate_smooth(rest, before, a, b, after, s, &between);
+            } else {
+                mf_pose_interpolate(rest, a, b, s, &between);
+            }
             mf_pose_apply_rig(rest, &between, &skeletons[count]);
             memset(&frames[count], 0, sizeof frames[count]);
             frames[count].mesh = meshes[count];
@@ -444,6 +557,12 @@ int cmd_run(int argc, char **argv)
         {"refine-iterations", required_argument, NULL, OPT_REFINE_ITERATIONS},
         {"color", required_argument, NULL, OPT_COLOR},
         {"endpoint-stats", no_argument, NULL, OPT_ENDPOINT_STATS},
+        {"timing", required_argument, NULL, OPT_TIMING},
+        {"voxels", required_argument, NULL, OPT_VOXELS},
+        {"passes", required_argument, NULL, OPT_PASSES},
+        {"recover", required_argument, NULL, OPT_RECOVER},
+        {"recover-range", required_argument, NULL, OPT_RECOVER_RANGE},
+        {"recover-step", required_argument, NULL, OPT_RECOVER_STEP},
         {"quiet", no_argument, NULL, 'q'},
         {"verbose", no_argument, NULL, 'v'},
         {"help", no_argument, NULL, 'h'},
@@ -495,12 +614,23 @@ int cmd_run(int argc, char **argv)
     cli_progress_begin(&progress.bar, "run");
     args.options.progress = on_progress;
     args.options.progress_user = &progress;
+    args.options.cancel = run_cancelled;
+    saved_signals saved;
+    catch_stop_signals(&saved);
     mf_sequence_summary summary;
     mf_status status = mf_sequence_run((const char *const *)inputs, input_count, &rest, labels, label_count,
                                        args.output_dir, &args.options, &summary, &err);
+    restore_signals(&saved);
     cli_progress_end(&progress.bar);
+    if (status != MF_OK && stop_signal) {
+        cli_error("interrupted (%s)", stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
+        report_partial_run(&args, &summary);
+        code = 128 + stop_signal;
+        goto cleanup;
+    }
     if (status != MF_OK) {
         code = summary.failed_writing ? cli_fail_output(&err) : cli_fail_input(&err);
+        report_partial_run(&args, &summary);
         goto cleanup;
     }
     if (progress.crowded_frames)

@@ -65,8 +65,17 @@ static void print_usage(FILE *out)
             "      --reverse-weight W  weight of the two-sided cost's mirror term (default 2)\n"
             "      --cap C             cap of the mirror term in voxels (default 8)\n"
             "      --passes N          sweeps over the body per frame; a later sweep re-assigns\n"
-            "                          the surface voxels with the pose found so far (default 2;\n"
+            "                          the surface voxels with the pose found so far (default 3;\n"
             "                          1 is the paper's single sweep)\n"
+            "      --recover T         lost-limb recovery: a limb whose cost per voxel, with\n"
+            "                          its children and the unexplained surface near it,\n"
+            "                          exceeds T after the first sweep gets a wide search;\n"
+            "                          off: never (the paper) (default 2)\n"
+            "      --recover-range DEG half-width of the wide search per Euler angle (default 90)\n"
+            "      --recover-step DEG  its angle step, a multiple of --step (default 16)\n"
+            "      --reanchor          after each frame, its own voxels (labelled by the nearest\n"
+            "                          moved reference voxel) become the reference\n"
+            "                          (default: frame 0's voxels throughout)\n"
             "      --predict           start each frame from a constant-velocity guess\n"
             "                          (default: from the previous frame's pose)\n"
             "      --fps F             frame rate written to MOTION (default: the truth's\n"
@@ -98,6 +107,10 @@ enum {
     OPT_CAP,
     OPT_PREDICT,
     OPT_PASSES,
+    OPT_RECOVER,
+    OPT_REANCHOR,
+    OPT_RECOVER_RANGE,
+    OPT_RECOVER_STEP,
     OPT_FPS,
     OPT_THREADS,
     OPT_TRUTH,
@@ -143,6 +156,10 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
         {"cap", required_argument, NULL, OPT_CAP},
         {"predict", no_argument, NULL, OPT_PREDICT},
         {"passes", required_argument, NULL, OPT_PASSES},
+        {"recover", required_argument, NULL, OPT_RECOVER},
+        {"reanchor", no_argument, NULL, OPT_REANCHOR},
+        {"recover-range", required_argument, NULL, OPT_RECOVER_RANGE},
+        {"recover-step", required_argument, NULL, OPT_RECOVER_STEP},
         {"fps", required_argument, NULL, OPT_FPS},
         {"threads", required_argument, NULL, OPT_THREADS},
         {"truth", required_argument, NULL, OPT_TRUTH},
@@ -152,7 +169,7 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
-    int c, choice, margin = 0, resolution_given = 0;
+    int c, choice = 0, margin = 0, resolution_given = 0;
     opterr = 0;
     *done = 0;
     while ((c = getopt_long(argc, argv, ":r:l:o:qvh", options, NULL)) != -1) {
@@ -216,8 +233,23 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
                 return CLI_EXIT_USAGE;
             break;
         case OPT_PREDICT: a->track.predict = 1; break;
+        case OPT_REANCHOR: a->track.reanchor = 1; break;
         case OPT_PASSES:
             if (cli_parse_int("track", "--passes", optarg, 1, 100, &a->track.passes))
+                return CLI_EXIT_USAGE;
+            break;
+        case OPT_RECOVER:
+            if (strcmp(optarg, "off") == 0)
+                a->track.recover_threshold = -1;
+            else if (cli_parse_double("track", "--recover", optarg, 1e-6, 1e6, &a->track.recover_threshold))
+                return CLI_EXIT_USAGE;
+            break;
+        case OPT_RECOVER_RANGE:
+            if (cli_parse_double("track", "--recover-range", optarg, 1, 180, &a->track.recover_range_degrees))
+                return CLI_EXIT_USAGE;
+            break;
+        case OPT_RECOVER_STEP:
+            if (cli_parse_double("track", "--recover-step", optarg, 0.01, 90, &a->track.recover_step_degrees))
                 return CLI_EXIT_USAGE;
             break;
         case OPT_FPS:
@@ -381,6 +413,10 @@ static void report_frame(const track_args *a, size_t i, const mf_motion_frame *f
     if (cli_verbosity < 2)
         return;
     cli_log(2, "frame %zu: %llu evaluations, %.1f ms", i, (unsigned long long)f->evaluations, f->milliseconds);
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        if (f->recovered >> s & 1u)
+            cli_log(2, "  %s: recovered by the wide search", mf_segment_name(s));
+    }
     for (int s = 0; s < MF_SEGMENT_COUNT; s++)
         cli_log(2, "  %-16s cost %.4f per voxel, inside share %.3f", mf_segment_name(s), f->cost[s],
                 f->inside_share[s]);

@@ -438,6 +438,8 @@ typedef struct mf_motion_frame {
     double inside_share[MF_SEGMENT_COUNT];  /* share of moved voxels inside another segment's region */
     uint64_t evaluations;                   /* cost evaluations spent on this frame */
     double milliseconds;                    /* time spent tracking this frame */
+    uint32_t recovered;                     /* bit s: segment s moved by the lost-limb wide search
+                                             * (not written to files) */
 } mf_motion_frame;
 
 typedef enum mf_motion_kind {
@@ -653,10 +655,22 @@ typedef struct mf_track_options {
     double reverse_weight; /* weight of the mirror term; 0 = 2 */
     double cap;            /* mirror term cap in voxels; 0 = 8 */
     int predict;           /* non-zero: start each frame from a constant-velocity guess */
-    int passes;            /* sweeps over the body per frame; 0 = 2 (1 = the paper's single sweep):
+    int passes;            /* sweeps over the body per frame; 0 = 3 (1 = the paper's single sweep):
                             * a later sweep re-assigns the frame's surface voxels with the
                             * pose found so far and searches every segment again from it */
     int max_iterations;    /* window moves per descent, and torso translation/rotation rounds; 0 = 50 */
+    /* Lost-limb recovery: after its own search, a segment whose cost per voxel,
+     * scored together with the children it carries and with the frame surface
+     * that no segment explains near it, exceeds recover_threshold gets a wide
+     * search: every rotation within +-recover_range_degrees at
+     * recover_step_degrees (a multiple of step_degrees), then the descent from
+     * the best one; kept when it costs less. Two-sided cost only. */
+    double recover_threshold;     /* 0 = 2; negative = never (the paper) */
+    double recover_range_degrees; /* 0 = 90 */
+    double recover_step_degrees;  /* 0 = 16 */
+    int reanchor; /* non-zero: after each frame, the frame's own occupied voxels, labelled by
+                   * their nearest moved reference voxel and carried back to rest coordinates,
+                   * become the reference (the joints stay); 0: frame 0's voxels throughout */
     int threads;           /* OpenMP threads for the candidates; 0 = the OpenMP default */
 } mf_track_options;
 
@@ -780,8 +794,19 @@ typedef enum mf_interp_mode {
     MF_INTERP_LINEAR     /* the paper's Eq. 3: (1 - s) x1 + s x2 */
 } mf_interp_mode;
 
+typedef enum mf_interp_timing {
+    MF_INTERP_TIMING_SMOOTH = 0, /* Catmull-Rom through the poses of the inputs around the pair (default) */
+    MF_INTERP_TIMING_CONSTANT    /* constant angular speed from t1 to t2 */
+} mf_interp_timing;
+
 typedef struct mf_interpolate_options {
-    mf_interp_mode mode; /* 0 = MF_INTERP_RIGID */
+    mf_interp_mode mode;     /* 0 = MF_INTERP_RIGID */
+    mf_interp_timing timing; /* MF_INTERP_RIGID only; 0 = MF_INTERP_TIMING_SMOOTH */
+    /* The poses of the inputs before t1 and after t2, for the smooth timing;
+     * NULL where the sequence has none (its first and last pair): that side
+     * then keeps the pair's own speed. */
+    const mf_pose *pose_before;
+    const mf_pose *pose_after;
 } mf_interpolate_options;
 
 /* The pose at fraction s on the rigid path from pose a to pose b: the torso's
@@ -794,9 +819,22 @@ typedef struct mf_interpolate_options {
 void mf_pose_interpolate(const mf_rig *rest, const mf_pose *a, const mf_pose *b, double fraction,
                          mf_pose *out);
 
+/* mf_pose_interpolate along a path that also follows the motion's changes of
+ * speed and direction: per segment, the rotations of the inputs around the
+ * pair, relative to a's (limbs: split into swing and twist about the bone),
+ * are joined by a uniform Catmull-Rom spline in rotation-vector space, and
+ * the torso's translation by the same spline; the pose is a at 0 and b at 1.
+ * before, after: the inputs' poses before a and after b, or NULL (that side
+ * keeps the pair's own speed; both NULL: the same path as
+ * mf_pose_interpolate). Other arguments as for mf_pose_interpolate. */
+void mf_pose_interpolate_smooth(const mf_rig *rest, const mf_pose *before, const mf_pose *a, const mf_pose *b,
+                                const mf_pose *after, double fraction, mf_pose *out);
+
 /* Positions of mesh t1's vertices at fraction s between frames t1 and t2:
  * each vertex moves with its segment's motion T(t2) o T(t1)^-1 (poses as
- * body.c defines them), either along the rigid arc or along the chord.
+ * body.c defines them), either along the rigid arc (with the smooth timing
+ * and options->pose_before/after: mf_pose_interpolate_smooth's) or along
+ * the chord.
  * mesh_t1, binding (computed on mesh_t1), rest, pose_t1, pose_t2: not NULL.
  * fraction: in [0, 1]. options: may be NULL.
  * out_positions: 3 * vertex_count floats, written. */
@@ -935,6 +973,19 @@ double mf_surface_index_area(const mf_surface_index *index);
  * Returns 1 and fills out_hit when found, 0 when nothing lies within max_distance. */
 int mf_surface_index_nearest(const mf_surface_index *index, const double point[3], double max_distance,
                              mf_surface_hit *out_hit);
+
+/* The closest point to point on one triangle of the indexed mesh: the
+ * same as mf_triangle_closest_point on its corners (out_hit->triangle is
+ * triangle), from the index's copy, so without the mesh.
+ * triangle: below the mesh's triangle count. */
+void mf_surface_index_project(const mf_surface_index *index, uint32_t triangle, const double point[3],
+                              mf_surface_hit *out_hit);
+
+/* The unit normal of one triangle of the indexed mesh, (b - a) x (c - a)
+ * normalised. Returns 1, or 0 with out_normal zero for a sliver (an angle
+ * so small that the direction is not reliable: sin^2 below 1e-10).
+ * triangle: below the mesh's triangle count. */
+int mf_surface_index_triangle_normal(const mf_surface_index *index, uint32_t triangle, double out_normal[3]);
 
 /* Draws count area-weighted uniform points on the indexed surface with a
  * splitmix64 generator seeded by seed; the same index, count and seed give
@@ -1161,6 +1212,12 @@ typedef struct mf_sequence_progress {
  * MF_ERROR_INTERRUPTED (files already written stay, all complete). */
 typedef int (*mf_sequence_progress_fn)(void *user, const mf_sequence_progress *progress);
 
+/* Polled often (between the frames of the bounds pass, between the stages of
+ * each frame and before each output frame): a non-zero return stops the run
+ * soon with MF_ERROR_INTERRUPTED, as a progress return does. Must be cheap;
+ * e.g. it reads a flag that a signal handler sets. */
+typedef int (*mf_sequence_cancel_fn)(void *user);
+
 typedef enum mf_refine_mode {
     MF_REFINE_DEFAULT = 0, /* MF_REFINE_ON */
     MF_REFINE_ON,          /* non-rigid endpoint refinement (refine.c) */
@@ -1192,6 +1249,8 @@ typedef struct mf_sequence_options {
     int force;                       /* non-zero: overwrite an earlier run's files in output_dir */
     mf_sequence_progress_fn progress; /* may be NULL */
     void *progress_user;
+    mf_sequence_cancel_fn cancel;    /* may be NULL */
+    void *cancel_user;
 } mf_sequence_options;
 
 /* What a run did. */
@@ -1229,6 +1288,13 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
  * the earlier input's colours, blended by s towards the later input's under
  * each vertex unless options->color is MF_COLOR_KEEP) and output_dir/motion.json
  * (midframe-motion/1, one record per input frame), every file atomically.
+ * The bounds pass reads every frame first, so an unreadable frame or one
+ * that strays from the others (mf_grid_fit_frames) stops the run, named,
+ * before anything is written. A run that fails or is stopped later leaves
+ * output frames 0 .. out_summary->output_count - 1, each complete, and no
+ * motion.json: motion.json is written last and marks a complete run (a
+ * forced run removes an earlier run's motion.json before its first frame and,
+ * when it fails, the earlier run's frames beyond its own).
  * inputs: input_count >= 1 mesh paths in time order. rest: frame 0's rig.
  * labels: label_count = frame 0's vertex count segment indices, or NULL to
  * segment frame 0 from the rig. output_dir: created when missing (its parent

@@ -8,7 +8,7 @@
 #
 # usage: scripts/valgrind-cli.sh [BUILD_DIR]   (default build; needs BUILD_DIR/midframe)
 set -uo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/.." || exit 1
 build="${1:-build}"
 cli="$(pwd)/$build/midframe"
 [ -x "$cli" ] || { echo "valgrind-cli: $cli is missing (make build first)" >&2; exit 1; }
@@ -20,28 +20,53 @@ failures=0
 runs=0
 start=$(date +%s)
 
+# vg_start COMMAND_ARGS...: starts midframe under memcheck in the background
+# ($vg_pid), SIGINT at its default (a script's background job ignores it).
+vg_start() {
+    runs=$((runs + 1))
+    vg_log="$tmp/vg-$runs.log"
+    vg_args="$*"
+    vg_t0=$(date +%s.%N)
+    env --default-signal=INT valgrind --tool=memcheck --error-exitcode=99 --leak-check=full \
+        --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect --track-origins=yes \
+        --log-file="$vg_log" -q "$cli" "$@" >"$tmp/out" 2>"$tmp/err" &
+    vg_pid=$!
+}
+
+# vg_finish CODE: waits for it; fails on a memcheck report or an exit code other than CODE.
+vg_finish() {
+    local want="$1" got=0 seconds
+    wait "$vg_pid" || got=$?
+    seconds=$(awk -v a="$vg_t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
+    if [ "$got" -eq 99 ] || [ -s "$vg_log" ]; then
+        echo "FAIL (memcheck): midframe $vg_args" >&2
+        sed 's/^/  | /' "$vg_log" >&2
+        failures=$((failures + 1))
+    elif [ "$got" -ne "$want" ]; then
+        echo "FAIL (exit $got, expected $want): midframe $vg_args" >&2
+        sed 's/^/  | /' "$tmp/err" >&2
+        failures=$((failures + 1))
+    else
+        printf '  ok %5s s  midframe %s\n' "$seconds" "$vg_args"
+    fi
+}
+
 # vg CODE COMMAND_ARGS...: runs midframe under memcheck, expects exit CODE.
 vg() {
     local want="$1"
     shift
-    runs=$((runs + 1))
-    local log="$tmp/vg-$runs.log" got=0
-    local t0=$(date +%s.%N)
-    valgrind --tool=memcheck --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect \
-        --show-leak-kinds=definite,indirect --track-origins=yes --log-file="$log" -q \
-        "$cli" "$@" >"$tmp/out" 2>"$tmp/err" || got=$?
-    local seconds=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
-    if [ "$got" -eq 99 ] || [ -s "$log" ]; then
-        echo "FAIL (memcheck): midframe $*" >&2
-        sed 's/^/  | /' "$log" >&2
-        failures=$((failures + 1))
-    elif [ "$got" -ne "$want" ]; then
-        echo "FAIL (exit $got, expected $want): midframe $*" >&2
-        sed 's/^/  | /' "$tmp/err" >&2
-        failures=$((failures + 1))
-    else
-        printf '  ok %5s s  midframe %s\n' "$seconds" "$*"
-    fi
+    vg_start "$@"
+    vg_finish "$want"
+}
+
+# await_output FILE: until FILE appears or the command under memcheck ends (at most 2 minutes).
+await_output() {
+    local tries
+    for ((tries = 0; tries < 2400; tries++)); do
+        [ -e "$1" ] && return
+        kill -0 "$vg_pid" 2>/dev/null || return
+        sleep 0.05
+    done
 }
 
 printf 'ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n' >"$tmp/tetra.ply"
@@ -72,6 +97,28 @@ fi
 if "$cli" run --help >/dev/null 2>&1; then
     vg 0 run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "${inputs[@]}" -o "$tmp/run"
     vg 2 run -q --rig "$tmp/seq/rig.json" "$tmp/seq/frame_0000.ply" "$tmp/nan.obj" -o "$tmp/run-bad"
+    # A frame in millimetres among metres: refused by the bounds pass.
+    awk '/^[0-9.-]+ [0-9.-]+ [0-9.-]+$/ { $1 *= 1000; $2 *= 1000; $3 *= 1000 } { print }' "$tmp/tetra.ply" >"$tmp/tetra-mm.ply"
+    vg 2 run -q --rig "$tmp/seq/rig.json" "$tmp/seq/frame_0000.ply" "$tmp/tetra-mm.ply" "$tmp/seq/frame_0002.ply" \
+        -o "$tmp/run-mm"
+    grep -qF "tetra-mm.ply: its bounding box" "$tmp/err" || { echo "FAIL: the frame in millimetres is not named" >&2; failures=$((failures + 1)); }
+    # Six frames back and forth (copies); stopped by SIGINT after the first
+    # output, and, in another run, by a frame broken while the run goes.
+    mkdir "$tmp/long"
+    for i in 0 1 2 3 4 5; do
+        cp "$tmp/seq/frame_000$((i < 4 ? i : 6 - i)).ply" "$tmp/long/f$i.ply"
+    done
+    vg_start run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "$tmp/long" -o "$tmp/run-int"
+    await_output "$tmp/run-int/frame_000000.ply"
+    kill -INT "$vg_pid" 2>/dev/null
+    vg_finish 130
+    vg_start run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "$tmp/long" -o "$tmp/run-broken"
+    await_output "$tmp/run-broken/frame_000000.ply"
+    kill -STOP "$vg_pid" 2>/dev/null
+    cp "$tmp/nan.obj" "$tmp/long/f4.ply.new" && mv "$tmp/long/f4.ply.new" "$tmp/long/f4.ply"
+    kill -CONT "$vg_pid" 2>/dev/null
+    vg_finish 2
+    grep -qF "long/f4.ply: line 1" "$tmp/err" || { echo "FAIL: the broken frame is not named" >&2; failures=$((failures + 1)); }
     if "$cli" eval --help >/dev/null 2>&1 && [ -d "$tmp/run" ]; then
         vg 0 eval -q --step 2 --result "$tmp/run" --samples 2000 "$tmp/seq/frame_0000.ply" "$tmp/seq/frame_0001.ply" \
             "$tmp/seq/frame_0002.ply" -o "$tmp/eval.json"

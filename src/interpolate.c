@@ -639,6 +639,110 @@ void mf_pose_interpolate(const mf_rig *rest, const mf_pose *a, const mf_pose *b,
     *out = between;
 }
 
+/* Uniform Catmull-Rom through p0 (at u = -1), 0 (u = 0), p2 (u = 1) and p3
+ * (u = 2), evaluated at u in [0, 1]. */
+static double catmull_rom(double p0, double p2, double p3, double u)
+{
+    double u2 = u * u, u3 = u2 * u;
+    return 0.5 * ((p2 - p0) * u + (2 * p0 + 4 * p2 - p3) * u2 + (-p0 - 3 * p2 + p3) * u3);
+}
+
+/* delta = swing * twist, twist about the unit axis: swing's rotation vector
+ * and twist's signed angle (radians, in [-pi, pi]). */
+static void swing_twist_split(const double delta_in[4], const double axis[3], double out_swing[3],
+                              double *out_twist)
+{
+    double delta[4] = {delta_in[0], delta_in[1], delta_in[2], delta_in[3]};
+    mf_quat_canonicalize(delta);
+    double along = delta[1] * axis[0] + delta[2] * axis[1] + delta[3] * axis[2];
+    double twist[4] = {delta[0], along * axis[0], along * axis[1], along * axis[2]};
+    if (twist[0] * twist[0] + along * along < 1e-24) {
+        mf_quat_identity(twist);
+        along = 0;
+    }
+    mf_quat_normalize(twist);
+    *out_twist = 2.0 * atan2(along, delta[0]);
+    double twist_inverse[4], swing[4];
+    mf_quat_conjugate(twist_inverse, twist);
+    mf_quat_multiply(swing, delta, twist_inverse);
+    mf_quat_log(swing, out_swing);
+}
+
+/* The rotation at u of one segment on the spline through its rotations q[0]
+ * (before, or NULL), q[1], q[2] and q[3] (after, or NULL), relative to q[1];
+ * bone_rest: the limb's rest bone direction, or NULL (the torso). A missing
+ * neighbour is replaced by the pair's own motion continued. */
+static void smooth_rotation(const double *const q[4], const double *bone_rest, double u, double out[4])
+{
+    double axis[3] = {0, 0, 0}, inverse[4];
+    if (bone_rest)
+        mf_quat_rotate(q[1], bone_rest, axis);
+    mf_quat_conjugate(inverse, q[1]);
+    double vectors[4][4]; /* per input: 3 rotation-vector components and, for limbs, the twist angle */
+    for (int k = 0; k < 4; k += k == 0 ? 2 : 1) {
+        if (!q[k])
+            continue;
+        double delta[4];
+        mf_quat_multiply(delta, q[k], inverse);
+        mf_quat_normalize(delta);
+        if (bone_rest) {
+            swing_twist_split(delta, axis, vectors[k], &vectors[k][3]);
+        } else {
+            mf_quat_log(delta, vectors[k]);
+            vectors[k][3] = 0;
+        }
+    }
+    double at_u[4];
+    for (int c = 0; c < 4; c++) {
+        double p2 = vectors[2][c];
+        double p0 = q[0] ? vectors[0][c] : -p2, p3 = q[3] ? vectors[3][c] : 2 * p2;
+        at_u[c] = catmull_rom(p0, p2, p3, u);
+    }
+    double swing[4], twist[4] = {1, 0, 0, 0}, delta[4];
+    mf_quat_exp(at_u, swing);
+    if (bone_rest)
+        mf_quat_from_axis_angle(twist, axis, at_u[3]);
+    mf_quat_multiply(delta, swing, twist);
+    mf_quat_multiply(out, delta, q[1]);
+    mf_quat_normalize(out);
+}
+
+void mf_pose_interpolate_smooth(const mf_rig *rest, const mf_pose *before, const mf_pose *a, const mf_pose *b,
+                                const mf_pose *after, double fraction, mf_pose *out)
+{
+    assert(rest && a && b && out && fraction >= 0 && fraction <= 1);
+    if (!before && !after) {
+        mf_pose_interpolate(rest, a, b, fraction, out);
+        return;
+    }
+    if (fraction == 0 || fraction == 1) {
+        *out = fraction == 0 ? *a : *b; /* exactly, though a round trip through log and exp would do */
+        return;
+    }
+    mf_pose between;
+    for (int i = 0; i < MF_SEGMENT_COUNT; i++) {
+        double quats[4][4], bone[3];
+        const mf_pose *poses[4] = {before, a, b, after};
+        const double *q[4];
+        for (int k = 0; k < 4; k++) {
+            q[k] = NULL;
+            if (!poses[k])
+                continue;
+            memcpy(quats[k], poses[k]->rotations[i], sizeof quats[k]);
+            mf_quat_normalize(quats[k]);
+            q[k] = quats[k];
+        }
+        smooth_rotation(q, rest_bone(rest, i, bone) ? bone : NULL, fraction, between.rotations[i]);
+    }
+    for (int c = 0; c < 3; c++) {
+        double p2 = b->translation[c] - a->translation[c];
+        double p0 = before ? before->translation[c] - a->translation[c] : -p2;
+        double p3 = after ? after->translation[c] - a->translation[c] : 2 * p2;
+        between.translation[c] = a->translation[c] + catmull_rom(p0, p2, p3, fraction);
+    }
+    *out = between;
+}
+
 static void move_vertex(const rigid_motion motions[MF_SEGMENT_COUNT], int segment, int partner,
                         double partner_weight, const double point[3], double out[3])
 {
@@ -672,11 +776,16 @@ static void vertex_rotation(const rigid_motion motions[MF_SEGMENT_COUNT], int se
 /* Each segment's motion from pose_t1 to the pose at fraction s, or (chord)
  * all the way to pose_t2. */
 static void segment_motions(const mf_rig *rest, const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
-                            mf_interp_mode mode, rigid_motion out[MF_SEGMENT_COUNT])
+                            const mf_interpolate_options *options, mf_interp_mode mode,
+                            rigid_motion out[MF_SEGMENT_COUNT])
 {
     if (mode == MF_INTERP_RIGID) {
         mf_pose between;
-        mf_pose_interpolate(rest, pose_t1, pose_t2, fraction, &between);
+        if (options && options->timing == MF_INTERP_TIMING_SMOOTH)
+            mf_pose_interpolate_smooth(rest, options->pose_before, pose_t1, pose_t2, options->pose_after, fraction,
+                                       &between);
+        else
+            mf_pose_interpolate(rest, pose_t1, pose_t2, fraction, &between);
         for (int i = 0; i < MF_SEGMENT_COUNT; i++)
             segment_motion(rest, pose_t1, &between, i, &out[i]);
     } else {
@@ -725,10 +834,10 @@ void mf_interpolate_positions_refined(const mf_mesh *mesh_t1, const mf_binding *
     mf_interp_mode mode = options ? options->mode : MF_INTERP_RIGID;
     rigid_motion motions[MF_SEGMENT_COUNT], at_end[MF_SEGMENT_COUNT];
     memset(at_end, 0, sizeof at_end);
-    segment_motions(rest, pose_t1, pose_t2, fraction, mode, motions);
+    segment_motions(rest, pose_t1, pose_t2, fraction, options, mode, motions);
     const int turn = displacements && mode == MF_INTERP_RIGID;
     if (turn)
-        segment_motions(rest, pose_t1, pose_t2, 1.0, MF_INTERP_LINEAR, at_end);
+        segment_motions(rest, pose_t1, pose_t2, 1.0, options, MF_INTERP_LINEAR, at_end);
     const long long vertex_count = (long long)mesh_t1->vertex_count;
     /* A few hundred nanoseconds a vertex: threads pay off on large meshes only. */
 #pragma omp parallel for schedule(static) if (vertex_count > 16384)

@@ -157,6 +157,32 @@ void mf_quat_canonicalize(double q[4])
     }
 }
 
+void mf_quat_log(const double q[4], double out[3])
+{
+    double sign = q[0] < 0 ? -1.0 : 1.0;
+    double v = sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (!(v > 1e-300)) {
+        mf_v3_set(out, 0, 0, 0);
+        return;
+    }
+    double scale = sign * 2.0 * atan2(v, fabs(q[0])) / v;
+    mf_v3_set(out, q[1] * scale, q[2] * scale, q[3] * scale);
+}
+
+void mf_quat_exp(const double r[3], double out[4])
+{
+    double angle = mf_v3_length(r);
+    if (!(angle > 1e-300)) {
+        mf_quat_identity(out);
+        return;
+    }
+    double s = sin(0.5 * angle) / angle;
+    out[0] = cos(0.5 * angle);
+    out[1] = r[0] * s;
+    out[2] = r[1] * s;
+    out[3] = r[2] * s;
+}
+
 void mf_mat3_multiply(double out[9], const double a[9], const double b[9])
 {
     double r[9];

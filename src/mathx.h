@@ -51,6 +51,10 @@ void mf_quat_slerp(double out[4], const double a[4], const double b[4], double t
 double mf_quat_angle(const double q[4]);
 /* Makes w >= 0 (the same rotation). */
 void mf_quat_canonicalize(double q[4]);
+/* Rotation vector (axis times angle in radians, angle in [0, pi]) of unit q. */
+void mf_quat_log(const double q[4], double out[3]);
+/* Unit quaternion of rotation vector r (inverse of mf_quat_log). */
+void mf_quat_exp(const double r[3], double out[4]);
 
 void mf_mat3_multiply(double out[9], const double a[9], const double b[9]);
 void mf_mat3_apply(const double m[9], const double v[3], double out[3]);

@@ -20,6 +20,7 @@
  *   the max-of-directed form of the Hausdorff distance itself.
  */
 #include <assert.h>
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -28,9 +29,12 @@
 #include "mathx.h"
 
 #define DEFAULT_SAMPLES 20000u
-#define LEAF_SIZE 4 /* at least 3: then every leaf of a split node holds 2 or more, bounding the node count */
-_Static_assert(LEAF_SIZE >= 3, "the node array is sized for leaves of two or more triangles");
+#define LEAF_SIZE 2
+#define BRANCHES 4 /* children per node */
 #define STACK_SIZE 128
+/* Deeper subtrees become one leaf, so the query stack (BRANCHES - 1 pushes a level) never overflows. */
+#define MAX_DEPTH ((STACK_SIZE - BRANCHES - 1) / (BRANCHES - 1))
+#define MORTON_CELLS (1u << 21)
 /* Samples on the second surface use a seed derived from the first's. */
 #define SECOND_SURFACE_SEED_XOR 0xD1B54A32D192ED03ull
 /* Relative slack (of the mesh's bounding-box diagonal) when pruning boxes:
@@ -40,15 +44,18 @@ _Static_assert(LEAF_SIZE >= 3, "the node array is sized for leaves of two or mor
 /* sin^2 of the smallest angle below which a triangle counts as a sliver. */
 #define SLIVER_SIN2 1e-10
 
+/* A node of the tree holds the boxes of its (up to four) children, axis
+ * by axis, so one query step tests them all in the same operations (lanes
+ * of doubles). A missing child has an empty box, lo > hi, no point near it. */
 typedef struct bvh_node {
-    double lo[3], hi[3];
-    uint32_t first; /* leaf: first triangle slot; inner node: index of the right child (left is the next node) */
-    uint32_t count; /* leaf: number of triangles; inner node: 0 */
+    double lo[3][BRANCHES], hi[3][BRANCHES]; /* [axis][child] */
+    uint32_t child[BRANCHES]; /* an inner child: its node index; a leaf: its first triangle slot */
+    uint32_t count[BRANCHES]; /* a leaf: its number of triangles (at least 1); inner or missing: 0 */
 } bvh_node;
 
 struct mf_surface_index {
     uint32_t triangle_count;
-    double *corners;          /* 9 doubles per slot (leaf order): a, b, c */
+    float *corners;           /* 9 per slot (leaf order): a, b, c, as in the mesh */
     double *normals;          /* 3 doubles per slot: unit normal; all 0 for slivers */
     uint32_t *slot_triangle;  /* slot -> triangle index in the mesh */
     uint32_t *triangle_slot;  /* triangle index -> slot */
@@ -181,117 +188,179 @@ double mf_triangle_closest_point(const double p[3], const double a[3], const dou
  * The index
  * ------------------------------------------------------------------- */
 
-typedef struct build_context {
-    mf_surface_index *index;
-    const double *centroids; /* 3 per triangle, mesh order */
-    const double *boxes;     /* 6 per triangle (lo, hi), mesh order */
-    uint32_t *slots;         /* triangle ids being arranged into leaf order */
-} build_context;
-
-static double centroid_key(const build_context *ctx, uint32_t triangle, int axis)
-{
-    return ctx->centroids[3 * (size_t)triangle + (size_t)axis];
-}
-
-/* Orders by centroid along the axis, then by triangle id, so the build is deterministic. */
-static int key_less(const build_context *ctx, uint32_t x, uint32_t y, int axis)
-{
-    double kx = centroid_key(ctx, x, axis), ky = centroid_key(ctx, y, axis);
-    return kx < ky || (kx == ky && x < y);
-}
-
-static void swap_ids(uint32_t *ids, size_t i, size_t j)
-{
-    uint32_t t = ids[i];
-    ids[i] = ids[j];
-    ids[j] = t;
-}
-
-/* Hoare-style quickselect with a median-of-three pivot: afterwards
- * ids[begin..nth) <= ids[nth] <= ids[nth+1..end) in key order. */
-static void select_nth(const build_context *ctx, uint32_t *ids, size_t begin, size_t end, size_t nth, int axis)
-{
-    while (end - begin > 2) {
-        size_t mid = begin + (end - begin) / 2, last = end - 1;
-        if (key_less(ctx, ids[mid], ids[begin], axis))
-            swap_ids(ids, mid, begin);
-        if (key_less(ctx, ids[last], ids[begin], axis))
-            swap_ids(ids, last, begin);
-        if (key_less(ctx, ids[last], ids[mid], axis))
-            swap_ids(ids, last, mid);
-        uint32_t pivot = ids[mid];
-        size_t i = begin, j = last;
-        for (;;) {
-            while (key_less(ctx, ids[i], pivot, axis))
-                i++;
-            while (key_less(ctx, pivot, ids[j], axis))
-                j--;
-            if (i >= j)
-                break;
-            swap_ids(ids, i, j);
-            i++;
-            j--;
-        }
-        /* Now ids[begin..j] <= pivot <= ids[j+1..end). */
-        if (nth <= j)
-            end = j + 1;
-        else
-            begin = j + 1;
-    }
-    if (end - begin == 2 && key_less(ctx, ids[begin + 1], ids[begin], axis))
-        swap_ids(ids, begin, begin + 1);
-}
-
 static double min_of(double x, double y) { return y < x ? y : x; }
 static double max_of(double x, double y) { return y > x ? y : x; }
 
-static void box_of_triangles(const build_context *ctx, size_t begin, size_t end, bvh_node *node,
-                             double centroid_lo[3], double centroid_hi[3])
+/* Spreads the low 21 bits of x two bits apart (bit i goes to bit 3i). */
+static uint64_t spread_bits(uint64_t x)
 {
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    double clo[3] = {INFINITY, INFINITY, INFINITY}, chi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (size_t s = begin; s < end; s++) {
-        uint32_t triangle = ctx->slots[s];
-        const double *box = ctx->boxes + 6 * (size_t)triangle;
-        const double *centroid = ctx->centroids + 3 * (size_t)triangle;
-        for (int k = 0; k < 3; k++) {
-            lo[k] = min_of(lo[k], box[k]);
-            hi[k] = max_of(hi[k], box[3 + k]);
-            clo[k] = min_of(clo[k], centroid[k]);
-            chi[k] = max_of(chi[k], centroid[k]);
-        }
-    }
+    x &= 0x1FFFFFull;
+    x = (x | x << 32) & 0x001F00000000FFFFull;
+    x = (x | x << 16) & 0x001F0000FF0000FFull;
+    x = (x | x << 8) & 0x100F00F00F00F00Full;
+    x = (x | x << 4) & 0x10C30C30C30C30C3ull;
+    x = (x | x << 2) & 0x1249249249249249ull;
+    return x;
+}
+
+/* The Morton code of a point: 21 bits per axis of its place in a box
+ * (lo, and cells per unit along each axis). */
+static uint64_t morton_code(const double point[3], const double lo[3], const double cells_per_unit[3])
+{
+    uint64_t code = 0;
     for (int k = 0; k < 3; k++) {
-        node->lo[k] = lo[k];
-        node->hi[k] = hi[k];
-        centroid_lo[k] = clo[k];
-        centroid_hi[k] = chi[k];
+        double cell = (point[k] - lo[k]) * cells_per_unit[k];
+        uint64_t q = cell <= 0 ? 0 : cell >= (double)(MORTON_CELLS - 1) ? MORTON_CELLS - 1 : (uint64_t)cell;
+        code |= spread_bits(q) << (2 - k);
+    }
+    return code;
+}
+
+/* Stable LSD radix sort of (code, triangle) pairs by code, a byte at a
+ * time; ties keep their order (ascending triangle ids). scratch_*: as long. */
+static void radix_sort(uint64_t *codes, uint32_t *ids, size_t count, uint64_t *scratch_codes, uint32_t *scratch_ids)
+{
+    size_t histogram[8][256];
+    memset(histogram, 0, sizeof histogram);
+    for (size_t i = 0; i < count; i++)
+        for (int byte = 0; byte < 8; byte++)
+            histogram[byte][(codes[i] >> (8 * byte)) & 0xFF]++;
+    uint64_t *from_codes = codes, *to_codes = scratch_codes;
+    uint32_t *from_ids = ids, *to_ids = scratch_ids;
+    for (int byte = 0; byte < 8; byte++) {
+        int shift = 8 * byte;
+        if (histogram[byte][(codes[0] >> shift) & 0xFF] == count)
+            continue; /* every code has this byte: the order stays */
+        size_t start[256], sum = 0;
+        for (int b = 0; b < 256; b++) {
+            start[b] = sum;
+            sum += histogram[byte][b];
+        }
+        for (size_t i = 0; i < count; i++) {
+            size_t to = start[(from_codes[i] >> shift) & 0xFF]++;
+            to_codes[to] = from_codes[i];
+            to_ids[to] = from_ids[i];
+        }
+        uint64_t *swap_codes = from_codes;
+        from_codes = to_codes;
+        to_codes = swap_codes;
+        uint32_t *swap_ids = from_ids;
+        from_ids = to_ids;
+        to_ids = swap_ids;
+    }
+    if (from_codes != codes) {
+        memcpy(codes, from_codes, count * sizeof *codes);
+        memcpy(ids, from_ids, count * sizeof *ids);
     }
 }
 
-/* Builds the subtree of slots [begin, end) at node index ctx->index->node_count. */
-static void build_node(build_context *ctx, size_t begin, size_t end, int depth)
+/* Where to split sorted codes[begin, end): at the first code with the
+ * highest bit in which the range differs (a spatial median of the Morton
+ * grid), or in the middle when all codes are equal. Both halves are non-empty. */
+static size_t split_position(const uint64_t *codes, size_t begin, size_t end)
+{
+    uint64_t differ = codes[begin] ^ codes[end - 1];
+    if (differ == 0)
+        return begin + (end - begin) / 2;
+    uint64_t bit = 1ull << 63;
+    while (!(differ & bit))
+        bit >>= 1;
+    size_t lo = begin + 1, hi = end - 1; /* the answer lies in [lo, hi] */
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (codes[mid] & bit)
+            hi = mid;
+        else
+            lo = mid + 1;
+    }
+    return lo;
+}
+
+typedef struct build_context {
+    mf_surface_index *index;
+    const uint64_t *codes; /* Morton code per slot, ascending */
+} build_context;
+
+/* A subtree as its parent sees it: box and reference. */
+typedef struct subtree {
+    double lo[3], hi[3];
+    uint32_t ref, count; /* as bvh_node's child and count */
+} subtree;
+
+/* The box of the triangles in slots [begin, end). */
+static void slots_box(const mf_surface_index *index, size_t begin, size_t end, subtree *out)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (const float *c = index->corners + 9 * begin; c < index->corners + 9 * end; c += 3)
+        for (int k = 0; k < 3; k++) {
+            lo[k] = min_of(lo[k], c[k]);
+            hi[k] = max_of(hi[k], c[k]);
+        }
+    mf_v3_copy(out->lo, lo);
+    mf_v3_copy(out->hi, hi);
+}
+
+static void set_child(bvh_node *node, int which, const subtree *child)
+{
+    for (int k = 0; k < 3; k++) {
+        node->lo[k][which] = child->lo[k];
+        node->hi[k][which] = child->hi[k];
+    }
+    node->child[which] = child->ref;
+    node->count[which] = child->count;
+}
+
+static const subtree empty_subtree = {{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}, 0, 0};
+
+/* Builds the subtree of slots [begin, end): a leaf, or a node at index
+ * ctx->index->node_count (before its descendants) whose children are the
+ * binary Morton splits two levels down (leaves stay whole). */
+static void build_subtree(build_context *ctx, size_t begin, size_t end, int depth, subtree *out)
 {
     mf_surface_index *index = ctx->index;
-    uint32_t self = index->node_count++;
-    bvh_node *node = &index->nodes[self];
-    double clo[3], chi[3];
-    box_of_triangles(ctx, begin, end, node, clo, chi);
-    if (end - begin <= LEAF_SIZE || depth >= STACK_SIZE / 2 - 2) {
-        node->first = (uint32_t)begin;
-        node->count = (uint32_t)(end - begin);
+    if (end - begin <= LEAF_SIZE || depth >= MAX_DEPTH) {
+        slots_box(index, begin, end, out);
+        out->ref = (uint32_t)begin;
+        out->count = (uint32_t)(end - begin);
         return;
     }
-    int axis = 0;
-    for (int k = 1; k < 3; k++)
-        if (chi[k] - clo[k] > chi[axis] - clo[axis])
-            axis = k;
-    size_t mid = begin + (end - begin) / 2;
-    select_nth(ctx, ctx->slots, begin, end, mid, axis);
-    node->count = 0;
-    build_node(ctx, begin, mid, depth + 1);
-    index->nodes[self].first = index->node_count;
-    build_node(ctx, mid, end, depth + 1);
+    uint32_t self = index->node_count++;
+    size_t halves[3] = {begin, split_position(ctx->codes, begin, end), end};
+    size_t bounds[BRANCHES + 1];
+    int ranges = 0;
+    for (int h = 0; h < 2; h++) {
+        bounds[ranges++] = halves[h];
+        if (halves[h + 1] - halves[h] > LEAF_SIZE)
+            bounds[ranges++] = split_position(ctx->codes, halves[h], halves[h + 1]);
+    }
+    bounds[ranges] = end;
+    *out = empty_subtree;
+    for (int c = 0; c < BRANCHES; c++) {
+        subtree child = empty_subtree;
+        if (c < ranges)
+            build_subtree(ctx, bounds[c], bounds[c + 1], depth + 1, &child);
+        set_child(&index->nodes[self], c, &child);
+        for (int k = 0; k < 3; k++) {
+            out->lo[k] = min_of(out->lo[k], child.lo[k]);
+            out->hi[k] = max_of(out->hi[k], child.hi[k]);
+        }
+    }
+    out->ref = self;
+    out->count = 0;
+}
+
+/* The tree: node 0 is the root (a mesh small enough for one leaf gets a
+ * root holding just that leaf). */
+static void build_tree(build_context *ctx, size_t count)
+{
+    subtree root;
+    build_subtree(ctx, 0, count, 0, &root);
+    if (root.count == 0)
+        return;
+    bvh_node *node = &ctx->index->nodes[ctx->index->node_count++];
+    set_child(node, 0, &root);
+    for (int c = 1; c < BRANCHES; c++)
+        set_child(node, c, &empty_subtree);
 }
 
 static mf_status check_mesh(const mf_mesh *mesh, mf_error *err)
@@ -323,27 +392,90 @@ static void load_corners(const mf_mesh *mesh, size_t triangle, double out[9])
             out[3 * v + k] = mesh->positions[3 * (size_t)mesh->triangles[3 * triangle + v] + k];
 }
 
-/* Areas, boxes and centroids of every triangle; returns the bounding-box diagonal. */
-static double measure_triangles(const mf_mesh *mesh, mf_surface_index *index, double *boxes, double *centroids)
+/* Three times the centroid: the tree needs only the order of the centroids. */
+static void centroid_sum(const double corner[9], double out[3])
+{
+    for (int k = 0; k < 3; k++)
+        out[k] = corner[k] + corner[3 + k] + corner[6 + k];
+}
+
+/* Areas and Morton codes of the centroids of every triangle, in mesh order
+ * (centroids: 3 per triangle, scratch); returns the diagonal of the mesh's
+ * bounding box. */
+static double measure_triangles(const mf_mesh *mesh, mf_surface_index *index, double *centroids, uint64_t *codes)
 {
     double total = 0, lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double centroid_lo[3] = {INFINITY, INFINITY, INFINITY}, centroid_hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (size_t t = 0; t < index->triangle_count; t++) {
-        double corner[9], *box = boxes + 6 * t;
+        double corner[9], *centroid = centroids + 3 * t;
         load_corners(mesh, t, corner);
+        centroid_sum(corner, centroid);
         for (int k = 0; k < 3; k++) {
-            box[k] = min_of(min_of(corner[k], corner[3 + k]), corner[6 + k]);
-            box[3 + k] = max_of(max_of(corner[k], corner[3 + k]), corner[6 + k]);
-            lo[k] = min_of(lo[k], box[k]);
-            hi[k] = max_of(hi[k], box[3 + k]);
-            centroids[3 * t + (size_t)k] = (corner[k] + corner[3 + k] + corner[6 + k]) / 3.0;
+            lo[k] = min_of(lo[k], min_of(min_of(corner[k], corner[3 + k]), corner[6 + k]));
+            hi[k] = max_of(hi[k], max_of(max_of(corner[k], corner[3 + k]), corner[6 + k]));
+            centroid_lo[k] = min_of(centroid_lo[k], centroid[k]);
+            centroid_hi[k] = max_of(centroid_hi[k], centroid[k]);
         }
         total += triangle_area(corner);
         index->cumulative_area[t] = total;
         index->slot_triangle[t] = (uint32_t)t;
     }
+    double cells_per_unit[3];
+    for (int k = 0; k < 3; k++) {
+        double extent = centroid_hi[k] - centroid_lo[k];
+        cells_per_unit[k] = extent > 0 ? (double)MORTON_CELLS / extent : 0.0;
+    }
+    for (size_t t = 0; t < index->triangle_count; t++)
+        codes[t] = morton_code(centroids + 3 * t, centroid_lo, cells_per_unit);
     double diagonal[3];
     mf_v3_sub(diagonal, hi, lo);
     return mf_v3_length(diagonal);
+}
+
+/* The corners of the triangle in a slot, in double. */
+static void slot_corners(const mf_surface_index *index, size_t slot, double out[9])
+{
+    const float *c = index->corners + 9 * slot;
+    out[0] = c[0], out[1] = c[1], out[2] = c[2];
+    out[3] = c[3], out[4] = c[4], out[5] = c[5];
+    out[6] = c[6], out[7] = c[7], out[8] = c[8];
+}
+
+/* The unit normal of the triangle in each slot, zero for a sliver. */
+static void compute_normals(mf_surface_index *index)
+{
+    for (size_t slot = 0; slot < index->triangle_count; slot++) {
+        double corner[9], *normal = index->normals + 3 * slot;
+        slot_corners(index, slot, corner);
+        if (is_sliver(corner, corner + 3, corner + 6, normal))
+            mf_v3_set(normal, 0, 0, 0);
+        else
+            mf_v3_normalize(normal);
+    }
+}
+
+/* The triangles in Morton order of their centroids, their corners copied
+ * in that (leaf) order so a leaf's triangles sit side by side, and the tree.
+ * The sort's scratch lives in the corner array and the codes in the normal
+ * array until those are filled: fewer fresh pages to touch per build
+ * (a page the process touches first costs more than the build's work on it). */
+static void arrange_and_build(const mf_mesh *mesh, mf_surface_index *index)
+{
+    size_t count = index->triangle_count;
+    uint64_t *codes = (uint64_t *)(void *)index->normals;
+    uint64_t *scratch_codes = (uint64_t *)(void *)index->corners;
+    uint32_t *scratch_ids = (uint32_t *)(void *)(scratch_codes + count);
+    radix_sort(codes, index->slot_triangle, count, scratch_codes, scratch_ids);
+    for (size_t slot = 0; slot < count; slot++) {
+        uint32_t triangle = index->slot_triangle[slot];
+        for (size_t v = 0; v < 3; v++)
+            memcpy(index->corners + 9 * slot + 3 * v, mesh->positions + 3 * (size_t)mesh->triangles[3 * (size_t)triangle + v],
+                   3 * sizeof(float));
+        index->triangle_slot[triangle] = (uint32_t)slot;
+    }
+    build_context ctx = {index, codes};
+    build_tree(&ctx, count);
+    compute_normals(index);
 }
 
 mf_status mf_surface_index_build(const mf_mesh *mesh, mf_surface_index **out_index, mf_error *err)
@@ -356,56 +488,38 @@ mf_status mf_surface_index_build(const mf_mesh *mesh, mf_surface_index **out_ind
     size_t count = mesh->triangle_count, bytes;
     if (count == 0)
         return mf__error_set(err, MF_ERROR_INVALID, "the mesh has no triangles");
-    if (mf__mul_size(count, 9 * sizeof(double), &bytes) || count > UINT32_MAX / 2)
+    if (mf__mul_size(count, 3 * sizeof(double), &bytes) || count > UINT32_MAX / 2)
         return mf__error_set(err, MF_ERROR_LIMIT, "too many triangles for the surface index (%zu)", count);
+    /* The corner array holds the centroids and then the sort's scratch, the normal array the codes, for a while. */
+    _Static_assert(9 * sizeof(float) >= 3 * sizeof(double), "centroids fit the corners");
+    _Static_assert(9 * sizeof(float) >= sizeof(uint64_t) + sizeof(uint32_t), "scratch fits the corners");
+    _Static_assert(3 * sizeof(double) >= sizeof(uint64_t), "codes fit the normals");
 
     mf_surface_index *index = calloc(1, sizeof *index);
-    double *centroids = NULL, *boxes = NULL;
     if (!index)
         return mf__error_set(err, MF_ERROR_NOMEM, "out of memory building the surface index");
     index->triangle_count = (uint32_t)count;
-    index->corners = malloc(bytes);
-    index->normals = malloc(count * 3 * sizeof *index->normals);
+    index->corners = malloc(count * 9 * sizeof *index->corners);
+    index->normals = malloc(bytes);
     index->slot_triangle = malloc(count * sizeof *index->slot_triangle);
     index->triangle_slot = malloc(count * sizeof *index->triangle_slot);
     index->cumulative_area = malloc(count * sizeof *index->cumulative_area);
-    /* Leaves above one triangle hold at least two, so there are at most count - 1 nodes. */
+    /* Every node splits a range of two or more triangles: at most count - 1 of them (one at least). */
     index->nodes = malloc(count * sizeof *index->nodes);
-    centroids = malloc(count * 3 * sizeof *centroids);
-    boxes = malloc(count * 6 * sizeof *boxes);
     if (!index->corners || !index->normals || !index->slot_triangle || !index->triangle_slot || !index->cumulative_area ||
-        !index->nodes || !centroids || !boxes) {
-        status = mf__error_set(err, MF_ERROR_NOMEM, "out of memory building the surface index");
-        goto cleanup;
+        !index->nodes) {
+        mf_surface_index_free(index);
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory building the surface index");
     }
-    double diagonal = measure_triangles(mesh, index, boxes, centroids);
+    /* Until they are filled, the corner array holds the centroids and the normal array the codes. */
+    double diagonal = measure_triangles(mesh, index, (double *)(void *)index->corners, (uint64_t *)(void *)index->normals);
     if (!(mf_surface_index_area(index) > 0)) {
-        status = mf__error_set(err, MF_ERROR_INVALID, "the mesh's triangles have no area");
-        goto cleanup;
+        mf_surface_index_free(index);
+        return mf__error_set(err, MF_ERROR_INVALID, "the mesh's triangles have no area");
     }
     index->prune_slack = PRUNE_SLACK * max_of(diagonal, 1e-300);
-
-    build_context ctx = {index, centroids, boxes, index->slot_triangle};
-    build_node(&ctx, 0, count, 0);
-    assert(index->node_count <= count);
-    /* Corners in leaf order, so a leaf's triangles sit side by side in memory. */
-    for (size_t slot = 0; slot < count; slot++) {
-        double *corner = index->corners + 9 * slot, *normal = index->normals + 3 * slot;
-        load_corners(mesh, index->slot_triangle[slot], corner);
-        index->triangle_slot[index->slot_triangle[slot]] = (uint32_t)slot;
-        if (is_sliver(corner, corner + 3, corner + 6, normal))
-            mf_v3_set(normal, 0, 0, 0);
-        else
-            mf_v3_normalize(normal);
-    }
-
-cleanup:
-    free(centroids);
-    free(boxes);
-    if (status != MF_OK) {
-        mf_surface_index_free(index);
-        return status;
-    }
+    arrange_and_build(mesh, index);
+    assert(index->node_count >= 1 && index->node_count <= count);
     *out_index = index;
     return MF_OK;
 }
@@ -429,15 +543,24 @@ double mf_surface_index_area(const mf_surface_index *index)
     return index->cumulative_area[index->triangle_count - 1];
 }
 
-static double box_distance2(const bvh_node *node, const double p[3])
+/* The squared distances from p to the boxes of a node's two children, in
+ * the same operations for both (the compiler does them in two lanes). Per
+ * axis the gap is the larger of lo - p and p - hi, or 0 inside. */
+static double axis_gap(double lo, double hi, double p)
 {
-    double d2 = 0;
-    for (int k = 0; k < 3; k++) {
-        /* Branch-free: at most one of the two is positive. */
-        double d = max_of(max_of(node->lo[k] - p[k], p[k] - node->hi[k]), 0.0);
-        d2 += d * d;
+    double below = lo - p, above = p - hi;
+    double gap = below > 0.0 ? below : 0.0;
+    return above > gap ? above : gap;
+}
+
+static void child_distances2(const bvh_node *node, const double p[3], double out[BRANCHES])
+{
+    for (int c = 0; c < BRANCHES; c++) {
+        double x = axis_gap(node->lo[0][c], node->hi[0][c], p[0]);
+        double y = axis_gap(node->lo[1][c], node->hi[1][c], p[1]);
+        double z = axis_gap(node->lo[2][c], node->hi[2][c], p[2]);
+        out[c] = x * x + y * y + z * z;
     }
-    return d2;
 }
 
 typedef struct nearest_state {
@@ -453,84 +576,112 @@ typedef struct nearest_state {
 static double prune_bound2(const mf_surface_index *index, double best2)
 {
     double reach = sqrt(best2) * (1 + PRUNE_RELATIVE) + index->prune_slack;
-    return reach * reach;
+    return min_of(reach * reach, DBL_MAX);
 }
 
-static void visit_leaf(const mf_surface_index *index, const bvh_node *node, const double p[3], nearest_state *st)
+/* The squared distance from p to the triangle in a slot, and the closest
+ * point: slivers (normal all zero) get the edge check that
+ * mf_triangle_closest_point adds, the others exactly what it would return. */
+static double slot_distance2(const mf_surface_index *index, size_t slot, const double p[3], double out_point[3],
+                             double out_bary[3])
 {
-    for (uint32_t s = node->first; s < node->first + node->count; s++) {
-        const double *corner = index->corners + 9 * (size_t)s, *normal = index->normals + 3 * (size_t)s;
+    const double *normal = index->normals + 3 * slot;
+    double corner[9];
+    slot_corners(index, slot, corner);
+    return normal[0] == 0 && normal[1] == 0 && normal[2] == 0
+               ? mf_triangle_closest_point(p, corner, corner + 3, corner + 6, out_point, out_bary)
+               : ericson_closest(p, corner, corner + 3, corner + 6, out_point, out_bary);
+}
+
+/* Takes the triangle in slot s when it is nearer than the best so far, or
+ * as near with a lower index (the order of the visits does not matter). */
+static void consider_slot(const mf_surface_index *index, size_t slot, const double p[3], nearest_state *st)
+{
+    double q[3], w[3];
+    double d2 = slot_distance2(index, slot, p, q, w);
+    uint32_t triangle = index->slot_triangle[slot];
+    if (d2 < st->best2 || (st->found && d2 == st->best2 && triangle < st->best_triangle)) {
+        st->best2 = d2;
+        st->best_triangle = triangle;
+        st->found = 1;
+        mf_v3_copy(st->point, q);
+        mf_v3_copy(st->bary, w);
+        st->bound2 = prune_bound2(index, d2);
+    }
+}
+
+static void visit_leaf(const mf_surface_index *index, uint32_t first, uint32_t count, const double p[3],
+                       nearest_state *st)
+{
+    for (uint32_t s = first; s < first + count; s++) {
+        const float *corner = index->corners + 9 * (size_t)s;
+        const double *normal = index->normals + 3 * (size_t)s;
         /* The distance to the triangle's plane bounds the distance to the triangle from below. */
-        double offset[3];
-        mf_v3_sub(offset, p, corner);
+        double offset[3] = {p[0] - corner[0], p[1] - corner[1], p[2] - corner[2]};
         double to_plane = mf_v3_dot(normal, offset);
         if (to_plane * to_plane > st->bound2)
             continue;
-        double q[3], w[3];
-        /* Slivers (normal all zero) need the edge check that mf_triangle_closest_point adds;
-         * the others get exactly what it would return. */
-        double d2 = normal[0] == 0 && normal[1] == 0 && normal[2] == 0
-                        ? mf_triangle_closest_point(p, corner, corner + 3, corner + 6, q, w)
-                        : ericson_closest(p, corner, corner + 3, corner + 6, q, w);
-        uint32_t triangle = index->slot_triangle[s];
-        if (d2 < st->best2 || (st->found && d2 == st->best2 && triangle < st->best_triangle)) {
-            st->best2 = d2;
-            st->best_triangle = triangle;
-            st->found = 1;
-            mf_v3_copy(st->point, q);
-            mf_v3_copy(st->bary, w);
-            st->bound2 = prune_bound2(index, d2);
-        }
+        consider_slot(index, s, p, st);
     }
 }
 
-int mf_surface_index_nearest(const mf_surface_index *index, const double point[3], double max_distance,
-                             mf_surface_hit *out_hit)
+/* The child with the nearest box (the first of equals), by a tournament
+ * the compiler can do without branches (their outcome is a coin toss). */
+static int nearest_child(const double d2[BRANCHES])
 {
-    assert(index && point && out_hit);
+    _Static_assert(BRANCHES == 4, "a tournament of four");
+    int left = d2[1] < d2[0], right = 2 + (d2[3] < d2[2]);
+    double left_d2 = d2[left], right_d2 = d2[right];
+    return right_d2 < left_d2 ? right : left;
+}
+
+/* The exact search: depth first, nearer child first, skipping subtrees
+ * whose box is farther than the best triangle so far. */
+static int nearest_search(const mf_surface_index *index, const double point[3], double max_distance,
+                          mf_surface_hit *out_hit)
+{
     nearest_state st;
     memset(&st, 0, sizeof st);
     st.best2 = max_distance < INFINITY ? max_distance * max_distance : INFINITY;
-    st.bound2 = max_distance < INFINITY ? prune_bound2(index, st.best2) : INFINITY;
+    /* Finite even without a limit, so a missing child (infinitely far) is never visited. */
+    st.bound2 = max_distance < INFINITY ? prune_bound2(index, st.best2) : DBL_MAX;
 
-    uint32_t stack[STACK_SIZE];
+    /* From the root down into the nearest child each time, the others put
+     * aside on the stack with the distances to their boxes. */
+    uint32_t stack_ref[STACK_SIZE], stack_count[STACK_SIZE];
     double stack_d2[STACK_SIZE];
     int top = 0;
-    double root_d2 = box_distance2(&index->nodes[0], point);
-    if (root_d2 <= st.bound2) {
-        stack[top] = 0;
-        stack_d2[top++] = root_d2;
-    }
-    while (top > 0) {
+    uint32_t ref = 0, count = 0; /* the subtree being visited: as bvh_node's child and count */
+    for (;;) {
+        if (count) {
+            visit_leaf(index, ref, count, point, &st);
+        } else {
+            const bvh_node *node = &index->nodes[ref];
+            double d2[BRANCHES];
+            child_distances2(node, point, d2);
+            int near = nearest_child(d2);
+            /* The build caps the depth, so the pushes of every level fit. */
+            assert(top + BRANCHES <= STACK_SIZE);
+            /* Every child is written, and kept when near enough: no branches to mispredict. */
+            for (int c = BRANCHES - 1; c >= 0; c--) {
+                stack_ref[top] = node->child[c];
+                stack_count[top] = node->count[c];
+                stack_d2[top] = d2[c];
+                top += (c != near) & (d2[c] <= st.bound2);
+            }
+            if (d2[near] <= st.bound2) {
+                ref = node->child[near];
+                count = node->count[near];
+                continue;
+            }
+        }
+        while (top > 0 && stack_d2[top - 1] > st.bound2)
+            top--;
+        if (top == 0)
+            break;
         top--;
-        if (stack_d2[top] > st.bound2)
-            continue;
-        const bvh_node *node = &index->nodes[stack[top]];
-        if (node->count) {
-            visit_leaf(index, node, point, &st);
-            continue;
-        }
-        uint32_t near = stack[top] + 1, far = node->first;
-        double near_d2 = box_distance2(&index->nodes[near], point);
-        double far_d2 = box_distance2(&index->nodes[far], point);
-        if (far_d2 < near_d2) {
-            uint32_t t = near;
-            near = far;
-            far = t;
-            double td = near_d2;
-            near_d2 = far_d2;
-            far_d2 = td;
-        }
-        /* The build caps the depth, so two pushes per level always fit. */
-        assert(top + 2 <= STACK_SIZE);
-        if (far_d2 <= st.bound2) {
-            stack[top] = far;
-            stack_d2[top++] = far_d2;
-        }
-        if (near_d2 <= st.bound2) {
-            stack[top] = near;
-            stack_d2[top++] = near_d2;
-        }
+        ref = stack_ref[top];
+        count = stack_count[top];
     }
     if (!st.found)
         return 0;
@@ -539,6 +690,30 @@ int mf_surface_index_nearest(const mf_surface_index *index, const double point[3
     out_hit->distance = sqrt(st.best2);
     out_hit->triangle = st.best_triangle;
     return 1;
+}
+
+int mf_surface_index_nearest(const mf_surface_index *index, const double point[3], double max_distance,
+                             mf_surface_hit *out_hit)
+{
+    assert(index && point && out_hit);
+    return nearest_search(index, point, max_distance, out_hit);
+}
+
+void mf_surface_index_project(const mf_surface_index *index, uint32_t triangle, const double point[3],
+                              mf_surface_hit *out_hit)
+{
+    assert(index && point && out_hit && triangle < index->triangle_count);
+    size_t slot = index->triangle_slot[triangle];
+    out_hit->distance = sqrt(slot_distance2(index, slot, point, out_hit->point, out_hit->barycentric));
+    out_hit->triangle = triangle;
+}
+
+int mf_surface_index_triangle_normal(const mf_surface_index *index, uint32_t triangle, double out_normal[3])
+{
+    assert(index && out_normal && triangle < index->triangle_count);
+    const double *normal = index->normals + 3 * (size_t)index->triangle_slot[triangle];
+    mf_v3_copy(out_normal, normal);
+    return !(normal[0] == 0 && normal[1] == 0 && normal[2] == 0);
 }
 
 /* ---------------------------------------------------------------------
@@ -580,7 +755,7 @@ void mf_surface_index_sample(const mf_surface_index *index, uint32_t count, uint
     double total = mf_surface_index_area(index);
     for (uint32_t i = 0; i < count; i++) {
         uint32_t triangle = pick_triangle(index, next_unit(&state) * total);
-        const double *corner = index->corners + 9 * (size_t)index->triangle_slot[triangle];
+        const float *corner = index->corners + 9 * (size_t)index->triangle_slot[triangle];
         double s = sqrt(next_unit(&state)), r = next_unit(&state);
         double wa = 1 - s, wb = s * (1 - r), wc = s * r;
         for (int k = 0; k < 3; k++)

@@ -214,7 +214,8 @@ typedef struct refine_work {
     double *distance; /* per vertex: this round's match distance, NaN where rejected */
     uint32_t *order;  /* breadth-first fill order */
     int32_t *ring;    /* per vertex: fill ring, -1 unknown */
-    mf_surface_hit *hits;
+    uint32_t *matched_triangle; /* per vertex: mesh t2's triangle of the first match, UINT32_MAX for none yet */
+    double inverse_degree[64];  /* 1 / k, for the smoothing's means */
 } refine_work;
 
 static void work_release(refine_work *w)
@@ -227,71 +228,85 @@ static void work_release(refine_work *w)
     free(w->distance);
     free(w->order);
     free(w->ring);
-    free(w->hits);
+    free(w->matched_triangle);
+}
+
+/* The unit normal of mesh t2's triangle, as the index keeps it; a sliver
+ * (no reliable normal in the index) gets its own cross product normalised.
+ * Returns whether it has a direction at all. */
+static int target_normal(const mf_mesh *mesh_t2, const mf_surface_index *index_t2, uint32_t triangle, double out[3])
+{
+    if (mf_surface_index_triangle_normal(index_t2, triangle, out))
+        return 1;
+    triangle_normal(mesh_t2->positions, mesh_t2->triangles + 3 * (size_t)triangle, out);
+    return mf_v3_normalize(out) > 0;
+}
+
+/* Barycentric colour of mesh t2 at a hit. */
+static void hit_color(const mf_mesh *mesh_t2, const mf_surface_hit *hit, uint8_t out[3])
+{
+    const uint32_t *tri = mesh_t2->triangles + 3 * (size_t)hit->triangle;
+    for (int k = 0; k < 3; k++) {
+        double value = 0;
+        for (int corner = 0; corner < 3; corner++)
+            value += hit->barycentric[corner] * mesh_t2->colors[3 * (size_t)tri[corner] + k];
+        value = floor(value + 0.5);
+        out[k] = (uint8_t)(value < 0 ? 0 : value > 255 ? 255 : value);
+    }
 }
 
 /* Matches every vertex at w->position: offset to its closest point on
- * mesh t2 (the first round searches the whole surface; later rounds, from
- * positions already corrected, project onto the triangle matched first, as
- * point-to-plane ICP does, at a twentieth of the cost; a vertex without a
- * match so far searches again), or NaN distance when rejected. */
-/* The search radius for a vertex: max_distance, or less when the triangle
- * it matched in the previous round (previous: UINT32_MAX for none) is
- * nearer -- the nearest point can be no farther than that triangle, and a
- * tight radius lets the index prune almost everything. The answer is the
- * same exact nearest point either way. */
-/* The closest point of one triangle of mesh t2, as a hit. */
-static void project_on_triangle(const mf_mesh *mesh_t2, uint32_t triangle, const double x[3], mf_surface_hit *out)
-{
-    double corner[3][3];
-    for (int c = 0; c < 3; c++) {
-        const float *q = mesh_t2->positions + 3 * (size_t)mesh_t2->triangles[3 * (size_t)triangle + c];
-        mf_v3_set(corner[c], q[0], q[1], q[2]);
-    }
-    out->distance = sqrt(mf_triangle_closest_point(x, corner[0], corner[1], corner[2], out->point, out->barycentric));
-    out->triangle = triangle;
-}
-
+ * mesh t2 (the first round searches the whole surface, within
+ * max_distance; later rounds, from positions already corrected, project
+ * onto the triangle matched first, as point-to-plane ICP does, at a
+ * twentieth of the cost; a vertex without a match so far searches again),
+ * or NaN distance when rejected. colors: NULL, or (in the last round) the
+ * colour of mesh t2 under each matched vertex, mesh t1's own elsewhere. */
 static void match_vertices(const mf_mesh *mesh_t1, const mf_mesh *mesh_t2, const mf_surface_index *index_t2,
-                           const refine_params *p, refine_work *w)
+                           const refine_params *p, refine_work *w, uint8_t *colors)
 {
     const long long n = (long long)mesh_t1->vertex_count;
 #pragma omp parallel for schedule(dynamic, 256) if (n > PARALLEL_VERTICES)
     for (long long v = 0; v < n; v++) {
         const double *x = w->position + 3 * v;
-        mf_surface_hit *hit = &w->hits[v];
+        uint32_t *triangle = &w->matched_triangle[v];
         double *offset = w->offset + 3 * v;
         w->distance[v] = NAN;
         mf_v3_set(offset, 0, 0, 0);
+        if (colors)
+            memcpy(colors + 3 * v, mesh_t1->colors + 3 * v, 3);
+        mf_surface_hit hit;
         int found;
-        if (hit->triangle != UINT32_MAX) {
-            project_on_triangle(mesh_t2, hit->triangle, x, hit);
-            found = hit->distance < p->max_distance;
+        if (*triangle != UINT32_MAX) {
+            mf_surface_index_project(index_t2, *triangle, x, &hit);
+            found = hit.distance < p->max_distance;
         } else {
             /* The first round, or a vertex nothing was found for yet: the
              * filled-in offset may have brought it within reach. */
-            found = mf_surface_index_nearest(index_t2, x, p->max_distance, hit);
+            found = mf_surface_index_nearest(index_t2, x, p->max_distance, &hit);
         }
         if (!found) {
-            hit->triangle = UINT32_MAX;
+            *triangle = UINT32_MAX;
             continue;
         }
-        /* Rejections below keep hit->triangle: the next round projects onto it again. */
+        /* Rejections below keep the triangle: the next round projects onto it again. */
+        *triangle = hit.triangle;
         double target[3];
-        triangle_normal(mesh_t2->positions, mesh_t2->triangles + 3 * (size_t)hit->triangle, target);
-        int has_normal = mf_v3_normalize(target) > 0;
+        int has_normal = target_normal(mesh_t2, index_t2, hit.triangle, target);
         const double *own = w->normal + 3 * v;
         /* A vertex without a normal (in no proper triangle) has no side to check. */
         if (p->min_normal_dot > -1 && has_normal && mf_v3_dot(own, own) > 0 &&
             mf_v3_dot(own, target) < p->min_normal_dot)
             continue;
-        mf_v3_sub(offset, hit->point, x);
-        if (has_normal && hit->distance > p->oblique_floor &&
-            fabs(mf_v3_dot(offset, target)) < p->max_obliquity_cos * hit->distance) {
+        mf_v3_sub(offset, hit.point, x);
+        if (has_normal && hit.distance > p->oblique_floor &&
+            fabs(mf_v3_dot(offset, target)) < p->max_obliquity_cos * hit.distance) {
             mf_v3_set(offset, 0, 0, 0);
             continue;
         }
-        w->distance[v] = hit->distance;
+        w->distance[v] = hit.distance;
+        if (colors)
+            hit_color(mesh_t2, &hit, colors + 3 * v);
     }
 }
 
@@ -306,6 +321,8 @@ static void fill_rejected(uint32_t n, refine_work *w)
         if (w->ring[v] == 0)
             w->order[tail++] = v;
     }
+    if (tail == n)
+        return; /* every vertex matched */
     while (head < tail) {
         uint32_t v = w->order[head++];
         for (uint32_t i = a->start[v]; i < a->start[v + 1]; i++) {
@@ -353,7 +370,8 @@ static void smooth_field(uint32_t n, int passes, refine_work *w)
             double mean[3] = {0, 0, 0};
             for (uint32_t i = begin; i < end; i++)
                 mf_v3_add(mean, mean, w->offset + 3 * (size_t)a->neighbours[i]);
-            mf_v3_scale(mean, mean, 1.0 / (double)(end - begin));
+            uint32_t degree = end - begin;
+            mf_v3_scale(mean, mean, degree < 64 ? w->inverse_degree[degree] : 1.0 / (double)degree);
             for (int k = 0; k < 3; k++)
                 out[k] = own[k] + SMOOTHING_LAMBDA * (mean[k] - own[k]);
         }
@@ -376,28 +394,6 @@ static double mean_match_distance(uint32_t n, const refine_work *w, uint32_t *ou
     }
     *out_matched = matched;
     return matched ? sum / matched : 0.0;
-}
-
-/* Barycentric colour of mesh t2 at each vertex's last match; mesh t1's own
- * colour where the match was rejected. */
-static void match_colors(const mf_mesh *mesh_t1, const mf_mesh *mesh_t2, const refine_work *w, uint8_t *out)
-{
-    for (uint32_t v = 0; v < mesh_t1->vertex_count; v++) {
-        const mf_surface_hit *hit = &w->hits[v];
-        uint8_t *c = out + 3 * (size_t)v;
-        if (isnan(w->distance[v])) {
-            memcpy(c, mesh_t1->colors + 3 * (size_t)v, 3);
-            continue;
-        }
-        const uint32_t *tri = mesh_t2->triangles + 3 * (size_t)hit->triangle;
-        for (int k = 0; k < 3; k++) {
-            double value = 0;
-            for (int corner = 0; corner < 3; corner++)
-                value += hit->barycentric[corner] * mesh_t2->colors[3 * (size_t)tri[corner] + k];
-            value = floor(value + 0.5);
-            c[k] = (uint8_t)(value < 0 ? 0 : value > 255 ? 255 : value);
-        }
-    }
 }
 
 /* ---------------------------------------------------------------- API */
@@ -431,7 +427,7 @@ static mf_status allocate(uint32_t n, int colors, refine_work *w, mf_refinement 
     w->distance = malloc(((size_t)n + 1) * sizeof *w->distance);
     w->order = malloc(((size_t)n + 1) * sizeof *w->order);
     w->ring = malloc(((size_t)n + 1) * sizeof *w->ring);
-    w->hits = malloc(((size_t)n + 1) * sizeof *w->hits);
+    w->matched_triangle = malloc(((size_t)n + 1) * sizeof *w->matched_triangle);
     mf_refinement *r = calloc(1, sizeof *r);
     if (r) {
         r->vertex_count = n;
@@ -440,7 +436,7 @@ static mf_status allocate(uint32_t n, int colors, refine_work *w, mf_refinement 
             r->target_colors = malloc(3 * (size_t)n + 1);
     }
     if (!w->position || !w->normal || !w->offset || !w->scratch || !w->distance || !w->order || !w->ring ||
-        !w->hits || !r || !r->displacements || (colors && !r->target_colors)) {
+        !w->matched_triangle || !r || !r->displacements || (colors && !r->target_colors)) {
         mf_refinement_free(r);
         return mf__error_set(err, MF_ERROR_NOMEM, "out of memory refining %u vertices", n);
     }
@@ -473,7 +469,9 @@ mf_status mf_refine_compute(const mf_mesh *mesh_t1, const float *moved, const mf
     for (size_t i = 0; i < 3 * (size_t)n; i++)
         w.position[i] = moved[i];
     for (uint32_t v = 0; v < n; v++)
-        w.hits[v].triangle = UINT32_MAX;
+        w.matched_triangle[v] = UINT32_MAX;
+    for (int k = 1; k < 64; k++)
+        w.inverse_degree[k] = 1.0 / (double)k;
     /* The field is zero without displacement: one match, for the colours. */
     int rounds = p.displacement ? p.iterations : 1;
     for (int round = 0; round < rounds; round++) {
@@ -481,7 +479,7 @@ mf_status mf_refine_compute(const mf_mesh *mesh_t1, const float *moved, const mf
         for (size_t i = 0; i < 3 * (size_t)n; i++)
             positions[i] = (float)w.position[i];
         vertex_normals(mesh_t1, positions, w.normal);
-        match_vertices(mesh_t1, mesh_t2, index_t2, &p, &w);
+        match_vertices(mesh_t1, mesh_t2, index_t2, &p, &w, round == rounds - 1 ? r->target_colors : NULL);
         double distance = mean_match_distance(n, &w, &r->matched);
         if (round == 0)
             r->first_distance = distance;
@@ -495,8 +493,6 @@ mf_status mf_refine_compute(const mf_mesh *mesh_t1, const float *moved, const mf
     }
     for (size_t i = 0; i < 3 * (size_t)n; i++)
         r->displacements[i] = p.displacement ? (float)(w.position[i] - (double)moved[i]) : 0.0f;
-    if (r->target_colors)
-        match_colors(mesh_t1, mesh_t2, &w, r->target_colors);
 cleanup:
     work_release(&w);
     if (status != MF_OK) {

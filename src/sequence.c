@@ -180,6 +180,16 @@ static mf_status make_output_dir(const char *output_dir, mf_error *err)
                          strerror(errno));
 }
 
+/* A forced run's first write: an earlier run's motion.json would claim a
+ * complete run over frames that this run is replacing. */
+static mf_status remove_earlier_motion(const char *motion_path, mf_error *err)
+{
+    if (remove(motion_path) == 0 || errno == ENOENT)
+        return MF_OK;
+    return mf__error_set(err, MF_ERROR_IO, "%s: cannot remove the earlier run's motion file: %s", motion_path,
+                         strerror(errno));
+}
+
 /* ------------------------------------------------------------ the run */
 
 /* Everything one run holds; released in one place. */
@@ -202,9 +212,14 @@ typedef struct run_state {
     mf_tracker *tracker;
     mf_motion *motion;
 
-    mf_mesh *previous;         /* frame i - 1 */
+    /* The pair waiting for its mid-frames is (previous, current); they are
+     * written once the input after it is tracked (incoming), whose pose the
+     * smooth timing needs. */
+    mf_mesh *previous;         /* the pair's t1, bound to the reference */
     mf_binding *previous_binding;
-    mf_mesh *current;          /* frame i */
+    mf_mesh *current;          /* the pair's t2, or NULL before the second input */
+    mf_mesh *incoming;         /* the input just read and tracked */
+    mf_interpolate_options interpolate; /* the options with the pair's neighbouring poses */
     mf_mesh *midframe;         /* scratch: the previous frame's triangles and colours */
     double *posed_points;      /* scratch: the reference deformed to one frame */
     mf_refinement *refinement; /* the current pair's endpoint correction and colours, or NULL */
@@ -212,6 +227,7 @@ typedef struct run_state {
     double endpoint_sum_before, endpoint_sum_after;
     size_t endpoint_pairs;
 
+    size_t inputs_done;        /* input frames tracked and reported */
     mf_sequence_summary summary;
     double stage_ms[MF_STAGE_COUNT]; /* this input frame */
 } run_state;
@@ -224,6 +240,7 @@ static void run_release(run_state *run)
     mf_mesh_free(run->previous);
     mf_binding_free(run->previous_binding);
     mf_mesh_free(run->current);
+    mf_mesh_free(run->incoming);
     mf_mesh_free(run->midframe);
     mf_refinement_free(run->refinement);
     free(run->posed_points);
@@ -260,31 +277,51 @@ static void resolve_options(const mf_sequence_options *given, mf_sequence_option
         out->color = MF_COLOR_BLEND;
 }
 
-/* Pass 1: the union of every frame's bounds, for one grid over the sequence. */
+/* The run stops: asked to by the caller. */
+static mf_status stop_run(const run_state *run, mf_error *err)
+{
+    return mf__error_set(err, MF_ERROR_INTERRUPTED, "stopped after %zu of %zu input frames (%llu of %llu output "
+                         "frames written)", run->inputs_done, run->input_count,
+                         (unsigned long long)run->next_output, (unsigned long long)run->output_count);
+}
+
+static mf_status poll_cancel(const run_state *run, mf_error *err)
+{
+    if (run->options.cancel && run->options.cancel(run->options.cancel_user))
+        return stop_run(run, err);
+    return MF_OK;
+}
+
+/* Pass 1: every frame's bounds, checked to belong together (a frame in
+ * other units is named), for one grid over the sequence. */
 static mf_status fit_sequence_grid(run_state *run, mf_error *err)
 {
-    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (size_t i = 0; i < run->input_count; i++) {
-        mf_mesh *mesh = NULL;
-        mf_status status = mf_mesh_read(run->inputs[i], &mesh, NULL, err);
-        if (status != MF_OK)
-            return status;
-        if (mesh->vertex_count == 0 || mesh->triangle_count == 0) {
-            mf_mesh_free(mesh);
-            return mf__error_set(err, MF_ERROR_INVALID, "%s: the frame has no triangles", run->inputs[i]);
-        }
-        float mesh_lo[3], mesh_hi[3];
-        mf_mesh_compute_bounds(mesh, mesh_lo, mesh_hi);
-        mf_mesh_free(mesh);
-        for (int a = 0; a < 3; a++) {
-            if (!isfinite(mesh_lo[a]) || !isfinite(mesh_hi[a]))
-                return mf__error_set(err, MF_ERROR_INVALID, "%s: a vertex coordinate is not finite",
-                                     run->inputs[i]);
-            lo[a] = fminf(lo[a], mesh_lo[a]);
-            hi[a] = fmaxf(hi[a], mesh_hi[a]);
-        }
+    size_t count = run->input_count, bytes;
+    if (mf__mul_size(count, 3 * sizeof(float), &bytes))
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for the bounds of %zu frames", count);
+    float *lo = malloc(bytes), *hi = malloc(bytes);
+    mf_status status = MF_OK;
+    if (!lo || !hi) {
+        status = mf__error_set(err, MF_ERROR_NOMEM, "out of memory for the bounds of %zu frames", count);
+        goto cleanup;
     }
-    return mf_grid_fit(lo, hi, &run->options.grid, &run->grid, err);
+    for (size_t i = 0; i < count && status == MF_OK; i++) {
+        status = poll_cancel(run, err);
+        mf_mesh *mesh = NULL;
+        if (status == MF_OK)
+            status = mf_mesh_read(run->inputs[i], &mesh, NULL, err);
+        if (status == MF_OK && (mesh->vertex_count == 0 || mesh->triangle_count == 0))
+            status = mf__error_set(err, MF_ERROR_INVALID, "%s: the frame has no triangles", run->inputs[i]);
+        if (status == MF_OK)
+            mf_mesh_compute_bounds(mesh, lo + 3 * i, hi + 3 * i);
+        mf_mesh_free(mesh);
+    }
+    if (status == MF_OK)
+        status = mf_grid_fit_frames(lo, hi, count, run->inputs, &run->options.grid, &run->grid, err);
+cleanup:
+    free(lo);
+    free(hi);
+    return status;
 }
 
 static const char *output_path(run_state *run, const char *name)
@@ -355,7 +392,9 @@ static mf_status write_pair_outputs(run_state *run, size_t pair_start, const mf_
         mf_timing_locate(&run->options.timing, run->next_output, &input, &fraction, &is_input);
         if (input != pair_start)
             break;
-        mf_status status;
+        mf_status status = poll_cancel(run, err);
+        if (status != MF_OK)
+            return status;
         if (is_input) {
             double start = now_ms();
             status = write_frame(run, run->next_output, mesh, err);
@@ -375,7 +414,7 @@ static mf_status write_pair_outputs(run_state *run, size_t pair_start, const mf_
             double start = now_ms();
             const mf_refinement *refinement = run->refinement;
             mf_interpolate_positions_refined(mesh, run->previous_binding, run->rest, pose_a, pose_b, fraction,
-                                             &run->options.interpolate,
+                                             &run->interpolate,
                                              refinement ? refinement->displacements : NULL,
                                              run->midframe->positions);
             if (refinement && refinement->target_colors && run->midframe->colors)
@@ -470,7 +509,7 @@ static mf_status refine_pair(run_state *run, size_t pair_start, const mf_pose *p
     float *moved = malloc((count + 1) * sizeof *moved);
     if (!moved)
         return mf__error_set(err, MF_ERROR_NOMEM, "out of memory refining %u vertices", mesh->vertex_count);
-    mf_interpolate_positions(mesh, run->previous_binding, run->rest, pose_a, pose_b, 1.0, &o->interpolate, moved);
+    mf_interpolate_positions(mesh, run->previous_binding, run->rest, pose_a, pose_b, 1.0, &run->interpolate, moved);
     mf_surface_index *index_t2 = NULL;
     mf_status status = mf_surface_index_build(run->current, &index_t2, err);
     if (status == MF_ERROR_INVALID) {
@@ -499,10 +538,10 @@ static mf_status start_tracking(run_state *run, const mf_volume *volume, mf_erro
 {
     mf_status status;
     if (run->labels) {
-        if (run->label_count != run->current->vertex_count)
+        if (run->label_count != run->incoming->vertex_count)
             return mf__error_set(err, MF_ERROR_INVALID, "%s: the labels give %zu vertices, the frame has %u",
-                                 run->inputs[0], run->label_count, run->current->vertex_count);
-        status = mf_reference_build_from_labels(volume, run->current, run->labels, run->label_count, run->rest,
+                                 run->inputs[0], run->label_count, run->incoming->vertex_count);
+        status = mf_reference_build_from_labels(volume, run->incoming, run->labels, run->label_count, run->rest,
                                                 &run->body, err);
     } else {
         status = mf_reference_build_from_rig(volume, run->rest, &run->body, err);
@@ -513,25 +552,35 @@ static mf_status start_tracking(run_state *run, const mf_volume *volume, mf_erro
     return mf_tracker_create(run->body, &run->options.track, &run->tracker, err);
 }
 
-/* Reads, voxelizes and tracks frame i into run->current and its motion record. */
+/* Reads, voxelizes and tracks frame i into run->incoming and its motion record. */
 static mf_status track_frame(run_state *run, size_t i, mf_error *err)
 {
     const char *path = run->inputs[i];
     mf_volume *volume = NULL;
     mf_distance_field *field = NULL;
+    mf_status status = poll_cancel(run, err);
+    if (status != MF_OK)
+        return status;
     double start = now_ms();
-    mf_status status = mf_mesh_read(path, &run->current, NULL, err);
+    status = mf_mesh_read(path, &run->incoming, NULL, err);
     double t1 = now_ms();
     run->stage_ms[MF_STAGE_READ] += t1 - start;
     if (status != MF_OK)
         return status;
-    status = blame_file(mf_volume_build(run->current, &run->grid, &run->options.voxelize, &volume, err), path, err);
+    status = poll_cancel(run, err);
+    if (status == MF_OK)
+        status = blame_file(mf_volume_build(run->incoming, &run->grid, &run->options.voxelize, &volume, err), path,
+                            err);
     double t2 = now_ms();
     run->stage_ms[MF_STAGE_VOXELIZE] += t2 - t1;
+    if (status == MF_OK)
+        status = poll_cancel(run, err);
     if (status == MF_OK)
         status = blame_file(mf_distance_build(volume, run->options.metric, &field, err), path, err);
     double t3 = now_ms();
     run->stage_ms[MF_STAGE_DISTANCE] += t3 - t2;
+    if (status == MF_OK)
+        status = poll_cancel(run, err);
     if (status == MF_OK && i == 0)
         status = start_tracking(run, volume, err);
     mf_motion_frame *record = &run->motion->frames[i];
@@ -547,6 +596,7 @@ static mf_status track_frame(run_state *run, size_t i, mf_error *err)
 
 static mf_status report_progress(run_state *run, size_t inputs_done, mf_error *err)
 {
+    run->inputs_done = inputs_done;
     for (int s = 0; s < MF_STAGE_COUNT; s++)
         run->summary.stage_ms[s] += run->stage_ms[s];
     if (run->options.progress) {
@@ -562,10 +612,43 @@ static mf_status report_progress(run_state *run, size_t inputs_done, mf_error *e
         progress.endpoint_chamfer_before = run->endpoint_before;
         progress.endpoint_chamfer_after = run->endpoint_after;
         if (run->options.progress(run->options.progress_user, &progress))
-            return mf__error_set(err, MF_ERROR_INTERRUPTED, "stopped after %zu of %zu input frames", inputs_done,
-                                 run->input_count);
+            return stop_run(run, err);
     }
     memset(run->stage_ms, 0, sizeof run->stage_ms);
+    return MF_OK;
+}
+
+/* Writes the pending pair (previous, current) = inputs (pair_start,
+ * pair_start + 1); the inputs tracked so far give its neighbouring poses. */
+static mf_status write_pair(run_state *run, size_t pair_start, size_t tracked, mf_error *err)
+{
+    const mf_motion_frame *frames = run->motion->frames;
+    const mf_pose *pose_a = &frames[pair_start].pose, *pose_b = &frames[pair_start + 1].pose;
+    run->interpolate = run->options.interpolate;
+    run->interpolate.pose_before = pair_start > 0 ? &frames[pair_start - 1].pose : NULL;
+    run->interpolate.pose_after = pair_start + 2 < tracked ? &frames[pair_start + 2].pose : NULL;
+    mf_status status = blame_file(refine_pair(run, pair_start, pose_a, pose_b, err), run->inputs[pair_start + 1], err);
+    if (status == MF_OK)
+        status = write_pair_outputs(run, pair_start, pose_a, pose_b, err);
+    mf_mesh_free(run->previous);
+    mf_binding_free(run->previous_binding);
+    mf_refinement_free(run->refinement);
+    run->previous = NULL;
+    run->previous_binding = NULL;
+    run->refinement = NULL;
+    return status;
+}
+
+/* Makes the mesh in run->current (input i) the next pair's bound t1. */
+static mf_status promote_current(run_state *run, size_t i, mf_error *err)
+{
+    double start = now_ms();
+    mf_status status = bind_current(run, &run->motion->frames[i].pose, &run->previous_binding, err);
+    run->stage_ms[MF_STAGE_BIND] += now_ms() - start;
+    if (status != MF_OK)
+        return blame_file(status, run->inputs[i], err);
+    run->previous = run->current;
+    run->current = NULL;
     return MF_OK;
 }
 
@@ -573,41 +656,46 @@ static mf_status run_frames(run_state *run, mf_error *err)
 {
     for (size_t i = 0; i < run->input_count; i++) {
         mf_status status = track_frame(run, i, err);
+        if (status != MF_OK && status != MF_ERROR_INTERRUPTED && run->current) {
+            /* Input i is unusable: the pending pair still gets its mid-frames
+             * (without the pose after it), so every input before i is covered. */
+            mf_error ignored;
+            write_pair(run, i - 2, i, &ignored);
+        }
+        if (status == MF_OK && run->current) {
+            /* Input i is the one after the pending pair (i - 2, i - 1). */
+            status = write_pair(run, i - 2, i + 1, err);
+            if (status == MF_OK)
+                status = promote_current(run, i - 1, err);
+        }
         if (status != MF_OK)
             return status;
-        if (i > 0) {
-            const mf_pose *pose_a = &run->motion->frames[i - 1].pose, *pose_b = &run->motion->frames[i].pose;
-            status = blame_file(refine_pair(run, i - 1, pose_a, pose_b, err), run->inputs[i], err);
-            if (status == MF_OK)
-                status = write_pair_outputs(run, i - 1, pose_a, pose_b, err);
-            if (status != MF_OK)
-                return status;
-            mf_mesh_free(run->previous);
-            mf_binding_free(run->previous_binding);
-            mf_refinement_free(run->refinement);
-            run->previous = NULL;
-            run->previous_binding = NULL;
-            run->refinement = NULL;
-        }
-        if (i + 1 < run->input_count) {
-            double start = now_ms();
-            status = bind_current(run, &run->motion->frames[i].pose, &run->previous_binding, err);
-            run->stage_ms[MF_STAGE_BIND] += now_ms() - start;
-            if (status != MF_OK)
-                return blame_file(status, run->inputs[i], err);
-        }
-        run->previous = run->current;
-        run->current = NULL;
-        if (i + 1 == run->input_count) {
-            status = write_pair_outputs(run, i, &run->motion->frames[i].pose, NULL, err);
-            if (status != MF_OK)
-                return status;
-        }
-        status = report_progress(run, i + 1, err);
+        run->current = run->incoming;
+        run->incoming = NULL;
+        if (!run->previous && i + 1 < run->input_count)
+            status = promote_current(run, i, err); /* input 0 */
+        if (status == MF_OK && i + 1 < run->input_count)
+            status = report_progress(run, i + 1, err); /* the last one once its outputs are written */
         if (status != MF_OK)
             return status;
     }
-    return MF_OK;
+    size_t last = run->input_count - 1;
+    mf_status status = MF_OK;
+    if (run->previous) {
+        status = write_pair(run, last - 1, run->input_count, err);
+        run->previous = run->current;
+        run->current = NULL;
+    } else {
+        run->previous = run->current; /* a single input */
+        run->current = NULL;
+    }
+    if (status == MF_OK) {
+        run->interpolate = run->options.interpolate;
+        status = write_pair_outputs(run, last, &run->motion->frames[last].pose, NULL, err);
+    }
+    if (status == MF_OK)
+        status = report_progress(run, run->input_count, err);
+    return status;
 }
 
 mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const mf_rig *rest,
@@ -660,11 +748,16 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
     run.motion->kind = MF_MOTION_TRACKED;
     run.motion->fps = run.options.fps_in;
     status = make_output_dir(output_dir, err);
+    if (status == MF_OK && run.options.force)
+        status = remove_earlier_motion(output_path(&run, MOTION_FILE_NAME), err);
     if (status != MF_OK) {
         run.summary.failed_writing = 1;
         goto cleanup;
     }
     status = run_frames(&run, err);
+    /* Also after a failure: the folder then holds this run's complete frames only. */
+    if (run.options.force)
+        remove_stale_frames(output_dir, run.next_output, run.options.format);
     if (status != MF_OK)
         goto cleanup;
     status = mf_motion_write(output_path(&run, MOTION_FILE_NAME), run.motion, err);
@@ -672,8 +765,6 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
         run.summary.failed_writing = 1;
         goto cleanup;
     }
-    if (run.options.force)
-        remove_stale_frames(output_dir, run.output_count, run.options.format);
 cleanup:
     run.summary.total_ms = now_ms() - start;
     run.summary.endpoint_chamfer_before = run.endpoint_pairs ? run.endpoint_sum_before / (double)run.endpoint_pairs : NAN;

@@ -54,7 +54,10 @@
 #define DEFAULT_REVERSE_WEIGHT 2.0
 #define DEFAULT_CAP 8.0
 #define DEFAULT_MAX_ITERATIONS 50
-#define DEFAULT_PASSES 2
+#define DEFAULT_PASSES 3
+#define DEFAULT_RECOVER_THRESHOLD 2.0
+#define DEFAULT_RECOVER_RANGE_DEGREES 90.0
+#define DEFAULT_RECOVER_STEP_DEGREES 16.0
 #define WINDOW_RADIUS 2 /* the paper's 5x5x5 window */
 #define WINDOW_SIZE ((2 * WINDOW_RADIUS + 1) * (2 * WINDOW_RADIUS + 1) * (2 * WINDOW_RADIUS + 1))
 #define ASSIGNMENT_CELL 2.0 /* voxels per bucket cell of the surface assignment */
@@ -95,18 +98,23 @@ typedef struct search {
 } search;
 
 struct mf_tracker {
-    const mf_reference_body *body;
+    const mf_reference_body *body; /* the caller's, or (re-anchoring) own_body */
+    mf_reference_body *own_body;   /* the latest frame's voxels as the reference, or NULL */
+    size_t point_capacity;         /* reference voxels the per-voxel arrays below can hold */
     mf_track_options options; /* defaults resolved */
     mf_rig rest;              /* the rest rig in voxel coordinates */
     mf_pose pose;             /* current estimate; translation in voxels */
     mf_pose previous;         /* the frame before, for --predict */
     size_t frames_done;
+    uint32_t recovered;       /* bit s: segment s moved by the wide search, this frame */
     double *moved;            /* 3 * point_count: reference voxels under the current pose */
-    double *relative;         /* 3 * largest segment: moved voxel - joint */
+    double *relative;         /* 3 * point_count: moved voxel - joint of the segment searched */
     /* The frame's surface voxels grouped by the segment of their nearest moved voxel. */
     size_t surface_capacity;
     uint32_t *surface_order;
     uint8_t *surface_label;
+    float *surface_gap2_found; /* per surface voxel as listed: squared distance to the nearest moved voxel */
+    float *surface_gap2;       /* the same, grouped like surface_order */
     double *relative_surface;
     size_t surface_start[MF_SEGMENT_COUNT + 1];
     mf__segment_box box;
@@ -313,10 +321,13 @@ static mf_status descend(search *s, int first, int max_iterations, int limit, ca
 }
 
 /* Exhaustive rotation search: every offset within +-range_steps around the
- * segment's start rotation, at the centre's translation. */
-static mf_status search_full(search *s, int range_steps, candidate *centre, int *out_moved, mf_error *err)
+ * segment's start rotation that is a multiple of stride steps, at the
+ * centre's translation. */
+static mf_status search_full(search *s, int range_steps, int stride, candidate *centre, int *out_moved,
+                             mf_error *err)
 {
-    size_t side = (size_t)(2 * range_steps + 1), count = side * side * side;
+    int reach = range_steps / stride;
+    size_t side = (size_t)(2 * reach + 1), count = side * side * side;
     candidate *list = malloc(count * sizeof *list);
     double *costs = malloc(count * sizeof *costs);
     mf_status status = MF_OK;
@@ -325,13 +336,13 @@ static mf_status search_full(search *s, int range_steps, candidate *centre, int 
         goto cleanup;
     }
     size_t n = 0;
-    for (int z = -range_steps; z <= range_steps; z++) {
-        for (int y = -range_steps; y <= range_steps; y++) {
-            for (int x = -range_steps; x <= range_steps; x++) {
+    for (int z = -reach; z <= reach; z++) {
+        for (int y = -reach; y <= reach; y++) {
+            for (int x = -reach; x <= reach; x++) {
                 candidate c = *centre;
-                c.k[0] = (int16_t)x;
-                c.k[1] = (int16_t)y;
-                c.k[2] = (int16_t)z;
+                c.k[0] = (int16_t)(x * stride);
+                c.k[1] = (int16_t)(y * stride);
+                c.k[2] = (int16_t)(z * stride);
                 list[n++] = c;
             }
         }
@@ -372,7 +383,7 @@ static mf_status search_segment(mf_tracker *t, int segment, candidate *out_best,
         if (status != MF_OK || (o->search == MF_TRACK_SEARCH_FULL && round > 0 && !moved_translation))
             break;
         if (o->search == MF_TRACK_SEARCH_FULL)
-            status = search_full(s, range_steps, &centre, &moved_rotation, err);
+            status = search_full(s, range_steps, 1, &centre, &moved_rotation, err);
         else
             status = descend(s, 0, o->max_iterations, range_steps, &centre, &moved_rotation, err);
         if (!moved_translation && !moved_rotation)
@@ -413,6 +424,12 @@ static void resolve_options(const mf_track_options *in, mf_track_options *out)
         o.passes = DEFAULT_PASSES;
     if (o.max_iterations <= 0)
         o.max_iterations = DEFAULT_MAX_ITERATIONS;
+    if (o.recover_threshold == 0 || isnan(o.recover_threshold))
+        o.recover_threshold = DEFAULT_RECOVER_THRESHOLD;
+    if (!(o.recover_range_degrees > 0))
+        o.recover_range_degrees = DEFAULT_RECOVER_RANGE_DEGREES;
+    if (!(o.recover_step_degrees > 0))
+        o.recover_step_degrees = DEFAULT_RECOVER_STEP_DEGREES;
     if (o.threads <= 0)
         o.threads = omp_get_max_threads();
     *out = o;
@@ -426,10 +443,13 @@ void mf_tracker_free(mf_tracker *tracker)
     free(tracker->relative);
     free(tracker->surface_order);
     free(tracker->surface_label);
+    free(tracker->surface_gap2_found);
+    free(tracker->surface_gap2);
     free(tracker->relative_surface);
     free(tracker->segment_mask);
     free(tracker->rest_labels);
     free(tracker->point_order);
+    mf_reference_free(tracker->own_body);
     mf__segment_box_free(&tracker->box);
     mf__point_grid_free(&tracker->buckets);
     free(tracker->search.memo.slots);
@@ -454,10 +474,25 @@ static int compare_point_keys(const void *a, const void *b)
     return x->index < y->index ? -1 : (x->index > y->index);
 }
 
+/* The rest voxel nearest to p, or -1 outside the grid. */
+static int64_t rest_voxel_of(const mf_grid *grid, const float p[3], int32_t out[3])
+{
+    for (int a = 0; a < 3; a++) {
+        float c = p[a] + 0.5f;
+        if (!(c >= 0 && c < (float)grid->dims[a]))
+            return -1;
+        out[a] = (int32_t)c;
+    }
+    return (int64_t)out[0] + (int64_t)grid->dims[0] * ((int64_t)out[1] + (int64_t)grid->dims[1] * out[2]);
+}
+
 static int rest_voxel_on_surface(const mf_tracker *t, const float p[3])
 {
     const int32_t *d = t->body->grid.dims;
-    int32_t x = (int32_t)p[0], y = (int32_t)p[1], z = (int32_t)p[2];
+    int32_t c[3];
+    if (rest_voxel_of(&t->body->grid, p, c) < 0)
+        return 1;
+    int32_t x = c[0], y = c[1], z = c[2];
     if (x == 0 || y == 0 || z == 0 || x + 1 == d[0] || y + 1 == d[1] || z + 1 == d[2])
         return 1;
     size_t v = (size_t)x + (size_t)d[0] * ((size_t)y + (size_t)d[1] * (size_t)z);
@@ -513,6 +548,18 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
         return mf__error_set(err, MF_ERROR_INVALID, "tracking: step %g and range %g degrees are unusable",
                              t->options.step_degrees, t->options.range_degrees);
     }
+    double stride = t->options.recover_step_degrees / t->options.step_degrees;
+    double recover_side = 2 * floor(t->options.recover_range_degrees / t->options.recover_step_degrees) + 1;
+    if (t->options.recover_threshold >= 0 &&
+        (fabs(stride - round(stride)) > 1e-6 * stride || stride < 1 || recover_side > 101 ||
+         t->options.recover_range_degrees / t->options.step_degrees > 1000)) {
+        mf_tracker_free(t);
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: recovery step %g degrees is not a multiple of step %g, or range %g "
+                             "degrees needs over 101 steps",
+                             t->options.recover_step_degrees, t->options.step_degrees,
+                             t->options.recover_range_degrees);
+    }
     for (int j = 0; j < MF_JOINT_COUNT; j++)
         mf_grid_world_to_voxel(&body->grid, body->rest.joints[j], t->rest.joints[j]);
     for (int e = 0; e < MF_END_COUNT; e++) {
@@ -521,17 +568,13 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
     }
     mf_pose_set_identity(&t->pose);
     t->previous = t->pose;
-    size_t largest = 0;
-    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
-        size_t n = mf_reference_segment_count(body, s);
-        largest = n > largest ? n : largest;
-    }
     t->moved = malloc((body->point_count + 1) * 3 * sizeof *t->moved);
-    t->relative = malloc((largest + 1) * 3 * sizeof *t->relative);
+    t->relative = malloc((body->point_count + 1) * 3 * sizeof *t->relative); /* a segment with its children */
     size_t voxels = mf_grid_voxel_count(&body->grid);
     t->segment_mask = calloc(voxels, sizeof *t->segment_mask);
     t->rest_labels = malloc(voxels);
     t->point_order = malloc((body->point_count + 1) * sizeof *t->point_order);
+    t->point_capacity = body->point_count;
     if (!t->moved || !t->relative || !t->segment_mask || !t->rest_labels || !t->point_order) {
         mf_tracker_free(t);
         return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu reference voxels",
@@ -587,12 +630,17 @@ static mf_status assign_surface(mf_tracker *t, const mf_volume *volume, mf_error
     if (n > t->surface_capacity) {
         free(t->surface_order);
         free(t->surface_label);
+        free(t->surface_gap2_found);
+        free(t->surface_gap2);
         free(t->relative_surface);
         t->surface_order = malloc(n * sizeof *t->surface_order);
         t->surface_label = malloc(n);
+        t->surface_gap2_found = malloc(n * sizeof *t->surface_gap2_found);
+        t->surface_gap2 = malloc(n * sizeof *t->surface_gap2);
         t->relative_surface = malloc(n * 3 * sizeof *t->relative_surface);
         t->surface_capacity = n;
-        if (!t->surface_order || !t->surface_label || !t->relative_surface) {
+        if (!t->surface_order || !t->surface_label || !t->surface_gap2_found || !t->surface_gap2 ||
+            !t->relative_surface) {
             t->surface_capacity = 0;
             return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu surface voxels", n);
         }
@@ -609,7 +657,9 @@ static mf_status assign_surface(mf_tracker *t, const mf_volume *volume, mf_error
     for (ptrdiff_t k = 0; k < count; k++) {
         double v[3];
         voxel_coordinates(&volume->grid, volume->surface[k], v);
-        t->surface_label[k] = labels[mf__point_grid_nearest(buckets, v, NULL)];
+        double gap2;
+        t->surface_label[k] = labels[mf__point_grid_nearest(buckets, v, &gap2)];
+        t->surface_gap2_found[k] = (float)gap2;
     }
     size_t next[MF_SEGMENT_COUNT], counts[MF_SEGMENT_COUNT] = {0};
     for (size_t k = 0; k < n; k++)
@@ -619,34 +669,212 @@ static mf_status assign_surface(mf_tracker *t, const mf_volume *volume, mf_error
         t->surface_start[s + 1] = t->surface_start[s] + counts[s];
         next[s] = t->surface_start[s];
     }
-    for (size_t k = 0; k < n; k++)
-        t->surface_order[next[t->surface_label[k]]++] = volume->surface[k];
+    for (size_t k = 0; k < n; k++) {
+        size_t slot = next[t->surface_label[k]]++;
+        t->surface_order[slot] = volume->surface[k];
+        t->surface_gap2[slot] = t->surface_gap2_found[k];
+    }
     return MF_OK;
 }
 
-/* Sets up the cost of one segment at the current pose. */
-static mf_status prepare_problem(mf_tracker *t, int segment, const mf_volume *volume,
+static int is_descendant(int segment, int ancestor)
+{
+    for (int s = segment; s >= 0; s = mf_segment_parent(s)) {
+        if (s == ancestor)
+            return 1;
+    }
+    return 0;
+}
+
+/* Frame surface voxels farther than this (in voxels) from every moved
+ * reference voxel are explained by no segment: where a lost limb really is. */
+#define UNEXPLAINED_GAP 2.5
+
+/* Paints the reference voxels into rest_labels (a voxel reached by several
+ * keeps the last), then fills single-voxel holes that rotating a lattice
+ * leaves: an empty voxel with at least five labelled 6-neighbours takes the
+ * first one's segment. */
+static void paint_rest_labels(mf_tracker *t)
+{
+    const mf_reference_body *b = t->body;
+    const mf_grid *g = &b->grid;
+    memset(t->rest_labels, 0xff, mf_grid_voxel_count(g));
+    for (size_t i = 0; i < b->point_count; i++) {
+        int32_t c[3];
+        int64_t v = rest_voxel_of(g, b->points + 3 * i, c);
+        if (v >= 0)
+            t->rest_labels[v] = b->labels[i];
+    }
+    const ptrdiff_t sy = g->dims[0], sz = (ptrdiff_t)g->dims[0] * g->dims[1];
+    const ptrdiff_t offsets[6] = {-1, 1, -sy, sy, -sz, sz};
+    for (int32_t z = 1; z + 1 < g->dims[2]; z++) {
+        for (int32_t y = 1; y + 1 < g->dims[1]; y++) {
+            for (int32_t x = 1; x + 1 < g->dims[0]; x++) {
+                ptrdiff_t v = x + sy * y + sz * z;
+                if (t->rest_labels[v] != 0xff)
+                    continue;
+                int labelled = 0;
+                uint8_t first = 0xff;
+                for (int k = 0; k < 6; k++) {
+                    uint8_t l = t->rest_labels[v + offsets[k]];
+                    if (l < MF_SEGMENT_COUNT) {
+                        labelled++;
+                        first = first == 0xff ? l : first;
+                    }
+                }
+                if (labelled >= 5)
+                    t->rest_labels[v] = (uint8_t)(0x80 | first); /* filled: not a neighbour for later fills */
+            }
+        }
+    }
+    size_t voxels = mf_grid_voxel_count(g);
+    for (size_t v = 0; v < voxels; v++) {
+        if (t->rest_labels[v] != 0xff)
+            t->rest_labels[v] &= 0x7f;
+    }
+}
+
+static mf_status reserve_points(mf_tracker *t, size_t count, mf_error *err)
+{
+    if (count <= t->point_capacity)
+        return MF_OK;
+    free(t->moved);
+    free(t->relative);
+    free(t->point_order);
+    t->moved = malloc((count + 1) * 3 * sizeof *t->moved);
+    t->relative = malloc((count + 1) * 3 * sizeof *t->relative);
+    t->point_order = malloc((count + 1) * sizeof *t->point_order);
+    t->point_capacity = count;
+    if (!t->moved || !t->relative || !t->point_order) {
+        t->point_capacity = 0;
+        return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu reference voxels", count);
+    }
+    return MF_OK;
+}
+
+/* Re-anchoring: the frame's own occupied voxels become the reference for the
+ * next frame. Each takes the segment of its nearest moved reference voxel
+ * and is carried back to rest coordinates by the inverse of that segment's
+ * motion, so poses stay relative to frame 0 and the joints stay put. */
+static mf_status reanchor(mf_tracker *t, const mf_volume *volume, mf_error *err)
+{
+    const mf_reference_body *b = t->body;
+    size_t n = volume->occupied_count;
+    mf_reference_body *next = calloc(1, sizeof *next);
+    float *points = malloc((n + 1) * 3 * sizeof *points);
+    uint8_t *found = malloc(n + 1);
+    mf_status status = MF_OK;
+    if (!next || !points || !found) {
+        status = mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory re-anchoring %zu voxels", n);
+        goto cleanup;
+    }
+    move_reference(t);
+    status = mf__point_grid_build(&t->buckets, volume->grid.dims, ASSIGNMENT_CELL, t->moved, b->point_count, err);
+    if (status != MF_OK)
+        goto cleanup;
+    double inverse[MF_SEGMENT_COUNT][9], shift[MF_SEGMENT_COUNT][3];
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        double r[9];
+        mf_pose_segment_transform(&t->rest, &t->pose, s, r, shift[s]);
+        mf_mat3_transpose(inverse[s], r);
+    }
+    ptrdiff_t count = (ptrdiff_t)n;
+    const mf__point_grid *buckets = &t->buckets;
+#pragma omp parallel for num_threads(t->options.threads) schedule(dynamic, 256)
+    for (ptrdiff_t k = 0; k < count; k++) {
+        double v[3], u[3], rest[3];
+        voxel_coordinates(&volume->grid, volume->occupied[k], v);
+        uint8_t label = b->labels[mf__point_grid_nearest(buckets, v, NULL)];
+        mf_v3_sub(u, v, shift[label]);
+        mf_mat3_apply(inverse[label], u, rest);
+        found[k] = label;
+        for (int a = 0; a < 3; a++)
+            points[3 * k + a] = (float)rest[a];
+    }
+    size_t counts[MF_SEGMENT_COUNT] = {0}, fill[MF_SEGMENT_COUNT];
+    for (size_t k = 0; k < n; k++)
+        counts[found[k]]++;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        if (counts[s] == 0)
+            goto cleanup; /* a segment would vanish: keep the reference as it is */
+    }
+    next->grid = b->grid;
+    next->rest = b->rest;
+    next->point_count = n;
+    next->points = malloc((n + 1) * 3 * sizeof *next->points);
+    next->labels = malloc(n + 1);
+    status = reserve_points(t, n, err);
+    if (status == MF_OK && (!next->points || !next->labels))
+        status = mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory re-anchoring %zu voxels", n);
+    if (status != MF_OK)
+        goto cleanup;
+    next->segment_start[0] = 0;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+        next->segment_start[s + 1] = next->segment_start[s] + counts[s];
+        fill[s] = next->segment_start[s];
+    }
+    for (size_t k = 0; k < n; k++) {
+        size_t slot = fill[found[k]]++;
+        memcpy(next->points + 3 * slot, points + 3 * k, 3 * sizeof *points);
+        next->labels[slot] = found[k];
+    }
+    mf_reference_free(t->own_body);
+    t->own_body = next;
+    t->body = next;
+    next = NULL;
+    paint_rest_labels(t);
+    if (order_points(t) != MF_OK)
+        status = mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory re-anchoring %zu voxels", n);
+cleanup:
+    mf_reference_free(next);
+    free(points);
+    free(found);
+    return status;
+}
+
+/* Sets up the cost of one segment at the current pose. with_children: the
+ * segment and the children it carries are scored together (the wide search
+ * of a lost limb), and the frame surface voxels that no segment explains
+ * within the chain's reach join its mirror term. */
+static mf_status prepare_problem(mf_tracker *t, int segment, int with_children, const mf_volume *volume,
                                  const mf_distance_field *field, mf__segment_problem *p, mf_error *err)
 {
     const mf_reference_body *b = t->body;
     memset(p, 0, sizeof *p);
-    double r[9], tr[3];
-    mf_pose_segment_transform(&t->rest, &t->pose, segment, r, tr);
-    mf_mat3_apply(r, t->rest.joints[segment], p->joint);
-    mf_v3_add(p->joint, p->joint, tr);
-    size_t lo = b->segment_start[segment], n = b->segment_start[segment + 1] - lo;
-    /* Interior voxels pay only once the segment has moved by their depth;
-     * the surface carries the fit (and a cost per voxel comparable with the
-     * mirror term's, which is over surface voxels too). */
-    if (t->options.voxels == MF_TRACK_VOXELS_SURFACE && t->surface_points[segment] > 0)
-        n = t->surface_points[segment];
-    for (size_t i = 0; i < n; i++) {
-        const float *q = b->points + 3 * (size_t)t->point_order[lo + i];
-        const double point[3] = {q[0], q[1], q[2]};
-        double *out = t->relative + 3 * i;
-        mf_mat3_apply(r, point, out);
-        for (int a = 0; a < 3; a++)
-            out[a] += tr[a] - p->joint[a];
+    mf__segment_shape shape;
+    shape.rest_labels = t->rest_labels;
+    memcpy(shape.dims, b->grid.dims, sizeof shape.dims);
+    shape.member_count = 0;
+    for (int s = segment; s < MF_SEGMENT_COUNT; s++) {
+        if (s == segment || (with_children && is_descendant(s, segment)))
+            shape.segments[shape.member_count++] = s;
+    }
+    double tr0[3];
+    mf_pose_segment_transform(&t->rest, &t->pose, segment, shape.rotations[0], tr0);
+    mf_mat3_apply(shape.rotations[0], t->rest.joints[segment], p->joint);
+    mf_v3_add(p->joint, p->joint, tr0);
+    double reach2 = 0;
+    size_t n = 0;
+    for (int m = 0; m < shape.member_count; m++) {
+        int member = shape.segments[m];
+        double *r = shape.rotations[m], *tr = shape.translations[m];
+        mf_pose_segment_transform(&t->rest, &t->pose, member, r, tr);
+        size_t lo = b->segment_start[member], count = b->segment_start[member + 1] - lo;
+        /* Interior voxels pay only once the segment has moved by their depth;
+         * the surface carries the fit (and a cost per voxel comparable with the
+         * mirror term's, which is over surface voxels too). */
+        if (t->options.voxels == MF_TRACK_VOXELS_SURFACE && t->surface_points[member] > 0)
+            count = t->surface_points[member];
+        for (size_t i = 0; i < count; i++, n++) {
+            const float *q = b->points + 3 * (size_t)t->point_order[lo + i];
+            const double point[3] = {q[0], q[1], q[2]};
+            double *out = t->relative + 3 * n;
+            mf_mat3_apply(r, point, out);
+            for (int a = 0; a < 3; a++)
+                out[a] += tr[a] - p->joint[a];
+            double d2 = mf_v3_dot(out, out);
+            reach2 = d2 > reach2 ? d2 : reach2;
+        }
     }
     p->point_count = n;
     p->relative_points = t->relative;
@@ -659,32 +887,39 @@ static mf_status prepare_problem(mf_tracker *t, int segment, const mf_volume *vo
     p->cap = t->options.cap;
     if (t->options.cost != MF_TRACK_COST_TWO_SIDED)
         return MF_OK;
-    size_t s_lo = t->surface_start[segment], m = t->surface_start[segment + 1] - s_lo;
-    for (size_t k = 0; k < m; k++) {
-        double v[3];
-        voxel_coordinates(&volume->grid, t->surface_order[s_lo + k], v);
-        mf_v3_sub(t->relative_surface + 3 * k, v, p->joint);
+    size_t m = 0;
+    for (int i = 0; i < shape.member_count; i++) {
+        int member = shape.segments[i];
+        for (size_t k = t->surface_start[member]; k < t->surface_start[member + 1]; k++) {
+            double v[3];
+            voxel_coordinates(&volume->grid, t->surface_order[k], v);
+            mf_v3_sub(t->relative_surface + 3 * m++, v, p->joint);
+        }
+    }
+    if (with_children) {
+        double reach = sqrt(reach2) + UNEXPLAINED_GAP;
+        uint16_t members = 0;
+        for (int i = 0; i < shape.member_count; i++)
+            members |= (uint16_t)(1u << shape.segments[i]);
+        for (int other = 0; other < MF_SEGMENT_COUNT; other++) {
+            if ((members >> other) & 1u)
+                continue;
+            for (size_t k = t->surface_start[other]; k < t->surface_start[other + 1]; k++) {
+                if (!(t->surface_gap2[k] > UNEXPLAINED_GAP * UNEXPLAINED_GAP))
+                    continue;
+                double v[3], d[3];
+                voxel_coordinates(&volume->grid, t->surface_order[k], v);
+                mf_v3_sub(d, v, p->joint);
+                if (mf_v3_dot(d, d) <= reach * reach)
+                    memcpy(t->relative_surface + 3 * m++, d, sizeof d);
+            }
+        }
     }
     p->surface_count = m;
     p->relative_surface = t->relative_surface;
     if (m == 0)
         return MF_OK;
-    mf__segment_shape shape;
-    shape.rest_labels = t->rest_labels;
-    memcpy(shape.dims, b->grid.dims, sizeof shape.dims);
-    shape.segment = segment;
-    memcpy(shape.rotation, r, sizeof shape.rotation);
-    memcpy(shape.translation, tr, sizeof shape.translation);
     return mf__segment_box_build(&t->box, p, field->metric, &shape, err);
-}
-
-static int is_descendant(int segment, int ancestor)
-{
-    for (int s = segment; s >= 0; s = mf_segment_parent(s)) {
-        if (s == ancestor)
-            return 1;
-    }
-    return 0;
 }
 
 /* Applies a segment's correction to it and to everything it carries. */
@@ -816,12 +1051,51 @@ static int same_grid(const mf_grid *a, const mf_grid *b)
     return a->voxel_size == b->voxel_size;
 }
 
+/* The wide search of a lost limb (mf_track_options.recover_threshold): the
+ * segment is scored with the children it carries and with the frame surface
+ * that no segment explains within its reach, so a limb the local search
+ * settled inside another part sees where the frame's limb really is. */
+static mf_status recover_segment(mf_tracker *t, int segment, const mf_volume *volume,
+                                 const mf_distance_field *field, mf_error *err)
+{
+    const mf_track_options *o = &t->options;
+    mf__segment_problem problem;
+    mf_status status = prepare_problem(t, segment, 1, volume, field, &problem, err);
+    if (status != MF_OK || problem.surface_count == 0)
+        return status;
+    search *s = &t->search;
+    s->problem = &problem;
+    memo_clear(&s->memo);
+    candidate centre, best;
+    memset(&centre, 0, sizeof centre);
+    double centre_cost, best_cost;
+    status = evaluate_list(s, &centre, 1, INFINITY, &centre_cost, err);
+    if (status != MF_OK || !(centre_cost > o->recover_threshold))
+        goto done;
+    int stride = (int)lround(o->recover_step_degrees / o->step_degrees);
+    int range_steps = (int)floor(o->recover_range_degrees / o->step_degrees + 1e-9);
+    int moved = 0;
+    best = centre;
+    status = search_full(s, range_steps, stride, &best, &moved, err);
+    if (status == MF_OK && moved)
+        status = descend(s, 0, o->max_iterations, range_steps + stride, &best, &moved, err);
+    if (status == MF_OK)
+        status = evaluate_list(s, &best, 1, INFINITY, &best_cost, err);
+    if (status == MF_OK && best_cost < centre_cost) {
+        apply_candidate(t, segment, &best);
+        t->recovered |= 1u << segment;
+    }
+done:
+    s->problem = NULL;
+    return status;
+}
+
 /* Searches one segment (frame 0 is only scored) and moves the pose there. */
 static mf_status track_segment(mf_tracker *t, int segment, const mf_volume *volume, const mf_distance_field *field,
                                double *out_cost, mf_error *err)
 {
     mf__segment_problem problem;
-    mf_status status = prepare_problem(t, segment, volume, field, &problem, err);
+    mf_status status = prepare_problem(t, segment, 0, volume, field, &problem, err);
     if (status != MF_OK)
         return status;
     t->search.problem = &problem;
@@ -838,6 +1112,25 @@ static mf_status track_segment(mf_tracker *t, int segment, const mf_volume *volu
     return status;
 }
 
+/* After the first sweep, with every segment at its local fit, limbs the
+ * sweep lost get the wide search, parents before children (the frame's
+ * surface re-assigned before each level, so "unexplained" is measured
+ * against the pose found so far). */
+static mf_status recover_lost_segments(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                                       mf_error *err)
+{
+    for (int level = 1; level < LEVEL_COUNT; level++) {
+        mf_status status = assign_surface(t, volume, err);
+        for (int s = 0; s < MF_SEGMENT_COUNT && status == MF_OK; s++) {
+            if (segment_level[s] == level)
+                status = recover_segment(t, s, volume, field, err);
+        }
+        if (status != MF_OK)
+            return status;
+    }
+    return MF_OK;
+}
+
 static mf_status track_frame(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
                              mf_motion_frame *out_frame, mf_error *err)
 {
@@ -852,6 +1145,7 @@ static mf_status track_frame(mf_tracker *t, const mf_volume *volume, const mf_di
     if (t->options.predict && t->frames_done >= 2)
         predict_pose(&t->pose, &t->previous, &t->pose);
     t->search.evaluations = 0;
+    t->recovered = 0;
     double costs[MF_SEGMENT_COUNT];
     mf_status status = MF_OK;
     for (int level = 0; level < LEVEL_COUNT * t->options.passes; level++) {
@@ -867,6 +1161,12 @@ static mf_status track_frame(mf_tracker *t, const mf_volume *volume, const mf_di
             if (status != MF_OK)
                 return status;
         }
+        if (level == LEVEL_COUNT - 1 && t->frames_done > 0 && t->options.recover_threshold >= 0 &&
+            t->options.cost == MF_TRACK_COST_TWO_SIDED) {
+            status = recover_lost_segments(t, volume, field, err);
+            if (status != MF_OK)
+                return status;
+        }
     }
     memset(out_frame, 0, sizeof *out_frame);
     memcpy(out_frame->cost, costs, sizeof costs);
@@ -877,6 +1177,12 @@ static mf_status track_frame(mf_tracker *t, const mf_volume *volume, const mf_di
     mf_v3_scale(out_frame->pose.translation, t->pose.translation, t->body->grid.voxel_size);
     mf_pose_apply_rig(&t->body->rest, &out_frame->pose, &out_frame->posed);
     out_frame->evaluations = t->search.evaluations;
+    out_frame->recovered = t->recovered;
+    if (t->options.reanchor && t->frames_done > 0) {
+        mf_status status_reanchor = reanchor(t, volume, err);
+        if (status_reanchor != MF_OK)
+            return status_reanchor;
+    }
     t->previous = last;
     t->frames_done++;
     out_frame->milliseconds = elapsed_ms(&started);

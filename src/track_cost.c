@@ -157,20 +157,22 @@ mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *probl
      * motion takes it to one of the segment's rest voxels. (Rounding the
      * moved points instead would leave holes wherever a rotation spreads
      * them apart, and the holes would read as distance.) */
-    const double *r = shape->rotation;
     const mf__field_view rest = {NULL, NULL, {shape->dims[0], shape->dims[1], shape->dims[2]}};
     ptrdiff_t slices = dims[2];
 #pragma omp parallel for schedule(static) if (voxels > (1u << 20))
     for (ptrdiff_t z = 0; z < slices; z++) {
         for (int32_t y = 0; y < dims[1]; y++) {
             for (int32_t x = 0; x < dims[0]; x++) {
-                double u[3] = {origin[0] + x - shape->translation[0], origin[1] + y - shape->translation[1],
-                               origin[2] + (double)z - shape->translation[2]};
-                double p[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2], r[1] * u[0] + r[4] * u[1] + r[7] * u[2],
-                               r[2] * u[0] + r[5] * u[1] + r[8] * u[2]};
-                size_t v = nearest_index(&rest, p);
-                box->occupancy[(size_t)x + (size_t)dims[0] * ((size_t)y + (size_t)dims[1] * (size_t)z)] =
-                    v != SIZE_MAX && shape->rest_labels[v] == shape->segment;
+                uint8_t inside = 0;
+                for (int m = 0; m < shape->member_count && !inside; m++) {
+                    const double *r = shape->rotations[m], *tr = shape->translations[m];
+                    double u[3] = {origin[0] + x - tr[0], origin[1] + y - tr[1], origin[2] + (double)z - tr[2]};
+                    double p[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2], r[1] * u[0] + r[4] * u[1] + r[7] * u[2],
+                                   r[2] * u[0] + r[5] * u[1] + r[8] * u[2]};
+                    size_t v = nearest_index(&rest, p);
+                    inside = v != SIZE_MAX && shape->rest_labels[v] == shape->segments[m];
+                }
+                box->occupancy[(size_t)x + (size_t)dims[0] * ((size_t)y + (size_t)dims[1] * (size_t)z)] = inside;
             }
         }
     }

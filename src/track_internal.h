@@ -44,14 +44,16 @@ typedef struct mf__segment_problem {
 /* A view of a frame's distance field. */
 void mf__field_view_of(const mf_distance_field *field, mf__field_view *out_view);
 
-/* Where a segment's rest voxels are and how they are moved at the start
- * of its search: moved = rotation * rest + translation (row-major). */
+/* Where the rest voxels of a segment (and of the children searched with it)
+ * are and how each member is moved at the start of the search:
+ * moved = rotations[i] * rest + translations[i] (row-major). */
 typedef struct mf__segment_shape {
     const uint8_t *rest_labels; /* per voxel of the grid: segment of the rest voxel, 255 outside the body */
     int32_t dims[3];
-    int segment;
-    double rotation[9];
-    double translation[3];
+    int member_count; /* 1, or more for a segment searched with the children it carries */
+    int segments[MF_SEGMENT_COUNT];
+    double rotations[MF_SEGMENT_COUNT][9];
+    double translations[MF_SEGMENT_COUNT][3];
 } mf__segment_shape;
 
 /* Builds the distance field of the segment's start position in a box

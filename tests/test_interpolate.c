@@ -221,7 +221,7 @@ static void test_rigid_keeps_a_turning_limb_long_and_linear_shortens_it(void **s
     float *out = malloc(3 * mesh->vertex_count * sizeof *out);
     const double *shoulder = rig.joints[MF_JOINT_LEFT_SHOULDER];
     const double length = 0.6;
-    mf_interpolate_options rigid = {MF_INTERP_RIGID}, linear = {MF_INTERP_LINEAR};
+    mf_interpolate_options rigid = {.mode = MF_INTERP_RIGID}, linear = {.mode = MF_INTERP_LINEAR};
 
     /* End point: the arm points straight up, for both modes. */
     mf_interpolate_positions(mesh, binding, &rig, &start, &end, 1.0, &rigid, out);
@@ -329,7 +329,7 @@ static void test_correction_grows_with_s_and_turns_with_the_limb(void **state)
         correction[3 * v + 1] = 0.01f;
         correction[3 * v + 2] = 0.0f;
     }
-    mf_interpolate_options rigid = {MF_INTERP_RIGID}, linear = {MF_INTERP_LINEAR};
+    mf_interpolate_options rigid = {.mode = MF_INTERP_RIGID}, linear = {.mode = MF_INTERP_LINEAR};
     uint32_t hand = mesh->vertex_count - 1; /* a forearm vertex, far from any joint */
     assert_true(binding->partner_weights[hand] == 0.0f);
     for (int mode = 0; mode < 2; mode++) {
@@ -379,14 +379,14 @@ static void test_midframe_keeps_triangles_colours_and_endpoints(void **state)
     mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_TORSO], axis, 0.2);
     end.translation[0] = 0.1;
     for (int mode = 0; mode < 2; mode++) {
-        mf_interpolate_options options = {(mf_interp_mode)mode};
+        mf_interpolate_options options = {.mode = (mf_interp_mode)mode};
         mf_mesh *at_start = NULL, *at_end = NULL, *rigid_end = NULL;
         mf_error err;
         assert_int_equal(mf_interpolate_mesh(mesh, binding, &rig, &start, &end, 0.0, &options, &at_start, &err),
                          MF_OK);
         assert_int_equal(mf_interpolate_mesh(mesh, binding, &rig, &start, &end, 1.0, &options, &at_end, &err),
                          MF_OK);
-        mf_interpolate_options rigid = {MF_INTERP_RIGID};
+        mf_interpolate_options rigid = {.mode = MF_INTERP_RIGID};
         assert_int_equal(mf_interpolate_mesh(mesh, binding, &rig, &start, &end, 1.0, &rigid, &rigid_end, &err),
                          MF_OK);
         assert_int_equal(at_start->vertex_count, mesh->vertex_count);
@@ -407,6 +407,123 @@ static void test_midframe_keeps_triangles_colours_and_endpoints(void **state)
 }
 
 /* The largest ratio of an edge's length after and before the motion. */
+/* Poses of a motion whose angles (about z for the upper arm, about x for the
+ * torso) and torso translation follow angle(t) = a t + b t^2. */
+static void accelerating_pose(double t, mf_pose *out)
+{
+    const double z_axis[3] = {0, 0, 1}, x_axis[3] = {1, 0, 0};
+    double angle = 0.3 * t + 0.1 * t * t;
+    mf_pose_set_identity(out);
+    for (int s = MF_SEGMENT_LEFT_UPPER_ARM; s <= MF_SEGMENT_LEFT_FOREARM; s++)
+        mf_quat_from_axis_angle(out->rotations[s], z_axis, angle);
+    mf_quat_from_axis_angle(out->rotations[MF_SEGMENT_TORSO], x_axis, 0.5 * angle);
+    for (int a = 0; a < 3; a++)
+        out->translation[a] = (a + 1) * angle;
+}
+
+static double rotation_gap(const double a[4], const double b[4])
+{
+    double dot = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
+    return 2 * acos(dot < 1 ? dot : 1);
+}
+
+/* Catmull-Rom through the neighbouring inputs reproduces a motion that
+ * speeds up (quadratic in time) exactly; the constant-speed path is off by
+ * the acceleration. Both pass through the pair's own poses at 0 and 1. */
+static void test_smooth_timing_follows_an_accelerating_motion(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    mf_pose before, a, b, after, truth, smooth, constant;
+    accelerating_pose(-1, &before);
+    accelerating_pose(0, &a);
+    accelerating_pose(1, &b);
+    accelerating_pose(2, &after);
+    for (int k = 0; k <= 4; k++) {
+        double s = k / 4.0;
+        accelerating_pose(s, &truth);
+        mf_pose_interpolate_smooth(&rig, &before, &a, &b, &after, s, &smooth);
+        mf_pose_interpolate(&rig, &a, &b, s, &constant);
+        for (int seg = 0; seg < MF_SEGMENT_COUNT; seg++)
+            assert_true(rotation_gap(smooth.rotations[seg], truth.rotations[seg]) < 1e-9);
+        for (int c = 0; c < 3; c++)
+            assert_true(fabs(smooth.translation[c] - truth.translation[c]) < 1e-9);
+        double off = rotation_gap(constant.rotations[MF_SEGMENT_LEFT_UPPER_ARM],
+                                  truth.rotations[MF_SEGMENT_LEFT_UPPER_ARM]);
+        if (k == 0 || k == 4)
+            assert_true(off < 1e-9);
+        else
+            assert_true(off > 0.01); /* 0.1 s (1 - s) radians */
+    }
+}
+
+/* Without neighbours the smooth path is the constant-speed one; with one
+ * neighbour missing, that side keeps the pair's own speed. */
+static void test_smooth_timing_without_neighbours_is_the_constant_path(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    mf_pose a, b, after, smooth, constant;
+    accelerating_pose(0, &a);
+    accelerating_pose(1, &b);
+    accelerating_pose(2, &after);
+    for (int k = 0; k <= 4; k++) {
+        double s = k / 4.0;
+        mf_pose_interpolate_smooth(&rig, NULL, &a, &b, NULL, s, &smooth);
+        mf_pose_interpolate(&rig, &a, &b, s, &constant);
+        assert_memory_equal(&smooth, &constant, sizeof smooth);
+        /* After only: still exact at both ends, and between the constant path
+         * and the accelerating truth. */
+        mf_pose_interpolate_smooth(&rig, NULL, &a, &b, &after, s, &smooth);
+        const int arm = MF_SEGMENT_LEFT_UPPER_ARM;
+        mf_pose truth;
+        accelerating_pose(s, &truth);
+        double to_truth = rotation_gap(smooth.rotations[arm], truth.rotations[arm]);
+        double to_constant = rotation_gap(constant.rotations[arm], truth.rotations[arm]);
+        assert_true(to_truth <= to_constant + 1e-12);
+        if (k == 0 || k == 4)
+            assert_true(rotation_gap(smooth.rotations[arm], (k == 0 ? &a : &b)->rotations[arm]) < 1e-9);
+    }
+}
+
+/* The mid-frame positions use the smooth path when the options carry the
+ * neighbours, and end exactly on the pair's poses. */
+static void test_smooth_timing_in_midframe_positions(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    mf_mesh *mesh = make_arm_mesh();
+    mf_binding *binding = bind_arm(mesh, 0.0);
+    mf_pose before, a, b, after;
+    accelerating_pose(-1, &before);
+    accelerating_pose(0, &a);
+    accelerating_pose(1, &b);
+    accelerating_pose(2, &after);
+    size_t n = 3 * (size_t)mesh->vertex_count;
+    float *smooth = malloc(n * sizeof *smooth), *constant = malloc(n * sizeof *constant);
+    mf_interpolate_options with = {.pose_before = &before, .pose_after = &after};
+    mf_interpolate_options without = {.timing = MF_INTERP_TIMING_CONSTANT, .pose_before = &before,
+                                      .pose_after = &after};
+    for (int k = 0; k <= 2; k++) {
+        mf_interpolate_positions(mesh, binding, &rig, &a, &b, k / 2.0, &with, smooth);
+        mf_interpolate_positions(mesh, binding, &rig, &a, &b, k / 2.0, &without, constant);
+        double largest = 0;
+        for (size_t i = 0; i < n; i++)
+            largest = fmax(largest, fabs(smooth[i] - constant[i]));
+        if (k == 1)
+            assert_true(largest > 1e-3);
+        else
+            assert_true(largest < 1e-5);
+    }
+    free(smooth);
+    free(constant);
+    mf_binding_free(binding);
+    mf_mesh_free(mesh);
+}
+
 static double largest_stretch(const mf_mesh *mesh, const float *positions)
 {
     double largest = 0;
@@ -697,7 +814,7 @@ static void test_synthetic_arm_keeps_its_length_with_rigid(void **state)
     mf_pose_interpolate(&rest, &first, &last, 0.5, &half);
     mf_pose_apply_rig(&rest, &half, &posed);
     float *out = malloc(3 * (size_t)mesh->vertex_count * sizeof *out);
-    mf_interpolate_options rigid = {MF_INTERP_RIGID}, linear = {MF_INTERP_LINEAR};
+    mf_interpolate_options rigid = {.mode = MF_INTERP_RIGID}, linear = {.mode = MF_INTERP_LINEAR};
     mf_interpolate_positions(mesh, binding, &rest, &first, &last, 0.5, &rigid, out);
     double rigid_reach = segment_reach(out, labels, mesh->vertex_count, MF_SEGMENT_LEFT_FOREARM,
                                        posed.joints[MF_JOINT_LEFT_SHOULDER]);
@@ -727,6 +844,9 @@ int main(void)
         cmocka_unit_test(test_rigid_swings_the_bone_along_the_great_circle_whatever_the_twist),
         cmocka_unit_test(test_correction_grows_with_s_and_turns_with_the_limb),
         cmocka_unit_test(test_midframe_keeps_triangles_colours_and_endpoints),
+        cmocka_unit_test(test_smooth_timing_follows_an_accelerating_motion),
+        cmocka_unit_test(test_smooth_timing_without_neighbours_is_the_constant_path),
+        cmocka_unit_test(test_smooth_timing_in_midframe_positions),
         cmocka_unit_test(test_joint_blend_closes_the_tear_and_keeps_the_ring_round),
         cmocka_unit_test(test_binding_matches_brute_force),
         cmocka_unit_test(test_binding_rejects_bad_reference),

@@ -227,7 +227,7 @@ static void test_views_look_from_the_documented_sides(void **state)
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         mf_render_options options = {.view = cases[i].view, .width = 120, .height = 120};
         mf_image *image = render_one(&frame, &options);
-        double x, y, centre = 60.0;
+        double x = 0, y = 0, centre = 60.0;
         if (cases[i].red_side != 0) {
             assert_true(dominant_centroid(image, 0, &x, &y));
             assert_true(cases[i].red_side * (x - centre) > 10);

@@ -1,7 +1,9 @@
 /* Tests for the streaming driver (sequence.c): output names, the output
  * folder rules, and whole runs on the shared CesiumMan frames (skipped when
  * ../shared/data is absent): frames at input times are the inputs, mid-frames
- * keep the earlier input's triangles and colours, progress and interruption. */
+ * keep the earlier input's triangles and colours, progress and interruption.
+ * On a small synthetic clip (made by `midframe synth`): a frame that becomes
+ * unreadable during the run, the cancel poll, and a frame in other units. */
 #include "test_support.h"
 
 #include <dirent.h>
@@ -379,6 +381,215 @@ static void test_run_stops_when_asked_and_refuses_bad_input(void **state)
     free(f.labels);
 }
 
+/* ------------------------------------- failures on a synthetic clip */
+
+#define SYNTH_FRAMES 6
+
+typedef struct synth_fixture {
+    char dir[1024];
+    char paths[SYNTH_FRAMES][1100];
+    const char *inputs[SYNTH_FRAMES];
+    mf_rig rest;
+    uint8_t *labels;
+    size_t label_count;
+} synth_fixture;
+
+static void make_synth(synth_fixture *f, const char *tag)
+{
+    memset(f, 0, sizeof *f);
+    snprintf(f->dir, sizeof f->dir, "%s", mf_test_make_tmpdir(tag));
+    assert_int_equal(mf_test_system("'%s' synth -q --motion walk --frames %d --resolution 40 --threads 1 -o '%s/seq'",
+                                    mf_test_cli(), SYNTH_FRAMES, f->dir),
+                     0);
+    for (int i = 0; i < SYNTH_FRAMES; i++) {
+        snprintf(f->paths[i], sizeof f->paths[i], "%s/seq/frame_%04d.ply", f->dir, i);
+        f->inputs[i] = f->paths[i];
+    }
+    char path[1100];
+    snprintf(path, sizeof path, "%s/seq/rig.json", f->dir);
+    assert_int_equal(mf_rig_read(path, &f->rest, NULL), MF_OK);
+    snprintf(path, sizeof path, "%s/seq/labels.txt", f->dir);
+    assert_int_equal(mf_labels_read(path, &f->labels, &f->label_count, NULL), MF_OK);
+}
+
+static void synth_options(mf_sequence_options *options)
+{
+    memset(options, 0, sizeof *options);
+    options->grid.resolution = 40;
+    options->track.threads = 1;
+}
+
+static int file_exists(const char *path)
+{
+    struct stat info;
+    return stat(path, &info) == 0;
+}
+
+/* The folder holds exactly output frames 0 .. count - 1, each readable, and
+ * nothing else of ours: no motion.json, no temporary file. */
+static void assert_complete_prefix(const char *dir, uint64_t count)
+{
+    assert_int_equal(count_entries(dir, "frame_"), count);
+    assert_int_equal(count_entries(dir, "."), 2);
+    assert_false(file_exists(mf_test_join(dir, "motion.json")));
+    for (uint64_t k = 0; k < count; k++)
+        mf_mesh_free(read_output(dir, k));
+}
+
+typedef struct corrupt_plan {
+    size_t after_inputs; /* corrupt once this many inputs are done */
+    const char *victim;
+} corrupt_plan;
+
+static int corrupt_later_frame(void *user, const mf_sequence_progress *p)
+{
+    const corrupt_plan *plan = user;
+    if (p->inputs_done == plan->after_inputs)
+        mf_test_write_text(plan->victim, "ply\nformat binary_little_endian 1.0\nelement vertex 8\n");
+    return 0;
+}
+
+static void test_run_frame_unreadable_mid_run_leaves_complete_outputs(void **state)
+{
+    (void)state;
+    synth_fixture f;
+    make_synth(&f, "sequence-midfail");
+    char out[1100], pristine[1100];
+    snprintf(out, sizeof out, "%s/out", f.dir);
+    snprintf(pristine, sizeof pristine, "%s/pristine.ply", f.dir);
+    assert_int_equal(mf_test_system("cp '%s' '%s'", f.inputs[4], pristine), 0);
+    mf_sequence_options options;
+    synth_options(&options);
+    /* The bounds pass has read frame 4; it breaks once two frames are tracked. */
+    corrupt_plan plan = {2, f.inputs[4]};
+    options.progress = corrupt_later_frame;
+    options.progress_user = &plan;
+    mf_sequence_summary summary;
+    mf_error err;
+    mf_status status = mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options,
+                                       &summary, &err);
+    assert_int_equal(status, MF_ERROR_PARSE);
+    assert_non_null(strstr(err.message, f.inputs[4]));
+    assert_non_null(strstr(err.message, "line"));
+    assert_false(summary.failed_writing);
+    /* The pairs before frame 4, at 3x: 4 pairs would be 12; pair (3, 4) never came. */
+    assert_int_equal(summary.output_count, 9);
+    assert_complete_prefix(out, 9);
+
+    /* A complete forced run, then a forced run that fails: the earlier run's
+     * motion.json and its frames beyond the new run's go. */
+    assert_int_equal(mf_test_system("cp '%s' '%s'", pristine, f.inputs[4]), 0);
+    options.force = 1;
+    options.progress = NULL;
+    status = mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options, &summary,
+                             &err);
+    if (status != MF_OK)
+        fail_msg("%s", err.message);
+    assert_int_equal(summary.output_count, 3 * (SYNTH_FRAMES - 1) + 1);
+    assert_true(file_exists(mf_test_join(out, "motion.json")));
+    options.progress = corrupt_later_frame;
+    status = mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options, &summary,
+                             &err);
+    assert_int_equal(status, MF_ERROR_PARSE);
+    assert_int_equal(summary.output_count, 9);
+    assert_complete_prefix(out, 9);
+    free(f.labels);
+}
+
+typedef struct cancel_counter {
+    size_t polls;
+    size_t stop_at; /* return non-zero from this poll on; 0: never */
+} cancel_counter;
+
+static int count_polls(void *user)
+{
+    cancel_counter *counter = user;
+    counter->polls++;
+    return counter->stop_at && counter->polls >= counter->stop_at;
+}
+
+static void test_run_cancel_poll_stops_between_steps(void **state)
+{
+    (void)state;
+    synth_fixture f;
+    make_synth(&f, "sequence-cancel");
+    char out[1100];
+    mf_sequence_options options;
+    synth_options(&options);
+    cancel_counter counter = {0, 0};
+    options.cancel = count_polls;
+    options.cancel_user = &counter;
+    mf_sequence_summary summary;
+    mf_error err;
+    snprintf(out, sizeof out, "%s/full", f.dir);
+    if (mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options, &summary, &err) !=
+        MF_OK)
+        fail_msg("%s", err.message);
+    /* Each frame of the bounds pass, 4 stages a frame, and each output frame. */
+    assert_int_equal(counter.polls, SYNTH_FRAMES + 4 * SYNTH_FRAMES + summary.output_count);
+
+    /* Stopped at the first poll: nothing read further, no folder made. */
+    counter = (cancel_counter){0, 1};
+    snprintf(out, sizeof out, "%s/first", f.dir);
+    assert_int_equal(mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options,
+                                     &summary, &err),
+                     MF_ERROR_INTERRUPTED);
+    assert_int_equal(counter.polls, 1);
+    assert_false(file_exists(out));
+    assert_non_null(strstr(err.message, "stopped after 0 of 6 input frames"));
+
+    /* Stopped half-way: the frames written so far are whole, the run ends at once. */
+    size_t total = SYNTH_FRAMES + 4 * SYNTH_FRAMES + 16;
+    counter = (cancel_counter){0, total / 2};
+    snprintf(out, sizeof out, "%s/half", f.dir);
+    assert_int_equal(mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options,
+                                     &summary, &err),
+                     MF_ERROR_INTERRUPTED);
+    assert_int_equal(counter.polls, total / 2);
+    assert_true(summary.output_count > 0 && summary.output_count < 16);
+    assert_complete_prefix(out, summary.output_count);
+    /* ... and equal to the complete run's. */
+    char full[1100];
+    snprintf(full, sizeof full, "%s/full", f.dir);
+    for (uint64_t k = 0; k < summary.output_count; k++) {
+        char name[64], a[1200], b[1200];
+        mf_sequence_frame_name(k, MF_MESH_FORMAT_PLY, name, sizeof name);
+        snprintf(a, sizeof a, "%s/%s", out, name);
+        snprintf(b, sizeof b, "%s/%s", full, name);
+        assert_true(same_bytes(a, b));
+    }
+    free(f.labels);
+}
+
+static void test_run_refuses_a_frame_in_other_units(void **state)
+{
+    (void)state;
+    synth_fixture f;
+    make_synth(&f, "sequence-units");
+    mf_mesh *mesh = NULL;
+    assert_int_equal(mf_mesh_read(f.inputs[3], &mesh, NULL, NULL), MF_OK);
+    for (size_t i = 0; i < 3 * (size_t)mesh->vertex_count; i++)
+        mesh->positions[i] *= 1000.0f;
+    char millimetres[1100];
+    snprintf(millimetres, sizeof millimetres, "%s/seq/frame_0003_mm.ply", f.dir);
+    assert_int_equal(mf_mesh_write(millimetres, mesh, NULL, NULL), MF_OK);
+    mf_mesh_free(mesh);
+    f.inputs[3] = millimetres;
+    char out[1100];
+    snprintf(out, sizeof out, "%s/out", f.dir);
+    mf_sequence_options options;
+    synth_options(&options);
+    mf_error err;
+    mf_sequence_summary summary;
+    assert_int_equal(mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options,
+                                     &summary, &err),
+                     MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, millimetres));
+    assert_non_null(strstr(err.message, "different units"));
+    assert_false(file_exists(out));
+    free(f.labels);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -388,6 +599,9 @@ int main(void)
         cmocka_unit_test(test_refined_run_is_thread_independent_and_blends_colours),
         cmocka_unit_test(test_run_with_fps_ratio_and_rig_only),
         cmocka_unit_test(test_run_stops_when_asked_and_refuses_bad_input),
+        cmocka_unit_test(test_run_frame_unreadable_mid_run_leaves_complete_outputs),
+        cmocka_unit_test(test_run_cancel_poll_stops_between_steps),
+        cmocka_unit_test(test_run_refuses_a_frame_in_other_units),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -100,6 +100,48 @@ static void test_frame_tracked_against_itself_stays_put(void **state)
     fixture_free(&f);
 }
 
+/* Re-anchoring on a body that does not move: every frame's voxels become
+ * the reference, and they are the same voxels, so nothing moves (the
+ * reference is carried back exactly through the identity pose). */
+static void test_reanchoring_a_still_body_stays_put(void **state)
+{
+    (void)state;
+    fixture f;
+    fixture_synth(MF_SYNTH_MOTION_ARMS, 1, 64, &f);
+    mf_volume *keep_volumes[4];
+    mf_distance_field *keep_fields[4];
+    for (size_t i = 0; i < 4; i++) {
+        keep_volumes[i] = f.volumes[i];
+        keep_fields[i] = f.fields[i];
+        f.volumes[i] = f.volumes[0];
+        f.fields[i] = f.fields[0];
+    }
+    size_t keep_count = f.count;
+    f.count = 4;
+    mf_track_options options;
+    memset(&options, 0, sizeof options);
+    options.reanchor = 1;
+    mf_motion *motion = NULL;
+    mf_error err;
+    assert_int_equal(fixture_track(&f, &options, 0, &motion, &err), MF_OK);
+    for (size_t i = 0; i < 4; i++) {
+        const mf_motion_frame *fr = &motion->frames[i];
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+            assert_true(fr->pose.rotations[s][0] == 1.0);
+            assert_true(fr->inside_share[s] < 0.05);
+        }
+        for (int a = 0; a < 3; a++)
+            assert_true(fr->pose.translation[a] == 0.0);
+    }
+    mf_motion_free(motion);
+    for (size_t i = 0; i < 4; i++) {
+        f.volumes[i] = keep_volumes[i];
+        f.fields[i] = keep_fields[i];
+    }
+    f.count = keep_count;
+    fixture_free(&f);
+}
+
 static void test_whole_voxel_shift_is_found_exactly(void **state)
 {
     (void)state;
@@ -303,6 +345,75 @@ static void test_cesiumman_every_third_frame_from_the_rig_alone(void **state)
     assert_true(score.summary.end_mean_all <= 2.0);
     free(errors);
     mf_motion_free(motion);
+    fixture_free(&f);
+}
+
+/* Issue 9: with large steps the local search settles a limb inside another
+ * part; the wide search of lost limbs brings it back. The synthetic dance
+ * over 37 frames (the fidelity bench's clip), every 6th, turns forearms by up
+ * to 130 degrees and upper arms by up to 90 between inputs. */
+static void test_lost_limbs_are_recovered_at_large_steps(void **state)
+{
+    (void)state;
+    fixture f;
+    mf_error err;
+    if (fixture_make_synth(MF_SYNTH_MOTION_DANCE, 37, 30.0, 6, 128, MF_DISTANCE_L1, &f, &err) != MF_OK)
+        fail_msg("synthetic dance: %s", err.message);
+    mf_track_options options;
+    memset(&options, 0, sizeof options);
+    fixture_score recovered, plain;
+    track_and_score(&f, &options, &recovered, NULL);
+    options.recover_threshold = -1;
+    track_and_score(&f, &options, &plain, NULL);
+    print_score("dance every 6th, recovery", &recovered);
+    print_score("dance every 6th, no recovery", &plain);
+    assert_true(plain.summary.max > 10.0); /* the case needs recovering */
+    assert_true(recovered.summary.mean <= 1.2);
+    assert_true(recovered.summary.max <= 3.5);
+    assert_true(recovered.summary.end_max_all <= 6.0);
+    fixture_free(&f);
+}
+
+/* Small steps lose nothing, so the recovery must leave them as they were. */
+static void test_recovery_does_not_disturb_small_steps(void **state)
+{
+    (void)state;
+    fixture f;
+    fixture_synth(MF_SYNTH_MOTION_WALK, 3, 128, &f);
+    mf_track_options options;
+    memset(&options, 0, sizeof options);
+    fixture_score recovered, plain;
+    track_and_score(&f, &options, &recovered, NULL);
+    options.recover_threshold = -1;
+    track_and_score(&f, &options, &plain, NULL);
+    print_score("walk every 3rd, recovery", &recovered);
+    print_score("walk every 3rd, no recovery", &plain);
+    assert_true(recovered.summary.mean <= plain.summary.mean + 0.05);
+    assert_true(recovered.summary.max <= plain.summary.max + 0.25);
+    fixture_free(&f);
+}
+
+static void test_recovery_options_are_checked(void **state)
+{
+    (void)state;
+    fixture f;
+    fixture_synth(MF_SYNTH_MOTION_ARMS, 30, 48, &f);
+    mf_reference_body *body = NULL;
+    mf_error err;
+    assert_int_equal(mf_reference_build_from_labels(f.volumes[0], f.mesh0, f.labels, f.label_count, &f.rest, &body,
+                                                    &err),
+                     MF_OK);
+    mf_track_options options;
+    memset(&options, 0, sizeof options);
+    options.recover_step_degrees = 15; /* not a multiple of the 2-degree step */
+    mf_tracker *tracker = NULL;
+    assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "not a multiple"));
+    assert_null(tracker);
+    options.recover_threshold = -1; /* recovery off: its settings are not used */
+    assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_OK);
+    mf_tracker_free(tracker);
+    mf_reference_free(body);
     fixture_free(&f);
 }
 
@@ -689,6 +800,7 @@ int main(void)
     omp_set_num_threads(1);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_frame_tracked_against_itself_stays_put),
+        cmocka_unit_test(test_reanchoring_a_still_body_stays_put),
         cmocka_unit_test(test_whole_voxel_shift_is_found_exactly),
         cmocka_unit_test(test_synthetic_arms_every_frame),
         cmocka_unit_test(test_synthetic_arms_every_third_frame),
@@ -697,6 +809,9 @@ int main(void)
         cmocka_unit_test(test_cesiumman_every_frame),
         cmocka_unit_test(test_cesiumman_every_third_frame),
         cmocka_unit_test(test_cesiumman_every_third_frame_from_the_rig_alone),
+        cmocka_unit_test(test_lost_limbs_are_recovered_at_large_steps),
+        cmocka_unit_test(test_recovery_does_not_disturb_small_steps),
+        cmocka_unit_test(test_recovery_options_are_checked),
         cmocka_unit_test(test_two_sided_is_not_worse_on_synthetic_walk),
         cmocka_unit_test(test_gradient_matches_full_search_with_far_fewer_evaluations),
         cmocka_unit_test(test_results_do_not_depend_on_the_thread_count),

@@ -34,7 +34,9 @@ says err "are the frames in different units?" "a frame in millimetres"
 # A joint far off frame 0's body (still inside the grid): a warning naming it.
 sed 's/"left_elbow":\[[^]]*\]/"left_elbow":[1.000000,1.079869,-0.008500]/' seq/rig.json >off_body.json
 grep -qF '"left_elbow":[1.000000' off_body.json || fail "off_body.json not made"
-expect 0 "a joint off the body" track --rig off_body.json --labels seq/labels.txt seq -o off_body_motion.json
+# (--recover off --passes 1: the wide search of lost limbs, or a third sweep,
+# would otherwise swing the forearm back onto the body about its far-off joint.)
+expect 0 "a joint off the body" track --recover off --passes 1 --rig off_body.json --labels seq/labels.txt seq -o off_body_motion.json
 says err "midframe: warning: off_body.json: joint left_elbow at (1, 1.07987, -0.0085) lies" "a joint off the body"
 says err "voxels outside the body of seq/frame_0000.ply" "a joint off the body"
 # ...and the forearm, turned about it, leaves the body: lost, held, warned.
