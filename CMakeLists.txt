@@ -84,24 +84,33 @@ if(MF_TESTS)
     target_link_libraries(${name} PRIVATE mf_test_support)
     add_dependencies(${name} midframe_cli)
     add_test(NAME ${name} COMMAND ${name})
-    set_tests_properties(${name} PROPERTIES ENVIRONMENT "MF_TEST_TMP=${CMAKE_BINARY_DIR}/test-tmp")
+    # Passive OpenMP waiting: tests run side by side on few cores, where
+    # spinning idle workers starve the busy ones (up to 7x slower).
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT
+                         "MF_TEST_TMP=${CMAKE_BINARY_DIR}/test-tmp;OMP_WAIT_POLICY=passive")
   endforeach()
   # End-to-end command tests: tests/cli/*.sh, each run with the midframe binary as $1.
   file(GLOB MF_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)
   foreach(script ${MF_CLI_TESTS})
     get_filename_component(name ${script} NAME_WE)
     add_test(NAME cli_${name} COMMAND bash ${script} $<TARGET_FILE:midframe_cli> ${CMAKE_SOURCE_DIR})
+    set_tests_properties(cli_${name} PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
   endforeach()
 endif()
 
 if(MF_BENCH)
+  # The analytic test meshes (tests/support/shapes.c: plain C, no cmocka), for the benches too.
+  add_library(mf_bench_shapes STATIC ${CMAKE_SOURCE_DIR}/tests/support/shapes.c)
+  target_include_directories(mf_bench_shapes PUBLIC ${CMAKE_SOURCE_DIR}/tests/support)
+  target_compile_options(mf_bench_shapes PRIVATE ${MF_WARNINGS})
+  target_link_libraries(mf_bench_shapes PUBLIC midframe)
   file(GLOB MF_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/bench_*.c)
   foreach(src ${MF_BENCH_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
     target_compile_options(${name} PRIVATE ${MF_WARNINGS} -Wno-missing-prototypes)
-    target_link_libraries(${name} PRIVATE midframe)
+    target_link_libraries(${name} PRIVATE midframe mf_bench_shapes)
   endforeach()
 endif()
 

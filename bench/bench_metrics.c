@@ -1,9 +1,11 @@
 /* Benchmark of the surface metrics (metrics.c): a 20,000-sample symmetric
- * Chamfer / Hausdorff95 comparison between two geodesic spheres of about
- * 20k triangles each (one smooth, one bumpy and shifted), with one thread
- * and with all threads; plus the index build and, for scale, what a
- * brute-force nearest-triangle search would cost.
- * Usage: bench_metrics [SUBDIVISIONS] (default 32: 20 * 32^2 = 20480 triangles). */
+ * Chamfer / Hausdorff95 comparison between two icospheres of about 20k
+ * triangles each (one smooth, one bumpy and shifted), with one thread and
+ * with all threads; the index build; nearest points within a radius from
+ * the smooth sphere's vertices onto the bumpy one (what the refinement of
+ * refine.c asks, vertex after vertex); and, for scale, what a brute-force
+ * nearest-triangle search would cost. Times are the best of a few runs.
+ * Usage: bench_metrics [SUBDIVISIONS] (default 5: 20 * 4^5 = 20480 triangles). */
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -12,6 +14,7 @@
 
 #include "mathx.h"
 #include "midframe.h"
+#include "shapes.h"
 
 static double now_seconds(void)
 {
@@ -20,52 +23,20 @@ static double now_seconds(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Each icosahedron face split into n*n triangles, projected to the sphere,
- * with radius 1 + bump * sin(5x) sin(4y) sin(3z) + an offset along x. */
-static mf_mesh *make_sphere(int n, double bump, double offset)
+/* An icosphere (tests/support/shapes.c) of radius
+ * 1 + bump * sin(5x) sin(4y) sin(3z), moved by offset along x. */
+static mf_mesh *make_sphere(int subdivisions, double bump, double offset)
 {
-    static const double ico[12][3] = {{-1, 1.618034, 0}, {1, 1.618034, 0}, {-1, -1.618034, 0},
-                                      {1, -1.618034, 0}, {0, -1, 1.618034}, {0, 1, 1.618034},
-                                      {0, -1, -1.618034}, {0, 1, -1.618034}, {1.618034, 0, -1},
-                                      {1.618034, 0, 1}, {-1.618034, 0, -1}, {-1.618034, 0, 1}};
-    static const int faces[20][3] = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11},
-                                     {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                     {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8}, {3, 8, 9},
-                                     {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
-    uint32_t per_face = (uint32_t)((n + 1) * (n + 2) / 2);
-    mf_mesh *mesh = NULL;
-    if (mf_mesh_create(20 * per_face, 20 * (uint32_t)(n * n), 0, &mesh, NULL) != MF_OK)
+    const double centre[3] = {0, 0, 0};
+    mf_mesh *mesh = mf_shape_ico_sphere(centre, 1.0, subdivisions);
+    if (!mesh)
         return NULL;
-    uint32_t tri = 0;
-    for (int f = 0; f < 20; f++) {
-        uint32_t base = (uint32_t)f * per_face, vi = base;
-        for (int i = 0; i <= n; i++)
-            for (int j = 0; j <= n - i; j++) {
-                double p[3];
-                for (int k = 0; k < 3; k++) {
-                    const double *a = ico[faces[f][0]], *b = ico[faces[f][1]], *c = ico[faces[f][2]];
-                    p[k] = a[k] + (b[k] - a[k]) * i / n + (c[k] - a[k]) * j / n;
-                }
-                mf_v3_normalize(p);
-                double r = 1 + bump * sin(5 * p[0]) * sin(4 * p[1]) * sin(3 * p[2]);
-                mesh->positions[3 * vi + 0] = (float)(r * p[0] + offset);
-                mesh->positions[3 * vi + 1] = (float)(r * p[1]);
-                mesh->positions[3 * vi + 2] = (float)(r * p[2]);
-                vi++;
-            }
-        for (int i = 0; i < n; i++) {
-            uint32_t row = (uint32_t)(i * (n + 1) - i * (i - 1) / 2);
-            uint32_t next = (uint32_t)((i + 1) * (n + 1) - (i + 1) * i / 2);
-            for (int j = 0; j < n - i; j++) {
-                uint32_t v00 = base + row + (uint32_t)j, v10 = base + next + (uint32_t)j;
-                uint32_t *t = mesh->triangles + 3 * tri++;
-                t[0] = v00, t[1] = v10, t[2] = v00 + 1;
-                if (j < n - i - 1) {
-                    t = mesh->triangles + 3 * tri++;
-                    t[0] = v00 + 1, t[1] = v10, t[2] = v10 + 1;
-                }
-            }
-        }
+    for (uint32_t v = 0; v < mesh->vertex_count; v++) {
+        float *p = mesh->positions + 3 * (size_t)v;
+        double r = 1 + bump * sin(5 * p[0]) * sin(4 * p[1]) * sin(3 * p[2]);
+        p[0] = (float)(r * p[0] + offset);
+        p[1] = (float)(r * p[1]);
+        p[2] = (float)(r * p[2]);
     }
     return mesh;
 }
@@ -102,6 +73,27 @@ static double time_compare_indexed(const mf_surface_index *a, const mf_surface_i
     return best;
 }
 
+/* Best seconds for nearest points within radius from every vertex of from, one thread. */
+static double time_vertex_queries(const mf_mesh *from, const mf_surface_index *to, double radius, int repeats,
+                                  uint32_t *out_found)
+{
+    omp_set_num_threads(1);
+    double best = INFINITY;
+    for (int r = 0; r < repeats; r++) {
+        uint32_t found = 0;
+        double start = now_seconds();
+        for (uint32_t v = 0; v < from->vertex_count; v++) {
+            const float *x = from->positions + 3 * (size_t)v;
+            double p[3] = {x[0], x[1], x[2]};
+            mf_surface_hit hit;
+            found += (uint32_t)mf_surface_index_nearest(to, p, radius, &hit);
+        }
+        best = fmin(best, now_seconds() - start);
+        *out_found = found;
+    }
+    return best;
+}
+
 /* Seconds per nearest-point query by looping over every triangle. */
 static double brute_force_query_seconds(const mf_mesh *mesh, int queries)
 {
@@ -125,9 +117,9 @@ static double brute_force_query_seconds(const mf_mesh *mesh, int queries)
 
 int main(int argc, char **argv)
 {
-    int n = argc > 1 ? atoi(argv[1]) : 32;
-    if (n < 1 || n > 400) {
-        fprintf(stderr, "usage: bench_metrics [SUBDIVISIONS 1..400]\n");
+    int n = argc > 1 ? atoi(argv[1]) : 5;
+    if (n < 1 || n > 8) {
+        fprintf(stderr, "usage: bench_metrics [SUBDIVISIONS 1..8]\n");
         return 1;
     }
     mf_mesh *a = make_sphere(n, 0.0, 0.0), *b = make_sphere(n, 0.05, 0.02);
@@ -137,16 +129,16 @@ int main(int argc, char **argv)
     }
     int all = omp_get_num_procs();
 
-    double start = now_seconds();
     mf_surface_index *index = NULL;
-    const int builds = 5;
-    for (int i = 0; i < builds; i++) {
+    double build_ms = INFINITY;
+    for (int i = 0; i < 7; i++) {
         mf_surface_index_free(index);
         index = NULL;
+        double start = now_seconds();
         if (mf_surface_index_build(b, &index, NULL) != MF_OK)
             return 1;
+        build_ms = fmin(build_ms, 1e3 * (now_seconds() - start));
     }
-    double build_ms = 1e3 * (now_seconds() - start) / builds;
     mf_surface_index *index_a = NULL;
     if (mf_surface_index_build(a, &index_a, NULL) != MF_OK)
         return 1;
@@ -156,6 +148,9 @@ int main(int argc, char **argv)
     double tn = time_compare(a, b, all, 3, &many);
     double q1 = time_compare_indexed(index_a, index, 1, 5);
     double qn = time_compare_indexed(index_a, index, all, 5);
+    const double radius = 0.1; /* twice the bump: every vertex finds its nearest point */
+    uint32_t near_found = 0;
+    double near = time_vertex_queries(a, index, radius, 5, &near_found);
     double brute = brute_force_query_seconds(b, 50);
     uint32_t queries = 2 * one.samples;
 
@@ -169,9 +164,13 @@ int main(int argc, char **argv)
     printf("%-34s %8d %12.2f %14.0f\n", "compare (2 builds + queries)", all, 1e3 * tn, queries / tn);
     printf("%-34s %8d %12.2f %14.0f\n", "queries only (indexes prebuilt)", 1, 1e3 * q1, queries / q1);
     printf("%-34s %8d %12.2f %14.0f\n", "queries only (indexes prebuilt)", all, 1e3 * qn, queries / qn);
+    printf("%-34s %8d %12.2f %14.0f\n", "vertex queries within 0.1 (one each)", 1, 1e3 * near,
+           a->vertex_count / near);
     printf("%-34s %8d %12.2f %14.0f\n", "brute force (estimated)", 1, 1e3 * brute * queries, 1.0 / brute);
     printf("\nspeed-up of %d threads over one: %.2fx (compare), %.2fx (queries); index over brute force: %.0fx\n",
            all, t1 / tn, q1 / qn, brute * queries / q1);
+    printf("vertex queries: %u vertices, %u found within %.1f, %.3f us each\n", a->vertex_count, near_found, radius,
+           1e6 * near / a->vertex_count);
     mf_surface_index_free(index_a);
     mf_surface_index_free(index);
     mf_mesh_free(a);

@@ -5,8 +5,11 @@
  *     scored as `midframe eval` scores them (mf_surface_compare, 20,000
  *     samples, seed 0), for the settings the paper and midframe differ in;
  *  2. speed: end-to-end seconds per input frame (bounds pass, read,
- *     voxelize, distance, track, bind, interpolate, write) at 128^3 and
- *     256^3, one thread and two, with the per-stage split.
+ *     voxelize, distance, track, bind, refine, interpolate, write) at 128^3
+ *     and 256^3, one thread and two, wall and CPU time, with the per-stage
+ *     split, the default against --refine off --color keep (issue 9: the
+ *     refinement adds at most 50%); then the refine stage split into the
+ *     index build and the rest.
  * Data: ../shared/data/cesiumman-walk (skipped when absent) and a synthetic
  * sequence made here with mf_synth (arms for quality, about 20k vertices
  * a frame for speed).
@@ -30,6 +33,7 @@
 
 #define STEP 3
 #define MAX_FRAMES 64
+#define MAX_SETS 3
 
 typedef struct dataset {
     const char *name;
@@ -146,14 +150,22 @@ static int score(const dataset *d, const char *out, double *out_program, double 
         if ((j % STEP) * 2 == STEP)
             nearest = j / STEP * STEP;
         mf_mesh *result = NULL, *truth = NULL, *repeated = NULL;
+        mf_surface_index *result_index = NULL, *truth_index = NULL, *repeated_index = NULL;
         mf_surface_distance a, b;
         mf_error err;
+        /* mf_surface_compare's figures, with the truth's index built once for both. */
         int ok = path && mf_mesh_read(path, &result, NULL, &err) == MF_OK &&
                  mf_mesh_read(d->truth[j], &truth, NULL, &err) == MF_OK &&
                  mf_mesh_read(d->truth[nearest], &repeated, NULL, &err) == MF_OK &&
-                 mf_surface_compare(result, truth, &metrics, &a, &err) == MF_OK &&
-                 mf_surface_compare(repeated, truth, &metrics, &b, &err) == MF_OK;
+                 mf_surface_index_build(result, &result_index, &err) == MF_OK &&
+                 mf_surface_index_build(truth, &truth_index, &err) == MF_OK &&
+                 mf_surface_index_build(repeated, &repeated_index, &err) == MF_OK &&
+                 mf_surface_compare_indexed(result_index, truth_index, &metrics, &a, &err) == MF_OK &&
+                 mf_surface_compare_indexed(repeated_index, truth_index, &metrics, &b, &err) == MF_OK;
         free(path);
+        mf_surface_index_free(result_index);
+        mf_surface_index_free(truth_index);
+        mf_surface_index_free(repeated_index);
         mf_mesh_free(result);
         mf_mesh_free(truth);
         mf_mesh_free(repeated);
@@ -254,10 +266,39 @@ static int best_of(const dataset *d, const mf_sequence_options options[2], const
     return 1;
 }
 
+/* The index build of the refine stage alone: mf_surface_index_build on
+ * every pair's t2 (the fastest of three each), ms per input frame as the
+ * stages are; 0 when a frame does not read. */
+static double index_build_ms(const dataset *d)
+{
+    double total = 0;
+    for (size_t i = 1; i < d->input_count; i++) {
+        mf_mesh *mesh = NULL;
+        mf_error err;
+        if (mf_mesh_read(d->inputs[i], &mesh, NULL, &err) != MF_OK)
+            return 0;
+        double best = INFINITY;
+        for (int attempt = 0; attempt < 3; attempt++) {
+            mf_surface_index *index = NULL;
+            double start = cpu_seconds();
+            mf_status status = mf_surface_index_build(mesh, &index, &err);
+            double used = cpu_seconds() - start;
+            mf_surface_index_free(index);
+            if (status != MF_OK)
+                break;
+            best = used < best ? used : best;
+        }
+        mf_mesh_free(mesh);
+        total += best;
+    }
+    return 1e3 * total / (double)d->input_count;
+}
+
 static void speed_table(const dataset *sets, size_t set_count, const char *work, const speed_plan *plan)
 {
     const int *resolutions = plan->resolutions, *threads = plan->threads;
     char *out = join(work, "speed");
+    double refine_stage_ms[MAX_SETS] = {0}; /* per input frame, default mode */
     printf("speed: end-to-end seconds per input frame (1 frame in %d as input, 3x out; the fastest of %d runs, the\n"
            "two modes taking turns); 'cpu' = process CPU seconds per input frame (the least of the runs);\n"
            "'articulated' = --refine off --color keep; 'added' = default over articulated - 1, by wall time and\n"
@@ -302,12 +343,22 @@ static void speed_table(const dataset *sets, size_t set_count, const char *work,
                     printf("\n");
                     fflush(stdout);
                 }
+                refine_stage_ms[s] = summary[1].stage_ms[MF_STAGE_REFINE] / (double)summary[1].input_count;
             }
         }
     }
     remove_folder(out);
     free(out);
     printf("(the bounds pass is the rest of s/frame: it reads every frame once more)\n\n");
+    printf("refine stage, ms per input frame (one thread; of the last row of each sequence above):\n");
+    printf("%-14s %12s %12s %12s\n", "sequence", "refine", "index build", "the rest");
+    omp_set_num_threads(1);
+    for (size_t s = 0; s < set_count; s++) {
+        double build = index_build_ms(&sets[s]);
+        printf("%-14s %12.1f %12.1f %12.1f\n", sets[s].name, refine_stage_ms[s], build, refine_stage_ms[s] - build);
+    }
+    printf("(the rest: t1 moved to s = 1, the matches -- the first round's exact nearest-point queries are most of\n"
+           "it -- the smoothing and the colours; the index build timed on its own, CPU time, fastest of three)\n\n");
 }
 
 static int make_synth(const char *dir, mf_synth_motion motion, int resolution, int frames)
@@ -361,7 +412,7 @@ int main(int argc, char **argv)
         return 1;
     }
     char *arms_dir = join(work, "arms"), *synth_dir = join(work, "synth20k");
-    dataset sets[3];
+    dataset sets[MAX_SETS];
     size_t quality_count = 0, speed_count = 0;
     dataset cesium, arms, synth20k;
     int have_cesium = dataset_open(&cesium, "cesiumman", cesium_dir, "frames/frame_%03d.ply", 46);

@@ -29,6 +29,7 @@ typedef struct bench_config {
     int predict;
     mf_track_sample sample;
     int euclidean;
+    int no_recovery; /* the lost-limb wide search off */
 } bench_config;
 
 #define TWO MF_TRACK_COST_TWO_SIDED
@@ -41,16 +42,18 @@ typedef struct bench_config {
 #define TRILINEAR MF_TRACK_SAMPLE_TRILINEAR
 
 static const bench_config configs[] = {
-    {"gradient two-sided (default)", TWO, GRADIENT, SURFACE, 0, 0, NEAREST, 0},
-    {"gradient two-sided, all voxels", TWO, GRADIENT, ALL, 0, 0, NEAREST, 0},
-    {"gradient two-sided, 1 pass", TWO, GRADIENT, SURFACE, 1, 0, NEAREST, 0},
-    {"gradient two-sided, --predict", TWO, GRADIENT, SURFACE, 0, 1, NEAREST, 0},
-    {"gradient two-sided, trilinear", TWO, GRADIENT, SURFACE, 0, 0, TRILINEAR, 0},
-    {"gradient two-sided, euclidean", TWO, GRADIENT, SURFACE, 0, 0, NEAREST, 1},
-    {"gradient one-sided", ONE, GRADIENT, SURFACE, 0, 0, NEAREST, 0},
-    {"gradient one-sided, paper", ONE, GRADIENT, ALL, 1, 0, NEAREST, 0},
-    {"full two-sided", TWO, FULL, SURFACE, 0, 0, NEAREST, 0},
-    {"full one-sided, paper", ONE, FULL, ALL, 1, 0, NEAREST, 0},
+    {"gradient two-sided (default)", TWO, GRADIENT, SURFACE, 0, 0, NEAREST, 0, 0},
+    {"gradient two-sided, all voxels", TWO, GRADIENT, ALL, 0, 0, NEAREST, 0, 0},
+    {"gradient two-sided, 1 pass", TWO, GRADIENT, SURFACE, 1, 0, NEAREST, 0, 0},
+    {"gradient two-sided, 2 passes", TWO, GRADIENT, SURFACE, 2, 0, NEAREST, 0, 0},
+    {"gradient two-sided, no recovery", TWO, GRADIENT, SURFACE, 0, 0, NEAREST, 0, 1},
+    {"gradient two-sided, --predict", TWO, GRADIENT, SURFACE, 0, 1, NEAREST, 0, 0},
+    {"gradient two-sided, trilinear", TWO, GRADIENT, SURFACE, 0, 0, TRILINEAR, 0, 0},
+    {"gradient two-sided, euclidean", TWO, GRADIENT, SURFACE, 0, 0, NEAREST, 1, 0},
+    {"gradient one-sided", ONE, GRADIENT, SURFACE, 0, 0, NEAREST, 0, 0},
+    {"gradient one-sided, paper", ONE, GRADIENT, ALL, 1, 0, NEAREST, 0, 0},
+    {"full two-sided", TWO, FULL, SURFACE, 0, 0, NEAREST, 0, 0},
+    {"full one-sided, paper", ONE, FULL, ALL, 1, 0, NEAREST, 0, 0},
 };
 #define CONFIG_COUNT (sizeof configs / sizeof configs[0])
 
@@ -99,6 +102,7 @@ static int bench_sequence(const char *title, fixture *f, size_t frames_full, int
         options.cost = configs[c].cost;
         options.search = configs[c].search;
         options.passes = configs[c].passes;
+        options.recover_threshold = configs[c].no_recovery ? -1 : 0;
         options.predict = configs[c].predict;
         options.sample = configs[c].sample;
         options.voxels = configs[c].voxels;

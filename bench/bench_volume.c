@@ -21,9 +21,9 @@
 
 #include "midframe.h"
 
-/* The bench programs link only the library; the analytic shapes (for the
- * subdivision and the fallback mesh) are test support, compiled in here. */
-#include "../tests/support/shapes.c"
+/* The analytic shapes (for the subdivision and the fallback mesh): test
+ * support, linked into the benches too. */
+#include "shapes.h"
 
 #define REPEATS 7
 #define EUCLIDEAN_REPEATS 3

@@ -20,9 +20,10 @@
 # machine -- bench_run --speed measures speed).
 #
 # Usage: bench/fidelity.sh [--quick] [--build DIR] [--data DIR] [--work DIR]
-#   --quick   CesiumMan every 3rd and 6th and synthetic dance every 3rd, the
-#             default, paper and --refine off settings, 5,000 samples (a few
-#             minutes on 2 cores); the full run takes about half an hour.
+#   --quick   CesiumMan and synthetic dance every 3rd and 6th, the default,
+#             paper, --timing constant and --recover off settings, 5,000
+#             samples (a few minutes on 2 cores); the full run takes about
+#             half an hour.
 #   --build   build folder with midframe, bench_oracle, bench_pop (default build)
 #   --data    CesiumMan folder (default ../shared/data/cesiumman-walk beside the repo)
 #   --work    scratch folder (default: a fresh one under $TMPDIR, removed afterwards)
@@ -55,14 +56,14 @@ fi
 mkdir -p "$work/synth"
 
 samples=20000
-paper="--cost one-sided --interp linear --blend 0 --refine off --color keep"
 if [ "$quick" -eq 1 ]; then
     samples=5000
-    sequences="cesiumman:3 cesiumman:6 dance:3"
-    settings=("default|" "paper|$paper" "--refine off|--refine off")
+    sequences="cesiumman:3 cesiumman:6 dance:3 dance:6"
+    settings=("default|" "paper|--paper" "--timing constant|--timing constant" "--recover off|--recover off")
 else
     sequences="cesiumman:3 cesiumman:6 walk:3 walk:6 dance:3 dance:6 arms:3 arms:6"
-    settings=("default|" "paper|$paper" "--refine off|--refine off" "--color keep|--color keep"
+    settings=("default|" "paper|--paper" "--timing constant|--timing constant" "--recover off|--recover off"
+        "--passes 2|--passes 2" "--refine off|--refine off" "--color keep|--color keep"
         "--interp linear|--interp linear" "--cost one-sided|--cost one-sided" "--blend 0|--blend 0"
         "--refine-iterations 1|--refine-iterations 1" "--refine-smooth 0|--refine-smooth 0")
 fi

@@ -35,6 +35,9 @@ static void print_usage(FILE *out)
             "      --fps-out B         output frame rate: output frame k is at input time k*A/B;\n"
             "                          with --fps-in instead of --factor, any ratio (25 -> 60)\n"
             "mid-frames:\n"
+            "      --paper             the paper's method: --cost one-sided --voxels all\n"
+            "                          --passes 1 --recover off --interp linear --blend 0\n"
+            "                          --refine off --color keep (later options still apply)\n"
             "      --interp MODE       rigid (slerp per segment, limbs keep their length) or\n"
             "                          linear (the paper's Eq. 3); default rigid\n"
             "      --timing MODE       smooth (rigid mid-frames follow a Catmull-Rom spline\n"
@@ -132,7 +135,8 @@ enum {
     OPT_PASSES,
     OPT_RECOVER,
     OPT_RECOVER_RANGE,
-    OPT_RECOVER_STEP
+    OPT_RECOVER_STEP,
+    OPT_PAPER
 };
 
 /* Everything the command line chose. */
@@ -277,6 +281,19 @@ static int parse_option(int c, const char *value, run_args *args)
         o->color = choice == 0 ? MF_COLOR_KEEP : MF_COLOR_BLEND;
         return 0;
     case OPT_ENDPOINT_STATS: o->measure_endpoints = 1; return 0;
+    case OPT_PAPER:
+        /* Xu, Yamasaki and Aizawa's settings; options after it still apply. */
+        o->track.cost = MF_TRACK_COST_ONE_SIDED;
+        o->track.voxels = MF_TRACK_VOXELS_ALL;
+        o->track.passes = 1;
+        o->track.recover_threshold = -1;
+        o->interpolate.mode = MF_INTERP_LINEAR;
+        o->interpolate.timing = MF_INTERP_TIMING_CONSTANT;
+        args->blend_given = 1;
+        args->blend = 0;
+        o->refine = MF_REFINE_OFF;
+        o->color = MF_COLOR_KEEP;
+        return 0;
     case OPT_TIMING:
         if (parse_choice("--timing", value, timing_names, 2, &choice))
             return 1;
@@ -558,6 +575,7 @@ int cmd_run(int argc, char **argv)
         {"color", required_argument, NULL, OPT_COLOR},
         {"endpoint-stats", no_argument, NULL, OPT_ENDPOINT_STATS},
         {"timing", required_argument, NULL, OPT_TIMING},
+        {"paper", no_argument, NULL, OPT_PAPER},
         {"voxels", required_argument, NULL, OPT_VOXELS},
         {"passes", required_argument, NULL, OPT_PASSES},
         {"recover", required_argument, NULL, OPT_RECOVER},

@@ -49,10 +49,11 @@ static void print_usage(FILE *out)
             "  -l, --labels FILE       frame 0's segment per vertex (one 0..9 a line);\n"
             "                          default: label voxels by the nearest bone of RIG\n"
             "  -o, --output FILE       the motion file to write (optional with --truth)\n"
-            "      --resolution N      voxels along the longest side of the grid (default 128)\n"
-            "      --voxel-size S      voxel edge in mesh units instead of --resolution\n"
+            "      --resolution N      voxels along the longest side of the grid (default 128)\n"            "      --voxel-size S      voxel edge in mesh units instead of --resolution\n"
             "      --margin M          empty voxels around the sequence's box (default 8)\n"
             "      --distance METRIC   l1 (the paper's) or euclidean (default l1)\n"
+            "      --paper             the paper's search: --cost one-sided --voxels all\n"
+            "                          --passes 1 --recover off (later options still apply)\n"
             "      --cost COST         two-sided or one-sided (the paper's) (default two-sided)\n"
             "      --sample MODE       nearest or trilinear distance lookup (default nearest)\n"
             "      --voxels WHICH      reference voxels of the one-sided term: surface (frame 0's\n"
@@ -109,6 +110,7 @@ enum {
     OPT_PASSES,
     OPT_RECOVER,
     OPT_REANCHOR,
+    OPT_PAPER,
     OPT_RECOVER_RANGE,
     OPT_RECOVER_STEP,
     OPT_FPS,
@@ -158,6 +160,7 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
         {"passes", required_argument, NULL, OPT_PASSES},
         {"recover", required_argument, NULL, OPT_RECOVER},
         {"reanchor", no_argument, NULL, OPT_REANCHOR},
+        {"paper", no_argument, NULL, OPT_PAPER},
         {"recover-range", required_argument, NULL, OPT_RECOVER_RANGE},
         {"recover-step", required_argument, NULL, OPT_RECOVER_STEP},
         {"fps", required_argument, NULL, OPT_FPS},
@@ -234,6 +237,12 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
             break;
         case OPT_PREDICT: a->track.predict = 1; break;
         case OPT_REANCHOR: a->track.reanchor = 1; break;
+        case OPT_PAPER: /* the paper's settings; options after it still apply */
+            a->track.cost = MF_TRACK_COST_ONE_SIDED;
+            a->track.voxels = MF_TRACK_VOXELS_ALL;
+            a->track.passes = 1;
+            a->track.recover_threshold = -1;
+            break;
         case OPT_PASSES:
             if (cli_parse_int("track", "--passes", optarg, 1, 100, &a->track.passes))
                 return CLI_EXIT_USAGE;

@@ -884,7 +884,8 @@ typedef struct mf_refine_options {
     double max_distance;   /* a match farther than this is an outlier, in units of the scale
                             * argument (the voxel size in a run); 0 = 10 */
     double min_normal_dot; /* a match whose t2 triangle normal has a cosine below this with the
-                            * moved vertex's normal is rejected; 0 = 0.3; <= -1: no normal test */
+                            * moved vertex's normal (at the articulated pose, before any
+                            * correction) is rejected; 0 = 0.3; <= -1: no normal test */
     int smoothing_passes;  /* Laplacian passes over the field per round; 0 = 4, negative = none */
     int iterations;        /* match-and-smooth rounds (the first searches mesh t2, the others
                             * re-project onto the triangle matched first); 0 = 4 */
@@ -970,7 +971,8 @@ double mf_surface_index_area(const mf_surface_index *index);
 /* Finds the exact nearest point of the surface to point, the same as a
  * brute-force search over every triangle with mf_triangle_closest_point.
  * max_distance: only points closer than this count (INFINITY: no limit).
- * Returns 1 and fills out_hit when found, 0 when nothing lies within max_distance. */
+ * Returns 1 and fills out_hit when found, 0 when nothing lies within
+ * max_distance (or point is not finite). */
 int mf_surface_index_nearest(const mf_surface_index *index, const double point[3], double max_distance,
                              mf_surface_hit *out_hit);
 

@@ -24,16 +24,16 @@ for frame in "$work"/clip/frame_*.ply; do
     i=$((i + 1))
 done
 
-echo "== midframe run (defaults: --interp rigid --cost two-sided --blend 1.5 --refine on --color blend), every 3rd frame in"
+echo "== midframe run (defaults: two-sided cost, 3 passes, lost-limb recovery, rigid smooth mid-frames, --blend 1.5 --refine on --color blend), every 3rd frame in"
 # shellcheck disable=SC2086 # the frame paths come from mktemp and synth: no spaces
 "$cli" run --rig "$work/clip/rig.json" --labels "$work/clip/labels.txt" $inputs -o "$work/run"
 echo "== midframe eval: mid-frames against the held-out frames (program) and the nearest input (repeat)"
 "$cli" eval --step 3 --result "$work/run" "$work/clip"
 
 echo
-echo "== the paper's settings: --interp linear --cost one-sided --blend 0 --refine off --color keep"
+echo "== the paper's settings: --paper (--cost one-sided --voxels all --passes 1 --recover off --interp linear --blend 0 --refine off --color keep)"
 # shellcheck disable=SC2086
-"$cli" run -q --interp linear --cost one-sided --blend 0 --refine off --color keep --rig "$work/clip/rig.json" \
+"$cli" run -q --paper --rig "$work/clip/rig.json" \
     --labels "$work/clip/labels.txt" $inputs -o "$work/paper"
 "$cli" eval -q --step 3 --result "$work/paper" "$work/clip" -o "$work/paper/eval.json"
 printf 'paper settings: mean chamfer of the mid-frames / repeat = '

@@ -5,10 +5,16 @@
  *   (2005), section 5.1.5, ClosestPtPointTriangle (Voronoi-region tests on
  *   the vertices, then the edges, then the face).
  * - Nearest point on a surface: a bounding-volume hierarchy over the
- *   triangles (median split of the centroids along the longest axis),
- *   searched depth-first, nearer child first, pruning boxes farther than the
- *   best triangle found so far. Exact: it returns what a brute-force loop
- *   over every triangle returns, ties going to the lowest triangle index.
+ *   triangles, built as a linear BVH (Lauterbach et al., "Fast BVH
+ *   Construction on GPUs", 2009): the centroids sorted by 63-bit Morton
+ *   code (radix sort), each range split at the highest bit in which its
+ *   codes differ (the middle when they are all equal), two such levels
+ *   making one node of four children whose boxes a query tests together.
+ *   Searched depth-first into the nearest child, the others stacked,
+ *   pruning boxes (and triangle planes) farther than the best triangle so
+ *   far. Exact: it returns what a brute-force loop over every triangle
+ *   returns, ties going to the lowest triangle index, whatever the tree's
+ *   shape or the order of the visits.
  * - Area-weighted uniform surface sampling (triangle by binary search over
  *   the cumulative areas, point by the square-root barycentric map of Osada
  *   et al., "Shape Distributions", 2002) with a splitmix64 generator
@@ -32,7 +38,7 @@
 #define LEAF_SIZE 2
 #define BRANCHES 4 /* children per node */
 #define STACK_SIZE 128
-/* Deeper subtrees become one leaf, so the query stack (BRANCHES - 1 pushes a level) never overflows. */
+/* Deeper subtrees become one leaf, so the query stack (BRANCHES writes a level) never overflows. */
 #define MAX_DEPTH ((STACK_SIZE - BRANCHES - 1) / (BRANCHES - 1))
 #define MORTON_CELLS (1u << 21)
 /* Samples on the second surface use a seed derived from the first's. */
@@ -454,26 +460,37 @@ static void compute_normals(mf_surface_index *index)
     }
 }
 
-/* The triangles in Morton order of their centroids, their corners copied
- * in that (leaf) order so a leaf's triangles sit side by side, and the tree.
- * The sort's scratch lives in the corner array and the codes in the normal
- * array until those are filled: fewer fresh pages to touch per build
- * (a page the process touches first costs more than the build's work on it). */
-static void arrange_and_build(const mf_mesh *mesh, mf_surface_index *index)
+/* What the build needs for a while: per triangle, its centroid (times
+ * three) and its Morton code, and the radix sort's room. */
+typedef struct build_scratch {
+    double *centroids;
+    uint64_t *codes, *sorted_codes;
+    uint32_t *sorted_ids;
+} build_scratch;
+
+static void scratch_release(build_scratch *scratch)
+{
+    free(scratch->centroids);
+    free(scratch->codes);
+    free(scratch->sorted_codes);
+    free(scratch->sorted_ids);
+}
+
+/* The triangles in Morton order of their centroids (scratch->codes, in
+ * mesh order, sorted in place), their corners copied in that (leaf) order
+ * so a leaf's triangles sit side by side, the tree, and the normals. */
+static void arrange_and_build(const mf_mesh *mesh, mf_surface_index *index, build_scratch *scratch)
 {
     size_t count = index->triangle_count;
-    uint64_t *codes = (uint64_t *)(void *)index->normals;
-    uint64_t *scratch_codes = (uint64_t *)(void *)index->corners;
-    uint32_t *scratch_ids = (uint32_t *)(void *)(scratch_codes + count);
-    radix_sort(codes, index->slot_triangle, count, scratch_codes, scratch_ids);
+    radix_sort(scratch->codes, index->slot_triangle, count, scratch->sorted_codes, scratch->sorted_ids);
     for (size_t slot = 0; slot < count; slot++) {
         uint32_t triangle = index->slot_triangle[slot];
         for (size_t v = 0; v < 3; v++)
-            memcpy(index->corners + 9 * slot + 3 * v, mesh->positions + 3 * (size_t)mesh->triangles[3 * (size_t)triangle + v],
-                   3 * sizeof(float));
+            memcpy(index->corners + 9 * slot + 3 * v,
+                   mesh->positions + 3 * (size_t)mesh->triangles[3 * (size_t)triangle + v], 3 * sizeof(float));
         index->triangle_slot[triangle] = (uint32_t)slot;
     }
-    build_context ctx = {index, codes};
+    build_context ctx = {index, scratch->codes};
     build_tree(&ctx, count);
     compute_normals(index);
 }
@@ -488,38 +505,44 @@ mf_status mf_surface_index_build(const mf_mesh *mesh, mf_surface_index **out_ind
     size_t count = mesh->triangle_count, bytes;
     if (count == 0)
         return mf__error_set(err, MF_ERROR_INVALID, "the mesh has no triangles");
-    if (mf__mul_size(count, 3 * sizeof(double), &bytes) || count > UINT32_MAX / 2)
+    if (mf__mul_size(count, sizeof(bvh_node), &bytes) || count > UINT32_MAX / 2)
         return mf__error_set(err, MF_ERROR_LIMIT, "too many triangles for the surface index (%zu)", count);
-    /* The corner array holds the centroids and then the sort's scratch, the normal array the codes, for a while. */
-    _Static_assert(9 * sizeof(float) >= 3 * sizeof(double), "centroids fit the corners");
-    _Static_assert(9 * sizeof(float) >= sizeof(uint64_t) + sizeof(uint32_t), "scratch fits the corners");
-    _Static_assert(3 * sizeof(double) >= sizeof(uint64_t), "codes fit the normals");
 
     mf_surface_index *index = calloc(1, sizeof *index);
-    if (!index)
-        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory building the surface index");
-    index->triangle_count = (uint32_t)count;
-    index->corners = malloc(count * 9 * sizeof *index->corners);
-    index->normals = malloc(bytes);
-    index->slot_triangle = malloc(count * sizeof *index->slot_triangle);
-    index->triangle_slot = malloc(count * sizeof *index->triangle_slot);
-    index->cumulative_area = malloc(count * sizeof *index->cumulative_area);
-    /* Every node splits a range of two or more triangles: at most count - 1 of them (one at least). */
-    index->nodes = malloc(count * sizeof *index->nodes);
-    if (!index->corners || !index->normals || !index->slot_triangle || !index->triangle_slot || !index->cumulative_area ||
-        !index->nodes) {
-        mf_surface_index_free(index);
-        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory building the surface index");
+    build_scratch scratch = {malloc(count * 3 * sizeof(double)), malloc(count * sizeof(uint64_t)),
+                             malloc(count * sizeof(uint64_t)), malloc(count * sizeof(uint32_t))};
+    if (index) {
+        index->triangle_count = (uint32_t)count;
+        index->corners = malloc(count * 9 * sizeof *index->corners);
+        index->normals = malloc(count * 3 * sizeof *index->normals);
+        index->slot_triangle = malloc(count * sizeof *index->slot_triangle);
+        index->triangle_slot = malloc(count * sizeof *index->triangle_slot);
+        index->cumulative_area = malloc(count * sizeof *index->cumulative_area);
+        /* Every node splits a range of two or more triangles: at most count - 1 of them (one at least).
+         * Most of the room stays untouched (a node has up to four children). */
+        index->nodes = malloc(bytes);
     }
-    /* Until they are filled, the corner array holds the centroids and the normal array the codes. */
-    double diagonal = measure_triangles(mesh, index, (double *)(void *)index->corners, (uint64_t *)(void *)index->normals);
+    if (!index || !index->corners || !index->normals || !index->slot_triangle || !index->triangle_slot ||
+        !index->cumulative_area || !index->nodes || !scratch.centroids || !scratch.codes || !scratch.sorted_codes ||
+        !scratch.sorted_ids) {
+        status = mf__error_set(err, MF_ERROR_NOMEM, "out of memory building the surface index");
+        goto cleanup;
+    }
+    double diagonal = measure_triangles(mesh, index, scratch.centroids, scratch.codes);
     if (!(mf_surface_index_area(index) > 0)) {
-        mf_surface_index_free(index);
-        return mf__error_set(err, MF_ERROR_INVALID, "the mesh's triangles have no area");
+        status = mf__error_set(err, MF_ERROR_INVALID, "the mesh's triangles have no area");
+        goto cleanup;
     }
     index->prune_slack = PRUNE_SLACK * max_of(diagonal, 1e-300);
-    arrange_and_build(mesh, index);
+    arrange_and_build(mesh, index, &scratch);
     assert(index->node_count >= 1 && index->node_count <= count);
+
+cleanup:
+    scratch_release(&scratch);
+    if (status != MF_OK) {
+        mf_surface_index_free(index);
+        return status;
+    }
     *out_index = index;
     return MF_OK;
 }
@@ -543,9 +566,8 @@ double mf_surface_index_area(const mf_surface_index *index)
     return index->cumulative_area[index->triangle_count - 1];
 }
 
-/* The squared distances from p to the boxes of a node's two children, in
- * the same operations for both (the compiler does them in two lanes). Per
- * axis the gap is the larger of lo - p and p - hi, or 0 inside. */
+/* Per axis, the gap between a point and a box: the larger of lo - p and
+ * p - hi, or 0 inside (written so the compiler can do it in vector lanes). */
 static double axis_gap(double lo, double hi, double p)
 {
     double below = lo - p, above = p - hi;
@@ -553,6 +575,8 @@ static double axis_gap(double lo, double hi, double p)
     return above > gap ? above : gap;
 }
 
+/* The squared distances from p to the boxes of a node's children, in the
+ * same operations for all of them (two lanes of doubles at a time). */
 static void child_distances2(const bvh_node *node, const double p[3], double out[BRANCHES])
 {
     for (int c = 0; c < BRANCHES; c++) {
@@ -635,7 +659,7 @@ static int nearest_child(const double d2[BRANCHES])
     return right_d2 < left_d2 ? right : left;
 }
 
-/* The exact search: depth first, nearer child first, skipping subtrees
+/* The exact search: depth first into the nearest child, skipping subtrees
  * whose box is farther than the best triangle so far. */
 static int nearest_search(const mf_surface_index *index, const double point[3], double max_distance,
                           mf_surface_hit *out_hit)

@@ -12,7 +12,8 @@
  *     linearisation); the match is rejected when it lies farther than
  *     max_distance (a limb the fit lost, a part of t2 that t1 does not
  *     have), when mesh t2's triangle there faces away from the moved
- *     vertex's normal (the far side of a thin part, a neighbouring limb),
+ *     vertex's normal (at the articulated pose, before any correction: the
+ *     far side of a thin part, a neighbouring limb),
  *     or when the offset leaves that triangle more than 60 degrees off its
  *     normal (the closest point is on an edge: the rim of a hole in t2,
  *     which would drag the vertex sideways);
@@ -29,7 +30,10 @@
  * The defaults (10 voxels, cosine 0.3, 4 passes, 4 rounds) measured best
  * on CesiumMan and the synthetic sequences (bench/fidelity.sh).
  * Every step writes only its own vertex's entry (reads come from the
- * previous state), so the result is the same for any number of threads. */
+ * previous state), so the result is the same for any number of threads.
+ * Cost: the first round's exact queries are most of it (they run in Morton
+ * order of the moved vertices, for the cache); later rounds project onto
+ * the triangles found then and take their normals from the index. */
 #include <assert.h>
 #include <math.h>
 #include <stdlib.h>
@@ -45,7 +49,7 @@
 #define SMOOTHING_LAMBDA 0.5
 #define MAX_OBLIQUITY_DEGREES 60.0
 #define OBLIQUE_FLOOR_VOXELS 0.05
-/* Queries are ~1 us each: threads pay off above a few thousand vertices. */
+/* Queries are under 1 us each: threads pay off above a few thousand vertices. */
 #define PARALLEL_VERTICES 2048
 
 typedef struct refine_params {
@@ -100,8 +104,8 @@ static int compare_u32(const void *x, const void *y)
     return (a > b) - (a < b);
 }
 
-/* A row holds a vertex's neighbours, each about twice: a dozen entries,
- * for which insertion sort is quickest; a fan's hub may have thousands. */
+/* A row holds a vertex's neighbours: half a dozen entries, for which
+ * insertion sort is quickest; a fan's hub may have thousands. */
 static void sort_row(uint32_t *row, uint32_t count)
 {
     if (count > 32) {
@@ -153,17 +157,22 @@ static mf_status adjacency_build(const mf_mesh *mesh, adjacency *out, mf_error *
             out->neighbours[fill[b]++] = a;
         }
     }
-    /* Sort and compact each row in place. */
-    uint32_t write = 0;
+    /* Compact each row in place, keeping the first of repeats (fill now
+     * marks the row a vertex was last kept in), then sort what is left. */
+    uint32_t *kept_in = fill, write = 0;
+    for (uint32_t v = 0; v < n; v++)
+        kept_in[v] = UINT32_MAX;
     for (uint32_t v = 0; v < n; v++) {
         uint32_t begin = out->start[v], end = out->start[v + 1];
-        sort_row(out->neighbours + begin, end - begin);
         out->start[v] = write;
         for (uint32_t i = begin; i < end; i++) {
-            if (i > begin && out->neighbours[i] == out->neighbours[i - 1])
+            uint32_t u = out->neighbours[i];
+            if (kept_in[u] == v)
                 continue;
-            out->neighbours[write++] = out->neighbours[i];
+            kept_in[u] = v;
+            out->neighbours[write++] = u;
         }
+        sort_row(out->neighbours + out->start[v], write - out->start[v]);
     }
     out->start[n] = write;
     free(fill);
@@ -174,14 +183,10 @@ static mf_status adjacency_build(const mf_mesh *mesh, adjacency *out, mf_error *
 
 static void triangle_normal(const float *positions, const uint32_t *tri, double out[3])
 {
-    double a[3], b[3], c[3], ab[3], ac[3];
-    for (int k = 0; k < 3; k++) {
-        a[k] = positions[3 * (size_t)tri[0] + k];
-        b[k] = positions[3 * (size_t)tri[1] + k];
-        c[k] = positions[3 * (size_t)tri[2] + k];
-    }
-    mf_v3_sub(ab, b, a);
-    mf_v3_sub(ac, c, a);
+    const float *a = positions + 3 * (size_t)tri[0], *b = positions + 3 * (size_t)tri[1],
+                *c = positions + 3 * (size_t)tri[2];
+    double ab[3] = {(double)b[0] - a[0], (double)b[1] - a[1], (double)b[2] - a[2]};
+    double ac[3] = {(double)c[0] - a[0], (double)c[1] - a[1], (double)c[2] - a[2]};
     mf_v3_cross(out, ab, ac);
 }
 
@@ -195,8 +200,10 @@ static void vertex_normals(const mf_mesh *mesh, const float *positions, double *
         const uint32_t *tri = mesh->triangles + 3 * (size_t)t;
         double normal[3];
         triangle_normal(positions, tri, normal);
-        for (int k = 0; k < 3; k++)
-            mf_v3_add(out + 3 * (size_t)tri[k], out + 3 * (size_t)tri[k], normal);
+        double *na = out + 3 * (size_t)tri[0], *nb = out + 3 * (size_t)tri[1], *nc = out + 3 * (size_t)tri[2];
+        mf_v3_add(na, na, normal);
+        mf_v3_add(nb, nb, normal);
+        mf_v3_add(nc, nc, normal);
     }
     for (uint32_t v = 0; v < mesh->vertex_count; v++)
         mf_v3_normalize(out + 3 * (size_t)v);
@@ -215,6 +222,8 @@ typedef struct refine_work {
     uint32_t *order;  /* breadth-first fill order */
     int32_t *ring;    /* per vertex: fill ring, -1 unknown */
     uint32_t *matched_triangle; /* per vertex: mesh t2's triangle of the first match, UINT32_MAX for none yet */
+    uint32_t *query_order;      /* the vertices in Morton order of their moved positions */
+    uint32_t *sort_keys;        /* 2 per vertex: their Morton codes, and the sort's room */
     double inverse_degree[64];  /* 1 / k, for the smoothing's means */
 } refine_work;
 
@@ -229,6 +238,8 @@ static void work_release(refine_work *w)
     free(w->order);
     free(w->ring);
     free(w->matched_triangle);
+    free(w->query_order);
+    free(w->sort_keys);
 }
 
 /* The unit normal of mesh t2's triangle, as the index keeps it; a sliver
@@ -267,7 +278,8 @@ static void match_vertices(const mf_mesh *mesh_t1, const mf_mesh *mesh_t2, const
 {
     const long long n = (long long)mesh_t1->vertex_count;
 #pragma omp parallel for schedule(dynamic, 256) if (n > PARALLEL_VERTICES)
-    for (long long v = 0; v < n; v++) {
+    for (long long k = 0; k < n; k++) {
+        const long long v = w->query_order[k];
         const double *x = w->position + 3 * v;
         uint32_t *triangle = &w->matched_triangle[v];
         double *offset = w->offset + 3 * v;
@@ -310,19 +322,100 @@ static void match_vertices(const mf_mesh *mesh_t1, const mf_mesh *mesh_t2, const
     }
 }
 
+/* Spreads the low 10 bits of x two bits apart (bit i goes to bit 3i). */
+static uint32_t spread_bits(uint32_t x)
+{
+    x &= 0x3FF;
+    x = (x | x << 16) & 0x030000FF;
+    x = (x | x << 8) & 0x0300F00F;
+    x = (x | x << 4) & 0x030C30C3;
+    x = (x | x << 2) & 0x09249249;
+    return x;
+}
+
+/* The order of the queries: Morton order of the moved vertices (10 bits
+ * an axis over their box, ties in vertex order), so that one query follows
+ * another nearby and finds the index's nodes still in the cache -- a tenth
+ * faster than mesh order on marching-cubes meshes. Each vertex's result is
+ * its own, so the order changes nothing else. The sort's room: w->sort_keys
+ * and w->order (not needed before the first fill). */
+static void order_queries(const float *moved, uint32_t n, refine_work *w)
+{
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t v = 0; v < n; v++)
+        for (int k = 0; k < 3; k++) {
+            float c = moved[3 * (size_t)v + k];
+            lo[k] = c < lo[k] ? c : lo[k];
+            hi[k] = c > hi[k] ? c : hi[k];
+        }
+    double cells[3];
+    for (int k = 0; k < 3; k++)
+        cells[k] = hi[k] > lo[k] ? 1023.0 / ((double)hi[k] - lo[k]) : 0.0;
+    uint32_t *keys = w->sort_keys, *scratch_keys = keys + n, *scratch_ids = w->order;
+    for (uint32_t v = 0; v < n; v++) {
+        uint32_t code = 0;
+        for (int k = 0; k < 3; k++) {
+            double q = ((double)moved[3 * (size_t)v + k] - lo[k]) * cells[k];
+            code |= spread_bits(q > 0 ? (uint32_t)q : 0) << (2 - k);
+        }
+        keys[v] = code;
+        w->query_order[v] = v;
+    }
+    /* Stable LSD radix sort of the 30-bit keys, 10 bits a pass (an odd number of passes: copied back at the end). */
+    uint32_t *from_keys = keys, *to_keys = scratch_keys, *from_ids = w->query_order, *to_ids = scratch_ids;
+    for (int shift = 0; shift < 30; shift += 10) {
+        uint32_t start[1024] = {0};
+        for (uint32_t v = 0; v < n; v++)
+            start[(from_keys[v] >> shift) & 0x3FF]++;
+        uint32_t sum = 0;
+        for (int b = 0; b < 1024; b++) {
+            uint32_t c = start[b];
+            start[b] = sum;
+            sum += c;
+        }
+        for (uint32_t v = 0; v < n; v++) {
+            uint32_t to = start[(from_keys[v] >> shift) & 0x3FF]++;
+            to_keys[to] = from_keys[v];
+            to_ids[to] = from_ids[v];
+        }
+        uint32_t *swap = from_keys;
+        from_keys = to_keys;
+        to_keys = swap;
+        swap = from_ids;
+        from_ids = to_ids;
+        to_ids = swap;
+    }
+    if (from_ids != w->query_order)
+        memcpy(w->query_order, from_ids, (size_t)n * sizeof *from_ids);
+}
+
 /* Rejected vertices take the mean of their known neighbours, ring by ring
  * outwards from the matched ones (each ring reads only earlier rings). */
 static void fill_rejected(uint32_t n, refine_work *w)
 {
     const adjacency *a = &w->adj;
-    uint32_t head = 0, tail = 0;
+    uint32_t rejected = 0;
     for (uint32_t v = 0; v < n; v++) {
         w->ring[v] = isnan(w->distance[v]) ? -1 : 0;
-        if (w->ring[v] == 0)
-            w->order[tail++] = v;
+        rejected += w->ring[v] < 0;
     }
-    if (tail == n)
-        return; /* every vertex matched */
+    if (rejected == 0)
+        return;
+    /* Ring 1: rejected vertices next to a matched one; then breadth first
+     * through the rejected ones (a ring's values depend only on earlier
+     * rings, so the order within a ring does not matter). */
+    uint32_t head = 0, tail = 0;
+    for (uint32_t v = 0; v < n; v++) {
+        if (w->ring[v] >= 0)
+            continue;
+        for (uint32_t i = a->start[v]; i < a->start[v + 1]; i++) {
+            if (w->ring[a->neighbours[i]] == 0) {
+                w->ring[v] = 1;
+                w->order[tail++] = v;
+                break;
+            }
+        }
+    }
     while (head < tail) {
         uint32_t v = w->order[head++];
         for (uint32_t i = a->start[v]; i < a->start[v + 1]; i++) {
@@ -336,8 +429,6 @@ static void fill_rejected(uint32_t n, refine_work *w)
     for (uint32_t k = 0; k < tail; k++) {
         uint32_t v = w->order[k];
         int32_t ring = w->ring[v];
-        if (ring == 0)
-            continue;
         double sum[3] = {0, 0, 0};
         int count = 0;
         for (uint32_t i = a->start[v]; i < a->start[v + 1]; i++) {
@@ -367,13 +458,22 @@ static void smooth_field(uint32_t n, int passes, refine_work *w)
                 mf_v3_copy(out, own);
                 continue;
             }
-            double mean[3] = {0, 0, 0};
-            for (uint32_t i = begin; i < end; i++)
-                mf_v3_add(mean, mean, w->offset + 3 * (size_t)a->neighbours[i]);
+            /* Written out per axis: this loop is most of the refinement's own work. */
+            double x = 0, y = 0, z = 0;
+            for (uint32_t i = begin; i < end; i++) {
+                const double *d = w->offset + 3 * (size_t)a->neighbours[i];
+                x += d[0];
+                y += d[1];
+                z += d[2];
+            }
             uint32_t degree = end - begin;
-            mf_v3_scale(mean, mean, degree < 64 ? w->inverse_degree[degree] : 1.0 / (double)degree);
-            for (int k = 0; k < 3; k++)
-                out[k] = own[k] + SMOOTHING_LAMBDA * (mean[k] - own[k]);
+            double inverse = degree < 64 ? w->inverse_degree[degree] : 1.0 / (double)degree;
+            x *= inverse;
+            y *= inverse;
+            z *= inverse;
+            out[0] = own[0] + SMOOTHING_LAMBDA * (x - own[0]);
+            out[1] = own[1] + SMOOTHING_LAMBDA * (y - own[1]);
+            out[2] = own[2] + SMOOTHING_LAMBDA * (z - own[2]);
         }
         double *swap = w->offset;
         w->offset = w->scratch;
@@ -428,6 +528,8 @@ static mf_status allocate(uint32_t n, int colors, refine_work *w, mf_refinement 
     w->order = malloc(((size_t)n + 1) * sizeof *w->order);
     w->ring = malloc(((size_t)n + 1) * sizeof *w->ring);
     w->matched_triangle = malloc(((size_t)n + 1) * sizeof *w->matched_triangle);
+    w->query_order = malloc(((size_t)n + 1) * sizeof *w->query_order);
+    w->sort_keys = malloc(2 * ((size_t)n + 1) * sizeof *w->sort_keys);
     mf_refinement *r = calloc(1, sizeof *r);
     if (r) {
         r->vertex_count = n;
@@ -436,7 +538,7 @@ static mf_status allocate(uint32_t n, int colors, refine_work *w, mf_refinement 
             r->target_colors = malloc(3 * (size_t)n + 1);
     }
     if (!w->position || !w->normal || !w->offset || !w->scratch || !w->distance || !w->order || !w->ring ||
-        !w->matched_triangle || !r || !r->displacements || (colors && !r->target_colors)) {
+        !w->matched_triangle || !w->query_order || !w->sort_keys || !r || !r->displacements || (colors && !r->target_colors)) {
         mf_refinement_free(r);
         return mf__error_set(err, MF_ERROR_NOMEM, "out of memory refining %u vertices", n);
     }
@@ -470,15 +572,17 @@ mf_status mf_refine_compute(const mf_mesh *mesh_t1, const float *moved, const mf
         w.position[i] = moved[i];
     for (uint32_t v = 0; v < n; v++)
         w.matched_triangle[v] = UINT32_MAX;
+    order_queries(moved, n, &w);
     for (int k = 1; k < 64; k++)
         w.inverse_degree[k] = 1.0 / (double)k;
+    /* The facing test of every round uses the normals of the articulated
+     * pose: the corrections are small and smooth, and recomputing them each
+     * round cost a tenth of the refinement for no better match (a hair
+     * better on every sequence of bench/fidelity.sh, issue 9). */
+    vertex_normals(mesh_t1, moved, w.normal);
     /* The field is zero without displacement: one match, for the colours. */
     int rounds = p.displacement ? p.iterations : 1;
     for (int round = 0; round < rounds; round++) {
-        float *positions = r->displacements; /* reused as float positions for the normals */
-        for (size_t i = 0; i < 3 * (size_t)n; i++)
-            positions[i] = (float)w.position[i];
-        vertex_normals(mesh_t1, positions, w.normal);
         match_vertices(mesh_t1, mesh_t2, index_t2, &p, &w, round == rounds - 1 ? r->target_colors : NULL);
         double distance = mean_match_distance(n, &w, &r->matched);
         if (round == 0)
@@ -509,8 +613,11 @@ void mf_refine_blend_colors(const mf_mesh *mesh_t1, const mf_refinement *refinem
     assert(mesh_t1 && mesh_t1->colors && refinement && refinement->target_colors && out_colors);
     assert(refinement->vertex_count == mesh_t1->vertex_count);
     assert(fraction >= 0 && fraction <= 1);
-    for (size_t i = 0; i < 3 * (size_t)mesh_t1->vertex_count; i++) {
-        double value = (1.0 - fraction) * mesh_t1->colors[i] + fraction * refinement->target_colors[i];
-        out_colors[i] = (uint8_t)floor(value + 0.5);
+    const uint8_t *from = mesh_t1->colors, *to = refinement->target_colors;
+    const size_t count = 3 * (size_t)mesh_t1->vertex_count;
+    for (size_t i = 0; i < count; i++) {
+        double value = (1.0 - fraction) * from[i] + fraction * to[i];
+        /* value + 0.5 is positive, so truncation is floor. */
+        out_colors[i] = (uint8_t)(unsigned)(value + 0.5);
     }
 }

@@ -544,21 +544,23 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
     resolve_options(options, &t->options);
     if (t->options.range_degrees / t->options.step_degrees > 1000 ||
         t->options.step_degrees * (2 * WINDOW_RADIUS) >= 180) {
+        mf_status status = mf__error_set(err, MF_ERROR_INVALID, "tracking: step %g and range %g degrees are unusable",
+                                         t->options.step_degrees, t->options.range_degrees);
         mf_tracker_free(t);
-        return mf__error_set(err, MF_ERROR_INVALID, "tracking: step %g and range %g degrees are unusable",
-                             t->options.step_degrees, t->options.range_degrees);
+        return status;
     }
     double stride = t->options.recover_step_degrees / t->options.step_degrees;
     double recover_side = 2 * floor(t->options.recover_range_degrees / t->options.recover_step_degrees) + 1;
     if (t->options.recover_threshold >= 0 &&
         (fabs(stride - round(stride)) > 1e-6 * stride || stride < 1 || recover_side > 101 ||
          t->options.recover_range_degrees / t->options.step_degrees > 1000)) {
+        mf_status status = mf__error_set(err, MF_ERROR_INVALID,
+                                         "tracking: recovery step %g degrees is not a multiple of step %g, "
+                                         "or range %g degrees needs over 101 steps",
+                                         t->options.recover_step_degrees, t->options.step_degrees,
+                                         t->options.recover_range_degrees);
         mf_tracker_free(t);
-        return mf__error_set(err, MF_ERROR_INVALID,
-                             "tracking: recovery step %g degrees is not a multiple of step %g, or range %g "
-                             "degrees needs over 101 steps",
-                             t->options.recover_step_degrees, t->options.step_degrees,
-                             t->options.recover_range_degrees);
+        return status;
     }
     for (int j = 0; j < MF_JOINT_COUNT; j++)
         mf_grid_world_to_voxel(&body->grid, body->rest.joints[j], t->rest.joints[j]);

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "mathx.h"
+#include "shapes.h"
 
 /* A small generator of our own so the tests do not depend on rand(). */
 static uint64_t rng_state = 0x1234567ull;
@@ -206,52 +207,11 @@ static mf_mesh *make_random_mesh(uint32_t triangles, double extent, double size)
     return mesh;
 }
 
-/* A geodesic sphere: each icosahedron face split into n*n triangles and
- * projected onto the sphere (vertices along the icosahedron's edges repeat). */
-static mf_mesh *make_sphere(double radius, const double centre[3], int n)
+/* An icosphere (tests/support/shapes.c): 20 * 4^subdivisions triangles. */
+static mf_mesh *make_sphere(double radius, const double centre[3], int subdivisions)
 {
-    static const double ico[12][3] = {{-1, 1.618034, 0}, {1, 1.618034, 0}, {-1, -1.618034, 0},
-                                      {1, -1.618034, 0}, {0, -1, 1.618034}, {0, 1, 1.618034},
-                                      {0, -1, -1.618034}, {0, 1, -1.618034}, {1.618034, 0, -1},
-                                      {1.618034, 0, 1}, {-1.618034, 0, -1}, {-1.618034, 0, 1}};
-    static const int faces[20][3] = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11},
-                                     {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                     {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8}, {3, 8, 9},
-                                     {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
-    uint32_t per_face_vertices = (uint32_t)((n + 1) * (n + 2) / 2);
-    mf_mesh *mesh = NULL;
-    assert_int_equal(mf_mesh_create(20 * per_face_vertices, 20 * (uint32_t)(n * n), 0, &mesh, NULL), MF_OK);
-    uint32_t tri = 0;
-    for (int f = 0; f < 20; f++) {
-        uint32_t base = (uint32_t)f * per_face_vertices, vi = base;
-        for (int i = 0; i <= n; i++)
-            for (int j = 0; j <= n - i; j++) {
-                double p[3];
-                for (int k = 0; k < 3; k++) {
-                    const double *a = ico[faces[f][0]], *b = ico[faces[f][1]], *c = ico[faces[f][2]];
-                    p[k] = a[k] + (b[k] - a[k]) * i / n + (c[k] - a[k]) * j / n;
-                }
-                mf_v3_normalize(p);
-                for (int k = 0; k < 3; k++)
-                    mesh->positions[3 * vi + (uint32_t)k] = (float)(centre[k] + radius * p[k]);
-                vi++;
-            }
-        /* Row i starts at offset i*(n+1) - i*(i-1)/2 within the face. */
-#define ROW(i) ((uint32_t)((i) * (n + 1) - (i) * ((i)-1) / 2))
-        for (int i = 0; i < n; i++)
-            for (int j = 0; j < n - i; j++) {
-                uint32_t v00 = base + ROW(i) + (uint32_t)j, v01 = v00 + 1;
-                uint32_t v10 = base + ROW(i + 1) + (uint32_t)j;
-                uint32_t *t = mesh->triangles + 3 * tri++;
-                t[0] = v00, t[1] = v10, t[2] = v01;
-                if (j < n - i - 1) {
-                    t = mesh->triangles + 3 * tri++;
-                    t[0] = v01, t[1] = v10, t[2] = v10 + 1;
-                }
-            }
-#undef ROW
-    }
-    assert_int_equal(tri, mesh->triangle_count);
+    mf_mesh *mesh = mf_shape_ico_sphere(centre, radius, subdivisions);
+    assert_non_null(mesh);
     return mesh;
 }
 
@@ -315,14 +275,151 @@ static void test_index_nearest_equals_brute_force(void **state)
     check_index_against_brute_force(tiny, 200, 1.0);
     mf_mesh_free(tiny);
     const double centre[3] = {0.5, -0.25, 2};
-    mf_mesh *sphere = make_sphere(1.5, centre, 8);
+    mf_mesh *sphere = make_sphere(1.5, centre, 3);
     check_index_against_brute_force(sphere, 1500, 2.0);
     mf_mesh_free(sphere);
     /* Far from the origin, where rounding in the box and plane tests is largest. */
     const double far_centre[3] = {1e4, -2e4, 5e3};
-    mf_mesh *far_sphere = make_sphere(1.0, far_centre, 6);
+    mf_mesh *far_sphere = make_sphere(1.0, far_centre, 3);
     check_index_against_brute_force(far_sphere, 600, 3e4);
     mf_mesh_free(far_sphere);
+}
+
+/* Triangles whose centroids all coincide (their Morton codes tie, so the
+ * tree splits by position in the sort), and triangles ever closer to the
+ * origin by halves (the codes differ in one bit after another: a deep,
+ * lopsided tree). */
+static mf_mesh *make_star(uint32_t triangles)
+{
+    mf_mesh *mesh = NULL;
+    assert_int_equal(mf_mesh_create(3 * triangles, triangles, 0, &mesh, NULL), MF_OK);
+    for (uint32_t t = 0; t < triangles; t++) {
+        double angle = 2 * 3.14159265358979 * t / triangles, tilt = 0.3 * sin(3.0 * t);
+        double u[3] = {cos(angle), sin(angle), tilt}, w[3] = {-sin(angle) * 0.4, cos(angle) * 0.4, 0.5};
+        /* Corners c + u, c + w, c - u - w: centroid c = 0 for every triangle (up to rounding). */
+        for (int k = 0; k < 3; k++) {
+            mesh->positions[9 * t + (uint32_t)k] = (float)u[k];
+            mesh->positions[9 * t + 3 + (uint32_t)k] = (float)w[k];
+            mesh->positions[9 * t + 6 + (uint32_t)k] = (float)(-u[k] - w[k]);
+        }
+        for (uint32_t v = 0; v < 3; v++)
+            mesh->triangles[3 * t + v] = 3 * t + v;
+    }
+    return mesh;
+}
+
+static mf_mesh *make_halving_strip(uint32_t triangles)
+{
+    mf_mesh *mesh = NULL;
+    assert_int_equal(mf_mesh_create(3 * triangles, triangles, 0, &mesh, NULL), MF_OK);
+    for (uint32_t t = 0; t < triangles; t++) {
+        double x = ldexp(1.0, -(int)t), size = 0.3 * x;
+        const double corner[3][3] = {{x, 0, 0}, {x + size, 0, 0.1 * size}, {x, size, 0}};
+        for (uint32_t v = 0; v < 3; v++) {
+            for (int k = 0; k < 3; k++)
+                mesh->positions[9 * t + 3 * v + (uint32_t)k] = (float)corner[v][k];
+            mesh->triangles[3 * t + v] = 3 * t + v;
+        }
+    }
+    return mesh;
+}
+
+static void test_index_nearest_on_awkward_layouts(void **state)
+{
+    (void)state;
+    /* One, two and five triangles: a root with a single leaf or a few. */
+    for (uint32_t triangles = 1; triangles <= 5; triangles += triangles < 2 ? 1 : 3) {
+        mf_mesh *few = make_random_mesh(triangles, 1.0, 0.5);
+        if (triangles == 1)
+            few->positions[8] += 0.5f; /* keep the lone triangle's area (make_random_mesh flattens triangle 0) */
+        check_index_against_brute_force(few, 300, 1.0);
+        mf_mesh_free(few);
+    }
+    mf_mesh *star = make_star(400);
+    check_index_against_brute_force(star, 800, 1.5);
+    mf_mesh_free(star);
+    mf_mesh *strip = make_halving_strip(120);
+    check_index_against_brute_force(strip, 800, 1.0);
+    mf_mesh_free(strip);
+    /* Copies of one triangle: every distance ties, the lowest index wins. */
+    mf_mesh *one = make_random_mesh(1, 1.0, 0.5), *copies = NULL;
+    one->positions[8] += 0.5f;
+    assert_int_equal(mf_mesh_create(3, 64, 0, &copies, NULL), MF_OK);
+    memcpy(copies->positions, one->positions, 9 * sizeof(float));
+    for (uint32_t t = 0; t < 64; t++)
+        for (uint32_t v = 0; v < 3; v++)
+            copies->triangles[3 * t + v] = (v + t) % 3; /* the same corners, starting elsewhere */
+    check_index_against_brute_force(copies, 200, 1.0);
+    mf_mesh_free(one);
+    mf_mesh_free(copies);
+}
+
+/* A point that is not finite is near nothing (and the search ends). */
+static void test_index_nearest_of_a_point_that_is_not_finite(void **state)
+{
+    (void)state;
+    mf_mesh *soup = make_random_mesh(50, 1.0, 0.3);
+    mf_surface_index *index = NULL;
+    assert_int_equal(mf_surface_index_build(soup, &index, NULL), MF_OK);
+    const double points[3][3] = {{NAN, 0, 0}, {0, INFINITY, 0}, {0, 0, -INFINITY}};
+    for (int i = 0; i < 3; i++) {
+        mf_surface_hit hit;
+        assert_int_equal(mf_surface_index_nearest(index, points[i], INFINITY, &hit), 0);
+        assert_int_equal(mf_surface_index_nearest(index, points[i], 1.0, &hit), 0);
+    }
+    mf_surface_index_free(index);
+    mf_mesh_free(soup);
+}
+
+/* The index's copy answers for one triangle exactly as the mesh does. */
+static void test_index_projects_onto_one_triangle_like_the_mesh(void **state)
+{
+    (void)state;
+    mf_mesh *soup = make_random_mesh(300, 1.0, 0.3);
+    /* Slivers among them: a corner a hair off the opposite edge. */
+    for (uint32_t t = 5; t < 300; t += 23)
+        for (int k = 0; k < 3; k++)
+            soup->positions[9 * t + 6 + (uint32_t)k] =
+                0.5f * (soup->positions[9 * t + (uint32_t)k] + soup->positions[9 * t + 3 + (uint32_t)k]) +
+                (k == 0 ? 1e-6f : 0.0f);
+    mf_surface_index *index = NULL;
+    assert_int_equal(mf_surface_index_build(soup, &index, NULL), MF_OK);
+    int slivers = 0;
+    for (uint32_t t = 0; t < soup->triangle_count; t++) {
+        double c[3][3];
+        for (int v = 0; v < 3; v++)
+            for (int k = 0; k < 3; k++)
+                c[v][k] = soup->positions[3 * soup->triangles[3 * t + (uint32_t)v] + (uint32_t)k];
+        for (int q = 0; q < 5; q++) {
+            double p[3], expected_point[3], expected_bary[3];
+            random_point(p, 1.5);
+            double d2 = mf_triangle_closest_point(p, c[0], c[1], c[2], expected_point, expected_bary);
+            mf_surface_hit hit;
+            mf_surface_index_project(index, t, p, &hit);
+            assert_int_equal(hit.triangle, t);
+            assert_true(hit.distance == sqrt(d2));
+            assert_memory_equal(hit.point, expected_point, sizeof expected_point);
+            assert_memory_equal(hit.barycentric, expected_bary, sizeof expected_bary);
+        }
+        /* The normal: the normalised cross product, or none for a sliver. */
+        double ab[3], ac[3], n[3], normal[3];
+        mf_v3_sub(ab, c[1], c[0]);
+        mf_v3_sub(ac, c[2], c[0]);
+        mf_v3_cross(n, ab, ac);
+        int sliver = mf_v3_dot(n, n) <= 1e-10 * mf_v3_dot(ab, ab) * mf_v3_dot(ac, ac);
+        int has = mf_surface_index_triangle_normal(index, t, normal);
+        assert_int_equal(has, !sliver);
+        if (sliver) {
+            assert_true(normal[0] == 0 && normal[1] == 0 && normal[2] == 0);
+            slivers++;
+        } else {
+            mf_v3_normalize(n);
+            assert_memory_equal(normal, n, sizeof n);
+        }
+    }
+    assert_true(slivers > 18); /* make_random_mesh's 18 flat ones, and some of the thin ones made here */
+    mf_surface_index_free(index);
+    mf_mesh_free(soup);
 }
 
 static void test_samples_lie_on_the_surface_and_follow_area(void **state)
@@ -374,7 +471,7 @@ static void test_chamfer_of_a_mesh_with_itself_is_zero(void **state)
 {
     (void)state;
     const double centre[3] = {3, 1, -2};
-    mf_mesh *sphere = make_sphere(2.0, centre, 12);
+    mf_mesh *sphere = make_sphere(2.0, centre, 3);
     mf_surface_distance d;
     mf_error err;
     assert_int_equal(mf_surface_compare(sphere, sphere, NULL, &d, &err), MF_OK);
@@ -433,8 +530,8 @@ static void test_concentric_spheres_are_the_radius_difference_apart(void **state
 {
     (void)state;
     const double centre[3] = {-1, 2, 0.5};
-    /* n = 24: the flat faces sit at most about 3e-4 inside the sphere. */
-    mf_mesh *inner = make_sphere(1.0, centre, 24), *outer = make_sphere(1.25, centre, 24);
+    /* 20480 faces: they sit at most about 2e-4 of the radius inside the sphere. */
+    mf_mesh *inner = make_sphere(1.0, centre, 5), *outer = make_sphere(1.25, centre, 5);
     mf_surface_distance d;
     assert_int_equal(mf_surface_compare(inner, outer, NULL, &d, NULL), MF_OK);
     assert_true(fabs(d.chamfer - 0.25) < 1e-3);
@@ -490,8 +587,8 @@ static void test_results_do_not_depend_on_the_thread_count(void **state)
 {
     (void)state;
     const double c1[3] = {0, 0, 0}, c2[3] = {0.1, -0.05, 0.02};
-    mf_mesh *a = make_sphere(1.0, c1, 10), *b = make_random_mesh(600, 1.0, 0.2);
-    mf_mesh *c = make_sphere(0.9, c2, 7);
+    mf_mesh *a = make_sphere(1.0, c1, 3), *b = make_random_mesh(600, 1.0, 0.2);
+    mf_mesh *c = make_sphere(0.9, c2, 3);
     mf_metrics_options options = {8000, 42};
     mf_surface_distance one, two, again, other_seed;
     int saved = omp_get_max_threads();
@@ -586,6 +683,9 @@ int main(void)
         cmocka_unit_test(test_closest_point_in_every_voronoi_region),
         cmocka_unit_test(test_closest_point_matches_reference_on_random_points),
         cmocka_unit_test(test_index_nearest_equals_brute_force),
+        cmocka_unit_test(test_index_nearest_on_awkward_layouts),
+        cmocka_unit_test(test_index_nearest_of_a_point_that_is_not_finite),
+        cmocka_unit_test(test_index_projects_onto_one_triangle_like_the_mesh),
         cmocka_unit_test(test_samples_lie_on_the_surface_and_follow_area),
         cmocka_unit_test(test_chamfer_of_a_mesh_with_itself_is_zero),
         cmocka_unit_test(test_parallel_squares_are_their_offset_apart),

@@ -2,8 +2,9 @@
  * mesh lies on mesh t2 (a sphere grown, a sphere shifted), outliers are not
  * snapped to (a far-away part, a surface facing the other way), rejected
  * vertices are filled from their neighbours, the smoothing keeps the field
- * smooth, colour blending ends on t2's colours, and the result does not
- * depend on the thread count. */
+ * smooth, colour blending ends on t2's colours, the result is the same to
+ * the bit as a plain reference of the algorithm, and it does not depend on
+ * the thread count. */
 #include "test_support.h"
 
 #include <math.h>
@@ -419,6 +420,298 @@ static void test_color_blend_goes_from_t1_to_t2_colours(void **state)
     mf_mesh_free(t2);
 }
 
+/* --- A plain reference of the documented algorithm (refine.c's opening
+ * comment), written for clarity, not speed: the library's result must be
+ * the same to the bit. */
+
+typedef struct reference_rows {
+    uint32_t *start, *items; /* each vertex's neighbours, ascending, no repeats */
+} reference_rows;
+
+static int compare_u32(const void *x, const void *y)
+{
+    uint32_t a = *(const uint32_t *)x, b = *(const uint32_t *)y;
+    return (a > b) - (a < b);
+}
+
+static reference_rows reference_adjacency(const mf_mesh *mesh)
+{
+    uint32_t n = mesh->vertex_count;
+    reference_rows rows = {calloc(n + 1, sizeof(uint32_t)), malloc((6 * (size_t)mesh->triangle_count + 1) * sizeof(uint32_t))};
+    uint32_t *count = calloc(n, sizeof *count), *pairs = malloc(12 * (size_t)mesh->triangle_count * sizeof *pairs);
+    assert_true(rows.start && rows.items && count && pairs);
+    size_t used = 0;
+    for (uint32_t t = 0; t < mesh->triangle_count; t++)
+        for (int e = 0; e < 3; e++) {
+            uint32_t a = mesh->triangles[3 * t + e], b = mesh->triangles[3 * t + (e + 1) % 3];
+            if (a == b)
+                continue;
+            pairs[used++] = a, pairs[used++] = b;
+            pairs[used++] = b, pairs[used++] = a;
+        }
+    uint32_t write = 0;
+    for (uint32_t v = 0; v < n; v++) {
+        rows.start[v] = write;
+        for (size_t i = 0; i < used; i += 2)
+            if (pairs[i] == v)
+                rows.items[write++] = pairs[i + 1];
+        qsort(rows.items + rows.start[v], write - rows.start[v], sizeof(uint32_t), compare_u32);
+        uint32_t unique = rows.start[v];
+        for (uint32_t i = rows.start[v]; i < write; i++)
+            if (i == rows.start[v] || rows.items[i] != rows.items[i - 1])
+                rows.items[unique++] = rows.items[i];
+        write = unique;
+    }
+    rows.start[n] = write;
+    free(count);
+    free(pairs);
+    return rows;
+}
+
+static void corner_of(const mf_mesh *mesh, uint32_t triangle, int corner, double out[3])
+{
+    const float *p = mesh->positions + 3 * (size_t)mesh->triangles[3 * (size_t)triangle + (size_t)corner];
+    mf_v3_set(out, p[0], p[1], p[2]);
+}
+
+static void reference_refine(const mf_mesh *t1, const float *moved, const mf_mesh *t2, const mf_surface_index *index,
+                             double scale, float *out_displacements, uint8_t *out_colors, uint32_t *out_matched,
+                             double *out_first, double *out_last)
+{
+    const uint32_t n = t1->vertex_count;
+    const double max_distance = 10 * scale, min_dot = 0.3, oblique_cos = cos(60.0 * MF_PI / 180.0),
+                 oblique_floor = 0.05 * scale;
+    reference_rows rows = reference_adjacency(t1);
+    double *position = malloc(3 * n * sizeof(double)), *normal = malloc(3 * n * sizeof(double));
+    double *offset = malloc(3 * n * sizeof(double)), *next = malloc(3 * n * sizeof(double));
+    double *distance = malloc(n * sizeof(double));
+    int *ring = malloc(n * sizeof(int));
+    uint32_t *queue = malloc(n * sizeof(uint32_t));
+    mf_surface_hit *hits = malloc(n * sizeof *hits);
+    float *rounded = malloc(3 * n * sizeof(float));
+    assert_true(position && normal && offset && next && distance && ring && queue && hits && rounded);
+    for (uint32_t i = 0; i < 3 * n; i++)
+        position[i] = moved[i];
+    for (uint32_t v = 0; v < n; v++)
+        hits[v].triangle = UINT32_MAX;
+    /* Area-weighted normals at the moved positions, for every round. */
+    {
+        for (uint32_t i = 0; i < 3 * n; i++)
+            rounded[i] = (float)position[i];
+        memset(normal, 0, 3 * n * sizeof(double));
+        for (uint32_t t = 0; t < t1->triangle_count; t++) {
+            const uint32_t *tri = t1->triangles + 3 * t;
+            double a[3], b[3], c[3], ab[3], ac[3], cross[3];
+            for (int k = 0; k < 3; k++) {
+                a[k] = rounded[3 * tri[0] + k];
+                b[k] = rounded[3 * tri[1] + k];
+                c[k] = rounded[3 * tri[2] + k];
+            }
+            mf_v3_sub(ab, b, a);
+            mf_v3_sub(ac, c, a);
+            mf_v3_cross(cross, ab, ac);
+            for (int k = 0; k < 3; k++)
+                mf_v3_add(normal + 3 * tri[k], normal + 3 * tri[k], cross);
+        }
+        for (uint32_t v = 0; v < n; v++)
+            mf_v3_normalize(normal + 3 * v);
+    }
+    for (int round = 0; round < 4; round++) {
+        /* Match. */
+        for (uint32_t v = 0; v < n; v++) {
+            const double *x = position + 3 * v;
+            mf_surface_hit *hit = &hits[v];
+            distance[v] = NAN;
+            mf_v3_set(offset + 3 * v, 0, 0, 0);
+            int found;
+            if (hit->triangle != UINT32_MAX) {
+                double c[3][3];
+                for (int k = 0; k < 3; k++)
+                    corner_of(t2, hit->triangle, k, c[k]);
+                hit->distance = sqrt(mf_triangle_closest_point(x, c[0], c[1], c[2], hit->point, hit->barycentric));
+                found = hit->distance < max_distance;
+            } else {
+                found = mf_surface_index_nearest(index, x, max_distance, hit);
+            }
+            if (!found) {
+                hit->triangle = UINT32_MAX;
+                continue;
+            }
+            double c[3][3], ab[3], ac[3], target[3];
+            for (int k = 0; k < 3; k++)
+                corner_of(t2, hit->triangle, k, c[k]);
+            mf_v3_sub(ab, c[1], c[0]);
+            mf_v3_sub(ac, c[2], c[0]);
+            mf_v3_cross(target, ab, ac);
+            int has_normal = mf_v3_normalize(target) > 0;
+            const double *own = normal + 3 * v;
+            if (has_normal && mf_v3_dot(own, own) > 0 && mf_v3_dot(own, target) < min_dot)
+                continue;
+            mf_v3_sub(offset + 3 * v, hit->point, x);
+            if (has_normal && hit->distance > oblique_floor &&
+                fabs(mf_v3_dot(offset + 3 * v, target)) < oblique_cos * hit->distance) {
+                mf_v3_set(offset + 3 * v, 0, 0, 0);
+                continue;
+            }
+            distance[v] = hit->distance;
+        }
+        double sum = 0;
+        uint32_t matched = 0;
+        for (uint32_t v = 0; v < n; v++)
+            if (!isnan(distance[v]))
+                sum += distance[v], matched++;
+        if (round == 0)
+            *out_first = matched ? sum / matched : 0.0;
+        *out_last = matched ? sum / matched : 0.0;
+        *out_matched = matched;
+        /* Fill: breadth first from every matched vertex. */
+        uint32_t head = 0, tail = 0;
+        for (uint32_t v = 0; v < n; v++) {
+            ring[v] = isnan(distance[v]) ? -1 : 0;
+            if (ring[v] == 0)
+                queue[tail++] = v;
+        }
+        while (head < tail) {
+            uint32_t v = queue[head++];
+            for (uint32_t i = rows.start[v]; i < rows.start[v + 1]; i++)
+                if (ring[rows.items[i]] < 0) {
+                    ring[rows.items[i]] = ring[v] + 1;
+                    queue[tail++] = rows.items[i];
+                }
+        }
+        for (uint32_t q = 0; q < tail; q++) {
+            uint32_t v = queue[q];
+            if (ring[v] == 0)
+                continue;
+            double mean[3] = {0, 0, 0};
+            int count = 0;
+            for (uint32_t i = rows.start[v]; i < rows.start[v + 1]; i++) {
+                uint32_t u = rows.items[i];
+                if (ring[u] >= 0 && ring[u] < ring[v]) {
+                    mf_v3_add(mean, mean, offset + 3 * u);
+                    count++;
+                }
+            }
+            mf_v3_scale(offset + 3 * v, mean, 1.0 / count);
+        }
+        /* Smooth: four Jacobi passes of the umbrella operator, lambda 1/2. */
+        for (int pass = 0; pass < 4; pass++) {
+            for (uint32_t v = 0; v < n; v++) {
+                uint32_t begin = rows.start[v], end = rows.start[v + 1];
+                if (begin == end) {
+                    mf_v3_copy(next + 3 * v, offset + 3 * v);
+                    continue;
+                }
+                double mean[3] = {0, 0, 0};
+                for (uint32_t i = begin; i < end; i++)
+                    mf_v3_add(mean, mean, offset + 3 * rows.items[i]);
+                mf_v3_scale(mean, mean, 1.0 / (double)(end - begin));
+                for (int k = 0; k < 3; k++)
+                    next[3 * v + k] = offset[3 * v + k] + 0.5 * (mean[k] - offset[3 * v + k]);
+            }
+            double *swap = offset;
+            offset = next;
+            next = swap;
+        }
+        for (uint32_t i = 0; i < 3 * n; i++)
+            position[i] += offset[i];
+    }
+    for (uint32_t i = 0; i < 3 * n; i++)
+        out_displacements[i] = (float)(position[i] - (double)moved[i]);
+    for (uint32_t v = 0; v < n; v++) {
+        for (int k = 0; k < 3; k++) {
+            if (isnan(distance[v])) {
+                out_colors[3 * v + k] = t1->colors[3 * v + k];
+                continue;
+            }
+            double value = 0;
+            for (int c = 0; c < 3; c++)
+                value += hits[v].barycentric[c] * t2->colors[3 * t2->triangles[3 * hits[v].triangle + c] + k];
+            value = floor(value + 0.5);
+            out_colors[3 * v + k] = (uint8_t)(value < 0 ? 0 : value > 255 ? 255 : value);
+        }
+    }
+    free(rows.start);
+    free(rows.items);
+    free(position);
+    free(normal);
+    free(offset);
+    free(next);
+    free(distance);
+    free(ring);
+    free(queue);
+    free(hits);
+    free(rounded);
+}
+
+/* The library against the reference: a capped t2 (vertices without a
+ * match, filled ring by ring) with a part facing the wrong way, t1 moved
+ * off its own positions, colours. */
+static void test_result_equals_the_plain_reference(void **state)
+{
+    (void)state;
+    mf_mesh *t1 = make_sphere(1.0, origin, 24, 48, 0.0, 1);
+    mf_mesh *full = make_sphere(1.04, origin, 27, 45, 0.1, 1);
+    uint32_t kept = 0;
+    for (uint32_t t = 0; t < full->triangle_count; t++) {
+        const uint32_t *tri = full->triangles + 3 * t;
+        int high = 0;
+        for (int k = 0; k < 3; k++)
+            high |= full->positions[3 * tri[k] + 2] > 0.75f;
+        if (!high)
+            memmove(full->triangles + 3 * kept++, tri, 3 * sizeof *tri);
+    }
+    full->triangle_count = kept;
+    /* And a small inside-out sphere poking out below: nearest to the
+     * bottom vertices, facing the wrong way (the facing test rejects it). */
+    const double below[3] = {0, 0, -0.75};
+    mf_mesh *inside_out = make_sphere(0.28, below, 8, 16, 0.0, 1);
+    for (uint32_t t = 0; t < inside_out->triangle_count; t++) {
+        uint32_t *tri = inside_out->triangles + 3 * t, swap = tri[1];
+        tri[1] = tri[2], tri[2] = swap;
+    }
+    mf_mesh *t2 = join_meshes(full, inside_out);
+    mf_mesh_free(inside_out);
+    mf_mesh_free(full);
+    full = t2;
+    float *moved = malloc(3 * sizeof(float) * t1->vertex_count);
+    assert_non_null(moved);
+    for (uint32_t v = 0; v < t1->vertex_count; v++) {
+        const float *p = t1->positions + 3 * v;
+        moved[3 * v] = p[0] + 0.02f * p[1];
+        moved[3 * v + 1] = p[1] - 0.02f * p[0];
+        moved[3 * v + 2] = p[2] + 0.01f;
+    }
+    mf_surface_index *index = index_of(full);
+    mf_refinement *r = NULL;
+    assert_int_equal(mf_refine_compute(t1, moved, full, index, 0.04, NULL, &r, NULL), MF_OK);
+    float *displacements = malloc(3 * sizeof(float) * t1->vertex_count);
+    uint8_t *colors = malloc(3 * (size_t)t1->vertex_count);
+    assert_true(displacements && colors);
+    uint32_t matched;
+    double first = 0, last = 0;
+    reference_refine(t1, moved, full, index, 0.04, displacements, colors, &matched, &first, &last);
+    assert_true(matched < t1->vertex_count && matched > t1->vertex_count / 2);
+    assert_int_equal(r->matched, matched);
+    assert_true(r->first_distance == first && r->last_distance == last);
+    assert_memory_equal(r->displacements, displacements, 3 * sizeof(float) * t1->vertex_count);
+    assert_memory_equal(r->target_colors, colors, 3 * (size_t)t1->vertex_count);
+    /* The inside-out part did meet the facing test: without it, more match. */
+    mf_refine_options no_facing_test = {0};
+    no_facing_test.min_normal_dot = -1;
+    mf_refinement *unfiltered = NULL;
+    assert_int_equal(mf_refine_compute(t1, moved, full, index, 0.04, &no_facing_test, &unfiltered, NULL), MF_OK);
+    assert_true(unfiltered->matched > r->matched);
+    mf_refinement_free(unfiltered);
+    free(displacements);
+    free(colors);
+    free(moved);
+    mf_refinement_free(r);
+    mf_surface_index_free(index);
+    mf_mesh_free(t1);
+    mf_mesh_free(full);
+}
+
 static void test_result_does_not_depend_on_threads(void **state)
 {
     (void)state;
@@ -469,6 +762,7 @@ int main(void)
         cmocka_unit_test(test_rejected_vertices_take_their_neighbours_offset),
         cmocka_unit_test(test_smoothing_keeps_the_field_smooth),
         cmocka_unit_test(test_color_blend_goes_from_t1_to_t2_colours),
+        cmocka_unit_test(test_result_equals_the_plain_reference),
         cmocka_unit_test(test_result_does_not_depend_on_threads),
         cmocka_unit_test(test_bad_meshes_are_refused),
     };

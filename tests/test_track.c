@@ -348,6 +348,22 @@ static void test_cesiumman_every_third_frame_from_the_rig_alone(void **state)
     fixture_free(&f);
 }
 
+/* The default tracker, and the same with the lost-limb recovery off. */
+static void score_with_and_without_recovery(const fixture *f, const char *what, fixture_score *recovered,
+                                            fixture_score *plain)
+{
+    mf_track_options options;
+    memset(&options, 0, sizeof options);
+    track_and_score(f, &options, recovered, NULL);
+    options.recover_threshold = -1;
+    track_and_score(f, &options, plain, NULL);
+    char line[96];
+    snprintf(line, sizeof line, "%s, recovery", what);
+    print_score(line, recovered);
+    snprintf(line, sizeof line, "%s, no recovery", what);
+    print_score(line, plain);
+}
+
 /* Issue 9: with large steps the local search settles a limb inside another
  * part; the wide search of lost limbs brings it back. The synthetic dance
  * over 37 frames (the fidelity bench's clip), every 6th, turns forearms by up
@@ -359,14 +375,8 @@ static void test_lost_limbs_are_recovered_at_large_steps(void **state)
     mf_error err;
     if (fixture_make_synth(MF_SYNTH_MOTION_DANCE, 37, 30.0, 6, 128, MF_DISTANCE_L1, &f, &err) != MF_OK)
         fail_msg("synthetic dance: %s", err.message);
-    mf_track_options options;
-    memset(&options, 0, sizeof options);
     fixture_score recovered, plain;
-    track_and_score(&f, &options, &recovered, NULL);
-    options.recover_threshold = -1;
-    track_and_score(&f, &options, &plain, NULL);
-    print_score("dance every 6th, recovery", &recovered);
-    print_score("dance every 6th, no recovery", &plain);
+    score_with_and_without_recovery(&f, "dance every 6th", &recovered, &plain);
     assert_true(plain.summary.max > 10.0); /* the case needs recovering */
     assert_true(recovered.summary.mean <= 1.2);
     assert_true(recovered.summary.max <= 3.5);
@@ -380,14 +390,8 @@ static void test_recovery_does_not_disturb_small_steps(void **state)
     (void)state;
     fixture f;
     fixture_synth(MF_SYNTH_MOTION_WALK, 3, 128, &f);
-    mf_track_options options;
-    memset(&options, 0, sizeof options);
     fixture_score recovered, plain;
-    track_and_score(&f, &options, &recovered, NULL);
-    options.recover_threshold = -1;
-    track_and_score(&f, &options, &plain, NULL);
-    print_score("walk every 3rd, recovery", &recovered);
-    print_score("walk every 3rd, no recovery", &plain);
+    score_with_and_without_recovery(&f, "walk every 3rd", &recovered, &plain);
     assert_true(recovered.summary.mean <= plain.summary.mean + 0.05);
     assert_true(recovered.summary.max <= plain.summary.max + 0.25);
     fixture_free(&f);
