@@ -65,6 +65,7 @@ else
     settings=("default|" "paper|--paper" "--timing constant|--timing constant" "--recover off|--recover off"
         "--passes 2|--passes 2" "--refine off|--refine off" "--color keep|--color keep"
         "--interp linear|--interp linear" "--cost one-sided|--cost one-sided" "--blend 0|--blend 0"
+        "--refine-iterations 4 --refine-smooth 4|--refine-iterations 4 --refine-smooth 4"
         "--refine-iterations 1|--refine-iterations 1" "--refine-smooth 0|--refine-smooth 0")
 fi
 

@@ -886,9 +886,9 @@ typedef struct mf_refine_options {
     double min_normal_dot; /* a match whose t2 triangle normal has a cosine below this with the
                             * moved vertex's normal (at the articulated pose, before any
                             * correction) is rejected; 0 = 0.3; <= -1: no normal test */
-    int smoothing_passes;  /* Laplacian passes over the field per round; 0 = 4, negative = none */
+    int smoothing_passes;  /* Laplacian passes over the field per round; 0 = 2, negative = none */
     int iterations;        /* match-and-smooth rounds (the first searches mesh t2, the others
-                            * re-project onto the triangle matched first); 0 = 4 */
+                            * re-project onto the triangle matched first); 0 = 6 */
     int no_displacement;   /* non-zero: match for colours only; the field stays zero */
     int no_colors;         /* non-zero: no target colours */
 } mf_refine_options;

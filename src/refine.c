@@ -27,8 +27,10 @@
  *     and the smoothing keeps neighbouring vertices moving together.
  * The next round matches again from the corrected positions, so the field
  * converges onto the surface while each round's residual is smoothed.
- * The defaults (10 voxels, cosine 0.3, 4 passes, 4 rounds) measured best
- * on CesiumMan and the synthetic sequences (bench/fidelity.sh).
+ * The defaults (10 voxels, cosine 0.3, 2 passes, 6 rounds) measured best
+ * on CesiumMan (bench/fidelity.sh; 4 passes and 4 rounds cost about as much
+ * and leave mid-frames 2% farther from the held-out frames, and the last
+ * one farther from the next input than the step between mid-frames).
  * Every step writes only its own vertex's entry (reads come from the
  * previous state), so the result is the same for any number of threads.
  * Cost: the first round's exact queries are most of it (they run in Morton
@@ -44,8 +46,8 @@
 
 #define DEFAULT_MAX_DISTANCE 10.0
 #define DEFAULT_MIN_NORMAL_DOT 0.3
-#define DEFAULT_SMOOTHING_PASSES 4
-#define DEFAULT_ITERATIONS 4
+#define DEFAULT_SMOOTHING_PASSES 2
+#define DEFAULT_ITERATIONS 6
 #define SMOOTHING_LAMBDA 0.5
 #define MAX_OBLIQUITY_DEGREES 60.0
 #define OBLIQUE_FLOOR_VOXELS 0.05

@@ -475,8 +475,8 @@ static void corner_of(const mf_mesh *mesh, uint32_t triangle, int corner, double
 }
 
 static void reference_refine(const mf_mesh *t1, const float *moved, const mf_mesh *t2, const mf_surface_index *index,
-                             double scale, float *out_displacements, uint8_t *out_colors, uint32_t *out_matched,
-                             double *out_first, double *out_last)
+                             double scale, int rounds, int passes, float *out_displacements, uint8_t *out_colors,
+                             uint32_t *out_matched, double *out_first, double *out_last)
 {
     const uint32_t n = t1->vertex_count;
     const double max_distance = 10 * scale, min_dot = 0.3, oblique_cos = cos(60.0 * MF_PI / 180.0),
@@ -516,7 +516,7 @@ static void reference_refine(const mf_mesh *t1, const float *moved, const mf_mes
         for (uint32_t v = 0; v < n; v++)
             mf_v3_normalize(normal + 3 * v);
     }
-    for (int round = 0; round < 4; round++) {
+    for (int round = 0; round < rounds; round++) {
         /* Match. */
         for (uint32_t v = 0; v < n; v++) {
             const double *x = position + 3 * v;
@@ -594,8 +594,8 @@ static void reference_refine(const mf_mesh *t1, const float *moved, const mf_mes
             }
             mf_v3_scale(offset + 3 * v, mean, 1.0 / count);
         }
-        /* Smooth: four Jacobi passes of the umbrella operator, lambda 1/2. */
-        for (int pass = 0; pass < 4; pass++) {
+        /* Smooth: Jacobi passes of the umbrella operator, lambda 1/2. */
+        for (int pass = 0; pass < passes; pass++) {
             for (uint32_t v = 0; v < n; v++) {
                 uint32_t begin = rows.start[v], end = rows.start[v + 1];
                 if (begin == end) {
@@ -684,13 +684,18 @@ static void test_result_equals_the_plain_reference(void **state)
     }
     mf_surface_index *index = index_of(full);
     mf_refinement *r = NULL;
-    assert_int_equal(mf_refine_compute(t1, moved, full, index, 0.04, NULL, &r, NULL), MF_OK);
+    /* Not the defaults, so the reference follows the options, not a copy of them. */
+    mf_refine_options options = {0};
+    options.iterations = 5;
+    options.smoothing_passes = 3;
+    assert_int_equal(mf_refine_compute(t1, moved, full, index, 0.04, &options, &r, NULL), MF_OK);
     float *displacements = malloc(3 * sizeof(float) * t1->vertex_count);
     uint8_t *colors = malloc(3 * (size_t)t1->vertex_count);
     assert_true(displacements && colors);
     uint32_t matched;
     double first = 0, last = 0;
-    reference_refine(t1, moved, full, index, 0.04, displacements, colors, &matched, &first, &last);
+    reference_refine(t1, moved, full, index, 0.04, options.iterations, options.smoothing_passes, displacements,
+                     colors, &matched, &first, &last);
     assert_true(matched < t1->vertex_count && matched > t1->vertex_count / 2);
     assert_int_equal(r->matched, matched);
     assert_true(r->first_distance == first && r->last_distance == last);
