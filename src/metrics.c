@@ -32,6 +32,7 @@
 #include <string.h>
 
 #include "internal.h"
+#include "morton.h"
 #include "mathx.h"
 
 #define DEFAULT_SAMPLES 20000u
@@ -40,7 +41,6 @@
 #define STACK_SIZE 128
 /* Deeper subtrees become one leaf, so the query stack (BRANCHES writes a level) never overflows. */
 #define MAX_DEPTH ((STACK_SIZE - BRANCHES - 1) / (BRANCHES - 1))
-#define MORTON_CELLS (1u << 21)
 /* Samples on the second surface use a seed derived from the first's. */
 #define SECOND_SURFACE_SEED_XOR 0xD1B54A32D192ED03ull
 /* Relative slack (of the mesh's bounding-box diagonal) when pruning boxes:
@@ -196,69 +196,6 @@ double mf_triangle_closest_point(const double p[3], const double a[3], const dou
 
 static double min_of(double x, double y) { return y < x ? y : x; }
 static double max_of(double x, double y) { return y > x ? y : x; }
-
-/* Spreads the low 21 bits of x two bits apart (bit i goes to bit 3i). */
-static uint64_t spread_bits(uint64_t x)
-{
-    x &= 0x1FFFFFull;
-    x = (x | x << 32) & 0x001F00000000FFFFull;
-    x = (x | x << 16) & 0x001F0000FF0000FFull;
-    x = (x | x << 8) & 0x100F00F00F00F00Full;
-    x = (x | x << 4) & 0x10C30C30C30C30C3ull;
-    x = (x | x << 2) & 0x1249249249249249ull;
-    return x;
-}
-
-/* The Morton code of a point: 21 bits per axis of its place in a box
- * (lo, and cells per unit along each axis). */
-static uint64_t morton_code(const double point[3], const double lo[3], const double cells_per_unit[3])
-{
-    uint64_t code = 0;
-    for (int k = 0; k < 3; k++) {
-        double cell = (point[k] - lo[k]) * cells_per_unit[k];
-        uint64_t q = cell <= 0 ? 0 : cell >= (double)(MORTON_CELLS - 1) ? MORTON_CELLS - 1 : (uint64_t)cell;
-        code |= spread_bits(q) << (2 - k);
-    }
-    return code;
-}
-
-/* Stable LSD radix sort of (code, triangle) pairs by code, a byte at a
- * time; ties keep their order (ascending triangle ids). scratch_*: as long. */
-static void radix_sort(uint64_t *codes, uint32_t *ids, size_t count, uint64_t *scratch_codes, uint32_t *scratch_ids)
-{
-    size_t histogram[8][256];
-    memset(histogram, 0, sizeof histogram);
-    for (size_t i = 0; i < count; i++)
-        for (int byte = 0; byte < 8; byte++)
-            histogram[byte][(codes[i] >> (8 * byte)) & 0xFF]++;
-    uint64_t *from_codes = codes, *to_codes = scratch_codes;
-    uint32_t *from_ids = ids, *to_ids = scratch_ids;
-    for (int byte = 0; byte < 8; byte++) {
-        int shift = 8 * byte;
-        if (histogram[byte][(codes[0] >> shift) & 0xFF] == count)
-            continue; /* every code has this byte: the order stays */
-        size_t start[256], sum = 0;
-        for (int b = 0; b < 256; b++) {
-            start[b] = sum;
-            sum += histogram[byte][b];
-        }
-        for (size_t i = 0; i < count; i++) {
-            size_t to = start[(from_codes[i] >> shift) & 0xFF]++;
-            to_codes[to] = from_codes[i];
-            to_ids[to] = from_ids[i];
-        }
-        uint64_t *swap_codes = from_codes;
-        from_codes = to_codes;
-        to_codes = swap_codes;
-        uint32_t *swap_ids = from_ids;
-        from_ids = to_ids;
-        to_ids = swap_ids;
-    }
-    if (from_codes != codes) {
-        memcpy(codes, from_codes, count * sizeof *codes);
-        memcpy(ids, from_ids, count * sizeof *ids);
-    }
-}
 
 /* Where to split sorted codes[begin, end): at the first code with the
  * highest bit in which the range differs (a spatial median of the Morton
@@ -429,10 +366,10 @@ static double measure_triangles(const mf_mesh *mesh, mf_surface_index *index, do
     double cells_per_unit[3];
     for (int k = 0; k < 3; k++) {
         double extent = centroid_hi[k] - centroid_lo[k];
-        cells_per_unit[k] = extent > 0 ? (double)MORTON_CELLS / extent : 0.0;
+        cells_per_unit[k] = extent > 0 ? (double)MF_MORTON_CELLS / extent : 0.0;
     }
     for (size_t t = 0; t < index->triangle_count; t++)
-        codes[t] = morton_code(centroids + 3 * t, centroid_lo, cells_per_unit);
+        codes[t] = mf__morton_code(centroids + 3 * t, centroid_lo, cells_per_unit);
     double diagonal[3];
     mf_v3_sub(diagonal, hi, lo);
     return mf_v3_length(diagonal);
@@ -482,7 +419,7 @@ static void scratch_release(build_scratch *scratch)
 static void arrange_and_build(const mf_mesh *mesh, mf_surface_index *index, build_scratch *scratch)
 {
     size_t count = index->triangle_count;
-    radix_sort(scratch->codes, index->slot_triangle, count, scratch->sorted_codes, scratch->sorted_ids);
+    mf__morton_sort(scratch->codes, index->slot_triangle, count, scratch->sorted_codes, scratch->sorted_ids);
     for (size_t slot = 0; slot < count; slot++) {
         uint32_t triangle = index->slot_triangle[slot];
         for (size_t v = 0; v < 3; v++)

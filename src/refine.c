@@ -43,6 +43,7 @@
 
 #include "internal.h"
 #include "mathx.h"
+#include "morton.h"
 
 #define DEFAULT_MAX_DISTANCE 10.0
 #define DEFAULT_MIN_NORMAL_DOT 0.3
@@ -225,7 +226,7 @@ typedef struct refine_work {
     int32_t *ring;    /* per vertex: fill ring, -1 unknown */
     uint32_t *matched_triangle; /* per vertex: mesh t2's triangle of the first match, UINT32_MAX for none yet */
     uint32_t *query_order;      /* the vertices in Morton order of their moved positions */
-    uint32_t *sort_keys;        /* 2 per vertex: their Morton codes, and the sort's room */
+    uint64_t *sort_keys;        /* 2 per vertex: their Morton codes, and the sort's room */
     double inverse_degree[64];  /* 1 / k, for the smoothing's means */
 } refine_work;
 
@@ -324,18 +325,7 @@ static void match_vertices(const mf_mesh *mesh_t1, const mf_mesh *mesh_t2, const
     }
 }
 
-/* Spreads the low 10 bits of x two bits apart (bit i goes to bit 3i). */
-static uint32_t spread_bits(uint32_t x)
-{
-    x &= 0x3FF;
-    x = (x | x << 16) & 0x030000FF;
-    x = (x | x << 8) & 0x0300F00F;
-    x = (x | x << 4) & 0x030C30C3;
-    x = (x | x << 2) & 0x09249249;
-    return x;
-}
-
-/* The order of the queries: Morton order of the moved vertices (10 bits
+/* The order of the queries: Morton order of the moved vertices (21 bits
  * an axis over their box, ties in vertex order), so that one query follows
  * another nearby and finds the index's nodes still in the cache -- a tenth
  * faster than mesh order on marching-cubes meshes. Each vertex's result is
@@ -343,52 +333,23 @@ static uint32_t spread_bits(uint32_t x)
  * and w->order (not needed before the first fill). */
 static void order_queries(const float *moved, uint32_t n, refine_work *w)
 {
-    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (uint32_t v = 0; v < n; v++)
         for (int k = 0; k < 3; k++) {
-            float c = moved[3 * (size_t)v + k];
+            double c = moved[3 * (size_t)v + k];
             lo[k] = c < lo[k] ? c : lo[k];
             hi[k] = c > hi[k] ? c : hi[k];
         }
     double cells[3];
     for (int k = 0; k < 3; k++)
-        cells[k] = hi[k] > lo[k] ? 1023.0 / ((double)hi[k] - lo[k]) : 0.0;
-    uint32_t *keys = w->sort_keys, *scratch_keys = keys + n, *scratch_ids = w->order;
+        cells[k] = hi[k] > lo[k] ? (double)MF_MORTON_CELLS / (hi[k] - lo[k]) : 0.0;
+    uint64_t *keys = w->sort_keys, *scratch_keys = keys + n;
     for (uint32_t v = 0; v < n; v++) {
-        uint32_t code = 0;
-        for (int k = 0; k < 3; k++) {
-            double q = ((double)moved[3 * (size_t)v + k] - lo[k]) * cells[k];
-            code |= spread_bits(q > 0 ? (uint32_t)q : 0) << (2 - k);
-        }
-        keys[v] = code;
+        const double p[3] = {moved[3 * (size_t)v], moved[3 * (size_t)v + 1], moved[3 * (size_t)v + 2]};
+        keys[v] = mf__morton_code(p, lo, cells);
         w->query_order[v] = v;
     }
-    /* Stable LSD radix sort of the 30-bit keys, 10 bits a pass (an odd number of passes: copied back at the end). */
-    uint32_t *from_keys = keys, *to_keys = scratch_keys, *from_ids = w->query_order, *to_ids = scratch_ids;
-    for (int shift = 0; shift < 30; shift += 10) {
-        uint32_t start[1024] = {0};
-        for (uint32_t v = 0; v < n; v++)
-            start[(from_keys[v] >> shift) & 0x3FF]++;
-        uint32_t sum = 0;
-        for (int b = 0; b < 1024; b++) {
-            uint32_t c = start[b];
-            start[b] = sum;
-            sum += c;
-        }
-        for (uint32_t v = 0; v < n; v++) {
-            uint32_t to = start[(from_keys[v] >> shift) & 0x3FF]++;
-            to_keys[to] = from_keys[v];
-            to_ids[to] = from_ids[v];
-        }
-        uint32_t *swap = from_keys;
-        from_keys = to_keys;
-        to_keys = swap;
-        swap = from_ids;
-        from_ids = to_ids;
-        to_ids = swap;
-    }
-    if (from_ids != w->query_order)
-        memcpy(w->query_order, from_ids, (size_t)n * sizeof *from_ids);
+    mf__morton_sort(keys, w->query_order, n, scratch_keys, w->order);
 }
 
 /* Rejected vertices take the mean of their known neighbours, ring by ring
