@@ -75,11 +75,8 @@ static void print_per_frame(const fixture *f, const mf_motion *motion, const mf_
     for (size_t i = 0; i < motion->frame_count; i++) {
         mf_joint_error_summary one;
         mf_joint_error_summarize(errors, i + 1, i, &one);
-        int worst = 0;
-        for (int j = 1; j < MF_JOINT_COUNT; j++)
-            worst = errors[i].joints[j] > errors[i].joints[worst] ? j : worst;
         printf("  %5zu %5zu %8.3f %8.3f %-16s %8.3f %7llu %6.1f\n", i, i * f->truth_step, one.mean, one.max,
-               mf_joint_name(worst), one.end_mean_all, (unsigned long long)motion->frames[i].evaluations,
+               mf_joint_name(one.max_joint), one.end_mean_all, (unsigned long long)motion->frames[i].evaluations,
                motion->frames[i].milliseconds);
     }
 }

@@ -283,10 +283,7 @@ static int parse_option(int c, const char *value, run_args *args)
     case OPT_ENDPOINT_STATS: o->measure_endpoints = 1; return 0;
     case OPT_PAPER:
         /* Xu, Yamasaki and Aizawa's settings; options after it still apply. */
-        o->track.cost = MF_TRACK_COST_ONE_SIDED;
-        o->track.voxels = MF_TRACK_VOXELS_ALL;
-        o->track.passes = 1;
-        o->track.recover_threshold = -1;
+        cli_set_paper_tracking(&o->track);
         o->interpolate.mode = MF_INTERP_LINEAR;
         o->interpolate.timing = MF_INTERP_TIMING_CONSTANT;
         args->blend_given = 1;
@@ -305,12 +302,7 @@ static int parse_option(int c, const char *value, run_args *args)
         o->track.voxels = (mf_track_voxels)choice;
         return 0;
     case OPT_PASSES: return cli_parse_int("run", "--passes", value, 1, 100, &o->track.passes);
-    case OPT_RECOVER:
-        if (strcmp(value, "off") == 0) {
-            o->track.recover_threshold = -1;
-            return 0;
-        }
-        return cli_parse_double("run", "--recover", value, 1e-6, 1e6, &o->track.recover_threshold);
+    case OPT_RECOVER: return cli_parse_recover("run", value, &o->track.recover_threshold);
     case OPT_RECOVER_RANGE:
         return cli_parse_double("run", "--recover-range", value, 1, 180, &o->track.recover_range_degrees);
     case OPT_RECOVER_STEP:

@@ -237,20 +237,13 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
             break;
         case OPT_PREDICT: a->track.predict = 1; break;
         case OPT_REANCHOR: a->track.reanchor = 1; break;
-        case OPT_PAPER: /* the paper's settings; options after it still apply */
-            a->track.cost = MF_TRACK_COST_ONE_SIDED;
-            a->track.voxels = MF_TRACK_VOXELS_ALL;
-            a->track.passes = 1;
-            a->track.recover_threshold = -1;
-            break;
+        case OPT_PAPER: cli_set_paper_tracking(&a->track); break; /* options after it still apply */
         case OPT_PASSES:
             if (cli_parse_int("track", "--passes", optarg, 1, 100, &a->track.passes))
                 return CLI_EXIT_USAGE;
             break;
         case OPT_RECOVER:
-            if (strcmp(optarg, "off") == 0)
-                a->track.recover_threshold = -1;
-            else if (cli_parse_double("track", "--recover", optarg, 1e-6, 1e6, &a->track.recover_threshold))
+            if (cli_parse_recover("track", optarg, &a->track.recover_threshold))
                 return CLI_EXIT_USAGE;
             break;
         case OPT_RECOVER_RANGE:
@@ -540,11 +533,8 @@ static int print_truth_report(const track_args *a, const mf_motion *motion, cons
     for (size_t i = 0; i < motion->frame_count; i++) {
         mf_joint_error_summary one;
         mf_joint_error_summarize(errors, i + 1, i, &one);
-        int worst = 0;
-        for (int j = 1; j < MF_JOINT_COUNT; j++)
-            worst = errors[i].joints[j] > errors[i].joints[worst] ? j : worst;
         printf("%-6zu %-6zu %9.3f %9.3f %12.5f %12.5f %-16s %9.3f\n", i, i * (size_t)a->truth_step,
-               one.mean / voxel, one.max / voxel, one.mean, one.max, mf_joint_name(worst),
+               one.mean / voxel, one.max / voxel, one.mean, one.max, mf_joint_name(one.max_joint),
                one.end_mean_all / voxel);
     }
     mf_joint_error_summary all;

@@ -722,6 +722,7 @@ typedef struct mf_joint_error_summary {
     double joint_mean[MF_JOINT_COUNT], joint_max[MF_JOINT_COUNT];
     double end_mean[MF_END_COUNT], end_max[MF_END_COUNT]; /* NaN without data */
     double mean, max;         /* over every joint of every frame summarised */
+    int max_joint;            /* the joint with that max (the first in order on a tie; 0 when all are 0) */
     double end_mean_all, end_max_all; /* over every end present */
 } mf_joint_error_summary;
 

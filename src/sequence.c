@@ -681,18 +681,12 @@ static mf_status run_frames(run_state *run, mf_error *err)
     }
     size_t last = run->input_count - 1;
     mf_status status = MF_OK;
-    if (run->previous) {
+    if (run->previous) /* else a single input */
         status = write_pair(run, last - 1, run->input_count, err);
-        run->previous = run->current;
-        run->current = NULL;
-    } else {
-        run->previous = run->current; /* a single input */
-        run->current = NULL;
-    }
-    if (status == MF_OK) {
-        run->interpolate = run->options.interpolate;
+    run->previous = run->current;
+    run->current = NULL;
+    if (status == MF_OK) /* the last input's own output: no mid-frame, so no interpolation */
         status = write_pair_outputs(run, last, &run->motion->frames[last].pose, NULL, err);
-    }
     if (status == MF_OK)
         status = report_progress(run, run->input_count, err);
     return status;

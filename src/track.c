@@ -486,6 +486,20 @@ static int64_t rest_voxel_of(const mf_grid *grid, const float p[3], int32_t out[
     return (int64_t)out[0] + (int64_t)grid->dims[0] * ((int64_t)out[1] + (int64_t)grid->dims[1] * out[2]);
 }
 
+/* Paints the reference voxels into rest_labels, each at its nearest voxel
+ * (a voxel reached by several keeps the last). */
+static void paint_rest_labels(mf_tracker *t)
+{
+    const mf_reference_body *b = t->body;
+    memset(t->rest_labels, 0xff, mf_grid_voxel_count(&b->grid));
+    for (size_t i = 0; i < b->point_count; i++) {
+        int32_t c[3];
+        int64_t v = rest_voxel_of(&b->grid, b->points + 3 * i, c);
+        if (v >= 0)
+            t->rest_labels[v] = b->labels[i];
+    }
+}
+
 static int rest_voxel_on_surface(const mf_tracker *t, const float p[3])
 {
     const int32_t *d = t->body->grid.dims;
@@ -582,12 +596,7 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
         return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu reference voxels",
                              body->point_count);
     }
-    memset(t->rest_labels, 0xff, voxels);
-    for (size_t i = 0; i < body->point_count; i++) {
-        const float *p = body->points + 3 * i;
-        size_t v = (size_t)p[0] + (size_t)body->grid.dims[0] * ((size_t)p[1] + (size_t)body->grid.dims[1] * (size_t)p[2]);
-        t->rest_labels[v] = body->labels[i];
-    }
+    paint_rest_labels(t);
     if (order_points(t) != MF_OK) {
         mf_tracker_free(t);
         return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu reference voxels",
@@ -692,21 +701,12 @@ static int is_descendant(int segment, int ancestor)
  * reference voxel are explained by no segment: where a lost limb really is. */
 #define UNEXPLAINED_GAP 2.5
 
-/* Paints the reference voxels into rest_labels (a voxel reached by several
- * keeps the last), then fills single-voxel holes that rotating a lattice
- * leaves: an empty voxel with at least five labelled 6-neighbours takes the
- * first one's segment. */
-static void paint_rest_labels(mf_tracker *t)
+/* Fills the single-voxel holes that carrying a rotated lattice back to rest
+ * coordinates leaves in rest_labels: an empty voxel with at least five
+ * labelled 6-neighbours takes the first one's segment. */
+static void fill_rest_label_holes(mf_tracker *t)
 {
-    const mf_reference_body *b = t->body;
-    const mf_grid *g = &b->grid;
-    memset(t->rest_labels, 0xff, mf_grid_voxel_count(g));
-    for (size_t i = 0; i < b->point_count; i++) {
-        int32_t c[3];
-        int64_t v = rest_voxel_of(g, b->points + 3 * i, c);
-        if (v >= 0)
-            t->rest_labels[v] = b->labels[i];
-    }
+    const mf_grid *g = &t->body->grid;
     const ptrdiff_t sy = g->dims[0], sz = (ptrdiff_t)g->dims[0] * g->dims[1];
     const ptrdiff_t offsets[6] = {-1, 1, -sy, sy, -sz, sz};
     for (int32_t z = 1; z + 1 < g->dims[2]; z++) {
@@ -825,6 +825,7 @@ static mf_status reanchor(mf_tracker *t, const mf_volume *volume, mf_error *err)
     t->body = next;
     next = NULL;
     paint_rest_labels(t);
+    fill_rest_label_holes(t);
     if (order_points(t) != MF_OK)
         status = mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory re-anchoring %zu voxels", n);
 cleanup:

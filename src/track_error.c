@@ -45,7 +45,10 @@ void mf_joint_error_summarize(const mf_joint_error *errors, size_t count, size_t
             joint_sum[j] += d;
             total += d;
             s.joint_max[j] = d > s.joint_max[j] ? d : s.joint_max[j];
-            s.max = d > s.max ? d : s.max;
+            if (d > s.max) {
+                s.max = d;
+                s.max_joint = j;
+            }
         }
         for (int k = 0; k < MF_END_COUNT; k++) {
             double d = errors[i].ends[k];

@@ -700,6 +700,11 @@ static void test_joint_errors_and_their_summary(void **state)
     assert_true(fabs(s.joint_max[MF_JOINT_LEFT_KNEE] - 2.0) < 1e-12);
     assert_true(fabs(s.mean - (0.5 + 1.5) / MF_JOINT_COUNT) < 1e-12);
     assert_true(fabs(s.max - 2.0) < 1e-12);
+    assert_int_equal(s.max_joint, MF_JOINT_LEFT_KNEE);
+    /* Frame 0 alone: the neck (0.5) is worst, the knee is exact there. */
+    mf_joint_error_summarize(errors, 1, 0, &s);
+    assert_int_equal(s.max_joint, MF_JOINT_NECK);
+    mf_joint_error_summarize(errors, 3, 1, &s);
     assert_true(fabs(s.end_mean_all - 2.0) < 1e-12);
     assert_true(isnan(s.end_mean[MF_END_HEAD_TOP]));
     /* Step 4 would need truth frame 8 of 7. */
