@@ -26,6 +26,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "bench_folder.h"
 #include "midframe.h"
 
 #define DEFAULT_SAMPLES 20000
@@ -141,23 +142,6 @@ static int measure(const char *dir, size_t step, uint32_t samples, char **truth,
 
 /* ------------------------------------------------ the self-contained run */
 
-static void remove_folder(const char *dir)
-{
-    DIR *d = opendir(dir);
-    if (!d)
-        return;
-    struct dirent *entry;
-    while ((entry = readdir(d)) != NULL) {
-        if (strcmp(entry->d_name, ".") == 0 || strcmp(entry->d_name, "..") == 0)
-            continue;
-        char path[4096];
-        snprintf(path, sizeof path, "%s/%s", dir, entry->d_name);
-        remove(path);
-    }
-    closedir(d);
-    rmdir(dir);
-}
-
 static int cesium_table(const char *data)
 {
     char rig_path[4096], labels_path[4096], *truth[46], *inputs[16];
@@ -203,7 +187,7 @@ static int cesium_table(const char *data)
         memset(&options, 0, sizeof options);
         options.refine = settings[k].refine;
         options.color = settings[k].color;
-        remove_folder(out);
+        bench_remove_folder(out);
         pop_figures f;
         if (mf_sequence_run((const char *const *)inputs, 16, &rest, labels, label_count, out, &options, NULL, &err) !=
             MF_OK) {
@@ -216,7 +200,7 @@ static int cesium_table(const char *data)
                f.out_of_input, f.into_input / f.mid_step, f.color_error);
         fflush(stdout);
     }
-    remove_folder(out);
+    bench_remove_folder(out);
     rmdir(work);
     for (size_t i = 0; i < 46; i++)
         free(truth[i]);

@@ -29,6 +29,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "bench_folder.h"
 #include "midframe.h"
 
 #define STEP 3
@@ -103,29 +104,11 @@ static int dataset_open(dataset *d, const char *name, const char *dir, const cha
     return 1;
 }
 
-static void remove_folder(const char *dir)
-{
-    DIR *d = opendir(dir);
-    if (!d)
-        return;
-    struct dirent *entry;
-    while ((entry = readdir(d)) != NULL) {
-        if (strcmp(entry->d_name, ".") == 0 || strcmp(entry->d_name, "..") == 0)
-            continue;
-        char *path = join(dir, entry->d_name);
-        if (path)
-            remove(path);
-        free(path);
-    }
-    closedir(d);
-    rmdir(dir);
-}
-
 static int run_sequence(const dataset *d, const mf_sequence_options *options, const char *out,
                         mf_sequence_summary *summary)
 {
     mf_error err;
-    remove_folder(out);
+    bench_remove_folder(out);
     if (mf_sequence_run(d->inputs, d->input_count, &d->rest, d->labels, d->label_count, out, options, summary,
                         &err) != MF_OK) {
         fprintf(stderr, "bench_run: %s: %s\n", d->name, err.message);
@@ -222,7 +205,7 @@ static void quality_table(const dataset *sets, size_t set_count, const char *wor
             fflush(stdout);
         }
     }
-    remove_folder(out);
+    bench_remove_folder(out);
     free(out);
     printf("\n");
 }
@@ -347,7 +330,7 @@ static void speed_table(const dataset *sets, size_t set_count, const char *work,
             }
         }
     }
-    remove_folder(out);
+    bench_remove_folder(out);
     free(out);
     printf("(the bounds pass is the rest of s/frame: it reads every frame once more)\n\n");
     printf("refine stage, ms per input frame (one thread; of the last row of each sequence above):\n");
@@ -444,8 +427,8 @@ int main(int argc, char **argv)
         dataset_release(&cesium);
     if (have_arms)
         dataset_release(&arms);
-    remove_folder(arms_dir);
-    remove_folder(synth_dir);
+    bench_remove_folder(arms_dir);
+    bench_remove_folder(synth_dir);
     rmdir(work);
     free(arms_dir);
     free(synth_dir);
