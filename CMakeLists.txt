@@ -41,7 +41,7 @@ find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb)
 find_path(GIF_INCLUDE_DIR gif_lib.h)
 find_library(GIF_LIBRARY gif)
 
-file(GLOB MF_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
+file(GLOB MF_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.c)
 add_library(midframe STATIC ${MF_LIB_SOURCES})
 target_include_directories(midframe PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_compile_options(midframe PRIVATE ${MF_WARNINGS})

@@ -12,7 +12,7 @@
 #include <stdlib.h>
 #include <time.h>
 
-#include "mathx.h"
+#include "base/mathx.h"
 #include "midframe.h"
 #include "shapes.h"
 

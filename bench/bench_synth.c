@@ -13,7 +13,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "mathx.h"
+#include "base/mathx.h"
 #include "midframe.h"
 
 static double now_seconds(void)

@@ -13,7 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "mesh_formats.h"
+#include "io/mesh_formats.h"
 
 static inline void fuzz_require(int condition, const char *what)
 {

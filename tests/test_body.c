@@ -5,7 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "mathx.h"
+#include "base/mathx.h"
 
 static void assert_near3(const double a[3], const double b[3], double tolerance)
 {

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "mathx.h"
+#include "base/mathx.h"
 
 /* ------------------------------------------------------------ timing */
 

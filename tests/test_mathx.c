@@ -3,7 +3,7 @@
 
 #include <math.h>
 
-#include "mathx.h"
+#include "base/mathx.h"
 
 static void test_quaternion_matches_matrix(void **state)
 {

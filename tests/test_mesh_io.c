@@ -9,7 +9,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "mesh_formats.h"
+#include "io/mesh_formats.h"
 
 static const mf_mesh_format all_formats[] = {MF_MESH_FORMAT_PLY, MF_MESH_FORMAT_PLY_ASCII,
                                              MF_MESH_FORMAT_PLY_BIG_ENDIAN, MF_MESH_FORMAT_OBJ, MF_MESH_FORMAT_OFF};

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "mathx.h"
+#include "base/mathx.h"
 #include "shapes.h"
 
 /* A small generator of our own so the tests do not depend on rand(). */

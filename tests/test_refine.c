@@ -12,7 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "mathx.h"
+#include "base/mathx.h"
 
 /* A welded latitude-longitude sphere: two poles and rings x segments
  * vertices between them, outward-facing triangles; the segments start at

@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "mathx.h"
+#include "base/mathx.h"
 
 static const char *const rig_text =
     "{\"format\":\"midframe-rig/1\",\"joints\":{\"torso_center\":[0,1,0],\"neck\":[0,1.5,0],"

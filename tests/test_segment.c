@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "point_grid.h"
+#include "base/point_grid.h"
 
 /* Frame 0 of a synthetic body with its labels, voxelized on a 64 grid. */
 typedef struct frame0 {

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "mathx.h"
+#include "base/mathx.h"
 
 static mf_synth *make_synth(mf_synth_motion motion, int frames, int resolution, uint64_t seed)
 {

@@ -14,8 +14,8 @@
 #include <string.h>
 
 #include "../bench/track_fixture.h"
-#include "internal.h"
-#include "mathx.h"
+#include "base/internal.h"
+#include "base/mathx.h"
 
 static void fixture_synth(mf_synth_motion motion, size_t step, int resolution, fixture *f)
 {

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "mathx.h"
+#include "base/mathx.h"
 #include "shapes.h"
 
 /* A grid whose voxel coordinates equal world coordinates: origin -0.5, size 1. */

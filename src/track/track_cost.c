@@ -1,0 +1,316 @@
+/* The tracker's cost of a candidate segment motion (Xu, Yamasaki and
+ * Aizawa, section 3: "the sum of the distance values at the positions where
+ * the reference voxels of the segment move"), with the mirror term that the
+ * one-sided cost needs: a limb pushed inside the torso costs nothing to the
+ * paper's term, but leaves the frame's own limb surface uncovered, which the
+ * mirror term charges (capped, so far-away parts cannot dominate).
+ *
+ * Both terms are per-voxel means so they stay comparable whatever the
+ * segment's size. The mirror term never runs a distance transform per
+ * candidate: the frame's surface voxels are mapped back by the inverse of
+ * the candidate motion into one distance field of the segment's start
+ * position, built once per segment search in a small box around it. */
+#include <assert.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "base/internal.h"
+#include "track/track_internal.h"
+
+void mf__field_view_of(const mf_distance_field *field, mf__field_view *out_view)
+{
+    assert(field && out_view);
+    out_view->l1 = field->metric == MF_DISTANCE_L1 ? field->l1 : NULL;
+    out_view->euclidean = field->metric == MF_DISTANCE_EUCLIDEAN ? field->euclidean : NULL;
+    memcpy(out_view->dims, field->grid.dims, sizeof out_view->dims);
+}
+
+/* The cost loops are instantiated per storage type and sampling mode (the
+ * constant flags below), so the inner loops carry no dispatch. */
+#if defined(__GNUC__)
+#define MF_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define MF_ALWAYS_INLINE inline
+#endif
+
+static MF_ALWAYS_INLINE double view_value(const mf__field_view *view, size_t index, const int is_l1)
+{
+    return is_l1 ? (double)view->l1[index] : (double)view->euclidean[index];
+}
+
+/* Offset that makes truncation floor() for any coordinate above -4096. */
+#define FLOOR_OFFSET 4096.0
+
+/* Linear index of the voxel nearest to p, or SIZE_MAX outside the view. */
+static MF_ALWAYS_INLINE size_t nearest_index(const mf__field_view *view, const double p[3])
+{
+    int64_t x = (int64_t)(p[0] + (0.5 + FLOOR_OFFSET)) - (int64_t)FLOOR_OFFSET;
+    int64_t y = (int64_t)(p[1] + (0.5 + FLOOR_OFFSET)) - (int64_t)FLOOR_OFFSET;
+    int64_t z = (int64_t)(p[2] + (0.5 + FLOOR_OFFSET)) - (int64_t)FLOOR_OFFSET;
+    if ((uint64_t)x >= (uint64_t)view->dims[0] || (uint64_t)y >= (uint64_t)view->dims[1] ||
+        (uint64_t)z >= (uint64_t)view->dims[2])
+        return SIZE_MAX;
+    return (size_t)x + (size_t)view->dims[0] * ((size_t)y + (size_t)view->dims[1] * (size_t)z);
+}
+
+static MF_ALWAYS_INLINE double sample_nearest(const mf__field_view *view, const double p[3], double outside,
+                                              const int is_l1)
+{
+    size_t i = nearest_index(view, p);
+    return i == SIZE_MAX ? outside : view_value(view, i, is_l1);
+}
+
+/* Trilinear inside [0, dims - 1] per axis, outside beyond. */
+static MF_ALWAYS_INLINE double sample_trilinear(const mf__field_view *view, const double p[3], double outside,
+                                                const int is_l1)
+{
+    size_t base[3], stride[3] = {1, (size_t)view->dims[0], (size_t)view->dims[0] * (size_t)view->dims[1]};
+    double frac[3];
+    for (int a = 0; a < 3; a++) {
+        if (!(p[a] >= 0 && p[a] <= (double)(view->dims[a] - 1)))
+            return outside;
+        size_t i = (size_t)p[a];
+        /* The last sample of an axis blends with itself (and so does a one-voxel axis). */
+        if (i + 1 >= (size_t)view->dims[a]) {
+            i = (size_t)view->dims[a] - 1;
+            stride[a] = 0;
+        }
+        base[a] = i;
+        frac[a] = p[a] - (double)i;
+    }
+    size_t sx = stride[0], sy = stride[1], sz = stride[2];
+    size_t i0 = base[0] + (size_t)view->dims[0] * (base[1] + (size_t)view->dims[1] * base[2]);
+    double fx = frac[0], gx = 1 - fx;
+    double c00 = view_value(view, i0, is_l1) * gx + view_value(view, i0 + sx, is_l1) * fx;
+    double c10 = view_value(view, i0 + sy, is_l1) * gx + view_value(view, i0 + sy + sx, is_l1) * fx;
+    double c01 = view_value(view, i0 + sz, is_l1) * gx + view_value(view, i0 + sz + sx, is_l1) * fx;
+    double c11 = view_value(view, i0 + sz + sy, is_l1) * gx + view_value(view, i0 + sz + sy + sx, is_l1) * fx;
+    double c0 = c00 * (1 - frac[1]) + c10 * frac[1];
+    double c1 = c01 * (1 - frac[1]) + c11 * frac[1];
+    return c0 * (1 - frac[2]) + c1 * frac[2];
+}
+
+static MF_ALWAYS_INLINE double sample(const mf__field_view *view, const double p[3], double outside,
+                                      const int trilinear, const int is_l1)
+{
+    return trilinear ? sample_trilinear(view, p, outside, is_l1) : sample_nearest(view, p, outside, is_l1);
+}
+
+void mf__segment_box_free(mf__segment_box *box)
+{
+    if (!box)
+        return;
+    free(box->occupancy);
+    free(box->l1);
+    free(box->euclidean);
+    memset(box, 0, sizeof *box);
+}
+
+static mf_status box_reserve(mf__segment_box *box, size_t voxels, mf_error *err)
+{
+    if (voxels <= box->capacity)
+        return MF_OK;
+    mf__segment_box_free(box);
+    box->occupancy = malloc(voxels);
+    box->l1 = malloc(voxels * sizeof *box->l1);
+    box->euclidean = malloc(voxels * sizeof *box->euclidean);
+    if (!box->occupancy || !box->l1 || !box->euclidean) {
+        mf__segment_box_free(box);
+        return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for a %zu-voxel segment box", voxels);
+    }
+    box->capacity = voxels;
+    return MF_OK;
+}
+
+mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *problem, mf_distance_metric metric,
+                                const mf__segment_shape *shape, mf_error *err)
+{
+    assert(box && problem && shape && problem->point_count > 0);
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t i = 0; i < problem->point_count; i++) {
+        for (int a = 0; a < 3; a++) {
+            double v = problem->relative_points[3 * i + a];
+            lo[a] = v < lo[a] ? v : lo[a];
+            hi[a] = v > hi[a] ? v : hi[a];
+        }
+    }
+    /* Beyond cap voxels from the segment every distance is capped, so the box
+     * needs only that much room (plus one for rounding). */
+    double pad = ceil(problem->cap) + 2;
+    int32_t dims[3];
+    double origin[3];
+    size_t voxels = 1;
+    for (int a = 0; a < 3; a++) {
+        origin[a] = floor(lo[a] + problem->joint[a]) - pad;
+        double extent = ceil(hi[a] + problem->joint[a]) + pad - origin[a] + 1;
+        if (!(extent < 4096))
+            return mf__error_set(err, MF_ERROR_LIMIT, "tracking: a segment spans %g voxels", extent);
+        dims[a] = (int32_t)extent;
+        voxels *= (size_t)dims[a];
+        problem->box_offset[a] = problem->joint[a] - origin[a];
+    }
+    mf_status status = box_reserve(box, voxels, err);
+    if (status != MF_OK)
+        return status;
+    /* The moved segment as a solid: a box voxel is inside when the inverse
+     * motion takes it to one of the segment's rest voxels. (Rounding the
+     * moved points instead would leave holes wherever a rotation spreads
+     * them apart, and the holes would read as distance.) */
+    const mf__field_view rest = {NULL, NULL, {shape->dims[0], shape->dims[1], shape->dims[2]}};
+    ptrdiff_t slices = dims[2];
+#pragma omp parallel for schedule(static) if (voxels > (1u << 20))
+    for (ptrdiff_t z = 0; z < slices; z++) {
+        for (int32_t y = 0; y < dims[1]; y++) {
+            for (int32_t x = 0; x < dims[0]; x++) {
+                uint8_t inside = 0;
+                for (int m = 0; m < shape->member_count && !inside; m++) {
+                    const double *r = shape->rotations[m], *tr = shape->translations[m];
+                    double u[3] = {origin[0] + x - tr[0], origin[1] + y - tr[1], origin[2] + (double)z - tr[2]};
+                    double p[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2], r[1] * u[0] + r[4] * u[1] + r[7] * u[2],
+                                   r[2] * u[0] + r[5] * u[1] + r[8] * u[2]};
+                    size_t v = nearest_index(&rest, p);
+                    inside = v != SIZE_MAX && shape->rest_labels[v] == shape->segments[m];
+                }
+                box->occupancy[(size_t)x + (size_t)dims[0] * ((size_t)y + (size_t)dims[1] * (size_t)z)] = inside;
+            }
+        }
+    }
+    memset(&problem->box, 0, sizeof problem->box);
+    memcpy(problem->box.dims, dims, sizeof dims);
+    if (metric == MF_DISTANCE_EUCLIDEAN) {
+        status = mf_distance_compute_euclidean(box->occupancy, dims, box->euclidean, err);
+        if (status != MF_OK)
+            return status;
+        problem->box.euclidean = box->euclidean;
+    } else {
+        mf_distance_compute_l1(box->occupancy, dims, box->l1);
+        problem->box.l1 = box->l1;
+    }
+    return MF_OK;
+}
+
+/* Every sum below gives up (returns INFINITY) once it exceeds `limit`: all
+ * terms are non-negative, so such a candidate cannot beat the one that set
+ * the limit. The check runs every CHECK_EVERY points, in a fixed order, so
+ * whether a candidate gives up never depends on timing. */
+#define CHECK_EVERY 64
+
+static MF_ALWAYS_INLINE double forward_sum(const mf__segment_problem *p, const double r[9], const double t[3],
+                                           double limit, const int trilinear, const int is_l1)
+{
+    double sum = 0;
+    for (size_t i = 0; i < p->point_count; i++) {
+        const double *q = p->relative_points + 3 * i;
+        double moved[3] = {r[0] * q[0] + r[1] * q[1] + r[2] * q[2] + t[0],
+                           r[3] * q[0] + r[4] * q[1] + r[5] * q[2] + t[1],
+                           r[6] * q[0] + r[7] * q[1] + r[8] * q[2] + t[2]};
+        sum += sample(&p->frame, moved, p->outside_cost, trilinear, is_l1);
+        if (i % CHECK_EVERY == CHECK_EVERY - 1 && sum > limit)
+            return INFINITY;
+    }
+    return sum;
+}
+
+/* The paper's own configuration (L1 field, nearest voxel) in integers: exact,
+ * and free of the floating-point addition chain. */
+static double forward_sum_l1_nearest(const mf__segment_problem *p, const double r[9], const double t[3],
+                                     double limit)
+{
+    uint64_t sum = 0, outside = (uint64_t)p->outside_cost;
+    for (size_t i = 0; i < p->point_count; i++) {
+        const double *q = p->relative_points + 3 * i;
+        double moved[3] = {r[0] * q[0] + r[1] * q[1] + r[2] * q[2] + t[0],
+                           r[3] * q[0] + r[4] * q[1] + r[5] * q[2] + t[1],
+                           r[6] * q[0] + r[7] * q[1] + r[8] * q[2] + t[2]};
+        size_t v = nearest_index(&p->frame, moved);
+        sum += v == SIZE_MAX ? outside : p->frame.l1[v];
+        if (i % CHECK_EVERY == CHECK_EVERY - 1 && (double)sum > limit)
+            return INFINITY;
+    }
+    return (double)sum;
+}
+
+/* Mean frame distance at the moved reference voxels (the problem's points:
+ * all of the segment's, or its frame-0 surface ones); t: the moved joint. */
+static double forward_term(const mf__segment_problem *p, const double r[9], const double t[3], double bound)
+{
+    double n = (double)p->point_count, limit = bound * n, sum;
+    if (p->frame.l1)
+        sum = p->trilinear ? forward_sum(p, r, t, limit, 1, 1) : forward_sum_l1_nearest(p, r, t, limit);
+    else
+        sum = p->trilinear ? forward_sum(p, r, t, limit, 1, 0) : forward_sum(p, r, t, limit, 0, 0);
+    return sum / n;
+}
+
+/* Surface voxel v lies at the same distance from the moved segment as
+ * R^T (v - joint - translation) + joint from the segment at the start. */
+static MF_ALWAYS_INLINE double mirror_sum(const mf__segment_problem *p, const double r[9],
+                                          const double translation[3], double limit, const int trilinear,
+                                          const int is_l1)
+{
+    double sum = 0;
+    for (size_t k = 0; k < p->surface_count; k++) {
+        const double *w = p->relative_surface + 3 * k;
+        double u[3] = {w[0] - translation[0], w[1] - translation[1], w[2] - translation[2]};
+        double back[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2] + p->box_offset[0],
+                          r[1] * u[0] + r[4] * u[1] + r[7] * u[2] + p->box_offset[1],
+                          r[2] * u[0] + r[5] * u[1] + r[8] * u[2] + p->box_offset[2]};
+        double d = sample(&p->box, back, p->cap, trilinear, is_l1);
+        sum += d < p->cap ? d : p->cap;
+        if (k % CHECK_EVERY == CHECK_EVERY - 1 && sum > limit)
+            return INFINITY;
+    }
+    return sum;
+}
+
+/* Capped distances counted as a whole sum plus a number of caps, both exact. */
+static double mirror_sum_l1_nearest(const mf__segment_problem *p, const double r[9], const double translation[3],
+                                    double limit)
+{
+    uint64_t sum = 0;
+    size_t capped = 0;
+    for (size_t k = 0; k < p->surface_count; k++) {
+        const double *w = p->relative_surface + 3 * k;
+        double u[3] = {w[0] - translation[0], w[1] - translation[1], w[2] - translation[2]};
+        double back[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2] + p->box_offset[0],
+                          r[1] * u[0] + r[4] * u[1] + r[7] * u[2] + p->box_offset[1],
+                          r[2] * u[0] + r[5] * u[1] + r[8] * u[2] + p->box_offset[2]};
+        size_t v = nearest_index(&p->box, back);
+        if (v != SIZE_MAX && p->box.l1[v] < p->cap)
+            sum += p->box.l1[v];
+        else
+            capped++;
+        if (k % CHECK_EVERY == CHECK_EVERY - 1 && (double)sum + p->cap * (double)capped > limit)
+            return INFINITY;
+    }
+    return (double)sum + p->cap * (double)capped;
+}
+
+/* Mean capped distance of the segment's frame surface voxels to the moved segment. */
+static double mirror_term(const mf__segment_problem *p, const double r[9], const double translation[3],
+                          double bound)
+{
+    double m = (double)p->surface_count, limit = bound * m, sum;
+    if (p->box.l1)
+        sum = p->trilinear ? mirror_sum(p, r, translation, limit, 1, 1)
+                           : mirror_sum_l1_nearest(p, r, translation, limit);
+    else
+        sum = p->trilinear ? mirror_sum(p, r, translation, limit, 1, 0)
+                           : mirror_sum(p, r, translation, limit, 0, 0);
+    return sum / m;
+}
+
+double mf__segment_cost(const mf__segment_problem *problem, const double rotation[9],
+                        const double translation[3], double bound)
+{
+    double moved_joint[3];
+    for (int a = 0; a < 3; a++)
+        moved_joint[a] = problem->joint[a] + translation[a];
+    double cost = forward_term(problem, rotation, moved_joint, bound);
+    if (problem->surface_count > 0 && cost <= bound) {
+        double mirror_bound = (bound - cost) / problem->reverse_weight;
+        cost += problem->reverse_weight * mirror_term(problem, rotation, translation, mirror_bound);
+    }
+    return cost > bound ? INFINITY : cost;
+}
