@@ -1,4 +1,4 @@
-/* PLY (Stanford polygon file format, Greg Turk 1994) reader and writer:
+/* PLY (Stanford polygon file format, Greg Turk 1994) reader:
  * ascii, binary_little_endian and binary_big_endian encodings.
  *
  * The reader keeps x/y/z (any scalar type), red/green/blue or
@@ -6,64 +6,16 @@
  * element and the vertex_indices / vertex_index list of the "face" element;
  * every other property and element is skipped. Polygons are fan-triangulated.
  * Declared counts are checked against the bytes left before anything is
- * allocated, so no input makes it allocate much more than its own size. */
+ * allocated, so no input makes it allocate much more than its own size.
+ * The header is parsed in ply_header.c, the writer is ply_write.c. */
 #include <inttypes.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "io/mesh_formats.h"
-
-typedef enum ply_type {
-    PLY_NONE = 0,
-    PLY_CHAR,
-    PLY_UCHAR,
-    PLY_SHORT,
-    PLY_USHORT,
-    PLY_INT,
-    PLY_UINT,
-    PLY_FLOAT,
-    PLY_DOUBLE
-} ply_type;
+#include "io/ply_internal.h"
 
 static const size_t ply_type_size[] = {0, 1, 1, 2, 2, 4, 4, 4, 8};
-
-typedef enum ply_encoding { PLY_ASCII, PLY_LITTLE_ENDIAN, PLY_BIG_ENDIAN } ply_encoding;
-
-/* What the reader does with a property. */
-typedef enum ply_role {
-    ROLE_SKIP = 0,
-    ROLE_X,
-    ROLE_Y,
-    ROLE_Z,
-    ROLE_RED,
-    ROLE_GREEN,
-    ROLE_BLUE,
-    ROLE_INDICES
-} ply_role;
-
-#define PLY_NAME_SIZE 64
-
-typedef struct ply_property {
-    ply_type type;       /* scalar type, or the type of a list's items */
-    ply_type count_type; /* PLY_NONE for scalars */
-    ply_role role;
-} ply_property;
-
-typedef struct ply_element {
-    char name[PLY_NAME_SIZE];
-    uint64_t count;
-    ply_property *properties;
-    size_t property_count, property_capacity;
-    int header_line;
-} ply_element;
-
-typedef struct ply_header {
-    ply_encoding encoding;
-    ply_element *elements;
-    size_t element_count, element_capacity;
-    size_t body_offset; /* first byte after end_header's line */
-} ply_header;
 
 /* Reading state shared by the element readers. */
 typedef struct ply_reader {
@@ -81,315 +33,12 @@ typedef struct ply_reader {
     size_t triangle_count, triangle_capacity;
 } ply_reader;
 
-static void header_free(ply_header *header)
-{
-    for (size_t i = 0; i < header->element_count; i++)
-        free(header->elements[i].properties);
-    free(header->elements);
-    memset(header, 0, sizeof *header);
-}
-
 static int host_is_little_endian(void)
 {
     const uint16_t one = 1;
     uint8_t first;
     memcpy(&first, &one, 1);
     return first == 1;
-}
-
-/* ---------------------------------------------------------------------
- * Header
- * ------------------------------------------------------------------- */
-
-static ply_type type_from_name(const char *name)
-{
-    static const struct {
-        const char *name;
-        ply_type type;
-    } names[] = {
-        {"char", PLY_CHAR},     {"int8", PLY_CHAR},      {"uchar", PLY_UCHAR},   {"uint8", PLY_UCHAR},
-        {"short", PLY_SHORT},   {"int16", PLY_SHORT},    {"ushort", PLY_USHORT}, {"uint16", PLY_USHORT},
-        {"int", PLY_INT},       {"int32", PLY_INT},      {"uint", PLY_UINT},     {"uint32", PLY_UINT},
-        {"float", PLY_FLOAT},   {"float32", PLY_FLOAT},  {"double", PLY_DOUBLE}, {"float64", PLY_DOUBLE},
-    };
-    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
-        if (strcmp(name, names[i].name) == 0)
-            return names[i].type;
-    }
-    return PLY_NONE;
-}
-
-static int type_is_integer(ply_type type)
-{
-    return type != PLY_NONE && type != PLY_FLOAT && type != PLY_DOUBLE;
-}
-
-/* Splits a header line (NUL-terminated copy) into at most max words. */
-static size_t split_words(char *line, char **words, size_t max)
-{
-    size_t n = 0;
-    char *p = line;
-    while (*p) {
-        while (*p && mf__is_space((unsigned char)*p))
-            p++;
-        if (!*p)
-            break;
-        if (n == max)
-            return max + 1;
-        words[n++] = p;
-        while (*p && !mf__is_space((unsigned char)*p))
-            p++;
-        if (*p)
-            *p++ = '\0';
-    }
-    return n;
-}
-
-static ply_role vertex_role(const char *name)
-{
-    if (strcmp(name, "x") == 0)
-        return ROLE_X;
-    if (strcmp(name, "y") == 0)
-        return ROLE_Y;
-    if (strcmp(name, "z") == 0)
-        return ROLE_Z;
-    if (strcmp(name, "red") == 0 || strcmp(name, "diffuse_red") == 0)
-        return ROLE_RED;
-    if (strcmp(name, "green") == 0 || strcmp(name, "diffuse_green") == 0)
-        return ROLE_GREEN;
-    if (strcmp(name, "blue") == 0 || strcmp(name, "diffuse_blue") == 0)
-        return ROLE_BLUE;
-    return ROLE_SKIP;
-}
-
-static mf_status add_property(ply_header *header, const ply_property *property, const char *name, int line,
-                              mf_error *err)
-{
-    ply_element *element = &header->elements[header->element_count - 1];
-    if (element->property_count == element->property_capacity) {
-        size_t capacity = element->property_capacity ? 2 * element->property_capacity : 8;
-        ply_property *grown = realloc(element->properties, capacity * sizeof *grown);
-        if (!grown)
-            return mf__error_set(err, MF_ERROR_NOMEM, "%s: line %d: out of memory", name, line);
-        element->properties = grown;
-        element->property_capacity = capacity;
-    }
-    element->properties[element->property_count++] = *property;
-    return MF_OK;
-}
-
-static mf_status parse_element_line(ply_header *header, char **words, size_t n, const char *name, int line,
-                                    mf_error *err)
-{
-    if (n != 3)
-        return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: expected 'element NAME COUNT'", name, line);
-    const char *count_text = words[2];
-    if (count_text[0] == '-')
-        return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: element %s has a negative count %s", name, line,
-                             words[1], count_text);
-    int64_t count = 0;
-    const char *stop = mf__scan_int64(count_text, count_text + strlen(count_text), &count);
-    if (!stop || *stop != '\0')
-        return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: element %s has a bad count '%s'", name, line,
-                             words[1], count_text);
-    if (header->element_count == header->element_capacity) {
-        size_t capacity = header->element_capacity ? 2 * header->element_capacity : 4;
-        ply_element *grown = realloc(header->elements, capacity * sizeof *grown);
-        if (!grown)
-            return mf__error_set(err, MF_ERROR_NOMEM, "%s: line %d: out of memory", name, line);
-        header->elements = grown;
-        header->element_capacity = capacity;
-    }
-    ply_element *element = &header->elements[header->element_count++];
-    memset(element, 0, sizeof *element);
-    if (strlen(words[1]) < PLY_NAME_SIZE)
-        strcpy(element->name, words[1]);
-    element->count = (uint64_t)count;
-    element->header_line = line;
-    return MF_OK;
-}
-
-static mf_status parse_property_line(ply_header *header, char **words, size_t n, const char *name, int line,
-                                     mf_error *err)
-{
-    if (header->element_count == 0)
-        return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: property before any element", name, line);
-    const ply_element *element = &header->elements[header->element_count - 1];
-    ply_property property = {PLY_NONE, PLY_NONE, ROLE_SKIP};
-    const char *property_name;
-    if (n >= 2 && strcmp(words[1], "list") == 0) {
-        if (n != 5)
-            return mf__error_set(err, MF_ERROR_PARSE,
-                                 "%s: line %d: expected 'property list COUNT_TYPE ITEM_TYPE NAME'", name, line);
-        property.count_type = type_from_name(words[2]);
-        property.type = type_from_name(words[3]);
-        property_name = words[4];
-        if (!type_is_integer(property.count_type))
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: list %s has count type '%s' (not an integer type)",
-                                 name, line, property_name, words[2]);
-        if (property.type == PLY_NONE)
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: unknown property type '%s'", name, line,
-                                 words[3]);
-    } else {
-        if (n != 3)
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: expected 'property TYPE NAME'", name, line);
-        property.type = type_from_name(words[1]);
-        property_name = words[2];
-        if (property.type == PLY_NONE)
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: unknown property type '%s'", name, line,
-                                 words[1]);
-    }
-    int is_list = property.count_type != PLY_NONE;
-    if (strcmp(element->name, "vertex") == 0) {
-        property.role = vertex_role(property_name);
-        if (property.role != ROLE_SKIP && is_list) {
-            if (property.role <= ROLE_Z)
-                return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: vertex property %s is a list", name, line,
-                                     property_name);
-            property.role = ROLE_SKIP;
-        }
-    } else if (strcmp(element->name, "face") == 0 &&
-               (strcmp(property_name, "vertex_indices") == 0 || strcmp(property_name, "vertex_index") == 0)) {
-        if (!is_list)
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: face property %s is not a list", name, line,
-                                 property_name);
-        if (!type_is_integer(property.type))
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: face indices of type '%s' (not an integer type)",
-                                 name, line, words[3]);
-        property.role = ROLE_INDICES;
-        for (size_t i = 0; i < element->property_count; i++) {
-            if (element->properties[i].role == ROLE_INDICES)
-                property.role = ROLE_SKIP; /* the first index list wins */
-        }
-    }
-    for (size_t i = 0; property.role != ROLE_SKIP && property.role != ROLE_INDICES && i < element->property_count;
-         i++) {
-        if (element->properties[i].role == property.role)
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: vertex property %s given twice", name, line,
-                                 property_name);
-    }
-    return add_property(header, &property, name, line, err);
-}
-
-static mf_status parse_format_line(ply_header *header, char **words, size_t n, const char *name, int line,
-                                   mf_error *err)
-{
-    if (n != 3)
-        return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: expected 'format ENCODING 1.0'", name, line);
-    if (strcmp(words[1], "ascii") == 0)
-        header->encoding = PLY_ASCII;
-    else if (strcmp(words[1], "binary_little_endian") == 0)
-        header->encoding = PLY_LITTLE_ENDIAN;
-    else if (strcmp(words[1], "binary_big_endian") == 0)
-        header->encoding = PLY_BIG_ENDIAN;
-    else
-        return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: unknown PLY encoding '%s'", name, line, words[1]);
-    if (strcmp(words[2], "1.0") != 0 && strcmp(words[2], "1") != 0)
-        return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: unsupported PLY version %s (only 1.0)", name, line,
-                             words[2]);
-    return MF_OK;
-}
-
-/* Checks what the reader needs from the declared elements. */
-static mf_status check_header(const ply_header *header, const char *name, mf_error *err)
-{
-    const ply_element *vertex = NULL;
-    const ply_element *face = NULL;
-    for (size_t i = 0; i < header->element_count; i++) {
-        const ply_element *element = &header->elements[i];
-        const ply_element **slot = strcmp(element->name, "vertex") == 0 ? &vertex
-                                   : strcmp(element->name, "face") == 0 ? &face
-                                                                        : NULL;
-        if (!slot)
-            continue;
-        if (*slot)
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: second '%s' element", name, element->header_line,
-                                 element->name);
-        *slot = element;
-    }
-    if (!vertex)
-        return mf__error_set(err, MF_ERROR_PARSE, "%s: no vertex element in the header", name);
-    int has[ROLE_INDICES + 1] = {0};
-    for (size_t i = 0; i < vertex->property_count; i++)
-        has[vertex->properties[i].role] = 1;
-    if (!has[ROLE_X] || !has[ROLE_Y] || !has[ROLE_Z])
-        return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: the vertex element lacks x, y or z", name,
-                             vertex->header_line);
-    if (vertex->count > UINT32_MAX)
-        return mf__error_set(err, MF_ERROR_LIMIT, "%s: line %d: %" PRIu64 " vertices (at most %u are supported)",
-                             name, vertex->header_line, vertex->count, UINT32_MAX);
-    if (face && face->count > 0) {
-        int has_indices = 0;
-        for (size_t i = 0; i < face->property_count; i++)
-            has_indices |= face->properties[i].role == ROLE_INDICES;
-        if (!has_indices)
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: the face element has no vertex_indices list",
-                                 name, face->header_line);
-    }
-    return MF_OK;
-}
-
-static mf_status parse_header(const uint8_t *data, size_t size, const char *name, ply_header *header,
-                              mf_error *err)
-{
-    memset(header, 0, sizeof *header);
-    size_t pos = 0;
-    int line = 0, have_format = 0;
-    char buffer[1024];
-    char *words[8];
-    for (;;) {
-        line++;
-        const uint8_t *newline = pos < size ? memchr(data + pos, '\n', size - pos) : NULL;
-        if (!newline)
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: the header has no end_header line", name, line);
-        size_t length = (size_t)(newline - (data + pos));
-        const uint8_t *text = data + pos;
-        pos += length + 1;
-        if (length && text[length - 1] == '\r')
-            length--;
-        if (line == 1) {
-            if (length != 3 || memcmp(text, "ply", 3) != 0)
-                return mf__error_set(err, MF_ERROR_PARSE, "%s: line 1: not a PLY file (no 'ply' magic)", name);
-            continue;
-        }
-        if (length >= 7 && memcmp(text, "comment", 7) == 0 && (length == 7 || mf__is_space(text[7])))
-            continue;
-        if (length >= 8 && memcmp(text, "obj_info", 8) == 0 && (length == 8 || mf__is_space(text[8])))
-            continue;
-        if (length >= sizeof buffer)
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: header line too long", name, line);
-        if (memchr(text, '\0', length))
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: NUL byte in the header", name, line);
-        memcpy(buffer, text, length);
-        buffer[length] = '\0';
-        size_t n = split_words(buffer, words, 6);
-        if (n == 0)
-            continue;
-        if (n > 6)
-            return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: too many words", name, line);
-        mf_status status = MF_OK;
-        if (strcmp(words[0], "end_header") == 0) {
-            if (!have_format)
-                return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: end_header before the format line", name,
-                                     line);
-            header->body_offset = pos;
-            return check_header(header, name, err);
-        } else if (strcmp(words[0], "format") == 0) {
-            if (have_format)
-                return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: second format line", name, line);
-            have_format = 1;
-            status = parse_format_line(header, words, n, name, line, err);
-        } else if (strcmp(words[0], "element") == 0) {
-            status = parse_element_line(header, words, n, name, line, err);
-        } else if (strcmp(words[0], "property") == 0) {
-            status = parse_property_line(header, words, n, name, line, err);
-        } else {
-            status = mf__error_set(err, MF_ERROR_PARSE, "%s: line %d: unknown header keyword '%s'", name, line,
-                                   words[0]);
-        }
-        if (status != MF_OK)
-            return status;
-    }
 }
 
 /* ---------------------------------------------------------------------
@@ -743,7 +392,7 @@ static mf_status ascii_number(ply_reader *r, ply_type type, int as_float, double
     const char *p = (const char *)r->data + r->pos;
     const char *end = (const char *)r->data + r->size;
     const char *stop;
-    if (type_is_integer(type) && out_integer) {
+    if (mf__ply_type_is_integer(type) && out_integer) {
         stop = mf__scan_int64(p, end, out_integer);
     } else if (as_float) {
         float f = 0;
@@ -807,11 +456,11 @@ static mf_status read_ascii_vertices(ply_reader *r, const ply_element *element)
             double value = 0;
             int64_t integer = 0;
             int is_position = prop->role <= ROLE_Z;
-            status = ascii_number(r, prop->type, is_position, &value, type_is_integer(prop->type) ? &integer : NULL,
+            status = ascii_number(r, prop->type, is_position, &value, mf__ply_type_is_integer(prop->type) ? &integer : NULL,
                                   "vertex", v);
             if (status != MF_OK)
                 return status;
-            if (type_is_integer(prop->type))
+            if (mf__ply_type_is_integer(prop->type))
                 value = (double)integer;
             if ((status = store_vertex_value(r, v, prop->role, prop->type, value, r->line)) != MF_OK)
                 return status;
@@ -929,9 +578,9 @@ mf_status mf__ply_read(const uint8_t *data, size_t size, const char *name, mf_me
 {
     *out_mesh = NULL;
     ply_header header;
-    mf_status status = parse_header(data, size, name, &header, err);
+    mf_status status = mf__ply_parse_header(data, size, name, &header, err);
     if (status != MF_OK) {
-        header_free(&header);
+        mf__ply_header_free(&header);
         return status;
     }
     ply_reader r;
@@ -974,107 +623,6 @@ mf_status mf__ply_read(const uint8_t *data, size_t size, const char *name, mf_me
     }
     free(r.triangles);
     mf_mesh_free(r.mesh);
-    header_free(&header);
+    mf__ply_header_free(&header);
     return status;
-}
-
-/* ---------------------------------------------------------------------
- * Writer
- * ------------------------------------------------------------------- */
-
-static void store_u32(uint8_t *p, uint32_t v, int big_endian)
-{
-    for (int i = 0; i < 4; i++)
-        p[big_endian ? 3 - i : i] = (uint8_t)(v >> (8 * i));
-}
-
-static void store_float(uint8_t *p, float f, int big_endian)
-{
-    uint32_t bits;
-    memcpy(&bits, &f, 4);
-    store_u32(p, bits, big_endian);
-}
-
-static void write_header(FILE *file, const mf_mesh *mesh, const char *encoding)
-{
-    fprintf(file, "ply\nformat %s 1.0\ncomment written by midframe %s\n", encoding, mf_version_string());
-    fprintf(file, "element vertex %u\nproperty float x\nproperty float y\nproperty float z\n", mesh->vertex_count);
-    if (mesh->colors)
-        fputs("property uchar red\nproperty uchar green\nproperty uchar blue\n", file);
-    /* A point cloud (no triangles) gets no face element at all. */
-    if (mesh->triangle_count)
-        fprintf(file, "element face %u\nproperty list uchar %s vertex_indices\n", mesh->triangle_count,
-                mesh->vertex_count > INT32_MAX ? "uint" : "int");
-    fputs("end_header\n", file);
-}
-
-static void write_binary_body(FILE *file, const mf_mesh *mesh, int big_endian)
-{
-    enum { CHUNK = 4096 };
-    uint8_t buffer[CHUNK * 15];
-    size_t used = 0;
-    for (uint32_t v = 0; v < mesh->vertex_count; v++) {
-        const float *p = mesh->positions + 3 * (size_t)v;
-        uint8_t *out = buffer + used;
-        store_float(out, p[0], big_endian);
-        store_float(out + 4, p[1], big_endian);
-        store_float(out + 8, p[2], big_endian);
-        used += 12;
-        if (mesh->colors) {
-            memcpy(buffer + used, mesh->colors + 3 * (size_t)v, 3);
-            used += 3;
-        }
-        if (used > sizeof buffer - 15) {
-            fwrite(buffer, 1, used, file);
-            used = 0;
-        }
-    }
-    for (uint32_t t = 0; t < mesh->triangle_count; t++) {
-        const uint32_t *tri = mesh->triangles + 3 * (size_t)t;
-        uint8_t *out = buffer + used;
-        out[0] = 3;
-        store_u32(out + 1, tri[0], big_endian);
-        store_u32(out + 5, tri[1], big_endian);
-        store_u32(out + 9, tri[2], big_endian);
-        used += 13;
-        if (used > sizeof buffer - 15) {
-            fwrite(buffer, 1, used, file);
-            used = 0;
-        }
-    }
-    if (used)
-        fwrite(buffer, 1, used, file);
-}
-
-static void write_ascii_body(FILE *file, const mf_mesh *mesh)
-{
-    for (uint32_t v = 0; v < mesh->vertex_count; v++) {
-        const float *p = mesh->positions + 3 * (size_t)v;
-        /* %.9g round-trips every float exactly. */
-        if (mesh->colors) {
-            const uint8_t *c = mesh->colors + 3 * (size_t)v;
-            fprintf(file, "%.9g %.9g %.9g %u %u %u\n", p[0], p[1], p[2], c[0], c[1], c[2]);
-        } else {
-            fprintf(file, "%.9g %.9g %.9g\n", p[0], p[1], p[2]);
-        }
-    }
-    for (uint32_t t = 0; t < mesh->triangle_count; t++) {
-        const uint32_t *tri = mesh->triangles + 3 * (size_t)t;
-        fprintf(file, "3 %u %u %u\n", tri[0], tri[1], tri[2]);
-    }
-}
-
-mf_status mf__ply_write(FILE *file, const mf_mesh *mesh, mf_mesh_format format, const char *name, mf_error *err)
-{
-    (void)name;
-    (void)err;
-    if (format == MF_MESH_FORMAT_PLY_ASCII) {
-        write_header(file, mesh, "ascii");
-        write_ascii_body(file, mesh);
-    } else {
-        int big_endian = format == MF_MESH_FORMAT_PLY_BIG_ENDIAN;
-        write_header(file, mesh, big_endian ? "binary_big_endian" : "binary_little_endian");
-        write_binary_body(file, mesh, big_endian);
-    }
-    return MF_OK;
 }
