@@ -1,5 +1,9 @@
 cmake_minimum_required(VERSION 3.18)
-project(midframe VERSION 0.1.0 LANGUAGES C)
+# The version is written once, in include/midframe.h (MF_VERSION_STRING).
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/include/midframe.h" MF_VERSION_LINE
+     REGEX "^#define MF_VERSION_STRING \"[0-9]+\\.[0-9]+\\.[0-9]+\"")
+string(REGEX REPLACE ".*\"([0-9.]+)\".*" "\\1" MF_VERSION "${MF_VERSION_LINE}")
+project(midframe VERSION ${MF_VERSION} LANGUAGES C)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -45,7 +49,6 @@ file(GLOB MF_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.c)
 add_library(midframe STATIC ${MF_LIB_SOURCES})
 target_include_directories(midframe PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_compile_options(midframe PRIVATE ${MF_WARNINGS})
-target_compile_definitions(midframe PRIVATE MF_VERSION_FROM_BUILD="${PROJECT_VERSION}")
 target_include_directories(midframe PRIVATE ${JANSSON_INCLUDE_DIR})
 target_link_libraries(midframe PUBLIC OpenMP::OpenMP_C ${JANSSON_LIBRARY} m)
 if(STB_INCLUDE_DIR)

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include "io/mesh_formats.h"
+#include "io/scan.h"
 
 static const mf_mesh_format all_formats[] = {MF_MESH_FORMAT_PLY, MF_MESH_FORMAT_PLY_ASCII,
                                              MF_MESH_FORMAT_PLY_BIG_ENDIAN, MF_MESH_FORMAT_OBJ, MF_MESH_FORMAT_OFF};

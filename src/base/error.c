@@ -36,14 +36,6 @@ mf_status mf__error_set(mf_error *err, mf_status status, const char *format, ...
     return status;
 }
 
-void mf__error_clear(mf_error *err)
-{
-    if (err) {
-        err->status = MF_OK;
-        err->message[0] = '\0';
-    }
-}
-
 int mf__mul_size(size_t a, size_t b, size_t *out)
 {
     if (a != 0 && b > SIZE_MAX / a)

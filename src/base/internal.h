@@ -16,9 +16,6 @@
 /* Records status and a formatted message in err (when not NULL); returns status. */
 mf_status mf__error_set(mf_error *err, mf_status status, const char *format, ...) MF_PRINTF(3, 4);
 
-/* Clears err (when not NULL) to MF_OK with an empty message. */
-void mf__error_clear(mf_error *err);
-
 /* Reads a whole file into a malloc'd buffer with one extra NUL byte after it.
  * out_data: owned by the caller (free()). */
 mf_status mf__file_read_all(const char *path, char **out_data, size_t *out_size, mf_error *err);
@@ -40,6 +37,14 @@ mf_status mf__atomic_commit(mf__atomic_file *af, mf_error *err);
 
 /* Closes and removes the temporary file; safe on a zeroed or released af. */
 void mf__atomic_abort(mf__atomic_file *af);
+
+/* The linear index of voxel (x, y, z) in a grid of dims[0] x dims[1] x
+ * dims[2] voxels (or cells), x fastest: the one layout of every per-voxel
+ * array. */
+static inline size_t mf__voxel_index(const int32_t dims[3], size_t x, size_t y, size_t z)
+{
+    return x + (size_t)dims[0] * (y + (size_t)dims[1] * z);
+}
 
 /* Overflow-checked size arithmetic: returns 0 and sets *out on success. */
 int mf__mul_size(size_t a, size_t b, size_t *out);

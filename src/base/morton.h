@@ -1,5 +1,5 @@
-/* Morton (Z-order) codes of points and a stable sort by them (morton.c).
- * Internal to the library. */
+/* Morton (Z-order) codes of points (morton.c); sort them with
+ * mf__radix_sort (base/radix_sort.h). Internal to the library. */
 #ifndef MF_MORTON_H
 #define MF_MORTON_H
 
@@ -11,9 +11,5 @@
 /* The Morton code of a point: its cell (clamped to [0, MF_MORTON_CELLS)) in
  * a box starting at lo, with cells_per_unit cells per mesh unit per axis. */
 uint64_t mf__morton_code(const double point[3], const double lo[3], const double cells_per_unit[3]);
-
-/* Stable LSD radix sort of (code, id) pairs by code; ties keep their order.
- * scratch_codes, scratch_ids: count entries each. */
-void mf__morton_sort(uint64_t *codes, uint32_t *ids, size_t count, uint64_t *scratch_codes, uint32_t *scratch_ids);
 
 #endif

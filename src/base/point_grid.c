@@ -32,7 +32,7 @@ static int32_t cell_coordinate(const mf__point_grid *grid, double coordinate, in
 
 static size_t cell_index(const mf__point_grid *grid, int32_t x, int32_t y, int32_t z)
 {
-    return (size_t)x + (size_t)grid->cells[0] * ((size_t)y + (size_t)grid->cells[1] * (size_t)z);
+    return mf__voxel_index(grid->cells, (size_t)x, (size_t)y, (size_t)z);
 }
 
 static size_t cell_of_point(const mf__point_grid *grid, const double p[3])

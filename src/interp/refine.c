@@ -44,6 +44,7 @@
 #include "base/internal.h"
 #include "base/mathx.h"
 #include "base/morton.h"
+#include "base/radix_sort.h"
 
 #define DEFAULT_MAX_DISTANCE 10.0
 #define DEFAULT_MIN_NORMAL_DOT 0.3
@@ -349,7 +350,7 @@ static void order_queries(const float *moved, uint32_t n, refine_work *w)
         keys[v] = mf__morton_code(p, lo, cells);
         w->query_order[v] = v;
     }
-    mf__morton_sort(keys, w->query_order, n, scratch_keys, w->order);
+    mf__radix_sort(keys, w->query_order, n, scratch_keys, w->order);
 }
 
 /* Rejected vertices take the mean of their known neighbours, ring by ring

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "io/mesh_formats.h"
+#include "io/scan.h"
 
 typedef struct obj_line {
     const char *start, *end; /* without the newline and any '#' comment */

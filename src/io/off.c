@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "io/mesh_formats.h"
+#include "io/scan.h"
 
 typedef struct off_line {
     const char *p, *end; /* content: leading blanks and any '#' comment removed */

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "io/ply_internal.h"
+#include "io/scan.h"
 
 static const size_t ply_type_size[] = {0, 1, 1, 2, 2, 4, 4, 4, 8};
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "io/ply_internal.h"
+#include "io/scan.h"
 
 void mf__ply_header_free(ply_header *header)
 {

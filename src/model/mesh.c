@@ -1,13 +1,15 @@
 /* The mesh model (mf_mesh): allocation, copies, bounds and edge statistics
  * (boundary / non-manifold / orientation figures for `midframe info`).
- * Edge uses are grouped by an LSD radix sort of (high, low) vertex-pair keys, and
- * connected components come from union-find (Tarjan 1975) with path halving
- * and union by rank: both deterministic, with no hashing of pointers. */
+ * Edge uses are grouped by a stable radix sort (base/radix_sort.c) of
+ * (high, low) vertex-pair keys, and connected components come from
+ * union-find (Tarjan 1975) with path halving and union by rank: both
+ * deterministic, with no hashing of pointers. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "base/internal.h"
+#include "base/radix_sort.h"
 
 mf_status mf_mesh_create(uint32_t vertex_count, uint32_t triangle_count, int with_colors,
                          mf_mesh **out_mesh, mf_error *err)
@@ -79,46 +81,6 @@ void mf_mesh_compute_bounds(const mf_mesh *mesh, float out_min[3], float out_max
  * one edge together. Components come from union-find over the triangles.
  * ------------------------------------------------------------------- */
 
-enum { RADIX_BITS = 11, RADIX_SIZE = 1 << RADIX_BITS };
-
-/* LSD radix sort of the edge keys, RADIX_BITS per pass, carrying each key's
- * direction flag along; passes whose digit is the same everywhere are
- * skipped. Stable, so deterministic. */
-static void sort_edges(uint64_t *keys, uint8_t *forward, uint64_t *key_scratch, uint8_t *forward_scratch,
-                       size_t n, int key_bits, size_t *counts)
-{
-    uint64_t *from = keys, *to = key_scratch;
-    uint8_t *from_forward = forward, *to_forward = forward_scratch;
-    for (int shift = 0; shift < key_bits && n > 0; shift += RADIX_BITS) {
-        memset(counts, 0, RADIX_SIZE * sizeof *counts);
-        for (size_t i = 0; i < n; i++)
-            counts[(from[i] >> shift) & (RADIX_SIZE - 1)]++;
-        if (counts[(from[0] >> shift) & (RADIX_SIZE - 1)] == n)
-            continue;
-        size_t total = 0;
-        for (size_t d = 0; d < RADIX_SIZE; d++) {
-            size_t c = counts[d];
-            counts[d] = total;
-            total += c;
-        }
-        for (size_t i = 0; i < n; i++) {
-            size_t at = counts[(from[i] >> shift) & (RADIX_SIZE - 1)]++;
-            to[at] = from[i];
-            to_forward[at] = from_forward[i];
-        }
-        uint64_t *swap = from;
-        from = to;
-        to = swap;
-        uint8_t *swap_forward = from_forward;
-        from_forward = to_forward;
-        to_forward = swap_forward;
-    }
-    if (from != keys) {
-        memcpy(keys, from, n * sizeof *keys);
-        memcpy(forward, from_forward, n);
-    }
-}
-
 static uint32_t find_root(uint32_t *parent, uint32_t v)
 {
     while (parent[v] != v) {
@@ -149,7 +111,7 @@ static int triangle_is_degenerate(const uint32_t *t)
     return t[0] == t[1] || t[1] == t[2] || t[2] == t[0];
 }
 
-static void tally_edges(const uint64_t *keys, const uint8_t *forward, size_t n, mf_mesh_stats *stats)
+static void tally_edges(const uint64_t *keys, const uint32_t *forward, size_t n, mf_mesh_stats *stats)
 {
     for (size_t i = 0; i < n;) {
         size_t j = i + 1;
@@ -201,12 +163,11 @@ mf_status mf_mesh_compute_stats(const mf_mesh *mesh, mf_mesh_stats *out_stats, m
     mf_status status = MF_OK;
     uint64_t *keys = malloc((corners + 1) * sizeof *keys);
     uint64_t *key_scratch = malloc((corners + 1) * sizeof *key_scratch);
-    uint8_t *forward = malloc(corners + 1);
-    uint8_t *forward_scratch = malloc(corners + 1);
-    size_t *counts = malloc(RADIX_SIZE * sizeof *counts);
+    uint32_t *forward = malloc((corners + 1) * sizeof *forward);
+    uint32_t *forward_scratch = malloc((corners + 1) * sizeof *forward_scratch);
     uint32_t *parent = malloc(((size_t)mesh->vertex_count + 1) * sizeof *parent);
     uint32_t *rank = malloc(((size_t)mesh->vertex_count + 1) * sizeof *rank);
-    if (!keys || !key_scratch || !forward || !forward_scratch || !counts || !parent || !rank) {
+    if (!keys || !key_scratch || !forward || !forward_scratch || !parent || !rank) {
         status = mf__error_set(err, MF_ERROR_NOMEM, "out of memory for the edges of %u triangles",
                                mesh->triangle_count);
         goto cleanup;
@@ -230,7 +191,7 @@ mf_status mf_mesh_compute_stats(const mf_mesh *mesh, mf_mesh_stats *out_stats, m
             n++;
         }
     }
-    sort_edges(keys, forward, key_scratch, forward_scratch, n, 2 * bits, counts);
+    mf__radix_sort(keys, forward, n, key_scratch, forward_scratch);
     tally_edges(keys, forward, n, out_stats);
     out_stats->component_count = count_components(mesh, parent, rank);
     out_stats->is_closed = n > 0 && out_stats->boundary_edge_count == 0 && out_stats->nonmanifold_edge_count == 0;
@@ -239,7 +200,6 @@ cleanup:
     free(key_scratch);
     free(forward);
     free(forward_scratch);
-    free(counts);
     free(parent);
     free(rank);
     return status;

@@ -33,7 +33,9 @@
 
 #include "base/internal.h"
 #include "base/morton.h"
+#include "base/radix_sort.h"
 #include "base/mathx.h"
+#include "base/rng.h"
 
 #define DEFAULT_SAMPLES 20000u
 #define LEAF_SIZE 2
@@ -419,7 +421,7 @@ static void scratch_release(build_scratch *scratch)
 static void arrange_and_build(const mf_mesh *mesh, mf_surface_index *index, build_scratch *scratch)
 {
     size_t count = index->triangle_count;
-    mf__morton_sort(scratch->codes, index->slot_triangle, count, scratch->sorted_codes, scratch->sorted_ids);
+    mf__radix_sort(scratch->codes, index->slot_triangle, count, scratch->sorted_codes, scratch->sorted_ids);
     for (size_t slot = 0; slot < count; slot++) {
         uint32_t triangle = index->slot_triangle[slot];
         for (size_t v = 0; v < 3; v++)
@@ -681,20 +683,6 @@ int mf_surface_index_triangle_normal(const mf_surface_index *index, uint32_t tri
  * Sampling
  * ------------------------------------------------------------------- */
 
-static uint64_t splitmix64_next(uint64_t *state)
-{
-    uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
-/* Uniform in [0, 1) with 53 random bits. */
-static double next_unit(uint64_t *state)
-{
-    return (double)(splitmix64_next(state) >> 11) * 0x1.0p-53;
-}
-
 /* The first triangle whose cumulative area exceeds target (zero-area triangles are never chosen). */
 static uint32_t pick_triangle(const mf_surface_index *index, double target)
 {
@@ -715,9 +703,9 @@ void mf_surface_index_sample(const mf_surface_index *index, uint32_t count, uint
     uint64_t state = seed;
     double total = mf_surface_index_area(index);
     for (uint32_t i = 0; i < count; i++) {
-        uint32_t triangle = pick_triangle(index, next_unit(&state) * total);
+        uint32_t triangle = pick_triangle(index, mf__rng_unit(&state) * total);
         const float *corner = index->corners + 9 * (size_t)index->triangle_slot[triangle];
-        double s = sqrt(next_unit(&state)), r = next_unit(&state);
+        double s = sqrt(mf__rng_unit(&state)), r = mf__rng_unit(&state);
         double wa = 1 - s, wb = s * (1 - r), wc = s * r;
         for (int k = 0; k < 3; k++)
             out_points[3 * (size_t)i + (size_t)k] = wa * corner[k] + wb * corner[3 + k] + wc * corner[6 + k];

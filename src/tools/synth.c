@@ -28,6 +28,7 @@
 
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "base/rng.h"
 #include "tools/marching_cubes.h"
 
 /* ---------------------------------------------------------------- options */
@@ -568,19 +569,6 @@ static double body_field(const posed_body *body, double blend, const double q[3]
 
 /* ---------------------------------------------------------------- creation */
 
-static uint64_t splitmix64(uint64_t *state)
-{
-    uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
-static double uniform01(uint64_t *state)
-{
-    return (double)(splitmix64(state) >> 11) * (1.0 / 9007199254740992.0);
-}
-
 static const double segment_hues[MF_SEGMENT_COUNT] = {
     215, 48, 0, 28, 125, 165, 275, 310, 85, 190,
 };
@@ -759,7 +747,7 @@ static mf_status fit_grid(const mf_synth *synth, const posed_body *body, int fra
     grid->h = h;
     grid->nodes = 1;
     for (int a = 0; a < 3; a++) {
-        double offset = uniform01(&state);
+        double offset = mf__rng_unit(&state);
         double first = floor((lo[a] - margin) / h - offset) + offset;
         grid->origin[a] = first * h;
         double span = ceil((hi[a] + margin - grid->origin[a]) / h) + 1;
@@ -781,7 +769,6 @@ static mf_status fit_grid(const mf_synth *synth, const posed_body *body, int fra
 static void sample_field(const mf_synth *synth, const posed_body *body, const mf__sample_grid *grid, float *field)
 {
     const double h = grid->h, reach = 2 * h + synth->blend;
-    const int32_t nx = grid->dims[0], ny = grid->dims[1];
     for (size_t n = 0; n < grid->nodes; n++)
         field[n] = FAR_OUTSIDE;
     for (int p = 0; p < body->count; p++) {
@@ -795,7 +782,7 @@ static void sample_field(const mf_synth *synth, const posed_body *body, const mf
         const primitive *prim = &body->primitives[p];
         for (int32_t k = from[2]; k <= to[2]; k++) {
             for (int32_t j = from[1]; j <= to[1]; j++) {
-                float *row = field + (size_t)nx * ((size_t)j + (size_t)ny * (size_t)k);
+                float *row = field + mf__voxel_index(grid->dims, 0, (size_t)j, (size_t)k);
                 double q[3] = {0, grid->origin[1] + h * j, grid->origin[2] + h * k};
                 double dy = q[1] - prim->centre[1], dz = q[2] - prim->centre[2], ryz = dy * dy + dz * dz;
                 for (int32_t i = from[0]; i <= to[0]; i++) {

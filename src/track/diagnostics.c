@@ -42,7 +42,7 @@ void mf__tracker_measure_inside_share(mf_tracker *t, double out_share[MF_SEGMENT
             double x = p[0] + 0.5, y = p[1] + 0.5, z = p[2] + 0.5;
             if (!(x >= 0 && y >= 0 && z >= 0 && x < g->dims[0] && y < g->dims[1] && z < g->dims[2]))
                 continue;
-            size_t v = (size_t)x + (size_t)g->dims[0] * ((size_t)y + (size_t)g->dims[1] * (size_t)z);
+            size_t v = mf__voxel_index(g->dims, (size_t)x, (size_t)y, (size_t)z);
             uint16_t own = (uint16_t)(1u << b->labels[i]);
             if (pass == 0)
                 t->segment_mask[v] |= own;
@@ -67,7 +67,7 @@ static size_t segment_voxels_found(const mf_tracker *t, const mf_volume *volume,
         double x = p[0] + 0.5, y = p[1] + 0.5, z = p[2] + 0.5;
         if (!(x >= 0 && y >= 0 && z >= 0 && x < g->dims[0] && y < g->dims[1] && z < g->dims[2]))
             continue;
-        size_t v = (size_t)x + (size_t)g->dims[0] * ((size_t)y + (size_t)g->dims[1] * (size_t)z);
+        size_t v = mf__voxel_index(g->dims, (size_t)x, (size_t)y, (size_t)z);
         found += volume->occupancy[v] != 0;
     }
     return found;

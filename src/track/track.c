@@ -151,7 +151,7 @@ static int64_t rest_voxel_of(const mf_grid *grid, const float p[3], int32_t out[
             return -1;
         out[a] = (int32_t)c;
     }
-    return (int64_t)out[0] + (int64_t)grid->dims[0] * ((int64_t)out[1] + (int64_t)grid->dims[1] * out[2]);
+    return (int64_t)mf__voxel_index(grid->dims, (size_t)out[0], (size_t)out[1], (size_t)out[2]);
 }
 
 /* Paints the reference voxels into rest_labels, each at its nearest voxel
@@ -177,7 +177,7 @@ static int rest_voxel_on_surface(const mf_tracker *t, const float p[3])
     int32_t x = c[0], y = c[1], z = c[2];
     if (x == 0 || y == 0 || z == 0 || x + 1 == d[0] || y + 1 == d[1] || z + 1 == d[2])
         return 1;
-    size_t v = (size_t)x + (size_t)d[0] * ((size_t)y + (size_t)d[1] * (size_t)z);
+    size_t v = mf__voxel_index(d, (size_t)x, (size_t)y, (size_t)z);
     size_t sy = (size_t)d[0], sz = sy * (size_t)d[1];
     return t->rest_labels[v - 1] == 0xff || t->rest_labels[v + 1] == 0xff || t->rest_labels[v - sy] == 0xff ||
            t->rest_labels[v + sy] == 0xff || t->rest_labels[v - sz] == 0xff || t->rest_labels[v + sz] == 0xff;

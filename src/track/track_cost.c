@@ -51,7 +51,7 @@ static MF_ALWAYS_INLINE size_t nearest_index(const mf__field_view *view, const d
     if ((uint64_t)x >= (uint64_t)view->dims[0] || (uint64_t)y >= (uint64_t)view->dims[1] ||
         (uint64_t)z >= (uint64_t)view->dims[2])
         return SIZE_MAX;
-    return (size_t)x + (size_t)view->dims[0] * ((size_t)y + (size_t)view->dims[1] * (size_t)z);
+    return mf__voxel_index(view->dims, (size_t)x, (size_t)y, (size_t)z);
 }
 
 static MF_ALWAYS_INLINE double sample_nearest(const mf__field_view *view, const double p[3], double outside,
@@ -80,7 +80,7 @@ static MF_ALWAYS_INLINE double sample_trilinear(const mf__field_view *view, cons
         frac[a] = p[a] - (double)i;
     }
     size_t sx = stride[0], sy = stride[1], sz = stride[2];
-    size_t i0 = base[0] + (size_t)view->dims[0] * (base[1] + (size_t)view->dims[1] * base[2]);
+    size_t i0 = mf__voxel_index(view->dims, base[0], base[1], base[2]);
     double fx = frac[0], gx = 1 - fx;
     double c00 = view_value(view, i0, is_l1) * gx + view_value(view, i0 + sx, is_l1) * fx;
     double c10 = view_value(view, i0 + sy, is_l1) * gx + view_value(view, i0 + sy + sx, is_l1) * fx;
@@ -172,7 +172,7 @@ mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *probl
                     size_t v = nearest_index(&rest, p);
                     inside = v != SIZE_MAX && shape->rest_labels[v] == shape->segments[m];
                 }
-                box->occupancy[(size_t)x + (size_t)dims[0] * ((size_t)y + (size_t)dims[1] * (size_t)z)] = inside;
+                box->occupancy[mf__voxel_index(dims, (size_t)x, (size_t)y, (size_t)z)] = inside;
             }
         }
     }

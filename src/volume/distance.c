@@ -306,7 +306,7 @@ double mf_distance_sample_nearest(const mf_distance_field *field, const double v
             r = g->dims[a] - 1; /* exactly on the far face */
         idx[a] = (size_t)r;
     }
-    return field_value(field, idx[0] + (size_t)g->dims[0] * (idx[1] + (size_t)g->dims[1] * idx[2]));
+    return field_value(field, mf__voxel_index(g->dims, idx[0], idx[1], idx[2]));
 }
 
 double mf_distance_sample_trilinear(const mf_distance_field *field, const double voxel[3], double outside_value)
