@@ -2,6 +2,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <omp.h>
+
 #include "base/internal.h"
 
 const char *mf_status_string(mf_status status)
@@ -34,6 +36,11 @@ mf_status mf__error_set(mf_error *err, mf_status status, const char *format, ...
         va_end(args);
     }
     return status;
+}
+
+int mf__thread_team(int threads)
+{
+    return threads > 0 ? threads : omp_get_max_threads();
 }
 
 int mf__mul_size(size_t a, size_t b, size_t *out)

@@ -46,6 +46,11 @@ static inline size_t mf__voxel_index(const int32_t dims[3], size_t x, size_t y, 
     return x + (size_t)dims[0] * (y + (size_t)dims[1] * z);
 }
 
+/* The size of a parallel team asked for `threads` threads: threads when
+ * positive, else the OpenMP default (omp_get_max_threads()). The library
+ * passes it to num_threads clauses and never sets the process-wide count. */
+int mf__thread_team(int threads);
+
 /* Overflow-checked size arithmetic: returns 0 and sets *out on success. */
 int mf__mul_size(size_t a, size_t b, size_t *out);
 

@@ -456,7 +456,7 @@ mf_status mf__tracker_prepare_problem(mf_tracker *t, int segment, int with_child
     p->relative_surface = t->relative_surface;
     if (m == 0)
         return MF_OK;
-    return mf__segment_box_build(&t->box, p, field->metric, &shape, err);
+    return mf__segment_box_build(&t->box, p, field->metric, &shape, t->options.threads, err);
 }
 
 /* Applies a segment's correction to it and to everything it carries. */
@@ -588,12 +588,5 @@ mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume, c
                                  mf_motion_frame *out_frame, mf_error *err)
 {
     assert(tracker && volume && field && out_frame);
-    /* The distance transforms of the segment boxes run the library's own
-     * parallel loops: give them the tracker's thread count too, and restore
-     * the caller's setting afterwards. */
-    int caller_threads = omp_get_max_threads();
-    omp_set_num_threads(tracker->options.threads);
-    mf_status status = track_frame(tracker, volume, field, out_frame, err);
-    omp_set_num_threads(caller_threads);
-    return status;
+    return track_frame(tracker, volume, field, out_frame, err);
 }

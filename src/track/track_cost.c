@@ -17,6 +17,7 @@
 
 #include "base/internal.h"
 #include "track/track_internal.h"
+#include "volume/volume_internal.h"
 
 void mf__field_view_of(const mf_distance_field *field, mf__field_view *out_view)
 {
@@ -124,7 +125,7 @@ static mf_status box_reserve(mf__segment_box *box, size_t voxels, mf_error *err)
 }
 
 mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *problem, mf_distance_metric metric,
-                                const mf__segment_shape *shape, mf_error *err)
+                                const mf__segment_shape *shape, int threads, mf_error *err)
 {
     assert(box && problem && shape && problem->point_count > 0);
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -159,7 +160,7 @@ mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *probl
      * them apart, and the holes would read as distance.) */
     const mf__field_view rest = {NULL, NULL, {shape->dims[0], shape->dims[1], shape->dims[2]}};
     ptrdiff_t slices = dims[2];
-#pragma omp parallel for schedule(static) if (voxels > (1u << 20))
+#pragma omp parallel for num_threads(mf__thread_team(threads)) schedule(static) if (voxels > (1u << 20))
     for (ptrdiff_t z = 0; z < slices; z++) {
         for (int32_t y = 0; y < dims[1]; y++) {
             for (int32_t x = 0; x < dims[0]; x++) {
@@ -179,12 +180,12 @@ mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *probl
     memset(&problem->box, 0, sizeof problem->box);
     memcpy(problem->box.dims, dims, sizeof dims);
     if (metric == MF_DISTANCE_EUCLIDEAN) {
-        status = mf_distance_compute_euclidean(box->occupancy, dims, box->euclidean, err);
+        status = mf__distance_compute_euclidean_threads(box->occupancy, dims, box->euclidean, threads, err);
         if (status != MF_OK)
             return status;
         problem->box.euclidean = box->euclidean;
     } else {
-        mf_distance_compute_l1(box->occupancy, dims, box->l1);
+        mf__distance_compute_l1_threads(box->occupancy, dims, box->l1, threads);
         problem->box.l1 = box->l1;
     }
     return MF_OK;

@@ -61,9 +61,10 @@ typedef struct mf__segment_shape {
 
 /* Builds the distance field of the segment's start position in a box
  * around it, padded by more than cap, and points problem->box at it.
- * problem: relative_points, point_count and joint set. metric: the frame's. */
+ * problem: relative_points, point_count and joint set. metric: the frame's.
+ * threads: the team size of its parallel loops (0: the OpenMP default). */
 mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *problem, mf_distance_metric metric,
-                                const mf__segment_shape *shape, mf_error *err);
+                                const mf__segment_shape *shape, int threads, mf_error *err);
 
 void mf__segment_box_free(mf__segment_box *box);
 

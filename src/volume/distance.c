@@ -75,19 +75,20 @@ static void relax_rows(uint16_t *restrict dst, const uint16_t *restrict src, siz
     }
 }
 
-void mf_distance_compute_l1(const uint8_t *occupancy, const int32_t dims[3], uint16_t *out)
+void mf__distance_compute_l1_threads(const uint8_t *occupancy, const int32_t dims[3], uint16_t *out, int threads)
 {
+    const int team = mf__thread_team(threads);
     const size_t nx = (size_t)dims[0], ny = (size_t)dims[1], nz = (size_t)dims[2];
     const size_t plane = nx * ny;
     const long rows = (long)(ny * nz);
 
     /* Along x: each row on its own. */
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(team) schedule(static)
     for (long r = 0; r < rows; r++)
         row_distance(occupancy + (size_t)r * nx, nx, out + (size_t)r * nx);
 
     /* Along y: whole rows at once inside each plane. */
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(team) schedule(static)
     for (long k = 0; k < (long)nz; k++) {
         uint16_t *p = out + (size_t)k * plane;
         for (size_t j = 1; j < ny; j++)
@@ -99,7 +100,7 @@ void mf_distance_compute_l1(const uint8_t *occupancy, const int32_t dims[3], uin
     /* Along z: whole planes at once, split into column blocks between threads. */
     const size_t block = 4096;
     const long blocks = (long)((plane + block - 1) / block);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(team) schedule(static)
     for (long b = 0; b < blocks; b++) {
         size_t begin = (size_t)b * block, n = plane - begin < block ? plane - begin : block;
         for (size_t k = 1; k < nz; k++)
@@ -161,11 +162,11 @@ static void envelope_1d(double *f, size_t n, const envelope_scratch *e)
 
 /* One Euclidean pass along the axis with line_stride, for every line of
  * every outer slice: lines are gathered nx at a time so reads stay contiguous. */
-static int envelope_pass(float *sq, size_t nx, size_t n, size_t line_stride, size_t outer_count,
-                         size_t outer_stride)
+static int envelope_pass(float *sq, size_t nx, size_t n, size_t line_stride, size_t outer_count, size_t outer_stride,
+                         int team)
 {
     int failed = 0;
-#pragma omp parallel
+#pragma omp parallel num_threads(team)
     {
         double *block = malloc(nx * n * sizeof *block);
         double *scratch = malloc(4 * (n + 1) * sizeof *scratch);
@@ -194,16 +195,17 @@ static int envelope_pass(float *sq, size_t nx, size_t n, size_t line_stride, siz
     return failed ? -1 : 0;
 }
 
-mf_status mf_distance_compute_euclidean(const uint8_t *occupancy, const int32_t dims[3], float *out,
-                                        mf_error *err)
+mf_status mf__distance_compute_euclidean_threads(const uint8_t *occupancy, const int32_t dims[3], float *out,
+                                                 int threads, mf_error *err)
 {
+    const int team = mf__thread_team(threads);
     const size_t nx = (size_t)dims[0], ny = (size_t)dims[1], nz = (size_t)dims[2];
     const size_t plane = nx * ny, total = plane * nz;
     const long rows = (long)(ny * nz);
     int failed = 0;
 
     /* Along x the input is binary: the squared 1-D distance to the nearest sample. */
-#pragma omp parallel
+#pragma omp parallel num_threads(team)
     {
         uint16_t *row = malloc(nx * sizeof *row);
         if (!row) {
@@ -221,15 +223,27 @@ mf_status mf_distance_compute_euclidean(const uint8_t *occupancy, const int32_t 
         }
         free(row);
     }
-    if (failed || envelope_pass(out, nx, ny, nx, nz, plane) != 0 || envelope_pass(out, nx, nz, plane, ny, nx) != 0)
+    if (failed || envelope_pass(out, nx, ny, nx, nz, plane, team) != 0 ||
+        envelope_pass(out, nx, nz, plane, ny, nx, team) != 0)
         return mf__error_set(err, MF_ERROR_NOMEM, "distance: out of memory for line buffers");
 
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(team) schedule(static)
     for (long i = 0; i < (long)total; i++) {
         float s = out[i];
         out[i] = s < (float)(SATURATION * SATURATION) ? sqrtf(s) : (float)SATURATION;
     }
     return MF_OK;
+}
+
+void mf_distance_compute_l1(const uint8_t *occupancy, const int32_t dims[3], uint16_t *out)
+{
+    mf__distance_compute_l1_threads(occupancy, dims, out, 0);
+}
+
+mf_status mf_distance_compute_euclidean(const uint8_t *occupancy, const int32_t dims[3], float *out,
+                                        mf_error *err)
+{
+    return mf__distance_compute_euclidean_threads(occupancy, dims, out, 0, err);
 }
 
 mf_status mf_distance_build(const mf_volume *volume, mf_distance_metric metric, mf_distance_field **out_field,

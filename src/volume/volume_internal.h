@@ -1,4 +1,5 @@
-/* Internal pieces shared by grid.c, voxelize.c and distance.c; not public. */
+/* Internal pieces shared by grid.c, voxelize.c and distance.c, and the
+ * tracker's thread-count-aware distance transforms; not public. */
 #ifndef MF_VOLUME_INTERNAL_H
 #define MF_VOLUME_INTERNAL_H
 
@@ -19,5 +20,11 @@ void *mf__volume_alloc(size_t size, int zeroed);
 
 /* Upper bound of the bytes one frame's volume and distance field take. */
 double mf__grid_frame_bytes(const int32_t dims[3]);
+
+/* mf_distance_compute_l1 / _euclidean on a team of `threads` threads
+ * (0: the OpenMP default); the result never depends on the count. */
+void mf__distance_compute_l1_threads(const uint8_t *occupancy, const int32_t dims[3], uint16_t *out, int threads);
+mf_status mf__distance_compute_euclidean_threads(const uint8_t *occupancy, const int32_t dims[3], float *out,
+                                                 int threads, mf_error *err);
 
 #endif
