@@ -803,11 +803,6 @@ typedef enum mf_interp_timing {
 typedef struct mf_interpolate_options {
     mf_interp_mode mode;     /* 0 = MF_INTERP_RIGID */
     mf_interp_timing timing; /* MF_INTERP_RIGID only; 0 = MF_INTERP_TIMING_SMOOTH */
-    /* The poses of the inputs before t1 and after t2, for the smooth timing;
-     * NULL where the sequence has none (its first and last pair): that side
-     * then keeps the pair's own speed. */
-    const mf_pose *pose_before;
-    const mf_pose *pose_after;
 } mf_interpolate_options;
 
 /* The pose at fraction s on the rigid path from pose a to pose b: the torso's
@@ -833,15 +828,19 @@ void mf_pose_interpolate_smooth(const mf_rig *rest, const mf_pose *before, const
 
 /* Positions of mesh t1's vertices at fraction s between frames t1 and t2:
  * each vertex moves with its segment's motion T(t2) o T(t1)^-1 (poses as
- * body.c defines them), either along the rigid arc (with the smooth timing
- * and options->pose_before/after: mf_pose_interpolate_smooth's) or along
+ * body.c defines them), either along the rigid arc (with the smooth timing:
+ * mf_pose_interpolate_smooth's through pose_before and pose_after) or along
  * the chord.
  * mesh_t1, binding (computed on mesh_t1), rest, pose_t1, pose_t2: not NULL.
+ * pose_before, pose_after: the poses of the inputs before t1 and after t2,
+ * or NULL where the sequence has none (its first and last pair: that side
+ * keeps the pair's own speed); read by the smooth timing only.
  * fraction: in [0, 1]. options: may be NULL.
  * out_positions: 3 * vertex_count floats, written. */
 void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
-                              const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
-                              const mf_interpolate_options *options, float *out_positions);
+                              const mf_pose *pose_before, const mf_pose *pose_t1, const mf_pose *pose_t2,
+                              const mf_pose *pose_after, double fraction, const mf_interpolate_options *options,
+                              float *out_positions);
 
 /* mf_interpolate_positions plus the fraction s of a non-rigid correction
  * (an mf_refinement's displacements): a vertex adds s R(s) R(1)^-1 d, R(s)
@@ -852,16 +851,17 @@ void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding,
  * or NULL (none: the same as mf_interpolate_positions). Other arguments as
  * for mf_interpolate_positions. */
 void mf_interpolate_positions_refined(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
-                                      const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
+                                      const mf_pose *pose_before, const mf_pose *pose_t1, const mf_pose *pose_t2,
+                                      const mf_pose *pose_after, double fraction,
                                       const mf_interpolate_options *options, const float *displacements,
                                       float *out_positions);
 
 /* A mid-frame: mesh t1's triangles and colours at the interpolated positions.
  * Arguments as for mf_interpolate_positions. out_mesh: owned by the caller. */
 mf_status mf_interpolate_mesh(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
-                              const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
-                              const mf_interpolate_options *options, mf_mesh **out_mesh,
-                              mf_error *err);
+                              const mf_pose *pose_before, const mf_pose *pose_t1, const mf_pose *pose_t2,
+                              const mf_pose *pose_after, double fraction, const mf_interpolate_options *options,
+                              mf_mesh **out_mesh, mf_error *err);
 
 /* ----------------------------------------------------------------------
  * Non-rigid endpoint refinement (refine.c) -- interpolation stage

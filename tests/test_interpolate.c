@@ -224,15 +224,15 @@ static void test_rigid_keeps_a_turning_limb_long_and_linear_shortens_it(void **s
     mf_interpolate_options rigid = {.mode = MF_INTERP_RIGID}, linear = {.mode = MF_INTERP_LINEAR};
 
     /* End point: the arm points straight up, for both modes. */
-    mf_interpolate_positions(mesh, binding, &rig, &start, &end, 1.0, &rigid, out);
+    mf_interpolate_positions(mesh, binding, &rig, NULL, &start, &end, NULL, 1.0, &rigid, out);
     assert_true(fabs(out[3 * hand] - 0.2) < 1e-5 && fabs(out[3 * hand + 1] - 1.05) < 1e-5);
 
     for (int step = 1; step < 4; step++) {
         double s = step / 4.0;
-        mf_interpolate_positions(mesh, binding, &rig, &start, &end, s, &rigid, out);
+        mf_interpolate_positions(mesh, binding, &rig, NULL, &start, &end, NULL, s, &rigid, out);
         double rigid_length = vertex_distance(out, hand, shoulder);
         assert_true(fabs(rigid_length / length - 1) < 0.02);
-        mf_interpolate_positions(mesh, binding, &rig, &start, &end, s, &linear, out);
+        mf_interpolate_positions(mesh, binding, &rig, NULL, &start, &end, NULL, s, &linear, out);
         double linear_length = vertex_distance(out, hand, shoulder);
         if (step == 2) /* the chord's midpoint of a quarter turn: cos(45 deg) */
             assert_true(fabs(linear_length / length - cos(MF_PI / 4)) < 0.01);
@@ -265,7 +265,7 @@ static void test_rigid_swings_the_bone_along_the_great_circle_whatever_the_twist
     for (int s = MF_SEGMENT_LEFT_UPPER_ARM; s <= MF_SEGMENT_LEFT_FOREARM; s++)
         mf_quat_multiply(end.rotations[s], swing, twist);
     float *out = malloc(3 * mesh->vertex_count * sizeof *out);
-    mf_interpolate_positions(mesh, binding, &rig, &start, &end, 0.5, NULL, out);
+    mf_interpolate_positions(mesh, binding, &rig, NULL, &start, &end, NULL, 0.5, NULL, out);
     const double *shoulder = rig.joints[MF_JOINT_LEFT_SHOULDER];
     double hand_direction[3] = {out[3 * hand] - shoulder[0], out[3 * hand + 1] - shoulder[1],
                                 out[3 * hand + 2] - shoulder[2]};
@@ -336,10 +336,11 @@ static void test_correction_grows_with_s_and_turns_with_the_limb(void **state)
         const mf_interpolate_options *options = mode == 0 ? &rigid : &linear;
         for (int step = 0; step <= 4; step++) {
             double s = step / 4.0;
-            mf_interpolate_positions(mesh, binding, &rig, &start, &end, s, options, plain);
-            mf_interpolate_positions_refined(mesh, binding, &rig, &start, &end, s, options, NULL, refined);
+            mf_interpolate_positions(mesh, binding, &rig, NULL, &start, &end, NULL, s, options, plain);
+            mf_interpolate_positions_refined(mesh, binding, &rig, NULL, &start, &end, NULL, s, options, NULL, refined);
             assert_memory_equal(plain, refined, n * sizeof *plain);
-            mf_interpolate_positions_refined(mesh, binding, &rig, &start, &end, s, options, correction, refined);
+            mf_interpolate_positions_refined(mesh, binding, &rig, NULL, &start, &end, NULL, s, options, correction,
+                                             refined);
             double added[3];
             for (int k = 0; k < 3; k++)
                 added[k] = refined[3 * hand + k] - plain[3 * hand + k];
@@ -352,8 +353,8 @@ static void test_correction_grows_with_s_and_turns_with_the_limb(void **state)
         }
     }
     /* At s = 1 every vertex is x2 + d, blended vertices too. */
-    mf_interpolate_positions(mesh, binding, &rig, &start, &end, 1.0, &rigid, plain);
-    mf_interpolate_positions_refined(mesh, binding, &rig, &start, &end, 1.0, &rigid, correction, refined);
+    mf_interpolate_positions(mesh, binding, &rig, NULL, &start, &end, NULL, 1.0, &rigid, plain);
+    mf_interpolate_positions_refined(mesh, binding, &rig, NULL, &start, &end, NULL, 1.0, &rigid, correction, refined);
     for (size_t i = 0; i < n; i++)
         assert_true(fabsf(refined[i] - (plain[i] + correction[i])) < 1e-6f);
     free(plain);
@@ -382,13 +383,13 @@ static void test_midframe_keeps_triangles_colours_and_endpoints(void **state)
         mf_interpolate_options options = {.mode = (mf_interp_mode)mode};
         mf_mesh *at_start = NULL, *at_end = NULL, *rigid_end = NULL;
         mf_error err;
-        assert_int_equal(mf_interpolate_mesh(mesh, binding, &rig, &start, &end, 0.0, &options, &at_start, &err),
-                         MF_OK);
-        assert_int_equal(mf_interpolate_mesh(mesh, binding, &rig, &start, &end, 1.0, &options, &at_end, &err),
-                         MF_OK);
+        assert_int_equal(
+            mf_interpolate_mesh(mesh, binding, &rig, NULL, &start, &end, NULL, 0.0, &options, &at_start, &err), MF_OK);
+        assert_int_equal(
+            mf_interpolate_mesh(mesh, binding, &rig, NULL, &start, &end, NULL, 1.0, &options, &at_end, &err), MF_OK);
         mf_interpolate_options rigid = {.mode = MF_INTERP_RIGID};
-        assert_int_equal(mf_interpolate_mesh(mesh, binding, &rig, &start, &end, 1.0, &rigid, &rigid_end, &err),
-                         MF_OK);
+        assert_int_equal(
+            mf_interpolate_mesh(mesh, binding, &rig, NULL, &start, &end, NULL, 1.0, &rigid, &rigid_end, &err), MF_OK);
         assert_int_equal(at_start->vertex_count, mesh->vertex_count);
         assert_int_equal(at_start->triangle_count, mesh->triangle_count);
         assert_memory_equal(at_start->triangles, mesh->triangles, 3 * sizeof(uint32_t) * mesh->triangle_count);
@@ -504,12 +505,11 @@ static void test_smooth_timing_in_midframe_positions(void **state)
     accelerating_pose(2, &after);
     size_t n = 3 * (size_t)mesh->vertex_count;
     float *smooth = malloc(n * sizeof *smooth), *constant = malloc(n * sizeof *constant);
-    mf_interpolate_options with = {.pose_before = &before, .pose_after = &after};
-    mf_interpolate_options without = {.timing = MF_INTERP_TIMING_CONSTANT, .pose_before = &before,
-                                      .pose_after = &after};
+    mf_interpolate_options with = {0};
+    mf_interpolate_options without = {.timing = MF_INTERP_TIMING_CONSTANT};
     for (int k = 0; k <= 2; k++) {
-        mf_interpolate_positions(mesh, binding, &rig, &a, &b, k / 2.0, &with, smooth);
-        mf_interpolate_positions(mesh, binding, &rig, &a, &b, k / 2.0, &without, constant);
+        mf_interpolate_positions(mesh, binding, &rig, &before, &a, &b, &after, k / 2.0, &with, smooth);
+        mf_interpolate_positions(mesh, binding, &rig, &before, &a, &b, &after, k / 2.0, &without, constant);
         double largest = 0;
         for (size_t i = 0; i < n; i++)
             largest = fmax(largest, fabs(smooth[i] - constant[i]));
@@ -554,8 +554,8 @@ static void test_joint_blend_closes_the_tear_and_keeps_the_ring_round(void **sta
     mf_quat_from_axis_angle(end.rotations[MF_SEGMENT_LEFT_FOREARM], z_axis, MF_PI / 2);
     float *out_hard = malloc(3 * mesh->vertex_count * sizeof(float));
     float *out_blended = malloc(3 * mesh->vertex_count * sizeof(float));
-    mf_interpolate_positions(mesh, hard, &rig, &start, &end, 1.0, NULL, out_hard);
-    mf_interpolate_positions(mesh, blended, &rig, &start, &end, 1.0, NULL, out_blended);
+    mf_interpolate_positions(mesh, hard, &rig, NULL, &start, &end, NULL, 1.0, NULL, out_hard);
+    mf_interpolate_positions(mesh, blended, &rig, NULL, &start, &end, NULL, 1.0, NULL, out_blended);
     /* Hard assignment tears the outside of the bend open: one ring of edges
      * spans the gap the forearm's turn opens; blending spreads the turn. */
     double hard_stretch = largest_stretch(mesh, out_hard);
@@ -731,7 +731,7 @@ static void test_results_do_not_depend_on_thread_count(void **state)
         assert_int_equal(mf_binding_compute(mesh, points, labels, mesh->vertex_count, &options, &bindings[run], &err),
                          MF_OK);
         results[run] = malloc(3 * mesh->vertex_count * sizeof(float));
-        mf_interpolate_positions(mesh, bindings[run], &rest, &start, &end, 0.37, NULL, results[run]);
+        mf_interpolate_positions(mesh, bindings[run], &rest, NULL, &start, &end, NULL, 0.37, NULL, results[run]);
     }
     omp_set_num_threads(saved);
     assert_memory_equal(bindings[0]->partners, bindings[1]->partners, mesh->vertex_count);
@@ -815,10 +815,10 @@ static void test_synthetic_arm_keeps_its_length_with_rigid(void **state)
     mf_pose_apply_rig(&rest, &half, &posed);
     float *out = malloc(3 * (size_t)mesh->vertex_count * sizeof *out);
     mf_interpolate_options rigid = {.mode = MF_INTERP_RIGID}, linear = {.mode = MF_INTERP_LINEAR};
-    mf_interpolate_positions(mesh, binding, &rest, &first, &last, 0.5, &rigid, out);
+    mf_interpolate_positions(mesh, binding, &rest, NULL, &first, &last, NULL, 0.5, &rigid, out);
     double rigid_reach = segment_reach(out, labels, mesh->vertex_count, MF_SEGMENT_LEFT_FOREARM,
                                        posed.joints[MF_JOINT_LEFT_SHOULDER]);
-    mf_interpolate_positions(mesh, binding, &rest, &first, &last, 0.5, &linear, out);
+    mf_interpolate_positions(mesh, binding, &rest, NULL, &first, &last, NULL, 0.5, &linear, out);
     double linear_reach = segment_reach(out, labels, mesh->vertex_count, MF_SEGMENT_LEFT_FOREARM,
                                         posed.joints[MF_JOINT_LEFT_SHOULDER]);
     print_message("frames 0 -> %d: arm reach %.4f m; at s = 0.5 rigid %.4f (%.1f%%), linear %.4f (%.1f%%)\n", best,

@@ -219,7 +219,8 @@ typedef struct run_state {
     mf_binding *previous_binding;
     mf_mesh *current;          /* the pair's t2, or NULL before the second input */
     mf_mesh *incoming;         /* the input just read and tracked */
-    mf_interpolate_options interpolate; /* the options with the pair's neighbouring poses */
+    const mf_pose *pose_before; /* the pending pair's neighbouring poses, or NULL (none) */
+    const mf_pose *pose_after;
     mf_mesh *midframe;         /* scratch: the previous frame's triangles and colours */
     double *posed_points;      /* scratch: the reference deformed to one frame */
     mf_refinement *refinement; /* the current pair's endpoint correction and colours, or NULL */
@@ -413,8 +414,8 @@ static mf_status write_pair_outputs(run_state *run, size_t pair_start, const mf_
             }
             double start = now_ms();
             const mf_refinement *refinement = run->refinement;
-            mf_interpolate_positions_refined(mesh, run->previous_binding, run->rest, pose_a, pose_b, fraction,
-                                             &run->interpolate,
+            mf_interpolate_positions_refined(mesh, run->previous_binding, run->rest, run->pose_before, pose_a, pose_b,
+                                             run->pose_after, fraction, &run->options.interpolate,
                                              refinement ? refinement->displacements : NULL,
                                              run->midframe->positions);
             if (refinement && refinement->target_colors && run->midframe->colors)
@@ -509,7 +510,8 @@ static mf_status refine_pair(run_state *run, size_t pair_start, const mf_pose *p
     float *moved = malloc((count + 1) * sizeof *moved);
     if (!moved)
         return mf__error_set(err, MF_ERROR_NOMEM, "out of memory refining %u vertices", mesh->vertex_count);
-    mf_interpolate_positions(mesh, run->previous_binding, run->rest, pose_a, pose_b, 1.0, &run->interpolate, moved);
+    mf_interpolate_positions(mesh, run->previous_binding, run->rest, run->pose_before, pose_a, pose_b, run->pose_after,
+                             1.0, &run->options.interpolate, moved);
     mf_surface_index *index_t2 = NULL;
     mf_status status = mf_surface_index_build(run->current, &index_t2, err);
     if (status == MF_ERROR_INVALID) {
@@ -624,9 +626,8 @@ static mf_status write_pair(run_state *run, size_t pair_start, size_t tracked, m
 {
     const mf_motion_frame *frames = run->motion->frames;
     const mf_pose *pose_a = &frames[pair_start].pose, *pose_b = &frames[pair_start + 1].pose;
-    run->interpolate = run->options.interpolate;
-    run->interpolate.pose_before = pair_start > 0 ? &frames[pair_start - 1].pose : NULL;
-    run->interpolate.pose_after = pair_start + 2 < tracked ? &frames[pair_start + 2].pose : NULL;
+    run->pose_before = pair_start > 0 ? &frames[pair_start - 1].pose : NULL;
+    run->pose_after = pair_start + 2 < tracked ? &frames[pair_start + 2].pose : NULL;
     mf_status status = blame_file(refine_pair(run, pair_start, pose_a, pose_b, err), run->inputs[pair_start + 1], err);
     if (status == MF_OK)
         status = write_pair_outputs(run, pair_start, pose_a, pose_b, err);

@@ -152,15 +152,15 @@ static void vertex_rotation(const rigid_motion motions[MF_SEGMENT_COUNT], int se
 
 /* Each segment's motion from pose_t1 to the pose at fraction s, or (chord)
  * all the way to pose_t2. */
-static void segment_motions(const mf_rig *rest, const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
+static void segment_motions(const mf_rig *rest, const mf_pose *const poses[4], double fraction,
                             const mf_interpolate_options *options, mf_interp_mode mode,
                             rigid_motion out[MF_SEGMENT_COUNT])
 {
+    const mf_pose *pose_t1 = poses[1], *pose_t2 = poses[2];
     if (mode == MF_INTERP_RIGID) {
         mf_pose between;
         if (options && options->timing == MF_INTERP_TIMING_SMOOTH)
-            mf_pose_interpolate_smooth(rest, options->pose_before, pose_t1, pose_t2, options->pose_after, fraction,
-                                       &between);
+            mf_pose_interpolate_smooth(rest, poses[0], pose_t1, pose_t2, poses[3], fraction, &between);
         else
             mf_pose_interpolate(rest, pose_t1, pose_t2, fraction, &between);
         for (int i = 0; i < MF_SEGMENT_COUNT; i++)
@@ -193,15 +193,17 @@ static void add_correction(const rigid_motion at_s[MF_SEGMENT_COUNT], const rigi
 }
 
 void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
-                              const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
-                              const mf_interpolate_options *options, float *out_positions)
+                              const mf_pose *pose_before, const mf_pose *pose_t1, const mf_pose *pose_t2,
+                              const mf_pose *pose_after, double fraction, const mf_interpolate_options *options,
+                              float *out_positions)
 {
-    mf_interpolate_positions_refined(mesh_t1, binding, rest, pose_t1, pose_t2, fraction, options, NULL,
-                                     out_positions);
+    mf_interpolate_positions_refined(mesh_t1, binding, rest, pose_before, pose_t1, pose_t2, pose_after, fraction,
+                                     options, NULL, out_positions);
 }
 
 void mf_interpolate_positions_refined(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
-                                      const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
+                                      const mf_pose *pose_before, const mf_pose *pose_t1, const mf_pose *pose_t2,
+                                      const mf_pose *pose_after, double fraction,
                                       const mf_interpolate_options *options, const float *displacements,
                                       float *out_positions)
 {
@@ -211,10 +213,11 @@ void mf_interpolate_positions_refined(const mf_mesh *mesh_t1, const mf_binding *
     mf_interp_mode mode = options ? options->mode : MF_INTERP_RIGID;
     rigid_motion motions[MF_SEGMENT_COUNT], at_end[MF_SEGMENT_COUNT];
     memset(at_end, 0, sizeof at_end);
-    segment_motions(rest, pose_t1, pose_t2, fraction, options, mode, motions);
+    const mf_pose *const poses[4] = {pose_before, pose_t1, pose_t2, pose_after};
+    segment_motions(rest, poses, fraction, options, mode, motions);
     const int turn = displacements && mode == MF_INTERP_RIGID;
     if (turn)
-        segment_motions(rest, pose_t1, pose_t2, 1.0, options, MF_INTERP_LINEAR, at_end);
+        segment_motions(rest, poses, 1.0, options, MF_INTERP_LINEAR, at_end);
     const long long vertex_count = (long long)mesh_t1->vertex_count;
     /* A few hundred nanoseconds a vertex: threads pay off on large meshes only. */
 #pragma omp parallel for schedule(static) if (vertex_count > 16384)
@@ -235,9 +238,9 @@ void mf_interpolate_positions_refined(const mf_mesh *mesh_t1, const mf_binding *
 }
 
 mf_status mf_interpolate_mesh(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
-                              const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
-                              const mf_interpolate_options *options, mf_mesh **out_mesh,
-                              mf_error *err)
+                              const mf_pose *pose_before, const mf_pose *pose_t1, const mf_pose *pose_t2,
+                              const mf_pose *pose_after, double fraction, const mf_interpolate_options *options,
+                              mf_mesh **out_mesh, mf_error *err)
 {
     assert(mesh_t1 && out_mesh);
     *out_mesh = NULL;
@@ -249,7 +252,8 @@ mf_status mf_interpolate_mesh(const mf_mesh *mesh_t1, const mf_binding *binding,
     memcpy(mesh->triangles, mesh_t1->triangles, (size_t)mesh_t1->triangle_count * 3 * sizeof(uint32_t));
     if (mesh_t1->colors)
         memcpy(mesh->colors, mesh_t1->colors, (size_t)mesh_t1->vertex_count * 3);
-    mf_interpolate_positions(mesh_t1, binding, rest, pose_t1, pose_t2, fraction, options, mesh->positions);
+    mf_interpolate_positions(mesh_t1, binding, rest, pose_before, pose_t1, pose_t2, pose_after, fraction, options,
+                             mesh->positions);
     *out_mesh = mesh;
     return MF_OK;
 }
