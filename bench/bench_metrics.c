@@ -1,4 +1,4 @@
-/* Benchmark of the surface metrics (metrics.c): a 20,000-sample symmetric
+/* Benchmark of the surface metrics (spatial.c, surface_compare.c): a 20,000-sample symmetric
  * Chamfer / Hausdorff95 comparison between two icospheres of about 20k
  * triangles each (one smooth, one bumpy and shifted), with one thread and
  * with all threads; the index build; nearest points within a radius from

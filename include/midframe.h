@@ -879,7 +879,7 @@ mf_status mf_interpolate_mesh(const mf_mesh *mesh_t1, const mf_binding *binding,
  * blending colours towards t2 (mf_refine_blend_colors).
  * ---------------------------------------------------------------------- */
 
-struct mf_surface_index; /* metrics.c's nearest-surface index, declared below */
+struct mf_surface_index; /* spatial.c's nearest-surface index, declared below */
 
 typedef struct mf_refine_options {
     double max_distance;   /* a match farther than this is an outlier, in units of the scale
@@ -934,7 +934,7 @@ void mf_refine_blend_colors(const mf_mesh *mesh_t1, const mf_refinement *refinem
                             uint8_t *out_colors);
 
 /* ======================================================================
- * Metrics (metrics.c)
+ * Surface index and metrics (spatial.c, surface_compare.c)
  * ==================================================================== */
 
 /* Closest point on triangle (a, b, c) to p (Ericson, "Real-Time Collision

@@ -1,4 +1,4 @@
-/* Tests for the surface metrics (metrics.c): closest point on a triangle,
+/* Tests for the surface metrics (spatial.c, surface_compare.c): closest point on a triangle,
  * the nearest-surface index against brute force, sampling, Chamfer and
  * Hausdorff95 against analytic values, determinism across thread counts. */
 #include "test_support.h"

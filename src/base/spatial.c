@@ -1,5 +1,7 @@
 /*
- * Surface metrics: how far apart two triangle surfaces are.
+ * The spatial index of a triangle surface: closest points, nearest-surface
+ * queries and uniform samples, used by the refinement (refine.c) and by the
+ * surface comparison (surface_compare.c).
  *
  * - Closest point on a triangle: Ericson, "Real-Time Collision Detection"
  *   (2005), section 5.1.5, ClosestPtPointTriangle (Voronoi-region tests on
@@ -17,13 +19,8 @@
  *   shape or the order of the visits.
  * - Area-weighted uniform surface sampling (triangle by binary search over
  *   the cumulative areas, point by the square-root barycentric map of Osada
- *   et al., "Shape Distributions", 2002) with a splitmix64 generator
- *   (Steele, Lea and Flood, "Fast splittable pseudorandom number
- *   generators", 2014), so the samples depend only on the mesh and the seed.
- * - Symmetric Chamfer distance: the mean of the two directed mean
- *   point-to-surface distances. 95th-percentile Hausdorff distance: the
- *   larger of the two directed 95th percentiles (nearest rank), which keeps
- *   the max-of-directed form of the Hausdorff distance itself.
+ *   et al., "Shape Distributions", 2002) with the splitmix64 generator
+ *   (rng.c), so the samples depend only on the mesh and the seed.
  */
 #include <assert.h>
 #include <float.h>
@@ -37,14 +34,11 @@
 #include "base/mathx.h"
 #include "base/rng.h"
 
-#define DEFAULT_SAMPLES 20000u
 #define LEAF_SIZE 2
 #define BRANCHES 4 /* children per node */
 #define STACK_SIZE 128
 /* Deeper subtrees become one leaf, so the query stack (BRANCHES writes a level) never overflows. */
 #define MAX_DEPTH ((STACK_SIZE - BRANCHES - 1) / (BRANCHES - 1))
-/* Samples on the second surface use a seed derived from the first's. */
-#define SECOND_SURFACE_SEED_XOR 0xD1B54A32D192ED03ull
 /* Relative slack (of the mesh's bounding-box diagonal) when pruning boxes:
  * keeps rounding in the box distances from skipping the exact nearest triangle. */
 #define PRUNE_SLACK 1e-9
@@ -710,111 +704,4 @@ void mf_surface_index_sample(const mf_surface_index *index, uint32_t count, uint
         for (int k = 0; k < 3; k++)
             out_points[3 * (size_t)i + (size_t)k] = wa * corner[k] + wb * corner[3 + k] + wc * corner[6 + k];
     }
-}
-
-/* ---------------------------------------------------------------------
- * Chamfer and Hausdorff
- * ------------------------------------------------------------------- */
-
-/* The k-th smallest of values (0-based), reordering them: Wirth's
- * selection ("Algorithms + Data Structures = Programs", 1976). No NaNs. */
-static double select_kth(double *values, size_t count, size_t kth)
-{
-    ptrdiff_t lo = 0, hi = (ptrdiff_t)count - 1, k = (ptrdiff_t)kth;
-    while (lo < hi) {
-        double pivot = values[k];
-        ptrdiff_t i = lo, j = hi;
-        do {
-            while (values[i] < pivot)
-                i++;
-            while (pivot < values[j])
-                j--;
-            if (i <= j) {
-                double t = values[i];
-                values[i] = values[j];
-                values[j] = t;
-                i++;
-                j--;
-            }
-        } while (i <= j);
-        if (j < k)
-            lo = i;
-        if (k < i)
-            hi = j;
-    }
-    return values[k];
-}
-
-/* Distances from count samples of from (seeded) to the surface of to; then
- * their mean (summed in sample order), nearest-rank 95th percentile and max. */
-static mf_status directed_distance(const mf_surface_index *from, const mf_surface_index *to, uint32_t count,
-                                   uint64_t seed, double *points, double *distances, mf_directed_distance *out)
-{
-    mf_surface_index_sample(from, count, seed, points);
-    long n = (long)count;
-#pragma omp parallel for schedule(dynamic, 256)
-    for (long i = 0; i < n; i++) {
-        mf_surface_hit hit;
-        int found = mf_surface_index_nearest(to, points + 3 * i, INFINITY, &hit);
-        distances[i] = found ? hit.distance : NAN;
-    }
-    double sum = 0, max = 0;
-    for (long i = 0; i < n; i++) {
-        if (!(distances[i] >= 0))
-            return MF_ERROR_INTERNAL;
-        sum += distances[i];
-        max = max_of(max, distances[i]);
-    }
-    size_t rank = (size_t)ceil(0.95 * (double)n);
-    out->mean = sum / (double)n;
-    out->p95 = select_kth(distances, (size_t)n, rank > 0 ? rank - 1 : 0);
-    out->max = max;
-    return MF_OK;
-}
-
-mf_status mf_surface_compare_indexed(const mf_surface_index *a, const mf_surface_index *b,
-                                     const mf_metrics_options *options, mf_surface_distance *out, mf_error *err)
-{
-    assert(a && b && out);
-    uint32_t count = options && options->samples ? options->samples : DEFAULT_SAMPLES;
-    uint64_t seed = options ? options->seed : 0;
-    size_t point_bytes;
-    if (mf__mul_size(count, 3 * sizeof(double), &point_bytes))
-        return mf__error_set(err, MF_ERROR_LIMIT, "too many samples (%u)", count);
-    double *points = malloc(point_bytes);
-    double *distances = malloc((size_t)count * sizeof *distances);
-    mf_status status = MF_OK;
-    if (!points || !distances) {
-        status = mf__error_set(err, MF_ERROR_NOMEM, "out of memory for %u surface samples", count);
-        goto cleanup;
-    }
-    memset(out, 0, sizeof *out);
-    out->samples = count;
-    if (directed_distance(a, b, count, seed, points, distances, &out->a_to_b) != MF_OK ||
-        directed_distance(b, a, count, seed ^ SECOND_SURFACE_SEED_XOR, points, distances, &out->b_to_a) != MF_OK) {
-        status = mf__error_set(err, MF_ERROR_INTERNAL, "a surface sample found no nearest point");
-        goto cleanup;
-    }
-    out->chamfer = 0.5 * (out->a_to_b.mean + out->b_to_a.mean);
-    out->hausdorff95 = fmax(out->a_to_b.p95, out->b_to_a.p95);
-
-cleanup:
-    free(points);
-    free(distances);
-    return status;
-}
-
-mf_status mf_surface_compare(const mf_mesh *a, const mf_mesh *b, const mf_metrics_options *options,
-                             mf_surface_distance *out, mf_error *err)
-{
-    assert(a && b && out);
-    mf_surface_index *index_a = NULL, *index_b = NULL;
-    mf_status status = mf_surface_index_build(a, &index_a, err);
-    if (status == MF_OK)
-        status = mf_surface_index_build(b, &index_b, err);
-    if (status == MF_OK)
-        status = mf_surface_compare_indexed(index_a, index_b, options, out, err);
-    mf_surface_index_free(index_a);
-    mf_surface_index_free(index_b);
-    return status;
 }
