@@ -11,6 +11,12 @@
 #define MF_PRINTF(fmt, args) __attribute__((format(printf, fmt, args)))
 #else
 #define MF_PRINTF(fmt, args)
+/* Grows the array *data of *capacity items of item_size bytes (doubling,
+ * from 1024) until it holds needed items; *data may be NULL with capacity 0.
+ * Returns 0, or 1 when out of memory or the size overflows (the array is
+ * then unchanged). */
+int mf__array_grow(void **data, size_t *capacity, size_t needed, size_t item_size);
+
 #endif
 
 /* Records status and a formatted message in err (when not NULL); returns status. */
@@ -53,5 +59,11 @@ int mf__thread_team(int threads);
 
 /* Overflow-checked size arithmetic: returns 0 and sets *out on success. */
 int mf__mul_size(size_t a, size_t b, size_t *out);
+
+/* Grows the array *data of *capacity items of item_size bytes (doubling,
+ * from 1024) until it holds needed items; *data may be NULL with capacity 0.
+ * Returns 0, or 1 when out of memory or the size overflows (the array is
+ * then unchanged). */
+int mf__array_grow(void **data, size_t *capacity, size_t needed, size_t item_size);
 
 #endif

@@ -14,6 +14,7 @@
 
 #include "io/mesh_formats.h"
 #include "io/scan.h"
+#include "model/triangle_list.h"
 
 typedef struct off_line {
     const char *p, *end; /* content: leading blanks and any '#' comment removed */
@@ -158,31 +159,18 @@ static mf_status read_vertices(off_reader *r, mf_mesh *mesh, float *raw, int *ou
     return MF_OK;
 }
 
-typedef struct off_triangles {
-    uint32_t *indices;
-    size_t count, capacity;
-} off_triangles;
-
-static mf_status push_triangle(off_reader *r, off_triangles *t, const uint32_t corner[3])
+static mf_status push_triangle(off_reader *r, mf__triangle_list *t, const uint32_t corner[3])
 {
-    if (t->count == t->capacity) {
-        if (t->count >= UINT32_MAX)
-            return mf__error_set(r->err, MF_ERROR_LIMIT, "%s: line %zu: more than %u triangles", r->name,
-                                 r->line.number, UINT32_MAX);
-        size_t capacity = t->capacity < 1024 ? 1024 : 2 * t->capacity;
-        if (capacity > UINT32_MAX)
-            capacity = UINT32_MAX;
-        uint32_t *grown = realloc(t->indices, capacity * 3 * sizeof *grown);
-        if (!grown)
-            return mf__error_set(r->err, MF_ERROR_NOMEM, "%s: out of memory for %zu triangles", r->name, capacity);
-        t->indices = grown;
-        t->capacity = capacity;
-    }
-    memcpy(t->indices + 3 * t->count++, corner, 3 * sizeof *corner);
+    mf_status status = mf__triangle_list_push(t, corner[0], corner[1], corner[2]);
+    if (status == MF_ERROR_LIMIT)
+        return mf__error_set(r->err, status, "%s: line %zu: more than %u triangles", r->name, r->line.number,
+                             UINT32_MAX);
+    if (status != MF_OK)
+        return mf__error_set(r->err, status, "%s: out of memory for %zu triangles", r->name, t->count + 1);
     return MF_OK;
 }
 
-static mf_status read_faces(off_reader *r, uint64_t face_count, uint32_t vertex_count, off_triangles *t)
+static mf_status read_faces(off_reader *r, uint64_t face_count, uint32_t vertex_count, mf__triangle_list *t)
 {
     for (uint64_t f = 0; f < face_count; f++) {
         if (!next_record(r))
@@ -248,7 +236,7 @@ mf_status mf__off_read(const uint8_t *data, size_t size, const char *name, mf_me
         return status;
     mf_mesh *mesh = NULL;
     float *raw = NULL;
-    off_triangles triangles = {NULL, 0, 0};
+    mf__triangle_list triangles = {NULL, 0, 0};
     if ((status = mf_mesh_create((uint32_t)vertex_count, 0, colored, &mesh, err)) != MF_OK)
         goto cleanup;
     if (colored && !(raw = malloc(((size_t)vertex_count * 3 + 1) * sizeof *raw))) {
@@ -266,16 +254,11 @@ mf_status mf__off_read(const uint8_t *data, size_t size, const char *name, mf_me
     }
     if ((status = read_faces(&r, face_count, mesh->vertex_count, &triangles)) != MF_OK)
         goto cleanup;
-    if (triangles.count) {
-        free(mesh->triangles);
-        mesh->triangles = triangles.indices;
-        mesh->triangle_count = (uint32_t)triangles.count;
-        triangles.indices = NULL;
-    }
+    mf__triangle_list_give(&triangles, mesh);
     *out_mesh = mesh;
     mesh = NULL;
 cleanup:
-    free(triangles.indices);
+    mf__triangle_list_free(&triangles);
     free(raw);
     mf_mesh_free(mesh);
     return status;

@@ -15,6 +15,7 @@
 
 #include "io/ply_internal.h"
 #include "io/scan.h"
+#include "model/triangle_list.h"
 
 static const size_t ply_type_size[] = {0, 1, 1, 2, 2, 4, 4, 4, 8};
 
@@ -30,8 +31,7 @@ typedef struct ply_reader {
     mf_error *err;
     uint32_t vertex_count;
     mf_mesh *mesh;
-    uint32_t *triangles;
-    size_t triangle_count, triangle_capacity;
+    mf__triangle_list triangles;
 } ply_reader;
 
 static int host_is_little_endian(void)
@@ -64,22 +64,11 @@ static mf_status reader_fail(ply_reader *r, mf_status status, size_t at, const c
 
 static mf_status push_triangle(ply_reader *r, uint32_t a, uint32_t b, uint32_t c, size_t at)
 {
-    if (r->triangle_count == r->triangle_capacity) {
-        if (r->triangle_count >= UINT32_MAX)
-            return reader_fail(r, MF_ERROR_LIMIT, at, "more than %u triangles", UINT32_MAX);
-        size_t capacity = r->triangle_capacity < 1024 ? 1024 : r->triangle_capacity * 2;
-        if (capacity > UINT32_MAX)
-            capacity = UINT32_MAX;
-        uint32_t *grown = realloc(r->triangles, capacity * 3 * sizeof *grown);
-        if (!grown)
-            return reader_fail(r, MF_ERROR_NOMEM, at, "out of memory for %zu triangles", capacity);
-        r->triangles = grown;
-        r->triangle_capacity = capacity;
-    }
-    uint32_t *t = r->triangles + 3 * r->triangle_count++;
-    t[0] = a;
-    t[1] = b;
-    t[2] = c;
+    mf_status status = mf__triangle_list_push(&r->triangles, a, b, c);
+    if (status == MF_ERROR_LIMIT)
+        return reader_fail(r, status, at, "more than %u triangles", UINT32_MAX);
+    if (status != MF_OK)
+        return reader_fail(r, status, at, "out of memory for %zu triangles", r->triangles.count + 1);
     return MF_OK;
 }
 
@@ -557,10 +546,8 @@ static mf_status read_body(ply_reader *r, const ply_header *header)
         if (is_face && element->count > 0) {
             /* Every face is at least a triangle; check_count_fits bounds the count by the file size. */
             size_t capacity = element->count > UINT32_MAX ? UINT32_MAX : (size_t)element->count;
-            r->triangles = malloc(capacity * 3 * sizeof *r->triangles);
-            if (!r->triangles)
+            if (mf__triangle_list_reserve(&r->triangles, capacity) != MF_OK)
                 return mf__error_set(r->err, MF_ERROR_NOMEM, "%s: out of memory for %zu triangles", r->name, capacity);
-            r->triangle_capacity = capacity;
         }
         if (r->encoding == PLY_ASCII)
             status = is_vertex ? read_ascii_vertices(r, element)
@@ -602,18 +589,8 @@ mf_status mf__ply_read(const uint8_t *data, size_t size, const char *name, mf_me
     for (size_t i = 0; i < header.body_offset; i++)
         r.line += data[i] == '\n';
     status = read_body(&r, &header);
-    if (status == MF_OK) {
-        free(r.mesh->triangles);
-        if (r.triangle_count == 0) {
-            free(r.triangles);
-            r.triangles = malloc(sizeof *r.triangles);
-            if (!r.triangles)
-                status = mf__error_set(err, MF_ERROR_NOMEM, "%s: out of memory", name);
-        }
-        r.mesh->triangles = r.triangles;
-        r.mesh->triangle_count = (uint32_t)r.triangle_count;
-        r.triangles = NULL;
-    }
+    if (status == MF_OK)
+        mf__triangle_list_give(&r.triangles, r.mesh);
     if (status == MF_OK) {
         *out_mesh = r.mesh;
         r.mesh = NULL;
@@ -622,7 +599,7 @@ mf_status mf__ply_read(const uint8_t *data, size_t size, const char *name, mf_me
                           : header.encoding == PLY_BIG_ENDIAN    ? MF_MESH_FORMAT_PLY_BIG_ENDIAN
                                                                  : MF_MESH_FORMAT_PLY;
     }
-    free(r.triangles);
+    mf__triangle_list_free(&r.triangles);
     mf_mesh_free(r.mesh);
     mf__ply_header_free(&header);
     return status;

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "base/internal.h"
+#include "model/triangle_list.h"
 #include "tools/marching_cubes.h"
 
 /* Cell corner c sits at offset (c & 1, (c >> 1) & 1, (c >> 2) & 1). Edge e
@@ -184,32 +185,9 @@ typedef struct vertex_buffer {
     size_t count, capacity;
 } vertex_buffer;
 
-typedef struct triangle_buffer {
-    uint32_t *indices;
-    size_t count, capacity;
-} triangle_buffer;
-
-static int grow(void **data, size_t *capacity, size_t needed, size_t item_size)
-{
-    if (needed <= *capacity)
-        return 0;
-    size_t next = *capacity ? *capacity : 4096;
-    while (next < needed)
-        next *= 2;
-    size_t bytes;
-    if (mf__mul_size(next, item_size, &bytes))
-        return 1;
-    void *grown = realloc(*data, bytes);
-    if (!grown)
-        return 1;
-    *data = grown;
-    *capacity = next;
-    return 0;
-}
-
 static int push_vertex(vertex_buffer *b, double x, double y, double z, uint32_t *out_index)
 {
-    if (b->count >= UINT32_MAX || grow((void **)&b->positions, &b->capacity, b->count + 1, 3 * sizeof(float)))
+    if (b->count >= UINT32_MAX || mf__array_grow((void **)&b->positions, &b->capacity, b->count + 1, 3 * sizeof(float)))
         return 1;
     float *p = b->positions + 3 * b->count;
     p[0] = (float)x;
@@ -219,15 +197,9 @@ static int push_vertex(vertex_buffer *b, double x, double y, double z, uint32_t 
     return 0;
 }
 
-static int push_triangle(triangle_buffer *b, uint32_t a, uint32_t c, uint32_t d)
+static int push_triangle(mf__triangle_list *b, uint32_t a, uint32_t c, uint32_t d)
 {
-    if (b->count >= UINT32_MAX || grow((void **)&b->indices, &b->capacity, b->count + 1, 3 * sizeof(uint32_t)))
-        return 1;
-    uint32_t *t = b->indices + 3 * b->count++;
-    t[0] = a;
-    t[1] = c;
-    t[2] = d;
-    return 0;
+    return mf__triangle_list_push(b, a, c, d) != MF_OK;
 }
 
 /* Asymptotic decider: are the two inside corners of an ambiguous face joined
@@ -255,7 +227,7 @@ static double squared_distance(const float *a, const float *b)
 }
 
 static int emit_loop(const cell_case *c, int l, const uint32_t *loop, vertex_buffer *vertices,
-                     triangle_buffer *triangles)
+                     mf__triangle_list *triangles)
 {
     int n = c->loop_length[l], apex = c->loop_apex[l];
     if ((c->either_diagonal >> l) & 1) {
@@ -317,7 +289,7 @@ typedef struct extraction {
     int32_t *layer_edges[2];  /* per node of a layer: vertex of its +x and +y edges */
     int32_t *z_edges;         /* per node of the lower layer: vertex of its +z edge */
     vertex_buffer vertices;
-    triangle_buffer triangles;
+    mf__triangle_list triangles;
 } extraction;
 
 static int add_crossing(extraction *x, size_t node, size_t neighbour, const int32_t index[3], int axis,
@@ -476,17 +448,16 @@ mf_status mf__marching_cubes_extract(const mf__marching_cubes *tables, const mf_
     if (status != MF_OK)
         goto cleanup;
     mf_mesh *mesh = NULL;
-    status = mf_mesh_create((uint32_t)x.vertices.count, (uint32_t)x.triangles.count, with_colors, &mesh, err);
+    status = mf_mesh_create((uint32_t)x.vertices.count, 0, with_colors, &mesh, err);
     if (status != MF_OK)
         goto cleanup;
     if (x.vertices.count)
         memcpy(mesh->positions, x.vertices.positions, 3 * x.vertices.count * sizeof(float));
-    if (x.triangles.count)
-        memcpy(mesh->triangles, x.triangles.indices, 3 * x.triangles.count * sizeof(uint32_t));
+    mf__triangle_list_give(&x.triangles, mesh);
     *out_mesh = mesh;
 cleanup:
     free(x.vertices.positions);
-    free(x.triangles.indices);
+    mf__triangle_list_free(&x.triangles);
     free(x.layer_edges[0]);
     free(x.layer_edges[1]);
     free(x.z_edges);
