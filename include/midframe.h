@@ -296,12 +296,15 @@ mf_status mf_distance_compute_euclidean(const uint8_t *occupancy, const int32_t 
                                         float *out, mf_error *err);
 
 /* Value at the voxel nearest to a voxel-space point (rounding halves up);
- * outside the grid's box [-0.5, dims - 0.5] (or NaN): outside_value. */
+ * outside the half-open box [-0.5, dims - 0.5) per axis (the far face
+ * belongs to the voxel beyond the grid), or NaN: outside_value. The
+ * tracker's own rule (volume/sample.h). */
 double mf_distance_sample_nearest(const mf_distance_field *field, const double voxel[3],
                                   double outside_value);
 
-/* Trilinear value between the 8 voxel centres around a voxel-space point; within
- * half a voxel of the border the border value holds; outside the grid's box: outside_value. */
+/* Trilinear value between the 8 voxel centres around a voxel-space point;
+ * outside the box of the voxel centres, [0, dims - 1] per axis, or NaN:
+ * outside_value. The tracker's own rule (volume/sample.h). */
 double mf_distance_sample_trilinear(const mf_distance_field *field, const double voxel[3],
                                     double outside_value);
 

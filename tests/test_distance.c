@@ -124,15 +124,22 @@ static void test_samplers(void **state)
     const double at0[3] = {0.4, 6, 6}, at_half[3] = {0.5, 6, 6}, below[3] = {-0.25, 6, 6};
     const double outside[3] = {-0.6, 6, 6}, far_face[3] = {15.5, 6, 6}, beyond[3] = {15.6, 6, 6};
     const double nan_point[3] = {NAN, 6, 6}, mid[3] = {1.25, 5.5, 6};
+    const double last_centre[3] = {15, 6, 6}, near_far_face[3] = {15.4, 6, 6};
     assert_true(mf_distance_sample_nearest(f, at0, -1) == 4);
+    assert_true(mf_distance_sample_nearest(f, below, -1) == 4);
     assert_true(mf_distance_sample_nearest(f, at_half, -1) == 3); /* rounds half up */
     assert_true(mf_distance_sample_trilinear(f, at_half, -1) == 3.5);
-    assert_true(mf_distance_sample_trilinear(f, below, -1) == 4); /* border value holds */
+    /* Trilinear is defined between voxel centres only: [0, dims - 1]. */
+    assert_true(mf_distance_sample_trilinear(f, below, -1) == -1);
     assert_true(mf_distance_sample_nearest(f, outside, -1) == -1);
     assert_true(mf_distance_sample_trilinear(f, outside, -1) == -1);
-    assert_true(mf_distance_sample_nearest(f, far_face, -1) == 7);
-    assert_true(mf_distance_sample_trilinear(f, far_face, -1) == 7);
+    assert_true(mf_distance_sample_trilinear(f, last_centre, -1) == 7);
+    assert_true(mf_distance_sample_nearest(f, near_far_face, -1) == 7);
+    /* The far face belongs to the voxel beyond the grid: [-0.5, dims - 0.5). */
+    assert_true(mf_distance_sample_nearest(f, far_face, -1) == -1);
+    assert_true(mf_distance_sample_trilinear(f, far_face, -1) == -1);
     assert_true(mf_distance_sample_nearest(f, beyond, -1) == -1);
+    assert_true(mf_distance_sample_nearest(f, nan_point, -7) == -7);
     assert_true(mf_distance_sample_trilinear(f, nan_point, -7) == -7);
     /* (1.25, 5.5, 6): x from 3 to 2 by 0.25, y constant in 5..6. */
     assert_true(fabs(mf_distance_sample_trilinear(f, mid, -1) - 2.75) < 1e-12);

@@ -17,86 +17,8 @@
 
 #include "base/internal.h"
 #include "track/track_internal.h"
+#include "volume/sample.h"
 #include "volume/volume_internal.h"
-
-void mf__field_view_of(const mf_distance_field *field, mf__field_view *out_view)
-{
-    assert(field && out_view);
-    out_view->l1 = field->metric == MF_DISTANCE_L1 ? field->l1 : NULL;
-    out_view->euclidean = field->metric == MF_DISTANCE_EUCLIDEAN ? field->euclidean : NULL;
-    memcpy(out_view->dims, field->grid.dims, sizeof out_view->dims);
-}
-
-/* The cost loops are instantiated per storage type and sampling mode (the
- * constant flags below), so the inner loops carry no dispatch. */
-#if defined(__GNUC__)
-#define MF_ALWAYS_INLINE inline __attribute__((always_inline))
-#else
-#define MF_ALWAYS_INLINE inline
-#endif
-
-static MF_ALWAYS_INLINE double view_value(const mf__field_view *view, size_t index, const int is_l1)
-{
-    return is_l1 ? (double)view->l1[index] : (double)view->euclidean[index];
-}
-
-/* Offset that makes truncation floor() for any coordinate above -4096. */
-#define FLOOR_OFFSET 4096.0
-
-/* Linear index of the voxel nearest to p, or SIZE_MAX outside the view. */
-static MF_ALWAYS_INLINE size_t nearest_index(const mf__field_view *view, const double p[3])
-{
-    int64_t x = (int64_t)(p[0] + (0.5 + FLOOR_OFFSET)) - (int64_t)FLOOR_OFFSET;
-    int64_t y = (int64_t)(p[1] + (0.5 + FLOOR_OFFSET)) - (int64_t)FLOOR_OFFSET;
-    int64_t z = (int64_t)(p[2] + (0.5 + FLOOR_OFFSET)) - (int64_t)FLOOR_OFFSET;
-    if ((uint64_t)x >= (uint64_t)view->dims[0] || (uint64_t)y >= (uint64_t)view->dims[1] ||
-        (uint64_t)z >= (uint64_t)view->dims[2])
-        return SIZE_MAX;
-    return mf__voxel_index(view->dims, (size_t)x, (size_t)y, (size_t)z);
-}
-
-static MF_ALWAYS_INLINE double sample_nearest(const mf__field_view *view, const double p[3], double outside,
-                                              const int is_l1)
-{
-    size_t i = nearest_index(view, p);
-    return i == SIZE_MAX ? outside : view_value(view, i, is_l1);
-}
-
-/* Trilinear inside [0, dims - 1] per axis, outside beyond. */
-static MF_ALWAYS_INLINE double sample_trilinear(const mf__field_view *view, const double p[3], double outside,
-                                                const int is_l1)
-{
-    size_t base[3], stride[3] = {1, (size_t)view->dims[0], (size_t)view->dims[0] * (size_t)view->dims[1]};
-    double frac[3];
-    for (int a = 0; a < 3; a++) {
-        if (!(p[a] >= 0 && p[a] <= (double)(view->dims[a] - 1)))
-            return outside;
-        size_t i = (size_t)p[a];
-        /* The last sample of an axis blends with itself (and so does a one-voxel axis). */
-        if (i + 1 >= (size_t)view->dims[a]) {
-            i = (size_t)view->dims[a] - 1;
-            stride[a] = 0;
-        }
-        base[a] = i;
-        frac[a] = p[a] - (double)i;
-    }
-    size_t sx = stride[0], sy = stride[1], sz = stride[2];
-    size_t i0 = mf__voxel_index(view->dims, base[0], base[1], base[2]);
-    double fx = frac[0], gx = 1 - fx;
-    double c00 = view_value(view, i0, is_l1) * gx + view_value(view, i0 + sx, is_l1) * fx;
-    double c10 = view_value(view, i0 + sy, is_l1) * gx + view_value(view, i0 + sy + sx, is_l1) * fx;
-    double c01 = view_value(view, i0 + sz, is_l1) * gx + view_value(view, i0 + sz + sx, is_l1) * fx;
-    double c11 = view_value(view, i0 + sz + sy, is_l1) * gx + view_value(view, i0 + sz + sy + sx, is_l1) * fx;
-    double c0 = c00 * (1 - frac[1]) + c10 * frac[1];
-    double c1 = c01 * (1 - frac[1]) + c11 * frac[1];
-    return c0 * (1 - frac[2]) + c1 * frac[2];
-}
-
-static MF_ALWAYS_INLINE double sample(const mf__field_view *view, const double p[3], double outside,
-                                      const int trilinear, const int is_l1)
-{
-    return trilinear ? sample_trilinear(view, p, outside, is_l1) : sample_nearest(view, p, outside, is_l1);
-}
 
 void mf__segment_box_free(mf__segment_box *box)
 {
@@ -170,7 +92,7 @@ mf_status mf__segment_box_build(mf__segment_box *box, mf__segment_problem *probl
                     double u[3] = {origin[0] + x - tr[0], origin[1] + y - tr[1], origin[2] + (double)z - tr[2]};
                     double p[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2], r[1] * u[0] + r[4] * u[1] + r[7] * u[2],
                                    r[2] * u[0] + r[5] * u[1] + r[8] * u[2]};
-                    size_t v = nearest_index(&rest, p);
+                    size_t v = mf__field_nearest_index(&rest, p);
                     inside = v != SIZE_MAX && shape->rest_labels[v] == shape->segments[m];
                 }
                 box->occupancy[mf__voxel_index(dims, (size_t)x, (size_t)y, (size_t)z)] = inside;
@@ -206,7 +128,7 @@ static MF_ALWAYS_INLINE double forward_sum(const mf__segment_problem *p, const d
         double moved[3] = {r[0] * q[0] + r[1] * q[1] + r[2] * q[2] + t[0],
                            r[3] * q[0] + r[4] * q[1] + r[5] * q[2] + t[1],
                            r[6] * q[0] + r[7] * q[1] + r[8] * q[2] + t[2]};
-        sum += sample(&p->frame, moved, p->outside_cost, trilinear, is_l1);
+        sum += mf__field_sample(&p->frame, moved, p->outside_cost, trilinear, is_l1);
         if (i % CHECK_EVERY == CHECK_EVERY - 1 && sum > limit)
             return INFINITY;
     }
@@ -224,7 +146,7 @@ static double forward_sum_l1_nearest(const mf__segment_problem *p, const double 
         double moved[3] = {r[0] * q[0] + r[1] * q[1] + r[2] * q[2] + t[0],
                            r[3] * q[0] + r[4] * q[1] + r[5] * q[2] + t[1],
                            r[6] * q[0] + r[7] * q[1] + r[8] * q[2] + t[2]};
-        size_t v = nearest_index(&p->frame, moved);
+        size_t v = mf__field_nearest_index(&p->frame, moved);
         sum += v == SIZE_MAX ? outside : p->frame.l1[v];
         if (i % CHECK_EVERY == CHECK_EVERY - 1 && (double)sum > limit)
             return INFINITY;
@@ -257,7 +179,7 @@ static MF_ALWAYS_INLINE double mirror_sum(const mf__segment_problem *p, const do
         double back[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2] + p->box_offset[0],
                           r[1] * u[0] + r[4] * u[1] + r[7] * u[2] + p->box_offset[1],
                           r[2] * u[0] + r[5] * u[1] + r[8] * u[2] + p->box_offset[2]};
-        double d = sample(&p->box, back, p->cap, trilinear, is_l1);
+        double d = mf__field_sample(&p->box, back, p->cap, trilinear, is_l1);
         sum += d < p->cap ? d : p->cap;
         if (k % CHECK_EVERY == CHECK_EVERY - 1 && sum > limit)
             return INFINITY;
@@ -277,7 +199,7 @@ static double mirror_sum_l1_nearest(const mf__segment_problem *p, const double r
         double back[3] = {r[0] * u[0] + r[3] * u[1] + r[6] * u[2] + p->box_offset[0],
                           r[1] * u[0] + r[4] * u[1] + r[7] * u[2] + p->box_offset[1],
                           r[2] * u[0] + r[5] * u[1] + r[8] * u[2] + p->box_offset[2]};
-        size_t v = nearest_index(&p->box, back);
+        size_t v = mf__field_nearest_index(&p->box, back);
         if (v != SIZE_MAX && p->box.l1[v] < p->cap)
             sum += p->box.l1[v];
         else

@@ -10,13 +10,7 @@
 
 #include "midframe.h"
 #include "base/point_grid.h"
-
-/* A read-only view of a distance grid stored as uint16 (L1) or float. */
-typedef struct mf__field_view {
-    const uint16_t *l1;
-    const float *euclidean;
-    int32_t dims[3];
-} mf__field_view;
+#include "volume/sample.h"
 
 /* Scratch for a segment's own distance field (the mirror term's box). */
 typedef struct mf__segment_box {
@@ -43,9 +37,6 @@ typedef struct mf__segment_problem {
     double reverse_weight;
     double cap;
 } mf__segment_problem;
-
-/* A view of a frame's distance field. */
-void mf__field_view_of(const mf_distance_field *field, mf__field_view *out_view);
 
 /* Where the rest voxels of a segment (and of the children searched with it)
  * are and how each member is moved at the start of the search:

@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "base/internal.h"
+#include "volume/sample.h"
 #include "volume/volume_internal.h"
 
 #define L1_INFINITY 0xFFFFu
@@ -294,62 +295,28 @@ void mf_distance_free(mf_distance_field *field)
     free(field);
 }
 
-static double field_value(const mf_distance_field *field, size_t index)
-{
-    return field->metric == MF_DISTANCE_L1 ? (double)field->l1[index] : (double)field->euclidean[index];
-}
-
-/* Whether a voxel-space point lies in the grid's box [-0.5, dim - 0.5]. */
-static int inside_grid(const mf_grid *grid, const double voxel[3])
+/* Whether every coordinate of p lies in [-1, dims]: where the samplers of
+ * sample.h are defined (and not NaN); beyond, the point is outside anyway. */
+static int near_grid(const mf_grid *grid, const double p[3])
 {
     for (int a = 0; a < 3; a++)
-        if (!(voxel[a] >= -0.5 && voxel[a] <= (double)grid->dims[a] - 0.5))
+        if (!(p[a] >= -1 && p[a] <= (double)grid->dims[a]))
             return 0;
     return 1;
 }
 
 double mf_distance_sample_nearest(const mf_distance_field *field, const double voxel[3], double outside_value)
 {
-    const mf_grid *g = &field->grid;
-    if (!inside_grid(g, voxel))
+    if (!near_grid(&field->grid, voxel))
         return outside_value;
-    size_t idx[3];
-    for (int a = 0; a < 3; a++) {
-        double r = floor(voxel[a] + 0.5);
-        if (r > g->dims[a] - 1)
-            r = g->dims[a] - 1; /* exactly on the far face */
-        idx[a] = (size_t)r;
-    }
-    return field_value(field, mf__voxel_index(g->dims, idx[0], idx[1], idx[2]));
+    mf__field_view view;
+    mf__field_view_of(field, &view);
+    return mf__field_sample_nearest(&view, voxel, outside_value, field->metric == MF_DISTANCE_L1);
 }
 
 double mf_distance_sample_trilinear(const mf_distance_field *field, const double voxel[3], double outside_value)
 {
-    const mf_grid *g = &field->grid;
-    if (!inside_grid(g, voxel))
-        return outside_value;
-    size_t lo[3], hi[3];
-    double t[3];
-    for (int a = 0; a < 3; a++) {
-        /* Within half a voxel of the border the value of the border voxel holds. */
-        double c = fmin(fmax(voxel[a], 0.0), (double)(g->dims[a] - 1));
-        double f = floor(c);
-        lo[a] = (size_t)f;
-        hi[a] = lo[a] + 1 < (size_t)g->dims[a] ? lo[a] + 1 : lo[a];
-        t[a] = c - f;
-    }
-    const size_t sx = 1, sy = (size_t)g->dims[0], sz = sy * (size_t)g->dims[1];
-    double result = 0;
-    for (int corner = 0; corner < 8; corner++) {
-        double w = 1;
-        size_t index = 0;
-        for (int a = 0; a < 3; a++) {
-            int high = (corner >> a) & 1;
-            w *= high ? t[a] : 1.0 - t[a];
-            index += (high ? hi[a] : lo[a]) * (a == 0 ? sx : a == 1 ? sy : sz);
-        }
-        if (w != 0)
-            result += w * field_value(field, index);
-    }
-    return result;
+    mf__field_view view;
+    mf__field_view_of(field, &view);
+    return mf__field_sample_trilinear(&view, voxel, outside_value, field->metric == MF_DISTANCE_L1);
 }
