@@ -369,33 +369,38 @@ int mf__segment_is_descendant(int segment, int ancestor)
  * reference voxel are explained by no segment: where a lost limb really is. */
 #define UNEXPLAINED_GAP 2.5
 
-/* Sets up the cost of one segment at the current pose. with_children: the
- * segment and the children it carries are scored together (the wide search
- * of a lost limb), and the frame surface voxels that no segment explains
- * within the chain's reach join its mirror term. */
-mf_status mf__tracker_prepare_problem(mf_tracker *t, int segment, int with_children, const mf_volume *volume,
-                                      const mf_distance_field *field, mf__segment_problem *p, mf_error *err)
+/* The members of the search (the segment, and with_children the children
+ * it carries) and their motions at the current pose; the segment's joint. */
+static void pose_members(const mf_tracker *t, int segment, int with_children, mf__segment_shape *shape,
+                         double out_joint[3])
 {
-    const mf_reference_body *b = t->body;
-    memset(p, 0, sizeof *p);
-    mf__segment_shape shape;
-    shape.rest_labels = t->rest_labels;
-    memcpy(shape.dims, b->grid.dims, sizeof shape.dims);
-    shape.member_count = 0;
+    shape->rest_labels = t->rest_labels;
+    memcpy(shape->dims, t->body->grid.dims, sizeof shape->dims);
+    shape->member_count = 0;
     for (int s = segment; s < MF_SEGMENT_COUNT; s++) {
         if (s == segment || (with_children && mf__segment_is_descendant(s, segment)))
-            shape.segments[shape.member_count++] = s;
+            shape->segments[shape->member_count++] = s;
     }
     double tr0[3];
-    mf_pose_segment_transform(&t->rest, &t->pose, segment, shape.rotations[0], tr0);
-    mf_mat3_apply(shape.rotations[0], t->rest.joints[segment], p->joint);
-    mf_v3_add(p->joint, p->joint, tr0);
+    mf_pose_segment_transform(&t->rest, &t->pose, segment, shape->rotations[0], tr0);
+    mf_mat3_apply(shape->rotations[0], t->rest.joints[segment], out_joint);
+    mf_v3_add(out_joint, out_joint, tr0);
+    for (int m = 0; m < shape->member_count; m++)
+        mf_pose_segment_transform(&t->rest, &t->pose, shape->segments[m], shape->rotations[m],
+                                  shape->translations[m]);
+}
+
+/* The members' reference voxels at the current pose, relative to the joint,
+ * into t->relative; returns how many, and the squared reach of the farthest. */
+static size_t relative_points(mf_tracker *t, const mf__segment_shape *shape, const double joint[3],
+                              double *out_reach2)
+{
+    const mf_reference_body *b = t->body;
     double reach2 = 0;
     size_t n = 0;
-    for (int m = 0; m < shape.member_count; m++) {
-        int member = shape.segments[m];
-        double *r = shape.rotations[m], *tr = shape.translations[m];
-        mf_pose_segment_transform(&t->rest, &t->pose, member, r, tr);
+    for (int m = 0; m < shape->member_count; m++) {
+        int member = shape->segments[m];
+        const double *r = shape->rotations[m], *tr = shape->translations[m];
         size_t lo = b->segment_start[member], count = b->segment_start[member + 1] - lo;
         /* Interior voxels pay only once the segment has moved by their depth;
          * the surface carries the fit (and a cost per voxel comparable with the
@@ -408,12 +413,63 @@ mf_status mf__tracker_prepare_problem(mf_tracker *t, int segment, int with_child
             double *out = t->relative + 3 * n;
             mf_mat3_apply(r, point, out);
             for (int a = 0; a < 3; a++)
-                out[a] += tr[a] - p->joint[a];
+                out[a] += tr[a] - joint[a];
             double d2 = mf_v3_dot(out, out);
             reach2 = d2 > reach2 ? d2 : reach2;
         }
     }
-    p->point_count = n;
+    *out_reach2 = reach2;
+    return n;
+}
+
+/* The frame surface voxels of the mirror term, relative to the joint, into
+ * t->relative_surface: those assigned to the members and (with_children)
+ * those no segment explains within reach of the joint. Returns how many. */
+static size_t relative_surface(mf_tracker *t, const mf_volume *volume, const mf__segment_shape *shape,
+                               const double joint[3], int with_children, double reach)
+{
+    size_t m = 0;
+    for (int i = 0; i < shape->member_count; i++) {
+        int member = shape->segments[i];
+        for (size_t k = t->surface_start[member]; k < t->surface_start[member + 1]; k++) {
+            double v[3];
+            mf__voxel_coordinates(&volume->grid, t->surface_order[k], v);
+            mf_v3_sub(t->relative_surface + 3 * m++, v, joint);
+        }
+    }
+    if (!with_children)
+        return m;
+    uint16_t members = 0;
+    for (int i = 0; i < shape->member_count; i++)
+        members |= (uint16_t)(1u << shape->segments[i]);
+    for (int other = 0; other < MF_SEGMENT_COUNT; other++) {
+        if ((members >> other) & 1u)
+            continue;
+        for (size_t k = t->surface_start[other]; k < t->surface_start[other + 1]; k++) {
+            if (!(t->surface_gap2[k] > UNEXPLAINED_GAP * UNEXPLAINED_GAP))
+                continue;
+            double v[3], d[3];
+            mf__voxel_coordinates(&volume->grid, t->surface_order[k], v);
+            mf_v3_sub(d, v, joint);
+            if (mf_v3_dot(d, d) <= reach * reach)
+                memcpy(t->relative_surface + 3 * m++, d, sizeof d);
+        }
+    }
+    return m;
+}
+
+/* Sets up the cost of one segment at the current pose. with_children: the
+ * segment and the children it carries are scored together (the wide search
+ * of a lost limb), and the frame surface voxels that no segment explains
+ * within the chain's reach join its mirror term. */
+mf_status mf__tracker_prepare_problem(mf_tracker *t, int segment, int with_children, const mf_volume *volume,
+                                      const mf_distance_field *field, mf__segment_problem *p, mf_error *err)
+{
+    memset(p, 0, sizeof *p);
+    mf__segment_shape shape;
+    pose_members(t, segment, with_children, &shape, p->joint);
+    double reach2;
+    p->point_count = relative_points(t, &shape, p->joint, &reach2);
     p->relative_points = t->relative;
     mf__field_view_of(field, &p->frame);
     /* Leaving the grid costs more than any distance inside it could (a
@@ -424,37 +480,9 @@ mf_status mf__tracker_prepare_problem(mf_tracker *t, int segment, int with_child
     p->cap = t->options.cap;
     if (t->options.cost != MF_TRACK_COST_TWO_SIDED)
         return MF_OK;
-    size_t m = 0;
-    for (int i = 0; i < shape.member_count; i++) {
-        int member = shape.segments[i];
-        for (size_t k = t->surface_start[member]; k < t->surface_start[member + 1]; k++) {
-            double v[3];
-            mf__voxel_coordinates(&volume->grid, t->surface_order[k], v);
-            mf_v3_sub(t->relative_surface + 3 * m++, v, p->joint);
-        }
-    }
-    if (with_children) {
-        double reach = sqrt(reach2) + UNEXPLAINED_GAP;
-        uint16_t members = 0;
-        for (int i = 0; i < shape.member_count; i++)
-            members |= (uint16_t)(1u << shape.segments[i]);
-        for (int other = 0; other < MF_SEGMENT_COUNT; other++) {
-            if ((members >> other) & 1u)
-                continue;
-            for (size_t k = t->surface_start[other]; k < t->surface_start[other + 1]; k++) {
-                if (!(t->surface_gap2[k] > UNEXPLAINED_GAP * UNEXPLAINED_GAP))
-                    continue;
-                double v[3], d[3];
-                mf__voxel_coordinates(&volume->grid, t->surface_order[k], v);
-                mf_v3_sub(d, v, p->joint);
-                if (mf_v3_dot(d, d) <= reach * reach)
-                    memcpy(t->relative_surface + 3 * m++, d, sizeof d);
-            }
-        }
-    }
-    p->surface_count = m;
+    p->surface_count = relative_surface(t, volume, &shape, p->joint, with_children, sqrt(reach2) + UNEXPLAINED_GAP);
     p->relative_surface = t->relative_surface;
-    if (m == 0)
+    if (p->surface_count == 0)
         return MF_OK;
     return mf__segment_box_build(&t->box, p, field->metric, &shape, t->options.threads, err);
 }
