@@ -10,10 +10,8 @@
 #include <assert.h>
 #include <math.h>
 #include <stdlib.h>
-#include <string.h>
 
 #include "base/internal.h"
-#include "base/mathx.h"
 #include "base/point_grid.h"
 
 /* ------------------------------------------------------------- binding */

@@ -37,7 +37,6 @@
  * and needs no care for antipodal quaternions beyond one sign test. */
 #include <assert.h>
 #include <math.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "base/internal.h"

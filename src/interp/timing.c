@@ -14,7 +14,6 @@
  *   its parent, so bones keep their lengths. */
 #include <assert.h>
 #include <math.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "base/internal.h"

@@ -1,7 +1,6 @@
 /* Mesh file dispatch: the format is chosen by the extension and checked by
  * the content (PLY and OFF carry a magic word, OBJ does not); writes go to a
  * temporary file that is renamed into place. */
-#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>

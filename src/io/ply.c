@@ -10,7 +10,6 @@
  * The header is parsed in ply_header.c, the writer is ply_write.c. */
 #include <inttypes.h>
 #include <math.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "io/ply_internal.h"

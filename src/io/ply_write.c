@@ -1,7 +1,6 @@
 /* PLY writer (Stanford polygon file format, Greg Turk 1994): ascii,
  * binary_little_endian and binary_big_endian, float x/y/z, uchar
  * red/green/blue when the mesh has colours, uchar/int vertex_indices. */
-#include <inttypes.h>
 #include <string.h>
 
 #include "io/mesh_formats.h"

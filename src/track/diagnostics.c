@@ -1,13 +1,10 @@
 /* Diagnostics of a tracked frame: the share of each segment's moved voxels
  * that another segment swallows (mf_motion_frame.inside_share), and the
  * segments that lost every frame voxel, held at the previous motion. */
-#include <assert.h>
 #include <math.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "base/internal.h"
-#include "base/mathx.h"
 #include "track/track_internal.h"
 
 /* Segments other than `own` whose moved voxels fill voxel v and its six

@@ -2,8 +2,6 @@
  * reference (mf_track_options.reanchor): the frame's own occupied voxels,
  * carried back to rest coordinates, become the reference for the next
  * frame. */
-#include <assert.h>
-#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 

@@ -3,13 +3,10 @@
  * segment whose local fit still costs too much gets a wide, coarse rotation
  * search scored with the children it carries and with the frame surface
  * that no segment explains. */
-#include <assert.h>
 #include <math.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "base/internal.h"
-#include "base/mathx.h"
 #include "track/track_internal.h"
 
 /* The wide search of a lost limb (mf_track_options.recover_threshold): the

@@ -6,7 +6,6 @@
  *
  * Candidates are evaluated in parallel; the minimum is chosen serially with
  * a fixed tie-break, so results never depend on the thread count. */
-#include <assert.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
