@@ -577,7 +577,7 @@ mf_status mf_synth_write(const mf_synth *synth, const char *dir, mf_synth_progre
                          mf_error *err);
 
 /* ======================================================================
- * First-frame segmentation and tracking (segment.c, track.c)
+ * First-frame segmentation and tracking (segment.c, track.c and the files beside it)
  * ==================================================================== */
 
 /* The reference body: frame 0's occupied voxels, each labelled with its
@@ -734,7 +734,7 @@ void mf_joint_error_summarize(const mf_joint_error *errors, size_t count, size_t
                               mf_joint_error_summary *out_summary);
 
 /* ======================================================================
- * Interpolation (interpolate.c)
+ * Interpolation (binding.c, timing.c, interpolate.c)
  * ==================================================================== */
 
 /* Output timing as an exact ratio: output frame k lies at input time
