@@ -178,13 +178,13 @@ static int cesium_table(const char *data)
         mf_refine_mode refine;
         mf_color_mode color;
     } settings[] = {
-        {"default (refine, blend)", MF_REFINE_DEFAULT, MF_COLOR_DEFAULT},
-        {"--refine off", MF_REFINE_OFF, MF_COLOR_DEFAULT},
-        {"--color keep", MF_REFINE_DEFAULT, MF_COLOR_KEEP},
+        {"default (refine, blend)", MF_REFINE_ON, MF_COLOR_BLEND},
+        {"--refine off", MF_REFINE_OFF, MF_COLOR_BLEND},
+        {"--color keep", MF_REFINE_ON, MF_COLOR_KEEP},
     };
     for (size_t k = 0; k < sizeof settings / sizeof settings[0]; k++) {
         mf_sequence_options options;
-        memset(&options, 0, sizeof options);
+        mf_sequence_options_default(&options);
         options.refine = settings[k].refine;
         options.color = settings[k].color;
         bench_remove_folder(out);

@@ -194,7 +194,8 @@ static void quality_table(const dataset *sets, size_t set_count, const char *wor
             memset(&options, 0, sizeof options);
             options.interpolate.mode = settings[k].interp;
             options.track.cost = settings[k].cost;
-            options.hard_assignment = settings[k].hard;
+            if (settings[k].hard)
+                options.blend_voxels = 0;
             options.refine = settings[k].refine;
             mf_sequence_summary summary;
             double program, repeat;
@@ -298,7 +299,8 @@ static void speed_table(const dataset *sets, size_t set_count, const char *work,
             for (int t = 0; t < plan->thread_count; t++) {
                 omp_set_num_threads(threads[t]);
                 mf_sequence_options options[2];
-                memset(options, 0, sizeof options);
+                for (size_t i_ = 0; i_ < sizeof options / sizeof options[0]; i_++)
+                    mf_sequence_options_default(&options[i_]);
                 for (int mode = 0; mode < 2; mode++) {
                     options[mode].grid.resolution = resolutions[r];
                     options[mode].track.threads = threads[t];

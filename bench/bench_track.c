@@ -95,7 +95,7 @@ static int bench_sequence(const char *title, fixture *f, size_t frames_full, int
         return 1;
     for (size_t c = 0; c < CONFIG_COUNT; c++) {
         mf_track_options options;
-        memset(&options, 0, sizeof options);
+        mf_track_options_default(&options);
         options.cost = configs[c].cost;
         options.search = configs[c].search;
         options.passes = configs[c].passes;

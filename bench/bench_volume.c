@@ -229,7 +229,8 @@ int main(int argc, char **argv)
     double keep_l1_ms = 0;
     static const int resolutions[] = {64, 128, 256, 512};
     for (size_t r = 0; r < sizeof resolutions / sizeof resolutions[0]; r++) {
-        mf_grid_options opt = {0};
+        mf_grid_options opt;
+        mf_grid_options_default(&opt);
         opt.resolution = resolutions[r];
         mf_grid grid;
         mf_error err;
@@ -260,7 +261,8 @@ int main(int argc, char **argv)
             clo[a] = mid - 0.5f * side;
             chi[a] = mid + 0.5f * side;
         }
-        mf_grid_options opt = {0};
+        mf_grid_options opt;
+        mf_grid_options_default(&opt);
         opt.resolution = 256;
         mf_grid grid;
         mf_error err;

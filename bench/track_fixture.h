@@ -58,7 +58,8 @@ static inline mf_status fixture_voxelize(fixture *f, mf_mesh **meshes, int resol
             hi[k] = b[k] > hi[k] ? b[k] : hi[k];
         }
     }
-    mf_grid_options grid_options = {0};
+    mf_grid_options grid_options;
+    mf_grid_options_default(&grid_options);
     grid_options.resolution = resolution;
     mf_status status = mf_grid_fit(lo, hi, &grid_options, &f->grid, err);
     if (status != MF_OK)

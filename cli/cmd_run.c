@@ -4,18 +4,128 @@
  * blending of refine.c by default; --refine off --color keep and the paper's
  * search and interpolation options give the paper's method); optionally a
  * contact sheet preview. */
-#include <getopt.h>
 #include <math.h>
-#include <omp.h>
 #include <signal.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
+#include "options.h"
+
+/* Everything the command line chose. */
+typedef struct run_args {
+    const char *rig_path, *labels_path, *output_dir, *preview_path;
+    int factor;
+    double fps_out;
+    mf_sequence_options options;
+} run_args;
+
+#define ARG(field) CLI_TARGET_COMMAND, offsetof(run_args, field)
+#define SEQ(field) CLI_TARGET_SEQUENCE, offsetof(mf_sequence_options, field)
+
+static const cli_option run_body[] = {
+    {"rig", 'r', "FILE", CLI_STRING, ARG(rig_path), 0, 0, NULL, NULL, NULL,
+     "frame 0's joints (midframe-rig/1), required"},
+    {"labels", 'l', "FILE", CLI_STRING, ARG(labels_path), 0, 0, NULL, NULL, NULL,
+     "frame 0's segment per vertex; default: from the rig's bones"},
+    CLI_OPTION_END,
+};
+
+static const cli_option run_timing[] = {
+    {"factor", 'k', "K", CLI_INT, ARG(factor), 1, 1000, NULL, NULL, NULL,
+     "K output frames per input frame (K-1 mid-frames a pair);\n"
+     "default %s"},
+    {"fps-in", 0, "A", CLI_DOUBLE, SEQ(fps_in), 1e-3, 1000, NULL, NULL, NULL,
+     "input frame rate (also written to motion.json); default %s"},
+    {"fps-out", 0, "B", CLI_DOUBLE, ARG(fps_out), 1e-3, 1000, NULL, NULL, NULL,
+     "output frame rate: output frame k is at input time k*A/B;\n"
+     "with --fps-in instead of --factor, any ratio (25 -> 60)"},
+    CLI_OPTION_END,
+};
+
+static const cli_option run_midframes[] = {
+    {"paper", 0, NULL, CLI_CUSTOM, CLI_TARGET_SEQUENCE, 0, 0, 0, NULL, NULL, cli_parse_sequence_paper,
+     "the paper's method: --cost one-sided --voxels all\n"
+     "--passes 1 --recover off --interp linear --blend 0\n"
+     "--refine off --color keep (later options still apply)"},
+    {"interp", 0, "MODE", CLI_CHOICE, SEQ(interpolate.mode), 0, 0, cli_interp_names, NULL, NULL,
+     "rigid (slerp per segment, limbs keep their length) or\n"
+     "linear (the paper's Eq. 3); default %s"},
+    {"timing", 0, "MODE", CLI_CHOICE, SEQ(interpolate.timing), 0, 0, cli_timing_names, NULL, NULL,
+     "smooth (rigid mid-frames follow a Catmull-Rom spline\n"
+     "through the poses of the inputs around the pair) or\n"
+     "constant (constant speed from t1 to t2); default %s"},
+    {"blend", 0, "W", CLI_DOUBLE, SEQ(blend_voxels), 0, 100, NULL, NULL, NULL,
+     "joint blend width in voxels; 0 = hard assignment (the\n"
+     "paper's); default %s"},
+    {"refine", 0, "on|off", CLI_CHOICE, SEQ(refine), 0, 0, cli_refine_names, NULL, NULL,
+     "non-rigid endpoint refinement: the fraction s of each\n"
+     "vertex's offset to mesh t2's surface at s = 1 is added to\n"
+     "the articulated motion, so mid-frames arrive on t2;\n"
+     "off = the paper's; default %s"},
+    {"refine-distance", 0, "V", CLI_DOUBLE, SEQ(refine_options.max_distance), 1e-3, 1000, NULL, NULL, NULL,
+     "matches farther than V voxels are outliers; default %s"},
+    {"refine-normal", 0, "C", CLI_DOUBLE, SEQ(refine_options.min_normal_dot), -1, 1, NULL, NULL, NULL,
+     "matches whose normals' cosine is below C are outliers;\n"
+     "-1 = no normal test; default %s"},
+    {"refine-smooth", 0, "N", CLI_INT, SEQ(refine_options.smoothing_passes), 0, 1000, NULL, NULL, NULL,
+     "Laplacian passes over the offsets per round (0 = none);\n"
+     "default %s"},
+    {"refine-iterations", 0, "N", CLI_INT, SEQ(refine_options.iterations), 1, 100, NULL, NULL, NULL,
+     "match-and-smooth rounds; default %s"},
+    {"color", 0, "MODE", CLI_CHOICE, SEQ(color), 0, 0, cli_color_names, NULL, NULL,
+     "keep (mesh t1's colours, the paper's) or blend (towards\n"
+     "mesh t2's colour under each vertex by s); default %s"},
+    {"endpoint-stats", 0, NULL, CLI_FLAG, SEQ(measure_endpoints), 0, 0, NULL, NULL, NULL,
+     "score each pair's s = 1 mesh against mesh t2 (Chamfer,\n"
+     "without and with the refinement; -v per pair); slower"},
+    CLI_OPTION_END,
+};
+
+static const cli_option run_outputs[] = {
+    {"output", 'o', "DIR", CLI_STRING, ARG(output_dir), 0, 0, NULL, NULL, NULL,
+     "output folder (created; must not hold an input), required"},
+    {"format", 'f', "FORMAT", CLI_CHOICE, SEQ(format), 0, 0, cli_format_names, NULL, NULL,
+     "ply (binary), obj or off; default %s"},
+    {"force", 0, NULL, CLI_FLAG, SEQ(force), 0, 0, NULL, NULL, NULL,
+     "overwrite the files of an earlier run in DIR"},
+    {"preview", 0, "FILE", CLI_STRING, ARG(preview_path), 0, 0, NULL, NULL, NULL,
+     "also write a PNG contact sheet of the first two pairs"},
+    {"quiet", 'q', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_quiet,
+     "print errors only (no progress bar)"},
+    {"verbose", 'v', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_verbose,
+     "per-frame timing and diagnostics on stderr"},
+    {"help", 'h', NULL, CLI_FLAG, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, NULL, "show this help and exit"},
+    CLI_OPTION_END,
+};
+
+static const cli_option *const run_tables[] = {
+    run_body, run_timing, run_midframes, cli_grid_options, cli_track_options, run_outputs, NULL,
+};
+static const char *const run_sections[] = {"body", "timing", "mid-frames", "volume", "search", "output"};
+
+/* The library's defaults, and the factor they mean. */
+static void default_args(run_args *args)
+{
+    memset(args, 0, sizeof *args);
+    mf_sequence_options_default(&args->options);
+    const mf_timing *timing = &args->options.timing;
+    args->factor = timing->step_num == 1 ? (int)timing->step_den : 0;
+}
+
+static cli_targets targets_of(run_args *args)
+{
+    mf_sequence_options *o = &args->options;
+    return (cli_targets){{&o->grid, &o->metric, &o->track, o, args}};
+}
 
 static void print_usage(FILE *out)
 {
+    run_args defaults;
+    default_args(&defaults);
+    cli_targets shown = targets_of(&defaults);
     fprintf(out,
             "usage: midframe run --rig RIG [OPTIONS] INPUT... -o OUTDIR\n"
             "\n"
@@ -24,75 +134,12 @@ static void print_usage(FILE *out)
             "natural order) and writes OUTDIR/frame_000000.ply ... (frames at input times\n"
             "are the inputs themselves, the others are mid-frames built from the earlier\n"
             "input of their pair) and OUTDIR/motion.json (the tracked motion).\n"
-            "\n"
-            "body:\n"
-            "  -r, --rig FILE          frame 0's joints (midframe-rig/1), required\n"
-            "  -l, --labels FILE       frame 0's segment per vertex; default: from the rig's bones\n"
-            "timing:\n"
-            "  -k, --factor K          K output frames per input frame (K-1 mid-frames a pair);\n"
-            "                          default 3\n"
-            "      --fps-in A          input frame rate (also written to motion.json); default 8\n"
-            "      --fps-out B         output frame rate: output frame k is at input time k*A/B;\n"
-            "                          with --fps-in instead of --factor, any ratio (25 -> 60)\n"
-            "mid-frames:\n"
-            "      --paper             the paper's method: --cost one-sided --voxels all\n"
-            "                          --passes 1 --recover off --interp linear --blend 0\n"
-            "                          --refine off --color keep (later options still apply)\n"
-            "      --interp MODE       rigid (slerp per segment, limbs keep their length) or\n"
-            "                          linear (the paper's Eq. 3); default rigid\n"
-            "      --timing MODE       smooth (rigid mid-frames follow a Catmull-Rom spline\n"
-            "                          through the poses of the inputs around the pair) or\n"
-            "                          constant (constant speed from t1 to t2); default smooth\n"
-            "      --blend W           joint blend width in voxels; 0 = hard assignment (the\n"
-            "                          paper's); default 1.5\n"
-            "      --refine on|off     non-rigid endpoint refinement: the fraction s of each\n"
-            "                          vertex's offset to mesh t2's surface at s = 1 is added to\n"
-            "                          the articulated motion, so mid-frames arrive on t2;\n"
-            "                          off = the paper's; default on\n"
-            "      --refine-distance V matches farther than V voxels are outliers; default 10\n"
-            "      --refine-normal C   matches whose normals' cosine is below C are outliers;\n"
-            "                          -1 = no normal test; default 0.3\n"
-            "      --refine-smooth N   Laplacian passes over the offsets per round (0 = none);\n"
-            "                          default 2\n"
-            "      --refine-iterations N\n"
-            "                          match-and-smooth rounds; default 6\n"
-            "      --color MODE        keep (mesh t1's colours, the paper's) or blend (towards\n"
-            "                          mesh t2's colour under each vertex by s); default blend\n"
-            "      --endpoint-stats    score each pair's s = 1 mesh against mesh t2 (Chamfer,\n"
-            "                          without and with the refinement; -v per pair); slower\n"
-            "volume:\n"
-            "      --resolution N      voxels along the longest side of the sequence box; default 128\n"
-            "      --voxel-size S      voxel edge in mesh units (instead of --resolution)\n"
-            "      --margin M          empty voxels around the box; default 8\n"
-            "      --distance METRIC   l1 (the paper's 6-neighbour) or euclidean; default l1\n"
-            "search:\n"
-            "      --cost COST         two-sided or one-sided (the paper's); default two-sided\n"
-            "      --reverse-weight W  weight of the two-sided mirror term; default 2\n"
-            "      --cap C             mirror term cap in voxels; default 8\n"
-            "      --sample MODE       nearest (the paper's) or trilinear; default nearest\n"
-            "      --search MODE       gradient (the paper's) or full; default gradient\n"
-            "      --step DEG          angle step of the search; default 2\n"
-            "      --range DEG         half-width of the full search; default 30\n"
-            "      --max-iterations N  window moves per descent; default 50\n"
-            "      --voxels WHICH      reference voxels of the one-sided term: surface or all\n"
-            "                          (the paper's); default surface\n"
-            "      --passes N          sweeps over the body per frame (1 = the paper's); default 3\n"
-            "      --recover T         lost-limb recovery: wide search for a limb whose cost per\n"
-            "                          voxel exceeds T after the first sweep; off = never (the\n"
-            "                          paper's); default 2\n"
-            "      --recover-range DEG half-width of that search per Euler angle; default 90\n"
-            "      --recover-step DEG  its angle step, a multiple of --step; default 16\n"
-            "      --predict           start each frame from a constant-velocity guess\n"
-            "      --threads N         OpenMP threads; default: the OpenMP default\n"
-            "output:\n"
-            "  -o, --output DIR        output folder (created; must not hold an input), required\n"
-            "  -f, --format FORMAT     ply (binary), obj or off; default ply\n"
-            "      --force             overwrite the files of an earlier run in DIR\n"
-            "      --preview FILE      also write a PNG contact sheet of the first two pairs\n"
-            "  -q, --quiet             print errors only (no progress bar)\n"
-            "  -v, --verbose           per-frame timing and diagnostics on stderr\n"
-            "  -h, --help              show this help and exit\n"
-            "\n"
+            "\n");
+    for (size_t t = 0; run_tables[t]; t++) {
+        fprintf(out, "%s:\n", run_sections[t]);
+        cli_print_options(out, run_tables[t], &shown);
+    }
+    fprintf(out,
             "\n"
             "A run that stops early (a bad frame, a failed write, Ctrl-C) leaves its output\n"
             "frames so far, each complete, and no motion.json: motion.json is written last.\n"
@@ -102,241 +149,26 @@ static void print_usage(FILE *out)
             "            130 interrupted (SIGINT), 143 terminated (SIGTERM)\n");
 }
 
-enum {
-    OPT_FPS_IN = 256,
-    OPT_FPS_OUT,
-    OPT_INTERP,
-    OPT_BLEND,
-    OPT_RESOLUTION,
-    OPT_VOXEL_SIZE,
-    OPT_MARGIN,
-    OPT_DISTANCE,
-    OPT_COST,
-    OPT_REVERSE_WEIGHT,
-    OPT_CAP,
-    OPT_SAMPLE,
-    OPT_SEARCH,
-    OPT_STEP,
-    OPT_RANGE,
-    OPT_MAX_ITERATIONS,
-    OPT_PREDICT,
-    OPT_THREADS,
-    OPT_FORCE,
-    OPT_PREVIEW,
-    OPT_REFINE,
-    OPT_REFINE_DISTANCE,
-    OPT_REFINE_NORMAL,
-    OPT_REFINE_SMOOTH,
-    OPT_REFINE_ITERATIONS,
-    OPT_COLOR,
-    OPT_ENDPOINT_STATS,
-    OPT_TIMING,
-    OPT_VOXELS,
-    OPT_PASSES,
-    OPT_RECOVER,
-    OPT_RECOVER_RANGE,
-    OPT_RECOVER_STEP,
-    OPT_PAPER
-};
-
-/* Everything the command line chose. */
-typedef struct run_args {
-    const char *rig_path, *labels_path, *output_dir, *preview_path;
-    int factor;          /* 0: not given */
-    double fps_in, fps_out;
-    double blend;
-    int blend_given;
-    int threads;
-    mf_sequence_options options;
-} run_args;
-
-/* Maps a word to a value from a table; non-zero when it is not there. */
-static int pick(const char *text, const char *const *names, int count, int *out)
-{
-    for (int i = 0; i < count; i++) {
-        if (strcmp(text, names[i]) == 0) {
-            *out = i;
-            return 0;
-        }
-    }
-    return 1;
-}
-
-static int parse_choice(const char *option, const char *text, const char *const *names, int count, int *out)
-{
-    if (!pick(text, names, count, out))
-        return 0;
-    char expected[256] = "";
-    for (int i = 0; i < count; i++) {
-        strncat(expected, names[i], sizeof expected - strlen(expected) - 1);
-        if (i + 1 < count)
-            strncat(expected, i + 2 == count ? " or " : ", ", sizeof expected - strlen(expected) - 1);
-    }
-    cli_usage_error("run", "%s expects %s, not '%s'", option, expected, text);
-    return 1;
-}
-
-static int parse_option(int c, const char *value, run_args *args)
-{
-    static const char *const interp_names[] = {"rigid", "linear"};
-    static const char *const timing_names[] = {"smooth", "constant"};
-    static const char *const voxels_names[] = {"surface", "all"};
-    static const char *const distance_names[] = {"l1", "euclidean"};
-    static const char *const cost_names[] = {"two-sided", "one-sided"};
-    static const char *const sample_names[] = {"nearest", "trilinear"};
-    static const char *const search_names[] = {"gradient", "full"};
-    static const char *const format_names[] = {"ply", "obj", "off"};
-    static const char *const switch_names[] = {"on", "off"};
-    static const char *const color_names[] = {"keep", "blend"};
-    static const mf_mesh_format formats[] = {MF_MESH_FORMAT_PLY, MF_MESH_FORMAT_OBJ, MF_MESH_FORMAT_OFF};
-    mf_sequence_options *o = &args->options;
-    int choice = 0;
-    switch (c) {
-    case 'r': args->rig_path = value; return 0;
-    case 'l': args->labels_path = value; return 0;
-    case 'o': args->output_dir = value; return 0;
-    case 'k': return cli_parse_int("run", "--factor", value, 1, 1000, &args->factor);
-    case 'f':
-        if (parse_choice("--format", value, format_names, 3, &choice))
-            return 1;
-        o->format = formats[choice];
-        return 0;
-    case OPT_FPS_IN: return cli_parse_double("run", "--fps-in", value, 1e-3, 1000, &args->fps_in);
-    case OPT_FPS_OUT: return cli_parse_double("run", "--fps-out", value, 1e-3, 1000, &args->fps_out);
-    case OPT_INTERP:
-        if (parse_choice("--interp", value, interp_names, 2, &choice))
-            return 1;
-        o->interpolate.mode = (mf_interp_mode)choice;
-        return 0;
-    case OPT_BLEND:
-        args->blend_given = 1;
-        return cli_parse_double("run", "--blend", value, 0, 100, &args->blend);
-    case OPT_RESOLUTION: return cli_parse_int("run", "--resolution", value, 8, 4096, &o->grid.resolution);
-    case OPT_VOXEL_SIZE: return cli_parse_double("run", "--voxel-size", value, 1e-9, 1e9, &o->grid.voxel_size);
-    case OPT_MARGIN: {
-        int margin = 0;
-        if (cli_parse_int("run", "--margin", value, 0, 1000, &margin))
-            return 1;
-        o->grid.margin = margin == 0 ? -1 : margin; /* the library reads 0 as its default */
-        return 0;
-    }
-    case OPT_DISTANCE:
-        if (parse_choice("--distance", value, distance_names, 2, &choice))
-            return 1;
-        o->metric = (mf_distance_metric)choice;
-        return 0;
-    case OPT_COST:
-        if (parse_choice("--cost", value, cost_names, 2, &choice))
-            return 1;
-        o->track.cost = (mf_track_cost)choice;
-        return 0;
-    case OPT_REVERSE_WEIGHT:
-        return cli_parse_double("run", "--reverse-weight", value, 1e-6, 1000, &o->track.reverse_weight);
-    case OPT_CAP: return cli_parse_double("run", "--cap", value, 1e-6, 1000, &o->track.cap);
-    case OPT_SAMPLE:
-        if (parse_choice("--sample", value, sample_names, 2, &choice))
-            return 1;
-        o->track.sample = (mf_track_sample)choice;
-        return 0;
-    case OPT_SEARCH:
-        if (parse_choice("--search", value, search_names, 2, &choice))
-            return 1;
-        o->track.search = (mf_track_search)choice;
-        return 0;
-    case OPT_STEP: return cli_parse_double("run", "--step", value, 0.01, 45, &o->track.step_degrees);
-    case OPT_RANGE: return cli_parse_double("run", "--range", value, 0.01, 180, &o->track.range_degrees);
-    case OPT_MAX_ITERATIONS:
-        return cli_parse_int("run", "--max-iterations", value, 1, 100000, &o->track.max_iterations);
-    case OPT_PREDICT: o->track.predict = 1; return 0;
-    case OPT_THREADS: return cli_parse_int("run", "--threads", value, 1, 1024, &args->threads);
-    case OPT_FORCE: o->force = 1; return 0;
-    case OPT_PREVIEW: args->preview_path = value; return 0;
-    case OPT_REFINE:
-        if (parse_choice("--refine", value, switch_names, 2, &choice))
-            return 1;
-        o->refine = choice == 0 ? MF_REFINE_ON : MF_REFINE_OFF;
-        return 0;
-    case OPT_REFINE_DISTANCE:
-        return cli_parse_double("run", "--refine-distance", value, 1e-3, 1000, &o->refine_options.max_distance);
-    case OPT_REFINE_NORMAL: {
-        double cosine = 0;
-        if (cli_parse_double("run", "--refine-normal", value, -1, 1, &cosine))
-            return 1;
-        /* The library reads 0 as its default and anything <= -1 as no test. */
-        o->refine_options.min_normal_dot = cosine == 0 ? 1e-12 : cosine;
-        return 0;
-    }
-    case OPT_REFINE_SMOOTH: {
-        int passes = 0;
-        if (cli_parse_int("run", "--refine-smooth", value, 0, 1000, &passes))
-            return 1;
-        o->refine_options.smoothing_passes = passes == 0 ? -1 : passes;
-        return 0;
-    }
-    case OPT_REFINE_ITERATIONS:
-        return cli_parse_int("run", "--refine-iterations", value, 1, 100, &o->refine_options.iterations);
-    case OPT_COLOR:
-        if (parse_choice("--color", value, color_names, 2, &choice))
-            return 1;
-        o->color = choice == 0 ? MF_COLOR_KEEP : MF_COLOR_BLEND;
-        return 0;
-    case OPT_ENDPOINT_STATS: o->measure_endpoints = 1; return 0;
-    case OPT_PAPER:
-        /* Xu, Yamasaki and Aizawa's settings; options after it still apply. */
-        cli_set_paper_tracking(&o->track);
-        o->interpolate.mode = MF_INTERP_LINEAR;
-        o->interpolate.timing = MF_INTERP_TIMING_CONSTANT;
-        args->blend_given = 1;
-        args->blend = 0;
-        o->refine = MF_REFINE_OFF;
-        o->color = MF_COLOR_KEEP;
-        return 0;
-    case OPT_TIMING:
-        if (parse_choice("--timing", value, timing_names, 2, &choice))
-            return 1;
-        o->interpolate.timing = (mf_interp_timing)choice;
-        return 0;
-    case OPT_VOXELS:
-        if (parse_choice("--voxels", value, voxels_names, 2, &choice))
-            return 1;
-        o->track.voxels = (mf_track_voxels)choice;
-        return 0;
-    case OPT_PASSES: return cli_parse_int("run", "--passes", value, 1, 100, &o->track.passes);
-    case OPT_RECOVER: return cli_parse_recover("run", value, &o->track.recover_threshold);
-    case OPT_RECOVER_RANGE:
-        return cli_parse_double("run", "--recover-range", value, 1, 180, &o->track.recover_range_degrees);
-    case OPT_RECOVER_STEP:
-        return cli_parse_double("run", "--recover-step", value, 0.01, 90, &o->track.recover_step_degrees);
-    }
-    return 1;
-}
-
-/* Timing, blend and threads, once every option is known. */
-static int finish_options(run_args *args)
+/* Timing, grid and threads, once every option is known. */
+static int finish_options(run_args *args, const cli_parsed *parsed)
 {
     mf_sequence_options *o = &args->options;
-    if (args->factor && args->fps_out > 0)
+    int fps_out = cli_option_given(parsed, run_tables, "fps-out");
+    if (cli_option_given(parsed, run_tables, "factor") && fps_out)
         return cli_usage_error("run", "give either --factor or --fps-out, not both");
-    if (args->fps_out > 0) {
-        if (!(args->fps_in > 0))
+    if (fps_out) {
+        if (!cli_option_given(parsed, run_tables, "fps-in"))
             return cli_usage_error("run", "--fps-out needs --fps-in");
         mf_error err = {0};
-        if (mf_timing_from_fps(args->fps_in, args->fps_out, &o->timing, &err) != MF_OK)
+        if (mf_timing_from_fps(o->fps_in, args->fps_out, &o->timing, &err) != MF_OK)
             return cli_usage_error("run", "%s", err.message);
-    } else {
-        mf_timing_from_factor(args->factor ? (uint32_t)args->factor : 3, &o->timing);
+    } else if (cli_option_given(parsed, run_tables, "factor")) {
+        mf_timing_from_factor((uint32_t)args->factor, &o->timing);
     }
-    o->fps_in = args->fps_in;
-    if (args->blend_given) {
-        if (args->blend == 0)
-            o->hard_assignment = 1;
-        else
-            o->blend_voxels = args->blend;
-    }
-    if (args->threads > 0) {
-        omp_set_num_threads(args->threads);
-        o->track.threads = args->threads;
-    }
+    int code = cli_finish_grid_options("run", parsed, run_tables);
+    if (code)
+        return code;
+    cli_apply_threads(&o->track);
     if (!args->rig_path)
         return cli_usage_error("run", "--rig is required");
     if (!args->output_dir)
@@ -533,76 +365,26 @@ int cmd_run(int argc, char **argv); /* called from main.c */
 
 int cmd_run(int argc, char **argv)
 {
-    static const struct option long_options[] = {
-        {"rig", required_argument, NULL, 'r'},
-        {"labels", required_argument, NULL, 'l'},
-        {"output", required_argument, NULL, 'o'},
-        {"factor", required_argument, NULL, 'k'},
-        {"fps-in", required_argument, NULL, OPT_FPS_IN},
-        {"fps-out", required_argument, NULL, OPT_FPS_OUT},
-        {"interp", required_argument, NULL, OPT_INTERP},
-        {"blend", required_argument, NULL, OPT_BLEND},
-        {"resolution", required_argument, NULL, OPT_RESOLUTION},
-        {"voxel-size", required_argument, NULL, OPT_VOXEL_SIZE},
-        {"margin", required_argument, NULL, OPT_MARGIN},
-        {"distance", required_argument, NULL, OPT_DISTANCE},
-        {"cost", required_argument, NULL, OPT_COST},
-        {"reverse-weight", required_argument, NULL, OPT_REVERSE_WEIGHT},
-        {"cap", required_argument, NULL, OPT_CAP},
-        {"sample", required_argument, NULL, OPT_SAMPLE},
-        {"search", required_argument, NULL, OPT_SEARCH},
-        {"step", required_argument, NULL, OPT_STEP},
-        {"range", required_argument, NULL, OPT_RANGE},
-        {"max-iterations", required_argument, NULL, OPT_MAX_ITERATIONS},
-        {"predict", no_argument, NULL, OPT_PREDICT},
-        {"threads", required_argument, NULL, OPT_THREADS},
-        {"format", required_argument, NULL, 'f'},
-        {"force", no_argument, NULL, OPT_FORCE},
-        {"preview", required_argument, NULL, OPT_PREVIEW},
-        {"refine", required_argument, NULL, OPT_REFINE},
-        {"refine-distance", required_argument, NULL, OPT_REFINE_DISTANCE},
-        {"refine-normal", required_argument, NULL, OPT_REFINE_NORMAL},
-        {"refine-smooth", required_argument, NULL, OPT_REFINE_SMOOTH},
-        {"refine-iterations", required_argument, NULL, OPT_REFINE_ITERATIONS},
-        {"color", required_argument, NULL, OPT_COLOR},
-        {"endpoint-stats", no_argument, NULL, OPT_ENDPOINT_STATS},
-        {"timing", required_argument, NULL, OPT_TIMING},
-        {"paper", no_argument, NULL, OPT_PAPER},
-        {"voxels", required_argument, NULL, OPT_VOXELS},
-        {"passes", required_argument, NULL, OPT_PASSES},
-        {"recover", required_argument, NULL, OPT_RECOVER},
-        {"recover-range", required_argument, NULL, OPT_RECOVER_RANGE},
-        {"recover-step", required_argument, NULL, OPT_RECOVER_STEP},
-        {"quiet", no_argument, NULL, 'q'},
-        {"verbose", no_argument, NULL, 'v'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
     run_args args;
-    memset(&args, 0, sizeof args);
-    int c;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":r:l:o:k:f:qvh", long_options, NULL)) != -1) {
-        switch (c) {
-        case 'q': cli_verbosity = 0; break;
-        case 'v': cli_verbosity++; break;
-        case 'h': print_usage(stdout); return CLI_EXIT_OK;
-        case ':': return cli_usage_error("run", "option '%s' needs a value", argv[optind - 1]);
-        case '?': return cli_usage_error("run", "unknown option '%s'", argv[optind - 1]);
-        default:
-            if (parse_option(c, optarg, &args))
-                return CLI_EXIT_USAGE;
-        }
+    default_args(&args);
+    cli_targets targets = targets_of(&args);
+    cli_parsed parsed;
+    int code = cli_parse_options("run", argc, argv, run_tables, NULL, &targets, &parsed);
+    if (code || parsed.help) {
+        if (parsed.help && !code)
+            print_usage(stdout);
+        return code;
     }
-    int code = finish_options(&args);
+    code = finish_options(&args, &parsed);
     if (code)
         return code;
-    if (optind >= argc)
+    int first = parsed.first_operand;
+    if (first >= argc)
         return cli_usage_error("run", "no INPUT frames given");
 
     char **inputs = NULL;
     size_t input_count = 0;
-    code = cli_collect_inputs(argc - optind, argv + optind, &inputs, &input_count);
+    code = cli_collect_inputs(argc - first, argv + first, &inputs, &input_count);
     if (code)
         return code;
     mf_error err = {0};

@@ -2,14 +2,15 @@
  * sequence (segmentation of frame 0 from a rig and optional labels, then the
  * motion search frame after frame) and writes midframe-motion/1; with
  * --truth it prints the joint position errors against ground truth. */
-#include <getopt.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "options.h"
 
 int cmd_track(int argc, char **argv); /* called from main.c */
 
@@ -30,8 +31,54 @@ typedef struct track_args {
     size_t frame_count;
 } track_args;
 
+#define ARG(field) CLI_TARGET_COMMAND, offsetof(track_args, field)
+
+static const cli_option track_inputs[] = {
+    {"rig", 'r', "FILE", CLI_STRING, ARG(rig_path), 0, 0, NULL, NULL, NULL,
+     "frame 0's joints and ends (midframe-rig/1); required"},
+    {"labels", 'l', "FILE", CLI_STRING, ARG(labels_path), 0, 0, NULL, NULL, NULL,
+     "frame 0's segment per vertex (one 0..9 a line);\n"
+     "default: label voxels by the nearest bone of RIG"},
+    {"output", 'o', "FILE", CLI_STRING, ARG(output_path), 0, 0, NULL, NULL, NULL,
+     "the motion file to write (optional with --truth)"},
+    CLI_OPTION_END,
+};
+
+static const cli_option track_paper[] = {
+    {"paper", 0, NULL, CLI_CUSTOM, CLI_TARGET_TRACK, 0, 0, 0, NULL, NULL, cli_parse_track_paper,
+     "the paper's search: --cost one-sided --voxels all\n"
+     "--passes 1 --recover off (later options still apply)"},
+    CLI_OPTION_END,
+};
+
+static const cli_option track_outputs[] = {
+    {"fps", 0, "F", CLI_DOUBLE, ARG(fps), 1e-3, 1e6, NULL, NULL, NULL,
+     "frame rate written to MOTION (default: the truth's\n"
+     "fps / truth step, else 30)"},
+    {"truth", 0, "FILE", CLI_STRING, ARG(truth_path), 0, 0, NULL, NULL, NULL,
+     "ground truth (midframe-joints/1): print the mean and\n"
+     "max joint error per frame and per joint"},
+    {"truth-step", 0, "K", CLI_INT, ARG(truth_step), 1, 1000000, NULL, NULL, NULL,
+     "frame i is truth frame i*K (default: truth fps / --fps\n"
+     "when --fps is given, else 1)"},
+    {"quiet", 'q', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_quiet,
+     "print errors only"},
+    {"verbose", 'v', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_verbose,
+     "per-frame and per-segment diagnostics on stderr"},
+    {"help", 'h', NULL, CLI_FLAG, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, NULL, "show this help and exit"},
+    CLI_OPTION_END,
+};
+
+static const cli_option *const track_tables[] = {
+    track_inputs, cli_grid_options, track_paper, cli_track_options, track_outputs, NULL,
+};
+
 static void print_usage(FILE *out)
 {
+    track_args defaults;
+    memset(&defaults, 0, sizeof defaults);
+    cli_default_pipeline(&defaults.grid, &defaults.metric, &defaults.track);
+    cli_targets shown = {{&defaults.grid, &defaults.metric, &defaults.track, NULL, &defaults}};
     fprintf(out,
             "usage: midframe track --rig RIG [OPTIONS] FRAME... -o MOTION\n"
             "\n"
@@ -44,245 +91,36 @@ static void print_usage(FILE *out)
             "a segment none of whose voxels lies on a frame's body is held at its last\n"
             "motion, with a warning.\n"
             "\n"
-            "options:\n"
-            "  -r, --rig FILE          frame 0's joints and ends (midframe-rig/1); required\n"
-            "  -l, --labels FILE       frame 0's segment per vertex (one 0..9 a line);\n"
-            "                          default: label voxels by the nearest bone of RIG\n"
-            "  -o, --output FILE       the motion file to write (optional with --truth)\n"
-            "      --resolution N      voxels along the longest side of the grid (default 128)\n"            "      --voxel-size S      voxel edge in mesh units instead of --resolution\n"
-            "      --margin M          empty voxels around the sequence's box (default 8)\n"
-            "      --distance METRIC   l1 (the paper's) or euclidean (default l1)\n"
-            "      --paper             the paper's search: --cost one-sided --voxels all\n"
-            "                          --passes 1 --recover off (later options still apply)\n"
-            "      --cost COST         two-sided or one-sided (the paper's) (default two-sided)\n"
-            "      --sample MODE       nearest or trilinear distance lookup (default nearest)\n"
-            "      --voxels WHICH      reference voxels of the one-sided term: surface (frame 0's\n"
-            "                          surface) or all (the paper's) (default surface)\n"
-            "      --search SEARCH     gradient (5x5x5 window descent) or full (default gradient)\n"
-            "      --step DEG          rotation step in degrees (default 2)\n"
-            "      --range DEG         half-width of the full search in degrees, and the most\n"
-            "                          the gradient search turns a segment about each axis\n"
-            "                          in one sweep (default 30)\n"
-            "      --reverse-weight W  weight of the two-sided cost's mirror term (default 2)\n"
-            "      --cap C             cap of the mirror term in voxels (default 8)\n"
-            "      --passes N          sweeps over the body per frame; a later sweep re-assigns\n"
-            "                          the surface voxels with the pose found so far (default 3;\n"
-            "                          1 is the paper's single sweep)\n"
-            "      --recover T         lost-limb recovery: a limb whose cost per voxel, with\n"
-            "                          its children and the unexplained surface near it,\n"
-            "                          exceeds T after the first sweep gets a wide search;\n"
-            "                          off: never (the paper) (default 2)\n"
-            "      --recover-range DEG half-width of the wide search per Euler angle (default 90)\n"
-            "      --recover-step DEG  its angle step, a multiple of --step (default 16)\n"
-            "      --reanchor          after each frame, its own voxels (labelled by the nearest\n"
-            "                          moved reference voxel) become the reference\n"
-            "                          (default: frame 0's voxels throughout)\n"
-            "      --predict           start each frame from a constant-velocity guess\n"
-            "                          (default: from the previous frame's pose)\n"
-            "      --fps F             frame rate written to MOTION (default: the truth's\n"
-            "                          fps / truth step, else 30)\n"
-            "      --threads N         threads for the candidate evaluations (default: all)\n"
-            "      --truth FILE        ground truth (midframe-joints/1): print the mean and\n"
-            "                          max joint error per frame and per joint\n"
-            "      --truth-step K      frame i is truth frame i*K (default: truth fps / --fps\n"
-            "                          when --fps is given, else 1)\n"
-            "  -q, --quiet             print errors only\n"
-            "  -v, --verbose           per-frame and per-segment diagnostics on stderr\n"
-            "  -h, --help              show this help and exit\n"
-            "\n"
-            "exit codes: 0 ok, 1 usage, 2 bad input, 3 MOTION cannot be written, 4 internal\n");
-}
-
-enum {
-    OPT_RESOLUTION = 256,
-    OPT_VOXEL_SIZE,
-    OPT_MARGIN,
-    OPT_DISTANCE,
-    OPT_COST,
-    OPT_SAMPLE,
-    OPT_SEARCH,
-    OPT_VOXELS,
-    OPT_STEP,
-    OPT_RANGE,
-    OPT_REVERSE_WEIGHT,
-    OPT_CAP,
-    OPT_PREDICT,
-    OPT_PASSES,
-    OPT_RECOVER,
-    OPT_REANCHOR,
-    OPT_PAPER,
-    OPT_RECOVER_RANGE,
-    OPT_RECOVER_STEP,
-    OPT_FPS,
-    OPT_THREADS,
-    OPT_TRUTH,
-    OPT_TRUTH_STEP
-};
-
-/* Matches text against two names; returns 0, 1, or -1 when neither. */
-static int pick(const char *text, const char *first, const char *second)
-{
-    if (strcmp(text, first) == 0)
-        return 0;
-    if (strcmp(text, second) == 0)
-        return 1;
-    return -1;
-}
-
-static int parse_choice(const char *option, const char *text, const char *first, const char *second, int *out)
-{
-    int v = pick(text, first, second);
-    if (v < 0)
-        return cli_usage_error("track", "%s expects %s or %s, not '%s'", option, first, second, text);
-    *out = v;
-    return 0;
+            "options:\n");
+    for (size_t t = 0; track_tables[t]; t++)
+        cli_print_options(out, track_tables[t], &shown);
+    fprintf(out, "\n"
+                 "exit codes: 0 ok, 1 usage, 2 bad input, 3 MOTION cannot be written, 4 internal\n");
 }
 
 static int parse_args(int argc, char **argv, track_args *a, int *done)
 {
-    static const struct option options[] = {
-        {"rig", required_argument, NULL, 'r'},
-        {"labels", required_argument, NULL, 'l'},
-        {"output", required_argument, NULL, 'o'},
-        {"resolution", required_argument, NULL, OPT_RESOLUTION},
-        {"voxel-size", required_argument, NULL, OPT_VOXEL_SIZE},
-        {"margin", required_argument, NULL, OPT_MARGIN},
-        {"distance", required_argument, NULL, OPT_DISTANCE},
-        {"cost", required_argument, NULL, OPT_COST},
-        {"sample", required_argument, NULL, OPT_SAMPLE},
-        {"search", required_argument, NULL, OPT_SEARCH},
-        {"voxels", required_argument, NULL, OPT_VOXELS},
-        {"step", required_argument, NULL, OPT_STEP},
-        {"range", required_argument, NULL, OPT_RANGE},
-        {"reverse-weight", required_argument, NULL, OPT_REVERSE_WEIGHT},
-        {"cap", required_argument, NULL, OPT_CAP},
-        {"predict", no_argument, NULL, OPT_PREDICT},
-        {"passes", required_argument, NULL, OPT_PASSES},
-        {"recover", required_argument, NULL, OPT_RECOVER},
-        {"reanchor", no_argument, NULL, OPT_REANCHOR},
-        {"paper", no_argument, NULL, OPT_PAPER},
-        {"recover-range", required_argument, NULL, OPT_RECOVER_RANGE},
-        {"recover-step", required_argument, NULL, OPT_RECOVER_STEP},
-        {"fps", required_argument, NULL, OPT_FPS},
-        {"threads", required_argument, NULL, OPT_THREADS},
-        {"truth", required_argument, NULL, OPT_TRUTH},
-        {"truth-step", required_argument, NULL, OPT_TRUTH_STEP},
-        {"quiet", no_argument, NULL, 'q'},
-        {"verbose", no_argument, NULL, 'v'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
-    int c, choice = 0, margin = 0, resolution_given = 0;
-    opterr = 0;
-    *done = 0;
-    while ((c = getopt_long(argc, argv, ":r:l:o:qvh", options, NULL)) != -1) {
-        switch (c) {
-        case 'r': a->rig_path = optarg; break;
-        case 'l': a->labels_path = optarg; break;
-        case 'o': a->output_path = optarg; break;
-        case OPT_RESOLUTION:
-            if (cli_parse_int("track", "--resolution", optarg, 8, 4096, &a->grid.resolution))
-                return CLI_EXIT_USAGE;
-            resolution_given = 1;
-            break;
-        case OPT_VOXEL_SIZE:
-            if (cli_parse_double("track", "--voxel-size", optarg, 1e-12, 1e12, &a->grid.voxel_size))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_MARGIN:
-            if (cli_parse_int("track", "--margin", optarg, 0, 1024, &margin))
-                return CLI_EXIT_USAGE;
-            a->grid.margin = margin == 0 ? -1 : margin;
-            break;
-        case OPT_DISTANCE:
-            if (parse_choice("--distance", optarg, "l1", "euclidean", &choice))
-                return CLI_EXIT_USAGE;
-            a->metric = choice ? MF_DISTANCE_EUCLIDEAN : MF_DISTANCE_L1;
-            break;
-        case OPT_COST:
-            if (parse_choice("--cost", optarg, "two-sided", "one-sided", &choice))
-                return CLI_EXIT_USAGE;
-            a->track.cost = choice ? MF_TRACK_COST_ONE_SIDED : MF_TRACK_COST_TWO_SIDED;
-            break;
-        case OPT_SAMPLE:
-            if (parse_choice("--sample", optarg, "nearest", "trilinear", &choice))
-                return CLI_EXIT_USAGE;
-            a->track.sample = choice ? MF_TRACK_SAMPLE_TRILINEAR : MF_TRACK_SAMPLE_NEAREST;
-            break;
-        case OPT_SEARCH:
-            if (parse_choice("--search", optarg, "gradient", "full", &choice))
-                return CLI_EXIT_USAGE;
-            a->track.search = choice ? MF_TRACK_SEARCH_FULL : MF_TRACK_SEARCH_GRADIENT;
-            break;
-        case OPT_VOXELS:
-            if (parse_choice("--voxels", optarg, "surface", "all", &choice))
-                return CLI_EXIT_USAGE;
-            a->track.voxels = choice ? MF_TRACK_VOXELS_ALL : MF_TRACK_VOXELS_SURFACE;
-            break;
-        case OPT_STEP:
-            if (cli_parse_double("track", "--step", optarg, 0.01, 30, &a->track.step_degrees))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_RANGE:
-            if (cli_parse_double("track", "--range", optarg, 0.01, 180, &a->track.range_degrees))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_REVERSE_WEIGHT:
-            if (cli_parse_double("track", "--reverse-weight", optarg, 1e-6, 1e6, &a->track.reverse_weight))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_CAP:
-            if (cli_parse_double("track", "--cap", optarg, 0.5, 1000, &a->track.cap))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_PREDICT: a->track.predict = 1; break;
-        case OPT_REANCHOR: a->track.reanchor = 1; break;
-        case OPT_PAPER: cli_set_paper_tracking(&a->track); break; /* options after it still apply */
-        case OPT_PASSES:
-            if (cli_parse_int("track", "--passes", optarg, 1, 100, &a->track.passes))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_RECOVER:
-            if (cli_parse_recover("track", optarg, &a->track.recover_threshold))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_RECOVER_RANGE:
-            if (cli_parse_double("track", "--recover-range", optarg, 1, 180, &a->track.recover_range_degrees))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_RECOVER_STEP:
-            if (cli_parse_double("track", "--recover-step", optarg, 0.01, 90, &a->track.recover_step_degrees))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_FPS:
-            if (cli_parse_double("track", "--fps", optarg, 1e-3, 1e6, &a->fps))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_THREADS:
-            if (cli_parse_int("track", "--threads", optarg, 1, 1024, &a->track.threads))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_TRUTH: a->truth_path = optarg; break;
-        case OPT_TRUTH_STEP:
-            if (cli_parse_int("track", "--truth-step", optarg, 1, 1000000, &a->truth_step))
-                return CLI_EXIT_USAGE;
-            break;
-        case 'q': cli_verbosity = 0; break;
-        case 'v': cli_verbosity++; break;
-        case 'h': print_usage(stdout); *done = 1; return CLI_EXIT_OK;
-        case ':': return cli_usage_error("track", "option '%s' needs a value", argv[optind - 1]);
-        default: return cli_usage_error("track", "unknown option '%s'", argv[optind - 1]);
-        }
+    cli_default_pipeline(&a->grid, &a->metric, &a->track);
+    cli_targets targets = {{&a->grid, &a->metric, &a->track, NULL, a}};
+    cli_parsed parsed;
+    int code = cli_parse_options("track", argc, argv, track_tables, NULL, &targets, &parsed);
+    *done = parsed.help;
+    if (code != CLI_EXIT_OK || parsed.help) {
+        if (parsed.help && code == CLI_EXIT_OK)
+            print_usage(stdout);
+        return code;
     }
     if (!a->rig_path)
         return cli_usage_error("track", "--rig is required");
     if (!a->output_path && !a->truth_path)
         return cli_usage_error("track", "-o MOTION is required (it may be left out with --truth)");
-    if (resolution_given && a->grid.voxel_size > 0)
-        return cli_usage_error("track", "give --resolution or --voxel-size, not both");
-    if (optind >= argc)
+    if ((code = cli_finish_grid_options("track", &parsed, track_tables)) != CLI_EXIT_OK)
+        return code;
+    cli_apply_threads(&a->track);
+    if (parsed.first_operand >= argc)
         return cli_usage_error("track", "no frames given");
-    return cli_collect_inputs(argc - optind, argv + optind, &a->frames, &a->frame_count);
+    return cli_collect_inputs(argc - parsed.first_operand, argv + parsed.first_operand, &a->frames,
+                              &a->frame_count);
 }
 
 static int same_file(const char *a, const char *b)
@@ -309,44 +147,24 @@ static int output_overwrites_input(const track_args *a)
     return 0;
 }
 
-/* The sequence grid: every frame is read once for its bounds first, and a
- * frame far off the others in scale or place (one in millimetres among
- * metres) is refused by name instead of blowing up the grid. */
-static int fit_sequence_grid(const track_args *a, mf_grid *out_grid)
+static int draw_bounds_progress(void *user, size_t done, size_t total)
 {
-    int code = CLI_EXIT_OK;
-    float *lo = malloc((a->frame_count * 3 + 3) * sizeof *lo);
-    float *hi = malloc((a->frame_count * 3 + 3) * sizeof *hi);
-    if (!lo || !hi) {
-        free(lo);
-        free(hi);
-        cli_error("out of memory for the bounds of %zu frames", a->frame_count);
-        return CLI_EXIT_INTERNAL;
-    }
+    cli_progress_update(user, done, total);
+    return 0;
+}
+
+/* The grid of the sequence (mf_grid_fit_sequence: a frame far off the others
+ * in scale or place is refused by name instead of blowing up the grid). */
+static int fit_grid(const track_args *a, mf_grid *out_grid)
+{
     cli_progress progress;
     cli_progress_begin(&progress, "bounds");
-    for (size_t i = 0; i < a->frame_count && code == CLI_EXIT_OK; i++) {
-        mf_error err = {0};
-        mf_mesh *mesh = NULL;
-        if (mf_mesh_read(a->frames[i], &mesh, NULL, &err) != MF_OK) {
-            code = cli_fail_input(&err);
-            break;
-        }
-        mf_mesh_compute_bounds(mesh, lo + 3 * i, hi + 3 * i);
-        mf_mesh_free(mesh);
-        cli_progress_update(&progress, i + 1, a->frame_count);
-    }
+    mf_error err = {0};
+    mf_status status = mf_grid_fit_sequence((const char *const *)a->frames, a->frame_count, &a->grid,
+                                            draw_bounds_progress, &progress, out_grid, &err);
     cli_progress_end(&progress);
-    if (code == CLI_EXIT_OK) {
-        mf_error err = {0};
-        if (mf_grid_fit_frames(lo, hi, a->frame_count, (const char *const *)a->frames, &a->grid, out_grid,
-                               &err) != MF_OK)
-            code = cli_fail_input(&err);
-    }
-    free(lo);
-    free(hi);
-    if (code != CLI_EXIT_OK)
-        return code;
+    if (status != MF_OK)
+        return cli_fail_input(&err);
     cli_log(2, "grid: %d x %d x %d voxels of %g, origin (%g, %g, %g)", out_grid->dims[0], out_grid->dims[1],
             out_grid->dims[2], out_grid->voxel_size, out_grid->origin[0], out_grid->origin[1],
             out_grid->origin[2]);
@@ -581,7 +399,7 @@ int cmd_track(int argc, char **argv)
     }
     if (!(a.fps > 0))
         a.fps = 30;
-    if ((code = fit_sequence_grid(&a, &grid)) != CLI_EXIT_OK)
+    if ((code = fit_grid(&a, &grid)) != CLI_EXIT_OK)
         goto cleanup;
     if (mf_motion_create(a.frame_count, &motion, &err) != MF_OK) {
         code = cli_fail_input(&err);

@@ -3,18 +3,69 @@
  * count, majority vote, surface voxels), given its distance field and written
  * as a point cloud of its occupied voxel centres, one frame in memory at a time. */
 #include <errno.h>
-#include <getopt.h>
 #include <limits.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "options.h"
+
+typedef struct voxelize_args {
+    const char *output_dir;
+    mf_grid_options grid;
+    mf_voxelize_options voxelize;
+    mf_distance_metric metric;
+    char **inputs;
+    size_t input_count;
+} voxelize_args;
+
+#define ARG(field) CLI_TARGET_COMMAND, offsetof(voxelize_args, field)
+
+static const cli_option voxelize_outputs[] = {
+    {"output", 'o', "DIR", CLI_STRING, ARG(output_dir), 0, 0, NULL, NULL, NULL,
+     "folder for the point clouds, created if missing\n"
+     "(required)"},
+    CLI_OPTION_END,
+};
+
+static const cli_option voxelize_own[] = {
+    {"directions", 0, "N", CLI_INT, ARG(voxelize.directions), 1, 3, NULL, NULL, NULL,
+     "ray directions voted over, 1 to 3 (x, y, z);\n"
+     "default %s"},
+    {"no-surface", 0, NULL, CLI_FLAG, ARG(voxelize.no_surface), 0, 0, NULL, NULL, NULL,
+     "do not add the voxels the triangles pass through"},
+    {"quiet", 'q', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_quiet,
+     "print errors only"},
+    {"verbose", 'v', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_verbose,
+     "more messages on stderr"},
+    {"help", 'h', NULL, CLI_FLAG, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, NULL, "show this help and exit"},
+    CLI_OPTION_END,
+};
+
+static const cli_option *const voxelize_tables[] = {voxelize_outputs, cli_grid_options, voxelize_own, NULL};
+
+/* The short letters voxelize has always had for the grid options. */
+static const cli_alias voxelize_aliases[] = {
+    {'r', "resolution"}, {'s', "voxel-size"}, {'m', "margin"}, {'d', "distance"}, {0, NULL},
+};
+
+static void default_args(voxelize_args *a)
+{
+    memset(a, 0, sizeof *a);
+    mf_track_options track;
+    cli_default_pipeline(&a->grid, &a->metric, &track);
+    mf_voxelize_options_default(&a->voxelize);
+}
 
 static void print_usage(FILE *out)
 {
+    voxelize_args defaults;
+    default_args(&defaults);
+    cli_targets shown = {{&defaults.grid, &defaults.metric, NULL, NULL, &defaults}};
     fprintf(out,
             "usage: midframe voxelize [OPTIONS] MESH... -o DIR\n"
             "       midframe voxelize [OPTIONS] FOLDER -o DIR\n"
@@ -29,107 +80,38 @@ static void print_usage(FILE *out)
             "inside volume in mesh units^3 (voxels voted inside, without the added surface\n"
             "voxels), the largest distance in the grid, and the time of each stage.\n"
             "A FOLDER is read in natural order (2.ply before 10.ply). A frame with no\n"
-            "vertices, or whose box is over 10 times larger or smaller than the median\n"
+            "triangles, or whose box is over 10 times larger or smaller than the median\n"
             "frame's or lies over 10 median diagonals from it (other units?), is refused.\n"
             "DIR must not be a folder holding an input.\n"
             "\n"
-            "options:\n"
-            "  -o, --output DIR       folder for the point clouds, created if missing (required)\n"
-            "  -r, --resolution N     voxels along the longest side of the padded box\n"
-            "                         (default 128)\n"
-            "  -s, --voxel-size S     voxel edge in mesh units, instead of --resolution\n"
-            "  -m, --margin M         empty voxels around the box on every side (default 8)\n"
-            "  -d, --distance METRIC  l1 (6-neighbour path length, default) or euclidean\n"
-            "      --directions N     ray directions voted over, 1 to 3 (default 3: x, y, z)\n"
-            "      --no-surface       do not add the voxels the triangles pass through\n"
-            "      --max-memory MIB   refuse a grid whose frame would need more\n"
-            "                         (default: half of the machine's memory)\n"
-            "  -q, --quiet            print errors only\n"
-            "  -v, --verbose          more messages on stderr\n"
-            "  -h, --help             show this help and exit\n"
-            "\n"
-            "exit codes: 0 ok, 1 usage, 2 bad input, 3 output failure, 4 internal error\n");
+            "options:\n");
+    for (size_t t = 0; voxelize_tables[t]; t++)
+        cli_print_options(out, voxelize_tables[t], &shown);
+    fprintf(out, "  -r, -s, -m, -d          --resolution, --voxel-size, --margin, --distance\n"
+                 "\n"
+                 "exit codes: 0 ok, 1 usage, 2 bad input, 3 output failure, 4 internal error\n");
 }
 
-typedef struct voxelize_args {
-    const char *output_dir;
-    mf_grid_options grid;
-    mf_voxelize_options voxelize;
-    mf_distance_metric metric;
-    char **inputs;
-    size_t input_count;
-} voxelize_args;
-
-enum { OPT_DIRECTIONS = 1000, OPT_NO_SURFACE, OPT_MAX_MEMORY };
-
+/* Returns 0, -1 after --help, or an exit code. */
 static int parse_args(int argc, char **argv, voxelize_args *a)
 {
-    static const struct option options[] = {
-        {"output", required_argument, NULL, 'o'},
-        {"resolution", required_argument, NULL, 'r'},
-        {"voxel-size", required_argument, NULL, 's'},
-        {"margin", required_argument, NULL, 'm'},
-        {"distance", required_argument, NULL, 'd'},
-        {"directions", required_argument, NULL, OPT_DIRECTIONS},
-        {"no-surface", no_argument, NULL, OPT_NO_SURFACE},
-        {"max-memory", required_argument, NULL, OPT_MAX_MEMORY},
-        {"quiet", no_argument, NULL, 'q'},
-        {"verbose", no_argument, NULL, 'v'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
-    int c, resolution_given = 0, margin = 8;
-    double mib = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":o:r:s:m:d:qvh", options, NULL)) != -1) {
-        switch (c) {
-        case 'o': a->output_dir = optarg; break;
-        case 'r':
-            if (cli_parse_int("voxelize", "--resolution", optarg, 2, 65536, &a->grid.resolution))
-                return CLI_EXIT_USAGE;
-            resolution_given = 1;
-            break;
-        case 's':
-            if (cli_parse_double("voxelize", "--voxel-size", optarg, 1e-300, 1e300, &a->grid.voxel_size))
-                return CLI_EXIT_USAGE;
-            break;
-        case 'm':
-            if (cli_parse_int("voxelize", "--margin", optarg, 0, 65536, &margin))
-                return CLI_EXIT_USAGE;
-            break;
-        case 'd':
-            if (strcmp(optarg, "l1") == 0)
-                a->metric = MF_DISTANCE_L1;
-            else if (strcmp(optarg, "euclidean") == 0)
-                a->metric = MF_DISTANCE_EUCLIDEAN;
-            else
-                return cli_usage_error("voxelize", "--distance expects l1 or euclidean, not '%s'", optarg);
-            break;
-        case OPT_DIRECTIONS:
-            if (cli_parse_int("voxelize", "--directions", optarg, 1, 3, &a->voxelize.directions))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_NO_SURFACE: a->voxelize.no_surface = 1; break;
-        case OPT_MAX_MEMORY:
-            if (cli_parse_double("voxelize", "--max-memory", optarg, 1e-6, 1e12, &mib))
-                return CLI_EXIT_USAGE;
-            a->grid.max_memory = mib * 1048576.0;
-            break;
-        case 'q': cli_verbosity = 0; break;
-        case 'v': cli_verbosity++; break;
-        case 'h': print_usage(stdout); return -1;
-        case ':': return cli_usage_error("voxelize", "option '%s' needs a value", argv[optind - 1]);
-        default: return cli_usage_error("voxelize", "unknown option '%s'", argv[optind - 1]);
-        }
+    default_args(a);
+    cli_targets targets = {{&a->grid, &a->metric, NULL, NULL, a}};
+    cli_parsed parsed;
+    int code = cli_parse_options("voxelize", argc, argv, voxelize_tables, voxelize_aliases, &targets, &parsed);
+    if (code || parsed.help) {
+        if (parsed.help && !code)
+            print_usage(stdout);
+        return code ? code : -1;
     }
-    if (resolution_given && a->grid.voxel_size > 0)
-        return cli_usage_error("voxelize", "give --resolution or --voxel-size, not both");
-    a->grid.margin = margin == 0 ? -1 : margin; /* the library reads 0 as the default */
+    if ((code = cli_finish_grid_options("voxelize", &parsed, voxelize_tables)) != 0)
+        return code;
     if (!a->output_dir)
         return cli_usage_error("voxelize", "no output folder (-o DIR)");
-    if (optind >= argc)
+    if (parsed.first_operand >= argc)
         return cli_usage_error("voxelize", "no input mesh");
-    return cli_collect_inputs(argc - optind, argv + optind, &a->inputs, &a->input_count);
+    return cli_collect_inputs(argc - parsed.first_operand, argv + parsed.first_operand, &a->inputs,
+                              &a->input_count);
 }
 
 /* "DIR/<input name without extension>_voxels.ply" in a malloc'd string. */
@@ -204,38 +186,6 @@ static int make_output_dir(const char *dir)
         return CLI_EXIT_OUTPUT;
     }
     return CLI_EXIT_OK;
-}
-
-/* The sequence grid: each frame is read once for its bounding box, then
- * mf_grid_fit_frames checks that the frames agree (names an empty frame or
- * one in other units) and fits the grid around their union. */
-static int fit_sequence_grid(const voxelize_args *a, mf_grid *out_grid)
-{
-    float *lo = malloc(3 * a->input_count * sizeof *lo);
-    float *hi = malloc(3 * a->input_count * sizeof *hi);
-    int code = CLI_EXIT_OK;
-    mf_error err = {0};
-    if (!lo || !hi) {
-        cli_error("out of memory");
-        code = CLI_EXIT_INTERNAL;
-        goto cleanup;
-    }
-    for (size_t i = 0; i < a->input_count; i++) {
-        mf_mesh *mesh = NULL;
-        if (mf_mesh_read(a->inputs[i], &mesh, NULL, &err) != MF_OK) {
-            code = cli_fail_input(&err);
-            goto cleanup;
-        }
-        mf_mesh_compute_bounds(mesh, lo + 3 * i, hi + 3 * i);
-        mf_mesh_free(mesh);
-    }
-    if (mf_grid_fit_frames(lo, hi, a->input_count, (const char *const *)a->inputs, &a->grid, out_grid, &err) !=
-        MF_OK)
-        code = cli_fail_input(&err);
-cleanup:
-    free(lo);
-    free(hi);
-    return code;
 }
 
 /* The occupied voxel centres as a point cloud; surface voxels light. */
@@ -337,8 +287,6 @@ int cmd_voxelize(int argc, char **argv); /* called from main.c */
 int cmd_voxelize(int argc, char **argv)
 {
     voxelize_args a;
-    memset(&a, 0, sizeof a);
-    a.metric = MF_DISTANCE_L1;
     int code = parse_args(argc, argv, &a);
     if (code != CLI_EXIT_OK) {
         cli_free_paths(a.inputs, a.input_count);
@@ -364,9 +312,12 @@ int cmd_voxelize(int argc, char **argv)
 
     double start = cli_now_seconds();
     mf_grid grid;
-    code = fit_sequence_grid(&a, &grid);
-    if (code != CLI_EXIT_OK)
+    mf_error err = {0};
+    if (mf_grid_fit_sequence((const char *const *)a.inputs, a.input_count, &a.grid, NULL, NULL, &grid, &err) !=
+        MF_OK) {
+        code = cli_fail_input(&err);
         goto cleanup;
+    }
     code = make_output_dir(a.output_dir);
     if (code != CLI_EXIT_OK)
         goto cleanup;

@@ -17,8 +17,13 @@
  *   place (line or byte offset). Programmer errors are assert()s.
  * - A function that creates an object returns it through out_* and the
  *   caller owns it and frees it with the matching mf_*_free (NULL is fine).
- * - A zero-initialised options struct means the defaults; a NULL options
- *   pointer means the same.
+ * - Options: a NULL options pointer means the defaults. To change a field,
+ *   fill the struct with its mf_*_options_default() and set the field: every
+ *   value, 0 included, then means what it says (a margin of 0 is no margin).
+ *   The defaults are written once, in those functions. A zero-initialised
+ *   struct is taken literally too: it never crashes, and where a zero is out
+ *   of range (a resolution or an angle step of 0) the call that receives it
+ *   fails with MF_ERROR_INVALID.
  * - Meshes are in their own units; volumes in voxel units, where voxel
  *   (i, j, k) has its centre at the integer coordinates (i, j, k). Only
  *   mf_grid converts between the two.
@@ -155,6 +160,9 @@ typedef struct mf_mesh_write_options {
     mf_mesh_format format; /* AUTO: from the extension (.ply writes binary little-endian) */
 } mf_mesh_write_options;
 
+/* The defaults of mf_mesh_write: the format from the extension. */
+void mf_mesh_write_options_default(mf_mesh_write_options *out_options);
+
 /* Writes a mesh to a temporary file beside path and renames it into place,
  * so no half-written file ever carries the final name. Text formats print
  * %.9g, so every float position reads back exactly. OFF becomes COFF when the
@@ -177,13 +185,17 @@ typedef struct mf_grid {
 } mf_grid;
 
 typedef struct mf_grid_options {
-    int resolution;      /* voxels along the longest side of the padded box; 0 = 128 */
-    double voxel_size;   /* > 0: use this size (mesh units) instead of resolution */
-    int margin;          /* empty voxels added on every side; 0 = 8, negative = none */
+    int resolution;      /* voxels along the longest side of the padded box (> 2 * margin) */
+    double voxel_size;   /* > 0: use this size (mesh units) instead of resolution; 0: resolution */
+    int margin;          /* empty voxels added on every side, >= 0 */
     double max_memory;   /* bytes a frame's volumes may take; 0 = half the machine's RAM */
     double outlier_ratio; /* mf_grid_fit_frames: how far a frame may stray from the median
-                           * frame; 0 = 10, negative = no check */
+                           * frame; <= 0 = no check */
 } mf_grid_options;
+
+/* The default grid options (what NULL means): the resolution and margin of
+ * midframe run, no voxel size, half the RAM, the outlier check on. */
+void mf_grid_options_default(mf_grid_options *out_options);
 
 /* Fits a grid around a bounding box (e.g. the union of a sequence's boxes),
  * centred on it. MF_ERROR_LIMIT, before anything is allocated, when a side would
@@ -209,6 +221,21 @@ mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, s
                              const char *const *names, const mf_grid_options *options,
                              mf_grid *out_grid, mf_error *err);
 
+/* Called by mf_grid_fit_sequence before it reads frame `done` (of total)
+ * and once after the last (done == total); a non-zero return stops the fit
+ * with MF_ERROR_INTERRUPTED. */
+typedef int (*mf_grid_progress_fn)(void *user, size_t done, size_t total);
+
+/* The grid of a sequence of mesh files (the one grid that every frame of a
+ * run is voxelized on): reads every frame once for its bounding box, then
+ * mf_grid_fit_frames. MF_ERROR_INVALID naming the file for a frame without
+ * triangles; the reader's error for an unreadable one.
+ * paths: count mesh files (count >= 1). options: may be NULL.
+ * progress: may be NULL. */
+mf_status mf_grid_fit_sequence(const char *const *paths, size_t count, const mf_grid_options *options,
+                               mf_grid_progress_fn progress, void *progress_user, mf_grid *out_grid,
+                               mf_error *err);
+
 /* Number of voxels in a grid. */
 size_t mf_grid_voxel_count(const mf_grid *grid);
 
@@ -223,9 +250,13 @@ void mf_grid_voxel_to_world(const mf_grid *grid, const double voxel[3], double o
  * ==================================================================== */
 
 typedef struct mf_voxelize_options {
-    int directions;      /* ray directions voted over, 1 to 3: x, then y, then z; 0 = 3 */
+    int directions;      /* ray directions voted over, 1 to 3: x, then y, then z */
     int no_surface;      /* non-zero: do not add the voxels that triangles pass through */
 } mf_voxelize_options;
+
+/* The default voxelization (what NULL means): all three directions, surface
+ * voxels added. */
+void mf_voxelize_options_default(mf_voxelize_options *out_options);
 
 /* A voxelized frame. Arrays are owned by the volume. */
 typedef struct mf_volume {
@@ -638,7 +669,7 @@ typedef enum mf_track_search {
     MF_TRACK_SEARCH_FULL          /* exhaustive +-range at step (the baseline) */
 } mf_track_search;
 
-/* Tracking options; zero-initialised = the defaults.
+/* Tracking options: start from mf_track_options_default.
  * Rotation convention: a segment's candidate rotation is R_new = R_delta *
  * R_current, where R_delta = mf_quat_from_euler_xyz(rx, ry, rz) (about the
  * fixed world x, then y, then z axes) turns about the segment's current joint
@@ -649,30 +680,39 @@ typedef struct mf_track_options {
     mf_track_sample sample;
     mf_track_search search;
     mf_track_voxels voxels; /* which reference voxels pay the one-sided term */
-    double step_degrees;   /* angle step; 0 = 2 */
+    double step_degrees;   /* angle step, > 0 */
     double range_degrees;  /* half-width of the full search, and how far (per Euler angle) the
-                            * gradient descent may turn a segment within one frame; 0 = 30 */
-    double reverse_weight; /* weight of the mirror term; 0 = 2 */
-    double cap;            /* mirror term cap in voxels; 0 = 8 */
+                            * gradient descent may turn a segment within one frame; > 0 */
+    double reverse_weight; /* weight of the mirror term, >= 0 */
+    double cap;            /* mirror term cap in voxels, > 0 */
     int predict;           /* non-zero: start each frame from a constant-velocity guess */
-    int passes;            /* sweeps over the body per frame; 0 = 3 (1 = the paper's single sweep):
+    int passes;            /* sweeps over the body per frame, >= 1 (1 = the paper's single sweep):
                             * a later sweep re-assigns the frame's surface voxels with the
                             * pose found so far and searches every segment again from it */
-    int max_iterations;    /* window moves per descent, and torso translation/rotation rounds; 0 = 50 */
+    int max_iterations;    /* window moves per descent, and torso translation/rotation rounds; >= 1 */
     /* Lost-limb recovery: after its own search, a segment whose cost per voxel,
      * scored together with the children it carries and with the frame surface
      * that no segment explains near it, exceeds recover_threshold gets a wide
      * search: every rotation within +-recover_range_degrees at
      * recover_step_degrees (a multiple of step_degrees), then the descent from
      * the best one; kept when it costs less. Two-sided cost only. */
-    double recover_threshold;     /* 0 = 2; negative = never (the paper) */
-    double recover_range_degrees; /* 0 = 90 */
-    double recover_step_degrees;  /* 0 = 16 */
+    double recover_threshold;     /* negative = never (the paper) */
+    double recover_range_degrees; /* > 0 */
+    double recover_step_degrees;  /* > 0 */
     int reanchor; /* non-zero: after each frame, the frame's own occupied voxels, labelled by
                    * their nearest moved reference voxel and carried back to rest coordinates,
                    * become the reference (the joints stay); 0: frame 0's voxels throughout */
     int threads;           /* OpenMP threads for the candidates; 0 = the OpenMP default */
 } mf_track_options;
+
+/* The default tracking options (what NULL means): midframe's search, the
+ * two-sided cost over frame 0's surface voxels with lost-limb recovery. */
+void mf_track_options_default(mf_track_options *out_options);
+
+/* Switches options to the paper's search: the one-sided cost over every
+ * reference voxel, one sweep, no lost-limb recovery. The other fields keep
+ * their values. */
+void mf_track_options_paper(mf_track_options *options);
 
 /* Tracks a reference body through a sequence, one frame after the other. */
 typedef struct mf_tracker mf_tracker;
@@ -778,6 +818,9 @@ typedef struct mf_binding_options {
     double blend_width;
 } mf_binding_options;
 
+/* The default binding (what NULL means): hard assignment. */
+void mf_binding_options_default(mf_binding_options *out_options);
+
 /* Binds every vertex of mesh (frame t1) to the reference body deformed to t1.
  * mesh: not NULL. points: 3 * point_count doubles, the reference points at t1
  * in the mesh's coordinates. labels: point_count segment indices (0..9).
@@ -801,14 +844,18 @@ typedef enum mf_interp_timing {
 } mf_interp_timing;
 
 typedef struct mf_interpolate_options {
-    mf_interp_mode mode;     /* 0 = MF_INTERP_RIGID */
-    mf_interp_timing timing; /* MF_INTERP_RIGID only; 0 = MF_INTERP_TIMING_SMOOTH */
+    mf_interp_mode mode;
+    mf_interp_timing timing; /* MF_INTERP_RIGID only */
     /* The poses of the inputs before t1 and after t2, for the smooth timing;
      * NULL where the sequence has none (its first and last pair): that side
      * then keeps the pair's own speed. */
     const mf_pose *pose_before;
     const mf_pose *pose_after;
 } mf_interpolate_options;
+
+/* The default interpolation (what NULL means): rigid, smooth timing, no
+ * neighbouring poses. */
+void mf_interpolate_options_default(mf_interpolate_options *out_options);
 
 /* The pose at fraction s on the rigid path from pose a to pose b: the torso's
  * rotation slerped and its translation lerped; each limb's (and the head's)
@@ -883,16 +930,19 @@ struct mf_surface_index; /* metrics.c's nearest-surface index, declared below */
 
 typedef struct mf_refine_options {
     double max_distance;   /* a match farther than this is an outlier, in units of the scale
-                            * argument (the voxel size in a run); 0 = 10 */
+                            * argument (the voxel size in a run); >= 0 */
     double min_normal_dot; /* a match whose t2 triangle normal has a cosine below this with the
                             * moved vertex's normal (at the articulated pose, before any
-                            * correction) is rejected; 0 = 0.3; <= -1: no normal test */
-    int smoothing_passes;  /* Laplacian passes over the field per round; 0 = 2, negative = none */
+                            * correction) is rejected; <= -1: no normal test */
+    int smoothing_passes;  /* Laplacian passes over the field per round; 0 = none */
     int iterations;        /* match-and-smooth rounds (the first searches mesh t2, the others
-                            * re-project onto the triangle matched first); 0 = 6 */
+                            * re-project onto the triangle matched first); >= 1 */
     int no_displacement;   /* non-zero: match for colours only; the field stays zero */
     int no_colors;         /* non-zero: no target colours */
 } mf_refine_options;
+
+/* The default refinement (what NULL means). */
+void mf_refine_options_default(mf_refine_options *out_options);
 
 /* A correction of mesh t1 moved to t2, one entry per vertex of mesh t1. */
 typedef struct mf_refinement {
@@ -1222,28 +1272,25 @@ typedef int (*mf_sequence_progress_fn)(void *user, const mf_sequence_progress *p
 typedef int (*mf_sequence_cancel_fn)(void *user);
 
 typedef enum mf_refine_mode {
-    MF_REFINE_DEFAULT = 0, /* MF_REFINE_ON */
-    MF_REFINE_ON,          /* non-rigid endpoint refinement (refine.c) */
+    MF_REFINE_ON = 0,      /* non-rigid endpoint refinement (refine.c) */
     MF_REFINE_OFF          /* articulated motion only (the paper's) */
 } mf_refine_mode;
 
 typedef enum mf_color_mode {
-    MF_COLOR_DEFAULT = 0,  /* MF_COLOR_BLEND */
-    MF_COLOR_KEEP,         /* mid-frames carry mesh t1's colours (the paper's) */
-    MF_COLOR_BLEND         /* blended by s towards mesh t2's colour under each vertex */
+    MF_COLOR_BLEND = 0,    /* blended by s towards mesh t2's colour under each vertex */
+    MF_COLOR_KEEP          /* mid-frames carry mesh t1's colours (the paper's) */
 } mf_color_mode;
 
-/* Options of a whole run; zero-initialised = the defaults. */
+/* Options of a whole run: start from mf_sequence_options_default. */
 typedef struct mf_sequence_options {
-    mf_grid_options grid;            /* the sequence grid, fitted to all frames' bounds */
+    mf_grid_options grid;            /* the grid fitted to all frames' bounds */
     mf_voxelize_options voxelize;
-    mf_distance_metric metric;       /* 0 = L1, the paper's */
+    mf_distance_metric metric;
     mf_track_options track;
-    mf_timing timing;                /* zero = mf_timing_from_factor(3) */
-    double fps_in;                   /* input frame rate, for motion.json; 0 = 8 */
+    mf_timing timing;                /* output frame k at input time k * timing */
+    double fps_in;                   /* input frame rate, for motion.json; > 0 */
     mf_interpolate_options interpolate;
-    double blend_voxels;             /* joint blend width in voxels; 0 = 1.5 */
-    int hard_assignment;             /* non-zero: no joint blend (the paper's) */
+    double blend_voxels;             /* joint blend width in voxels; 0 = hard assignment (the paper's) */
     mf_refine_mode refine;
     mf_refine_options refine_options; /* max_distance in voxels */
     mf_color_mode color;
@@ -1255,6 +1302,15 @@ typedef struct mf_sequence_options {
     mf_sequence_cancel_fn cancel;    /* may be NULL */
     void *cancel_user;
 } mf_sequence_options;
+
+/* The default run (what NULL means): every stage's defaults, 3 output
+ * frames per input frame, binary PLY, no callbacks. */
+void mf_sequence_options_default(mf_sequence_options *out_options);
+
+/* Switches options to the paper's method: mf_track_options_paper, linear
+ * interpolation at constant speed, hard assignment, no refinement, mesh t1's
+ * colours. The other fields keep their values. */
+void mf_sequence_options_paper(mf_sequence_options *options);
 
 /* What a run did. */
 typedef struct mf_sequence_summary {

@@ -53,7 +53,8 @@ static void test_voxel_size_and_margin_options(void **state)
 {
     (void)state;
     const float lo[3] = {-1, -1, -1}, hi[3] = {1, 3, 1};
-    mf_grid_options opt = {0};
+    mf_grid_options opt;
+    mf_grid_options_default(&opt);
     opt.voxel_size = 0.5;
     opt.margin = 2;
     mf_grid grid;
@@ -62,8 +63,8 @@ static void test_voxel_size_and_margin_options(void **state)
     assert_int_equal(grid.dims[0], 4 + 4);
     assert_int_equal(grid.dims[1], 8 + 4);
     assert_int_equal(grid.dims[2], 4 + 4);
-    /* Negative margin: none. */
-    opt.margin = -1;
+    /* A margin of 0: none. */
+    opt.margin = 0;
     assert_int_equal(mf_grid_fit(lo, hi, &opt, &grid, NULL), MF_OK);
     assert_int_equal(grid.dims[1], 8);
     assert_true(fabs(grid.origin[1] - (-1.0)) < 1e-12);
@@ -87,7 +88,8 @@ static void test_rejects_bad_bounds_and_options(void **state)
     bad[1] = INFINITY;
     assert_int_equal(mf_grid_fit(lo, bad, NULL, &grid, &err), MF_ERROR_INVALID);
     assert_int_equal(mf_grid_fit(hi, lo, NULL, &grid, &err), MF_ERROR_INVALID);
-    mf_grid_options opt = {0};
+    mf_grid_options opt;
+    mf_grid_options_default(&opt);
     opt.resolution = 16; /* no room inside two margins of 8 */
     assert_int_equal(mf_grid_fit(lo, hi, &opt, &grid, &err), MF_ERROR_INVALID);
     opt.resolution = 0;
@@ -103,7 +105,8 @@ static void test_refuses_absurd_sizes_before_allocating(void **state)
     mf_grid grid;
     mf_error err;
     const float lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
-    mf_grid_options opt = {0};
+    mf_grid_options opt;
+    mf_grid_options_default(&opt);
     /* 2000^3 voxels do not fit 32-bit indices. */
     opt.voxel_size = 1.0 / 2000;
     opt.max_memory = 1e15;
@@ -112,7 +115,7 @@ static void test_refuses_absurd_sizes_before_allocating(void **state)
     opt.voxel_size = 1e-6;
     assert_int_equal(mf_grid_fit(lo, hi, &opt, &grid, &err), MF_ERROR_LIMIT);
     /* A memory limit: 256^3 needs well over 1 MiB; the message says how much. */
-    memset(&opt, 0, sizeof opt);
+    mf_grid_options_default(&opt);
     opt.resolution = 256;
     opt.max_memory = 1 << 20;
     assert_int_equal(mf_grid_fit(lo, hi, &opt, &grid, &err), MF_ERROR_LIMIT);

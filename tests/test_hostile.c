@@ -39,7 +39,8 @@ static void test_sequence_grid_is_the_union_of_agreeing_frames(void **state)
     (void)state;
     float lo[3 * FRAMES], hi[3 * FRAMES];
     walking_boxes(lo, hi);
-    mf_grid_options options = {0};
+    mf_grid_options options;
+    mf_grid_options_default(&options);
     options.voxel_size = 0.01;
     mf_grid frames_grid, union_grid;
     mf_error err;
@@ -64,7 +65,8 @@ static void test_frame_in_millimetres_is_named(void **state)
         lo[9 + a] *= 1000.0f; /* frame 3 in millimetres */
         hi[9 + a] *= 1000.0f;
     }
-    mf_grid_options options = {0};
+    mf_grid_options options;
+    mf_grid_options_default(&options);
     options.voxel_size = 0.01;
     mf_grid grid;
     mf_error err;
@@ -82,8 +84,10 @@ static void test_frame_in_millimetres_is_named(void **state)
     assert_null(strstr(err.message, "f3.ply"));
     /* With --resolution instead, the grid would fit but the body would be a
      * fraction of a voxel: the check is what catches it. */
+    mf_grid_options defaults;
+    mf_grid_options_default(&defaults);
     options.voxel_size = 0;
-    options.outlier_ratio = 0;
+    options.outlier_ratio = defaults.outlier_ratio;
     assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, frame_names, &options, &grid, &err), MF_ERROR_INVALID);
     expect_message(&err, "f3.ply");
 }
@@ -110,7 +114,8 @@ static void test_tiny_frame_and_far_frame_are_named(void **state)
     expect_message(&err, "f5.ply: its centre lies");
     expect_message(&err, "different coordinate systems");
     /* A larger ratio lets it through. */
-    mf_grid_options options = {0};
+    mf_grid_options options;
+    mf_grid_options_default(&options);
     options.outlier_ratio = 1000;
     assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, frame_names, &options, &grid, &err), MF_OK);
 }
@@ -134,7 +139,8 @@ static void test_memory_limit_is_refused_saying_how_much(void **state)
 {
     (void)state;
     const float lo[3] = {0, 0, 0}, hi[3] = {1, 2, 1};
-    mf_grid_options options = {0};
+    mf_grid_options options;
+    mf_grid_options_default(&options);
     options.voxel_size = 0.005; /* 216 x 416 x 216 voxels with the margin */
     options.max_memory = 64.0 * 1048576.0;
     mf_grid grid;
@@ -179,7 +185,8 @@ static void test_empty_mesh_reads_and_voxelizes_to_nothing(void **state)
     expect_message(&err, "not finite (empty mesh?)");
     /* On a grid from elsewhere it is simply empty, and so is its distance field. */
     const float unit_lo[3] = {0, 0, 0}, unit_hi[3] = {1, 1, 1};
-    mf_grid_options options = {0};
+    mf_grid_options options;
+    mf_grid_options_default(&options);
     options.resolution = 24;
     assert_int_equal(mf_grid_fit(unit_lo, unit_hi, &options, &grid, &err), MF_OK);
     mf_volume *volume = NULL;
@@ -206,7 +213,8 @@ static void test_single_triangle_gives_surface_voxels_only(void **state)
     mf_mesh *mesh = read_text_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", MF_MESH_FORMAT_OFF, MF_OK, &err);
     float lo[3], hi[3];
     mf_mesh_compute_bounds(mesh, lo, hi);
-    mf_grid_options options = {0};
+    mf_grid_options options;
+    mf_grid_options_default(&options);
     options.resolution = 32; /* flat in z: the grid still gets one inner voxel layer */
     mf_grid grid;
     assert_int_equal(mf_grid_fit(lo, hi, &options, &grid, &err), MF_OK);
@@ -235,7 +243,8 @@ static void test_all_vertices_identical(void **state)
     mf_grid grid;
     assert_int_equal(mf_grid_fit(lo, hi, NULL, &grid, &err), MF_ERROR_INVALID);
     expect_message(&err, "the bounding box is a single point; give a voxel size");
-    mf_grid_options options = {0};
+    mf_grid_options options;
+    mf_grid_options_default(&options);
     options.voxel_size = 0.1;
     assert_int_equal(mf_grid_fit(lo, hi, &options, &grid, &err), MF_OK);
     mf_volume *volume = NULL;

@@ -168,7 +168,8 @@ static void test_shifted_sphere_is_followed(void **state)
     mf_mesh *t1 = make_sphere(0.5, origin, 20, 40, 0.0, 0);
     mf_mesh *t2 = make_sphere(0.5, shifted, 23, 45, 0.3, 0);
     mf_surface_index *index = index_of(t2);
-    mf_refine_options options = {0};
+    mf_refine_options options;
+    mf_refine_options_default(&options);
     options.iterations = 4;
     mf_refinement *r = refine(t1, t2, index, 0.04, &options);
     mf_mesh *end = corrected(t1, r);
@@ -202,7 +203,8 @@ static void test_far_away_part_is_not_snapped_to(void **state)
     mf_surface_index *body_index = index_of(body_t2);
     assert_true(farthest_vertex(end, body_index, 0, body_t1->vertex_count) < 0.004);
     /* A wider tolerance snaps the part after all. */
-    mf_refine_options wide = {0};
+    mf_refine_options wide;
+    mf_refine_options_default(&wide);
     wide.max_distance = 40; /* voxels: 2.0 */
     mf_refinement *snapped = refine(t1, t2, index, 0.05, &wide);
     double moved = 0;
@@ -240,7 +242,8 @@ static void test_surface_facing_away_is_rejected(void **state)
         assert_true(r->displacements[i] == 0.0f);
     mf_refinement_free(r);
     /* Without the normal test the same matches are taken. */
-    mf_refine_options any_side = {0};
+    mf_refine_options any_side;
+    mf_refine_options_default(&any_side);
     any_side.min_normal_dot = -1;
     r = refine(t1, t2, index, 0.05, &any_side);
     assert_int_equal(r->matched, t1->vertex_count);
@@ -326,8 +329,10 @@ static void test_smoothing_keeps_the_field_smooth(void **state)
             t2->positions[3 * v + k] = (float)(t2->positions[3 * v + k] * bump);
     }
     mf_surface_index *index = index_of(t2);
-    mf_refine_options raw = {0}, smooth = {0};
-    raw.smoothing_passes = -1;
+    mf_refine_options raw, smooth;
+    mf_refine_options_default(&raw);
+    mf_refine_options_default(&smooth);
+    raw.smoothing_passes = 0;
     raw.iterations = 1;
     smooth.iterations = 1;
     mf_refinement *rough = refine(t1, t2, index, 0.05, &raw);
@@ -375,7 +380,8 @@ static void test_color_blend_goes_from_t1_to_t2_colours(void **state)
     assert_non_null(colors);
 
     /* Colours only: matches from the uncorrected vertices. */
-    mf_refine_options colors_only = {0};
+    mf_refine_options colors_only;
+    mf_refine_options_default(&colors_only);
     colors_only.no_displacement = 1;
     mf_refinement *r = refine(t1, t2, index, 0.05, &colors_only);
     assert_non_null(r->target_colors);
@@ -409,7 +415,8 @@ static void test_color_blend_goes_from_t1_to_t2_colours(void **state)
     mf_refinement_free(r);
 
     /* No colours asked for, or none on t1: none given. */
-    mf_refine_options no_colors = {0};
+    mf_refine_options no_colors;
+    mf_refine_options_default(&no_colors);
     no_colors.no_colors = 1;
     r = refine(t1, t2, index, 0.05, &no_colors);
     assert_null(r->target_colors);
@@ -685,7 +692,8 @@ static void test_result_equals_the_plain_reference(void **state)
     mf_surface_index *index = index_of(full);
     mf_refinement *r = NULL;
     /* Not the defaults, so the reference follows the options, not a copy of them. */
-    mf_refine_options options = {0};
+    mf_refine_options options;
+    mf_refine_options_default(&options);
     options.iterations = 5;
     options.smoothing_passes = 3;
     assert_int_equal(mf_refine_compute(t1, moved, full, index, 0.04, &options, &r, NULL), MF_OK);
@@ -702,7 +710,8 @@ static void test_result_equals_the_plain_reference(void **state)
     assert_memory_equal(r->displacements, displacements, 3 * sizeof(float) * t1->vertex_count);
     assert_memory_equal(r->target_colors, colors, 3 * (size_t)t1->vertex_count);
     /* The inside-out part did meet the facing test: without it, more match. */
-    mf_refine_options no_facing_test = {0};
+    mf_refine_options no_facing_test;
+    mf_refine_options_default(&no_facing_test);
     no_facing_test.min_normal_dot = -1;
     mf_refinement *unfiltered = NULL;
     assert_int_equal(mf_refine_compute(t1, moved, full, index, 0.04, &no_facing_test, &unfiltered, NULL), MF_OK);

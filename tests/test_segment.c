@@ -36,7 +36,7 @@ static void frame0_make(frame0 *f, mf_synth_motion motion, int resolution)
     float lo[3], hi[3];
     mf_mesh_compute_bounds(f->mesh, lo, hi);
     mf_grid_options g;
-    memset(&g, 0, sizeof g);
+    mf_grid_options_default(&g);
     g.resolution = resolution;
     if (mf_grid_fit(lo, hi, &g, &f->grid, &err) != MF_OK ||
         mf_volume_build(f->mesh, &f->grid, NULL, &f->volume, &err) != MF_OK)

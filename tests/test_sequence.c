@@ -137,7 +137,7 @@ static int record_progress(void *user, const mf_sequence_progress *p)
 
 static void small_run_options(mf_sequence_options *options)
 {
-    memset(options, 0, sizeof *options);
+    mf_sequence_options_default(options);
     options->grid.resolution = 64;
     options->track.threads = 1;
 }
@@ -316,7 +316,7 @@ static void test_run_with_fps_ratio_and_rig_only(void **state)
     mf_sequence_options options;
     small_run_options(&options);
     options.interpolate.mode = MF_INTERP_LINEAR;
-    options.hard_assignment = 1;
+    options.blend_voxels = 0;
     options.format = MF_MESH_FORMAT_OBJ;
     options.fps_in = 2;
     assert_int_equal(mf_timing_from_fps(2, 5, &options.timing, NULL), MF_OK);
@@ -414,7 +414,7 @@ static void make_synth(synth_fixture *f, const char *tag)
 
 static void synth_options(mf_sequence_options *options)
 {
-    memset(options, 0, sizeof *options);
+    mf_sequence_options_default(options);
     options->grid.resolution = 40;
     options->track.threads = 1;
 }

@@ -119,7 +119,7 @@ static void test_reanchoring_a_still_body_stays_put(void **state)
     size_t keep_count = f.count;
     f.count = 4;
     mf_track_options options;
-    memset(&options, 0, sizeof options);
+    mf_track_options_default(&options);
     options.reanchor = 1;
     mf_motion *motion = NULL;
     mf_error err;
@@ -161,7 +161,7 @@ static void test_whole_voxel_shift_is_found_exactly(void **state)
     mf_mesh_compute_bounds(mesh, lo, hi);
     mf_grid grid;
     mf_grid_options g;
-    memset(&g, 0, sizeof g);
+    mf_grid_options_default(&g);
     g.resolution = 64;
     assert_int_equal(mf_grid_fit(lo, hi, &g, &grid, &err), MF_OK);
     const int shift[3] = {2, -1, 3};
@@ -180,7 +180,7 @@ static void test_whole_voxel_shift_is_found_exactly(void **state)
     assert_int_equal(mf_reference_build_from_labels(v0, mesh, labels, mesh->vertex_count, &rig, &body, &err), MF_OK);
     for (int cost = 0; cost < 2; cost++) {
         mf_track_options options;
-        memset(&options, 0, sizeof options);
+        mf_track_options_default(&options);
         options.cost = (mf_track_cost)cost;
         assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_OK);
         mf_motion_frame frame;
@@ -296,7 +296,7 @@ static void check_cesiumman(size_t step)
     fixture_score two, one;
     track_and_score(&f, NULL, &two, NULL);
     mf_track_options options;
-    memset(&options, 0, sizeof options);
+    mf_track_options_default(&options);
     options.cost = MF_TRACK_COST_ONE_SIDED;
     track_and_score(&f, &options, &one, NULL);
     char what[64];
@@ -353,7 +353,7 @@ static void score_with_and_without_recovery(const fixture *f, const char *what, 
                                             fixture_score *plain)
 {
     mf_track_options options;
-    memset(&options, 0, sizeof options);
+    mf_track_options_default(&options);
     track_and_score(f, &options, recovered, NULL);
     options.recover_threshold = -1;
     track_and_score(f, &options, plain, NULL);
@@ -408,7 +408,7 @@ static void test_recovery_options_are_checked(void **state)
                                                     &err),
                      MF_OK);
     mf_track_options options;
-    memset(&options, 0, sizeof options);
+    mf_track_options_default(&options);
     options.recover_step_degrees = 15; /* not a multiple of the 2-degree step */
     mf_tracker *tracker = NULL;
     assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_ERROR_INVALID);
@@ -427,7 +427,7 @@ static void test_two_sided_is_not_worse_on_synthetic_walk(void **state)
     fixture f;
     fixture_synth(MF_SYNTH_MOTION_WALK, 3, 128, &f);
     mf_track_options options;
-    memset(&options, 0, sizeof options);
+    mf_track_options_default(&options);
     fixture_score two, one;
     track_and_score(&f, &options, &two, NULL);
     options.cost = MF_TRACK_COST_ONE_SIDED;
@@ -450,7 +450,7 @@ static void test_gradient_matches_full_search_with_far_fewer_evaluations(void **
         size_t all = f.count;
         f.count = 3;
         mf_track_options options;
-        memset(&options, 0, sizeof options);
+        mf_track_options_default(&options);
         fixture_score gradient, full;
         mf_motion *mg = NULL, *mfull = NULL;
         track_and_score(&f, &options, &gradient, &mg);
@@ -485,7 +485,7 @@ static void test_results_do_not_depend_on_the_thread_count(void **state)
     mf_motion *motions[2] = {NULL, NULL};
     for (int k = 0; k < 2; k++) {
         mf_track_options options;
-        memset(&options, 0, sizeof options);
+        mf_track_options_default(&options);
         options.threads = k + 1;
         options.sample = MF_TRACK_SAMPLE_TRILINEAR; /* the floating-point sums */
         mf_error err;
@@ -544,7 +544,7 @@ static void test_inside_share_reveals_a_limb_hidden_in_the_body(void **state)
     mf_distance_field *field = NULL;
     assert_int_equal(mf_distance_build(cut, MF_DISTANCE_L1, &field, &err), MF_OK);
     mf_track_options options;
-    memset(&options, 0, sizeof options);
+    mf_track_options_default(&options);
     options.cost = MF_TRACK_COST_ONE_SIDED;
     mf_tracker *tracker = NULL;
     assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_OK);
@@ -617,7 +617,7 @@ static void test_segment_missing_from_a_frame_is_held_and_flagged(void **state)
     float lo[3], hi[3];
     mf_mesh_compute_bounds(whole, lo, hi);
     mf_grid_options g;
-    memset(&g, 0, sizeof g);
+    mf_grid_options_default(&g);
     g.voxel_size = 1.0;
     mf_grid grid;
     mf_error err;

@@ -20,7 +20,8 @@ static mf_grid fitted_grid(const mf_mesh *mesh, int resolution)
 {
     float lo[3], hi[3];
     mf_mesh_compute_bounds(mesh, lo, hi);
-    mf_grid_options opt = {0};
+    mf_grid_options opt;
+    mf_grid_options_default(&opt);
     opt.resolution = resolution;
     mf_grid grid;
     assert_int_equal(mf_grid_fit(lo, hi, &opt, &grid, NULL), MF_OK);
@@ -29,8 +30,10 @@ static mf_grid fitted_grid(const mf_mesh *mesh, int resolution)
 
 static mf_volume *voxelize(const mf_mesh *mesh, const mf_grid *grid, int directions, int no_surface)
 {
-    mf_voxelize_options opt = {0};
-    opt.directions = directions;
+    mf_voxelize_options opt;
+    mf_voxelize_options_default(&opt);
+    if (directions) /* 0 here: the default */
+        opt.directions = directions;
     opt.no_surface = no_surface;
     mf_volume *vol = NULL;
     mf_error err;
@@ -513,7 +516,8 @@ static void test_rejects_bad_input(void **state)
     mf_grid grid = unit_grid(8);
     mf_volume *vol = (mf_volume *)&grid; /* must be reset to NULL on failure */
     mf_error err;
-    mf_voxelize_options opt = {0};
+    mf_voxelize_options opt;
+    mf_voxelize_options_default(&opt);
     opt.directions = 4;
     assert_int_equal(mf_volume_build(box, &grid, &opt, &vol, &err), MF_ERROR_INVALID);
     assert_null(vol);
@@ -621,7 +625,8 @@ static void test_command_writes_point_clouds(void **state)
         ulo[k] = fminf(alo[k], blo[k]);
         uhi[k] = fmaxf(ahi[k], bhi[k]);
     }
-    mf_grid_options opt = {0};
+    mf_grid_options opt;
+    mf_grid_options_default(&opt);
     opt.resolution = 40;
     mf_grid grid;
     assert_int_equal(mf_grid_fit(ulo, uhi, &opt, &grid, NULL), MF_OK);

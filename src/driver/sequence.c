@@ -21,9 +21,6 @@
 #include "base/internal.h"
 #include "base/mathx.h"
 
-#define DEFAULT_FACTOR 3
-#define DEFAULT_FPS_IN 8.0
-#define DEFAULT_BLEND_VOXELS 1.5
 #define MOTION_FILE_NAME "motion.json"
 
 static const char *const stage_names[MF_STAGE_COUNT] = {
@@ -257,24 +254,51 @@ static mf_status blame_file(mf_status status, const char *path, mf_error *err)
     return mf__error_set(err, status, "%s: %s", path, message);
 }
 
-static void resolve_options(const mf_sequence_options *given, mf_sequence_options *out)
+void mf_sequence_options_default(mf_sequence_options *out_options)
+{
+    memset(out_options, 0, sizeof *out_options);
+    mf_grid_options_default(&out_options->grid);
+    mf_voxelize_options_default(&out_options->voxelize);
+    out_options->metric = MF_DISTANCE_L1;
+    mf_track_options_default(&out_options->track);
+    mf_timing_from_factor(3, &out_options->timing);
+    out_options->fps_in = 8.0;
+    mf_interpolate_options_default(&out_options->interpolate);
+    out_options->blend_voxels = 1.5;
+    out_options->refine = MF_REFINE_ON;
+    mf_refine_options_default(&out_options->refine_options);
+    out_options->color = MF_COLOR_BLEND;
+    out_options->format = MF_MESH_FORMAT_PLY;
+}
+
+void mf_sequence_options_paper(mf_sequence_options *options)
+{
+    mf_track_options_paper(&options->track);
+    options->interpolate.mode = MF_INTERP_LINEAR;
+    options->interpolate.timing = MF_INTERP_TIMING_CONSTANT;
+    options->blend_voxels = 0;
+    options->refine = MF_REFINE_OFF;
+    options->color = MF_COLOR_KEEP;
+}
+
+/* The caller's options (the defaults for NULL), checked where the stages
+ * below do not check them. */
+static mf_status resolve_options(const mf_sequence_options *given, mf_sequence_options *out, mf_error *err)
 {
     if (given)
         *out = *given;
     else
-        memset(out, 0, sizeof *out);
-    if (out->timing.step_num == 0 || out->timing.step_den == 0)
-        mf_timing_from_factor(DEFAULT_FACTOR, &out->timing);
-    if (!(out->fps_in > 0))
-        out->fps_in = DEFAULT_FPS_IN;
-    if (!(out->blend_voxels > 0))
-        out->blend_voxels = DEFAULT_BLEND_VOXELS;
+        mf_sequence_options_default(out);
     if (out->format == MF_MESH_FORMAT_AUTO)
         out->format = MF_MESH_FORMAT_PLY;
-    if (out->refine == MF_REFINE_DEFAULT)
-        out->refine = MF_REFINE_ON;
-    if (out->color == MF_COLOR_DEFAULT)
-        out->color = MF_COLOR_BLEND;
+    if (out->timing.step_num == 0 || out->timing.step_den == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "the output timing %llu/%llu is not a positive ratio",
+                             (unsigned long long)out->timing.step_num, (unsigned long long)out->timing.step_den);
+    if (!(out->fps_in > 0 && isfinite(out->fps_in)))
+        return mf__error_set(err, MF_ERROR_INVALID, "an input frame rate of %g (it must be > 0)", out->fps_in);
+    if (!(out->blend_voxels >= 0 && isfinite(out->blend_voxels)))
+        return mf__error_set(err, MF_ERROR_INVALID, "blend width must be a number of voxels >= 0");
+    return MF_OK;
 }
 
 /* The run stops: asked to by the caller. */
@@ -293,35 +317,21 @@ static mf_status poll_cancel(const run_state *run, mf_error *err)
 }
 
 /* Pass 1: every frame's bounds, checked to belong together (a frame in
- * other units is named), for one grid over the sequence. */
-static mf_status fit_sequence_grid(run_state *run, mf_error *err)
+ * other units is named), for one grid over the sequence; the caller's
+ * cancel is polled between the frames. */
+static int poll_cancel_between_frames(void *user, size_t done, size_t total)
 {
-    size_t count = run->input_count, bytes;
-    if (mf__mul_size(count, 3 * sizeof(float), &bytes))
-        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for the bounds of %zu frames", count);
-    float *lo = malloc(bytes), *hi = malloc(bytes);
-    mf_status status = MF_OK;
-    if (!lo || !hi) {
-        status = mf__error_set(err, MF_ERROR_NOMEM, "out of memory for the bounds of %zu frames", count);
-        goto cleanup;
-    }
-    for (size_t i = 0; i < count && status == MF_OK; i++) {
-        status = poll_cancel(run, err);
-        mf_mesh *mesh = NULL;
-        if (status == MF_OK)
-            status = mf_mesh_read(run->inputs[i], &mesh, NULL, err);
-        if (status == MF_OK && (mesh->vertex_count == 0 || mesh->triangle_count == 0))
-            status = mf__error_set(err, MF_ERROR_INVALID, "%s: the frame has no triangles", run->inputs[i]);
-        if (status == MF_OK)
-            mf_mesh_compute_bounds(mesh, lo + 3 * i, hi + 3 * i);
-        mf_mesh_free(mesh);
-    }
-    if (status == MF_OK)
-        status = mf_grid_fit_frames(lo, hi, count, run->inputs, &run->options.grid, &run->grid, err);
-cleanup:
-    free(lo);
-    free(hi);
-    return status;
+    const run_state *run = user;
+    if (done == total)
+        return 0; /* the bounds are read: the next poll is the first frame's */
+    return run->options.cancel && run->options.cancel(run->options.cancel_user);
+}
+
+static mf_status fit_grid(run_state *run, mf_error *err)
+{
+    mf_status status = mf_grid_fit_sequence(run->inputs, run->input_count, &run->options.grid,
+                                            poll_cancel_between_frames, run, &run->grid, err);
+    return status == MF_ERROR_INTERRUPTED ? stop_run(run, err) : status;
 }
 
 static const char *output_path(run_state *run, const char *name)
@@ -373,7 +383,9 @@ static mf_status bind_current(run_state *run, const mf_pose *pose, mf_binding **
             return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for %zu reference points", body->point_count);
     }
     pose_reference(run, pose, run->posed_points);
-    mf_binding_options options = {run->options.hard_assignment ? 0.0 : run->blend_width};
+    mf_binding_options options;
+    mf_binding_options_default(&options);
+    options.blend_width = run->blend_width;
     return mf_binding_compute(run->current, run->posed_points, body->labels, body->point_count, &options,
                               out_binding, err);
 }
@@ -707,7 +719,6 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
     run.labels = labels;
     run.label_count = label_count;
     run.output_dir = output_dir;
-    resolve_options(options, &run.options);
     run.summary.input_count = input_count;
     run.endpoint_before = run.endpoint_after = NAN;
     mf_status status = MF_OK;
@@ -715,10 +726,9 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
         status = mf__error_set(err, MF_ERROR_INVALID, "no input frames");
         goto cleanup;
     }
-    if (!(run.options.blend_voxels > 0 && isfinite(run.options.blend_voxels))) {
-        status = mf__error_set(err, MF_ERROR_INVALID, "blend width must be a positive number of voxels");
+    status = resolve_options(options, &run.options, err);
+    if (status != MF_OK)
         goto cleanup;
-    }
     run.output_count = mf_timing_output_count(&run.options.timing, input_count);
     run.path_size = strlen(output_dir) + 64;
     run.path_buffer = malloc(run.path_size);
@@ -731,7 +741,7 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
         run.summary.failed_writing = 1;
         goto cleanup;
     }
-    status = fit_sequence_grid(&run, err);
+    status = fit_grid(&run, err);
     if (status != MF_OK)
         goto cleanup;
     run.summary.grid = run.grid;

@@ -409,6 +409,12 @@ static mf_status check_mesh(const mf_mesh *mesh, const char *path, mf_error *err
     return MF_OK;
 }
 
+void mf_mesh_write_options_default(mf_mesh_write_options *out_options)
+{
+    memset(out_options, 0, sizeof *out_options);
+    out_options->format = MF_MESH_FORMAT_AUTO;
+}
+
 mf_status mf_mesh_write(const char *path, const mf_mesh *mesh, const mf_mesh_write_options *options,
                         mf_error *err)
 {

@@ -20,9 +20,13 @@
 #include "base/internal.h"
 #include "volume/volume_internal.h"
 
-#define DEFAULT_RESOLUTION 128
-#define DEFAULT_MARGIN 8
-#define DEFAULT_OUTLIER_RATIO 10.0
+void mf_grid_options_default(mf_grid_options *out_options)
+{
+    memset(out_options, 0, sizeof *out_options);
+    out_options->resolution = 128;
+    out_options->margin = 8;
+    out_options->outlier_ratio = 10.0;
+}
 
 size_t mf_grid_voxel_count(const mf_grid *grid)
 {
@@ -105,11 +109,14 @@ mf_status mf__grid_check(const mf_grid *grid, mf_error *err)
 mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
                       const mf_grid_options *options, mf_grid *out_grid, mf_error *err)
 {
-    static const mf_grid_options defaults = {0};
-    if (!options)
+    mf_grid_options defaults;
+    if (!options) {
+        mf_grid_options_default(&defaults);
         options = &defaults;
-    int margin = options->margin == 0 ? DEFAULT_MARGIN : (options->margin < 0 ? 0 : options->margin);
-    int resolution = options->resolution == 0 ? DEFAULT_RESOLUTION : options->resolution;
+    }
+    int margin = options->margin, resolution = options->resolution;
+    if (margin < 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: a margin of %d voxels (it must be >= 0)", margin);
 
     double extent[3], longest = 0;
     int longest_axis = 0;
@@ -275,6 +282,11 @@ mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, s
     assert(bounds_min && bounds_max && out_grid);
     if (count == 0)
         return mf__error_set(err, MF_ERROR_INVALID, "grid: no frames");
+    mf_grid_options defaults;
+    if (!options) {
+        mf_grid_options_default(&defaults);
+        options = &defaults;
+    }
     char buffer[32];
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (size_t i = 0; i < count; i++) {
@@ -287,11 +299,46 @@ mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, s
             hi[a] = fhi[a] > hi[a] ? fhi[a] : hi[a];
         }
     }
-    double ratio = options && options->outlier_ratio != 0 ? options->outlier_ratio : DEFAULT_OUTLIER_RATIO;
+    double ratio = options->outlier_ratio;
     if (ratio > 0) {
         mf_status status = check_frames_agree(bounds_min, bounds_max, count, names, ratio, err);
         if (status != MF_OK)
             return status;
     }
     return mf_grid_fit(lo, hi, options, out_grid, err);
+}
+
+mf_status mf_grid_fit_sequence(const char *const *paths, size_t count, const mf_grid_options *options,
+                               mf_grid_progress_fn progress, void *progress_user, mf_grid *out_grid,
+                               mf_error *err)
+{
+    assert(paths && out_grid);
+    size_t bytes;
+    if (mf__mul_size(count, 3 * sizeof(float), &bytes))
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for the bounds of %zu frames", count);
+    float *lo = malloc(bytes + 1), *hi = malloc(bytes + 1);
+    mf_status status = MF_OK;
+    if (!lo || !hi)
+        status = mf__error_set(err, MF_ERROR_NOMEM, "out of memory for the bounds of %zu frames", count);
+    for (size_t i = 0; i <= count && status == MF_OK; i++) {
+        if (progress && progress(progress_user, i, count)) {
+            status = mf__error_set(err, MF_ERROR_INTERRUPTED, "stopped after the bounds of %zu of %zu frames", i,
+                                   count);
+            break;
+        }
+        if (i == count)
+            break;
+        mf_mesh *mesh = NULL;
+        status = mf_mesh_read(paths[i], &mesh, NULL, err);
+        if (status == MF_OK && mesh->vertex_count > 0 && mesh->triangle_count == 0)
+            status = mf__error_set(err, MF_ERROR_INVALID, "%s: the frame has no triangles", paths[i]);
+        if (status == MF_OK)
+            mf_mesh_compute_bounds(mesh, lo + 3 * i, hi + 3 * i);
+        mf_mesh_free(mesh);
+    }
+    if (status == MF_OK)
+        status = mf_grid_fit_frames(lo, hi, count, paths, options, out_grid, err);
+    free(lo);
+    free(hi);
+    return status;
 }

@@ -552,17 +552,25 @@ static mf_status check_mesh(const mf_mesh *mesh, mf_error *err)
     return MF_OK;
 }
 
+void mf_voxelize_options_default(mf_voxelize_options *out_options)
+{
+    memset(out_options, 0, sizeof *out_options);
+    out_options->directions = 3;
+}
+
 mf_status mf_volume_build(const mf_mesh *mesh, const mf_grid *grid, const mf_voxelize_options *options,
                           mf_volume **out_volume, mf_error *err)
 {
-    static const mf_voxelize_options defaults = {0};
-    if (!options)
+    mf_voxelize_options defaults;
+    if (!options) {
+        mf_voxelize_options_default(&defaults);
         options = &defaults;
+    }
     *out_volume = NULL;
     mf_status status = mf__grid_check(grid, err);
     if (status != MF_OK)
         return status;
-    int directions = options->directions == 0 ? 3 : options->directions;
+    int directions = options->directions;
     if (directions < 1 || directions > 3)
         return mf__error_set(err, MF_ERROR_INVALID, "voxelize: %d ray directions (allowed 1 to 3)",
                              options->directions);
