@@ -72,9 +72,12 @@ static void test_voxel_size_and_margin_options(void **state)
     const float point[3] = {1, 1, 1};
     mf_error err;
     assert_int_equal(mf_grid_fit(point, point, NULL, &grid, &err), MF_ERROR_INVALID);
-    opt.margin = 0;
+    opt.margin = 8;
     assert_int_equal(mf_grid_fit(point, point, &opt, &grid, NULL), MF_OK);
     assert_int_equal(grid.dims[0], 1 + 16);
+    /* A zero struct is taken literally: resolution 0 is refused, not read as a default. */
+    mf_grid_options zero = {0};
+    assert_int_equal(mf_grid_fit(lo, hi, &zero, &grid, &err), MF_ERROR_INVALID);
 }
 
 static void test_rejects_bad_bounds_and_options(void **state)

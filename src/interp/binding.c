@@ -329,13 +329,24 @@ static void bind_vertex(const point_grid *grid, const double q[3], double blend_
     *out_weight = (float)(0.5 * (1.0 - smoothstep(to_boundary / blend_width)));
 }
 
+void mf_binding_options_default(mf_binding_options *out_options)
+{
+    memset(out_options, 0, sizeof *out_options);
+    out_options->blend_width = 0.0; /* hard assignment, the paper's */
+}
+
 mf_status mf_binding_compute(const mf_mesh *mesh, const double *points, const uint8_t *labels,
                              size_t point_count, const mf_binding_options *options,
                              mf_binding **out_binding, mf_error *err)
 {
     assert(mesh && out_binding && (point_count == 0 || (points && labels)));
     *out_binding = NULL;
-    double blend_width = options ? options->blend_width : 0.0;
+    mf_binding_options defaults;
+    if (!options) {
+        mf_binding_options_default(&defaults);
+        options = &defaults;
+    }
+    double blend_width = options->blend_width;
     if (point_count == 0)
         return mf__error_set(err, MF_ERROR_INVALID, "no reference points to bind the mesh to");
     if (!(blend_width >= 0) || !isfinite(blend_width))

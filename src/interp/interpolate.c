@@ -192,6 +192,13 @@ static void add_correction(const rigid_motion at_s[MF_SEGMENT_COUNT], const rigi
         inout[a] += fraction * d[a];
 }
 
+void mf_interpolate_options_default(mf_interpolate_options *out_options)
+{
+    memset(out_options, 0, sizeof *out_options);
+    out_options->mode = MF_INTERP_RIGID;
+    out_options->timing = MF_INTERP_TIMING_SMOOTH;
+}
+
 void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
                               const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
                               const mf_interpolate_options *options, float *out_positions)
@@ -208,7 +215,12 @@ void mf_interpolate_positions_refined(const mf_mesh *mesh_t1, const mf_binding *
     assert(mesh_t1 && binding && rest && pose_t1 && pose_t2 && out_positions);
     assert(binding->vertex_count == mesh_t1->vertex_count);
     assert(fraction >= 0 && fraction <= 1);
-    mf_interp_mode mode = options ? options->mode : MF_INTERP_RIGID;
+    mf_interpolate_options defaults;
+    if (!options) {
+        mf_interpolate_options_default(&defaults);
+        options = &defaults;
+    }
+    mf_interp_mode mode = options->mode;
     rigid_motion motions[MF_SEGMENT_COUNT], at_end[MF_SEGMENT_COUNT];
     memset(at_end, 0, sizeof at_end);
     segment_motions(rest, pose_t1, pose_t2, fraction, options, mode, motions);

@@ -45,10 +45,6 @@
 #include "base/mathx.h"
 #include "base/morton.h"
 
-#define DEFAULT_MAX_DISTANCE 10.0
-#define DEFAULT_MIN_NORMAL_DOT 0.3
-#define DEFAULT_SMOOTHING_PASSES 2
-#define DEFAULT_ITERATIONS 6
 #define SMOOTHING_LAMBDA 0.5
 #define MAX_OBLIQUITY_DEGREES 60.0
 #define OBLIQUE_FLOOR_VOXELS 0.05
@@ -66,23 +62,38 @@ typedef struct refine_params {
     double oblique_floor;     /* mesh units: shorter offsets have no direction to test */
 } refine_params;
 
-static void resolve_params(const mf_refine_options *options, double scale, refine_params *out)
+/* The defaults, written here only (the command-line help prints them). */
+void mf_refine_options_default(mf_refine_options *out_options)
+{
+    memset(out_options, 0, sizeof *out_options);
+    out_options->max_distance = 10.0;
+    out_options->min_normal_dot = 0.3;
+    out_options->smoothing_passes = 2;
+    out_options->iterations = 6;
+}
+
+/* The caller's options (the defaults for NULL), checked. */
+static mf_status resolve_params(const mf_refine_options *options, double scale, refine_params *out, mf_error *err)
 {
     mf_refine_options o;
     if (options)
         o = *options;
     else
-        memset(&o, 0, sizeof o);
-    out->max_distance = (o.max_distance > 0 ? o.max_distance : DEFAULT_MAX_DISTANCE) * scale;
-    out->min_normal_dot = o.min_normal_dot != 0 ? o.min_normal_dot : DEFAULT_MIN_NORMAL_DOT;
-    out->smoothing_passes = o.smoothing_passes > 0 ? o.smoothing_passes
-                            : o.smoothing_passes < 0 ? 0
-                                                     : DEFAULT_SMOOTHING_PASSES;
-    out->iterations = o.iterations > 0 ? o.iterations : DEFAULT_ITERATIONS;
+        mf_refine_options_default(&o);
+    if (!(o.max_distance >= 0) || o.smoothing_passes < 0 || o.iterations < 1 || isnan(o.min_normal_dot))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "refine: distance %g, normal cosine %g, %d smoothing passes, %d iterations (the "
+                             "distance and passes must be >= 0, the iterations >= 1)",
+                             o.max_distance, o.min_normal_dot, o.smoothing_passes, o.iterations);
+    out->max_distance = o.max_distance * scale;
+    out->min_normal_dot = o.min_normal_dot;
+    out->smoothing_passes = o.smoothing_passes;
+    out->iterations = o.iterations;
     out->displacement = !o.no_displacement;
     out->colors = !o.no_colors;
     out->max_obliquity_cos = cos(MAX_OBLIQUITY_DEGREES * MF_PI / 180.0);
     out->oblique_floor = OBLIQUE_FLOOR_VOXELS * scale;
+    return MF_OK;
 }
 
 /* ------------------------------------------------------ mesh adjacency */
@@ -517,12 +528,14 @@ mf_status mf_refine_compute(const mf_mesh *mesh_t1, const float *moved, const mf
     assert(scale > 0);
     *out_refinement = NULL;
     refine_params p;
-    resolve_params(options, scale, &p);
+    mf_status status = resolve_params(options, scale, &p, err);
+    if (status != MF_OK)
+        return status;
     const uint32_t n = mesh_t1->vertex_count;
     refine_work w;
     memset(&w, 0, sizeof w);
     mf_refinement *r = NULL;
-    mf_status status = check_triangles(mesh_t1, "mesh t1", err);
+    status = check_triangles(mesh_t1, "mesh t1", err);
     if (status == MF_OK)
         status = check_triangles(mesh_t2, "mesh t2", err);
     if (status == MF_OK)

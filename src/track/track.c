@@ -53,15 +53,38 @@
 #include "base/point_grid.h"
 #include "track/track_internal.h"
 
-#define DEFAULT_STEP_DEGREES 2.0
-#define DEFAULT_RANGE_DEGREES 30.0
-#define DEFAULT_REVERSE_WEIGHT 2.0
-#define DEFAULT_CAP 8.0
-#define DEFAULT_MAX_ITERATIONS 50
-#define DEFAULT_PASSES 3
-#define DEFAULT_RECOVER_THRESHOLD 2.0
-#define DEFAULT_RECOVER_RANGE_DEGREES 90.0
-#define DEFAULT_RECOVER_STEP_DEGREES 16.0
+/* ---------------------------------------------------------------------
+ * The options: midframe's defaults (written here only; the command-line
+ * help prints them from here) and the paper's search (section 3: the
+ * one-sided cost over every reference voxel, one sweep a frame).
+ * ------------------------------------------------------------------- */
+
+void mf_track_options_default(mf_track_options *out_options)
+{
+    memset(out_options, 0, sizeof *out_options);
+    out_options->cost = MF_TRACK_COST_TWO_SIDED;
+    out_options->sample = MF_TRACK_SAMPLE_NEAREST;
+    out_options->search = MF_TRACK_SEARCH_GRADIENT;
+    out_options->voxels = MF_TRACK_VOXELS_SURFACE;
+    out_options->step_degrees = 2.0;
+    out_options->range_degrees = 30.0;
+    out_options->reverse_weight = 2.0;
+    out_options->cap = 8.0;
+    out_options->passes = 3;
+    out_options->max_iterations = 50;
+    out_options->recover_threshold = 2.0;
+    out_options->recover_range_degrees = 90.0;
+    out_options->recover_step_degrees = 16.0;
+    out_options->threads = 0; /* the OpenMP default */
+}
+
+void mf_track_options_paper(mf_track_options *options)
+{
+    options->cost = MF_TRACK_COST_ONE_SIDED;
+    options->voxels = MF_TRACK_VOXELS_ALL;
+    options->passes = 1;
+    options->recover_threshold = -1;
+}
 
 /* ---------------------------------------------------------------------
  * The tracker.
@@ -74,33 +97,29 @@ static double elapsed_ms(const struct timespec *since)
     return 1e3 * (double)(now.tv_sec - since->tv_sec) + 1e-6 * (double)(now.tv_nsec - since->tv_nsec);
 }
 
-static void resolve_options(const mf_track_options *in, mf_track_options *out)
+/* The caller's options (the defaults for NULL), checked: a zero struct
+ * is refused rather than read as the defaults. */
+static mf_status resolve_options(const mf_track_options *in, mf_track_options *out, mf_error *err)
 {
     mf_track_options o;
-    memset(&o, 0, sizeof o);
     if (in)
         o = *in;
-    if (!(o.step_degrees > 0))
-        o.step_degrees = DEFAULT_STEP_DEGREES;
-    if (!(o.range_degrees > 0))
-        o.range_degrees = DEFAULT_RANGE_DEGREES;
-    if (!(o.reverse_weight > 0))
-        o.reverse_weight = DEFAULT_REVERSE_WEIGHT;
-    if (!(o.cap > 0))
-        o.cap = DEFAULT_CAP;
-    if (o.passes <= 0)
-        o.passes = DEFAULT_PASSES;
-    if (o.max_iterations <= 0)
-        o.max_iterations = DEFAULT_MAX_ITERATIONS;
-    if (o.recover_threshold == 0 || isnan(o.recover_threshold))
-        o.recover_threshold = DEFAULT_RECOVER_THRESHOLD;
-    if (!(o.recover_range_degrees > 0))
-        o.recover_range_degrees = DEFAULT_RECOVER_RANGE_DEGREES;
-    if (!(o.recover_step_degrees > 0))
-        o.recover_step_degrees = DEFAULT_RECOVER_STEP_DEGREES;
+    else
+        mf_track_options_default(&o);
+    if (!(o.step_degrees > 0 && o.range_degrees > 0 && o.cap > 0 && o.reverse_weight >= 0 &&
+          o.recover_range_degrees > 0 && o.recover_step_degrees > 0 && !isnan(o.recover_threshold)))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: step %g, range %g, cap %g, reverse weight %g, recovery range %g and step %g "
+                             "degrees: each must be > 0 (the weight >= 0)",
+                             o.step_degrees, o.range_degrees, o.cap, o.reverse_weight, o.recover_range_degrees,
+                             o.recover_step_degrees);
+    if (o.passes < 1 || o.max_iterations < 1)
+        return mf__error_set(err, MF_ERROR_INVALID, "tracking: %d passes and %d iterations (each must be >= 1)",
+                             o.passes, o.max_iterations);
     if (o.threads <= 0)
         o.threads = omp_get_max_threads();
     *out = o;
+    return MF_OK;
 }
 
 void mf_tracker_free(mf_tracker *tracker)
@@ -223,7 +242,11 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
     if (!t)
         return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory");
     t->body = body;
-    resolve_options(options, &t->options);
+    mf_status resolved = resolve_options(options, &t->options, err);
+    if (resolved != MF_OK) {
+        mf_tracker_free(t);
+        return resolved;
+    }
     if (t->options.range_degrees / t->options.step_degrees > 1000 ||
         t->options.step_degrees * (2 * WINDOW_RADIUS) >= 180) {
         mf_status status = mf__error_set(err, MF_ERROR_INVALID, "tracking: step %g and range %g degrees are unusable",
