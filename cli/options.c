@@ -108,7 +108,8 @@ const cli_option cli_grid_options[] = {
 /* --threads N: the tracker's threads, and the program's (cli_apply_threads). */
 const cli_option cli_track_options[] = {
     {"cost", 0, "COST", CLI_CHOICE, TRACK(cost), 0, 0, cli_cost_names, NULL, NULL,
-     "two-sided or one-sided (the paper's); default %s"},
+     "two-sided or one-sided (the paper's);\n"
+     "default %s"},
     {"reverse-weight", 0, "W", CLI_DOUBLE, TRACK(reverse_weight), 1e-6, 1e6, NULL, NULL, NULL,
      "weight of the two-sided cost's mirror term; default %s"},
     {"cap", 0, "C", CLI_DOUBLE, TRACK(cap), 1e-6, 1000, NULL, NULL, NULL,
@@ -129,7 +130,7 @@ const cli_option cli_track_options[] = {
      "window moves per descent; default %s"},
     {"voxels", 0, "WHICH", CLI_CHOICE, TRACK(voxels), 0, 0, cli_voxels_names, NULL, NULL,
      "reference voxels of the one-sided term: surface\n"
-     "(frame 0's surface) or all (the paper's); default %s"},
+     "(frame 0's) or all (the paper's); default %s"},
     {"passes", 0, "N", CLI_INT, TRACK(passes), 1, 100, NULL, NULL, NULL,
      "sweeps over the body per frame (1 = the paper's); a\n"
      "later sweep re-assigns the surface voxels with the\n"
