@@ -111,8 +111,8 @@ static void default_args(run_args *args)
 {
     memset(args, 0, sizeof *args);
     mf_sequence_options_default(&args->options);
-    const mf_timing *timing = &args->options.timing;
-    args->factor = timing->step_num == 1 ? (int)timing->step_den : 0;
+    const mf_rate *rate = &args->options.rate;
+    args->factor = rate->step_num == 1 ? (int)rate->step_den : 0;
 }
 
 static cli_targets targets_of(run_args *args)
@@ -160,10 +160,10 @@ static int finish_options(run_args *args, const cli_parsed *parsed)
         if (!cli_option_given(parsed, run_tables, "fps-in"))
             return cli_usage_error("run", "--fps-out needs --fps-in");
         mf_error err = {0};
-        if (mf_timing_from_fps(o->fps_in, args->fps_out, &o->timing, &err) != MF_OK)
+        if (mf_rate_from_fps(o->fps_in, args->fps_out, &o->rate, &err) != MF_OK)
             return cli_usage_error("run", "%s", err.message);
     } else if (cli_option_given(parsed, run_tables, "factor")) {
-        mf_timing_from_factor((uint32_t)args->factor, &o->timing);
+        mf_rate_from_factor((uint32_t)args->factor, &o->rate);
     }
     int code = cli_finish_grid_options("run", parsed, run_tables);
     if (code)
@@ -311,7 +311,7 @@ static int write_preview(const run_args *args, const mf_rig *rest, const mf_sequ
             uint64_t input;
             double s;
             int is_input;
-            mf_timing_locate(&o->timing, k, &input, &s, &is_input);
+            mf_rate_locate(&o->rate, k, &input, &s, &is_input);
             int in_pair = input == pair || (is_input && input == pair + 1 && summary->input_count > 1);
             if (!in_pair)
                 continue;

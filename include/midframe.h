@@ -774,32 +774,33 @@ void mf_joint_error_summarize(const mf_joint_error *errors, size_t count, size_t
  * Interpolation (interpolate.c)
  * ==================================================================== */
 
-/* Output timing as an exact ratio: output frame k lies at input time
+/* The output rate, as an exact ratio: output frame k lies at input time
  * k * step_num / step_den, in input frames (frame i of the input at time i).
- * --factor K is 1/K; --fps-in A --fps-out B is A/B. */
-typedef struct mf_timing {
+ * --factor K is 1/K; --fps-in A --fps-out B is A/B. ("Timing" is the
+ * pacing of the mid-frames between two inputs, mf_interp_timing.) */
+typedef struct mf_rate {
     uint64_t step_num; /* > 0, at most 2^31 */
     uint64_t step_den; /* > 0, at most 2^31 */
-} mf_timing;
+} mf_rate;
 
-/* Timing for K output frames per input frame (K - 1 mid-frames per pair).
+/* The rate of K output frames per input frame (K - 1 mid-frames per pair).
  * factor: >= 1. */
-void mf_timing_from_factor(uint32_t factor, mf_timing *out_timing);
+void mf_rate_from_factor(uint32_t factor, mf_rate *out_rate);
 
-/* Timing for any frame-rate ratio (e.g. 25 -> 60), exact to 1e-6 fps.
+/* The rate of any frame-rate ratio (e.g. 25 -> 60), exact to 1e-6 fps.
  * fps_in, fps_out: in (0, 1000]; MF_ERROR_INVALID otherwise. */
-mf_status mf_timing_from_fps(double fps_in, double fps_out, mf_timing *out_timing, mf_error *err);
+mf_status mf_rate_from_fps(double fps_in, double fps_out, mf_rate *out_rate, mf_error *err);
 
 /* Number of output frames for input_count inputs: the output starts at the
  * first input frame and ends at the last one (0 inputs give 0). */
-uint64_t mf_timing_output_count(const mf_timing *timing, uint64_t input_count);
+uint64_t mf_rate_output_count(const mf_rate *rate, uint64_t input_count);
 
 /* Where output frame k lies: between inputs *out_input and *out_input + 1, at
  * fraction *out_fraction in [0, 1); *out_is_input is non-zero (and the
  * fraction exactly 0) when k falls exactly on input frame *out_input.
  * Any pointer may be NULL. */
-void mf_timing_locate(const mf_timing *timing, uint64_t output_index, uint64_t *out_input,
-                      double *out_fraction, int *out_is_input);
+void mf_rate_locate(const mf_rate *rate, uint64_t output_index, uint64_t *out_input,
+                    double *out_fraction, int *out_is_input);
 
 /* How each vertex of a mesh follows the body: the segment of its nearest
  * reference point and, near a joint, the adjacent segment (parent or child)
@@ -1287,7 +1288,7 @@ typedef struct mf_sequence_options {
     mf_voxelize_options voxelize;
     mf_distance_metric metric;
     mf_track_options track;
-    mf_timing timing;                /* output frame k at input time k * timing */
+    mf_rate rate;                    /* output frame k at input time k * rate */
     double fps_in;                   /* input frame rate, for motion.json; > 0 */
     mf_interpolate_options interpolate;
     double blend_voxels;             /* joint blend width in voxels; 0 = hard assignment (the paper's) */

@@ -15,23 +15,23 @@
 static void test_factor_timing_places_two_midframes_per_pair(void **state)
 {
     (void)state;
-    mf_timing timing;
-    mf_timing_from_factor(3, &timing);
-    assert_int_equal(mf_timing_output_count(&timing, 0), 0);
-    assert_int_equal(mf_timing_output_count(&timing, 1), 1);
-    assert_int_equal(mf_timing_output_count(&timing, 16), 46); /* 15 pairs x 3 + the last input */
+    mf_rate rate;
+    mf_rate_from_factor(3, &rate);
+    assert_int_equal(mf_rate_output_count(&rate, 0), 0);
+    assert_int_equal(mf_rate_output_count(&rate, 1), 1);
+    assert_int_equal(mf_rate_output_count(&rate, 16), 46); /* 15 pairs x 3 + the last input */
     for (uint64_t k = 0; k < 46; k++) {
         uint64_t input;
         double s;
         int is_input;
-        mf_timing_locate(&timing, k, &input, &s, &is_input);
+        mf_rate_locate(&rate, k, &input, &s, &is_input);
         assert_int_equal(input, k / 3);
         assert_int_equal(is_input, k % 3 == 0);
         assert_true(fabs(s - (double)(k % 3) / 3.0) < 1e-15);
     }
     uint64_t last;
     double s_last;
-    mf_timing_locate(&timing, 45, &last, &s_last, NULL);
+    mf_rate_locate(&rate, 45, &last, &s_last, NULL);
     assert_int_equal(last, 15);
     assert_true(s_last == 0.0);
 }
@@ -39,19 +39,19 @@ static void test_factor_timing_places_two_midframes_per_pair(void **state)
 static void test_fps_timing_handles_any_ratio(void **state)
 {
     (void)state;
-    mf_timing timing;
+    mf_rate rate;
     mf_error err;
-    assert_int_equal(mf_timing_from_fps(25, 60, &timing, &err), MF_OK);
-    assert_int_equal(timing.step_num, 5);
-    assert_int_equal(timing.step_den, 12);
+    assert_int_equal(mf_rate_from_fps(25, 60, &rate, &err), MF_OK);
+    assert_int_equal(rate.step_num, 5);
+    assert_int_equal(rate.step_den, 12);
     /* One second of input (26 frames, times 0..25) gives 60 intervals at 60 fps. */
-    assert_int_equal(mf_timing_output_count(&timing, 26), 61);
+    assert_int_equal(mf_rate_output_count(&rate, 26), 61);
     size_t on_inputs = 0;
     for (uint64_t k = 0; k < 61; k++) {
         uint64_t input;
         double s;
         int is_input;
-        mf_timing_locate(&timing, k, &input, &s, &is_input);
+        mf_rate_locate(&rate, k, &input, &s, &is_input);
         double time = (double)k * 25.0 / 60.0;
         assert_true(fabs((double)input + s - time) < 1e-12);
         assert_true(s >= 0 && s < 1);
@@ -60,26 +60,26 @@ static void test_fps_timing_handles_any_ratio(void **state)
     }
     assert_int_equal(on_inputs, 6); /* k = 0, 12, 24, 36, 48, 60 */
     /* 30000/1001 fps in, 60 out: still a ratio, output ends at the last input. */
-    assert_int_equal(mf_timing_from_fps(29.97, 59.94, &timing, &err), MF_OK);
-    assert_int_equal(timing.step_num, 1);
-    assert_int_equal(timing.step_den, 2);
-    assert_int_equal(mf_timing_from_fps(0, 30, &timing, &err), MF_ERROR_INVALID);
-    assert_int_equal(mf_timing_from_fps(30, -1, &timing, &err), MF_ERROR_INVALID);
-    assert_int_equal(mf_timing_from_fps(NAN, 30, &timing, &err), MF_ERROR_INVALID);
+    assert_int_equal(mf_rate_from_fps(29.97, 59.94, &rate, &err), MF_OK);
+    assert_int_equal(rate.step_num, 1);
+    assert_int_equal(rate.step_den, 2);
+    assert_int_equal(mf_rate_from_fps(0, 30, &rate, &err), MF_ERROR_INVALID);
+    assert_int_equal(mf_rate_from_fps(30, -1, &rate, &err), MF_ERROR_INVALID);
+    assert_int_equal(mf_rate_from_fps(NAN, 30, &rate, &err), MF_ERROR_INVALID);
     /* Down-conversion works too: 60 -> 25 keeps every 12/5-th frame. */
-    assert_int_equal(mf_timing_from_fps(60, 25, &timing, &err), MF_OK);
-    assert_int_equal(mf_timing_output_count(&timing, 61), 26);
+    assert_int_equal(mf_rate_from_fps(60, 25, &rate, &err), MF_OK);
+    assert_int_equal(mf_rate_output_count(&rate, 61), 26);
 }
 
 static void test_timing_does_not_overflow_on_long_sequences(void **state)
 {
     (void)state;
-    mf_timing timing;
-    assert_int_equal(mf_timing_from_fps(999.999999, 1000, &timing, NULL), MF_OK);
+    mf_rate rate;
+    assert_int_equal(mf_rate_from_fps(999.999999, 1000, &rate, NULL), MF_OK);
     uint64_t k = (uint64_t)4000000000u;
     uint64_t input;
     double s;
-    mf_timing_locate(&timing, k, &input, &s, NULL);
+    mf_rate_locate(&rate, k, &input, &s, NULL);
     double time = (double)k * 999.999999 / 1000.0;
     assert_true(fabs((double)input + s - time) < 1e-3);
 }

@@ -319,7 +319,7 @@ static void test_run_with_fps_ratio_and_rig_only(void **state)
     options.blend_voxels = 0;
     options.format = MF_MESH_FORMAT_OBJ;
     options.fps_in = 2;
-    assert_int_equal(mf_timing_from_fps(2, 5, &options.timing, NULL), MF_OK);
+    assert_int_equal(mf_rate_from_fps(2, 5, &options.rate, NULL), MF_OK);
     mf_sequence_summary summary;
     mf_error err;
     /* No labels: frame 0 is segmented from the rig's bones. */

@@ -261,7 +261,7 @@ void mf_sequence_options_default(mf_sequence_options *out_options)
     mf_voxelize_options_default(&out_options->voxelize);
     out_options->metric = MF_DISTANCE_L1;
     mf_track_options_default(&out_options->track);
-    mf_timing_from_factor(3, &out_options->timing);
+    mf_rate_from_factor(3, &out_options->rate);
     out_options->fps_in = 8.0;
     mf_interpolate_options_default(&out_options->interpolate);
     out_options->blend_voxels = 1.5;
@@ -291,9 +291,9 @@ static mf_status resolve_options(const mf_sequence_options *given, mf_sequence_o
         mf_sequence_options_default(out);
     if (out->format == MF_MESH_FORMAT_AUTO)
         out->format = MF_MESH_FORMAT_PLY;
-    if (out->timing.step_num == 0 || out->timing.step_den == 0)
-        return mf__error_set(err, MF_ERROR_INVALID, "the output timing %llu/%llu is not a positive ratio",
-                             (unsigned long long)out->timing.step_num, (unsigned long long)out->timing.step_den);
+    if (out->rate.step_num == 0 || out->rate.step_den == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "the output rate %llu/%llu is not a positive ratio",
+                             (unsigned long long)out->rate.step_num, (unsigned long long)out->rate.step_den);
     if (!(out->fps_in > 0 && isfinite(out->fps_in)))
         return mf__error_set(err, MF_ERROR_INVALID, "an input frame rate of %g (it must be > 0)", out->fps_in);
     if (!(out->blend_voxels >= 0 && isfinite(out->blend_voxels)))
@@ -401,7 +401,7 @@ static mf_status write_pair_outputs(run_state *run, size_t pair_start, const mf_
         uint64_t input;
         double fraction;
         int is_input;
-        mf_timing_locate(&run->options.timing, run->next_output, &input, &fraction, &is_input);
+        mf_rate_locate(&run->options.rate, run->next_output, &input, &fraction, &is_input);
         if (input != pair_start)
             break;
         mf_status status = poll_cancel(run, err);
@@ -452,7 +452,7 @@ static int pair_has_midframes(const run_state *run, size_t pair_start)
     for (uint64_t k = run->next_output; k < run->output_count; k++) {
         uint64_t input;
         int is_input;
-        mf_timing_locate(&run->options.timing, k, &input, NULL, &is_input);
+        mf_rate_locate(&run->options.rate, k, &input, NULL, &is_input);
         if (input != pair_start)
             return 0;
         if (!is_input)
@@ -729,7 +729,7 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
     status = resolve_options(options, &run.options, err);
     if (status != MF_OK)
         goto cleanup;
-    run.output_count = mf_timing_output_count(&run.options.timing, input_count);
+    run.output_count = mf_rate_output_count(&run.options.rate, input_count);
     run.path_size = strlen(output_dir) + 64;
     run.path_buffer = malloc(run.path_size);
     if (!run.path_buffer) {

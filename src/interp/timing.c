@@ -1,7 +1,7 @@
 /* The pacing of mid-frames (Xu, Yamasaki and Aizawa, section 4, beyond the
  * paper's fixed halving):
  *
- * - The frame-rate ratio: output frame k sits at fraction s between input
+ * - The output rate (mf_rate): output frame k sits at fraction s between input
  *   frames floor(k * step) and the next, step = fps_in / fps_out as an exact
  *   fraction, so long sequences never drift.
  * - The pose at fraction s between two tracked poses, the path every vertex
@@ -20,8 +20,8 @@
 #include "base/internal.h"
 #include "base/mathx.h"
 
-#define TIMING_MAX_TERM ((uint64_t)1 << 31)
-#define TIMING_FPS_SCALE 1000000.0
+#define RATE_MAX_TERM ((uint64_t)1 << 31)
+#define RATE_FPS_SCALE 1000000.0
 
 static uint64_t gcd_u64(uint64_t a, uint64_t b)
 {
@@ -33,33 +33,33 @@ static uint64_t gcd_u64(uint64_t a, uint64_t b)
     return a;
 }
 
-void mf_timing_from_factor(uint32_t factor, mf_timing *out_timing)
+void mf_rate_from_factor(uint32_t factor, mf_rate *out_rate)
 {
-    assert(factor >= 1 && out_timing);
-    out_timing->step_num = 1;
-    out_timing->step_den = factor;
+    assert(factor >= 1 && out_rate);
+    out_rate->step_num = 1;
+    out_rate->step_den = factor;
 }
 
-mf_status mf_timing_from_fps(double fps_in, double fps_out, mf_timing *out_timing, mf_error *err)
+mf_status mf_rate_from_fps(double fps_in, double fps_out, mf_rate *out_rate, mf_error *err)
 {
-    assert(out_timing);
+    assert(out_rate);
     if (!(fps_in > 0 && fps_in <= 1000) || !(fps_out > 0 && fps_out <= 1000))
         return mf__error_set(err, MF_ERROR_INVALID, "frame rates must lie in (0, 1000], not %g -> %g",
                              fps_in, fps_out);
-    uint64_t num = (uint64_t)llround(fps_in * TIMING_FPS_SCALE);
-    uint64_t den = (uint64_t)llround(fps_out * TIMING_FPS_SCALE);
+    uint64_t num = (uint64_t)llround(fps_in * RATE_FPS_SCALE);
+    uint64_t den = (uint64_t)llround(fps_out * RATE_FPS_SCALE);
     if (num == 0 || den == 0)
         return mf__error_set(err, MF_ERROR_INVALID, "frame rates below 1e-6 fps: %g -> %g", fps_in, fps_out);
     uint64_t g = gcd_u64(num, den);
     num /= g;
     den /= g;
-    /* Keeps k * num within 64 bits in mf_timing_locate's split product. */
-    while (num > TIMING_MAX_TERM || den > TIMING_MAX_TERM) {
+    /* Keeps k * num within 64 bits in mf_rate_locate's split product. */
+    while (num > RATE_MAX_TERM || den > RATE_MAX_TERM) {
         num = (num + 1) / 2;
         den = (den + 1) / 2;
     }
-    out_timing->step_num = num;
-    out_timing->step_den = den;
+    out_rate->step_num = num;
+    out_rate->step_den = den;
     return MF_OK;
 }
 
@@ -74,25 +74,25 @@ static uint64_t scaled_floor(uint64_t a, uint64_t num, uint64_t den, uint64_t *o
     return q * num + rn / den;
 }
 
-uint64_t mf_timing_output_count(const mf_timing *timing, uint64_t input_count)
+uint64_t mf_rate_output_count(const mf_rate *rate, uint64_t input_count)
 {
-    assert(timing && timing->step_num > 0 && timing->step_den > 0);
+    assert(rate && rate->step_num > 0 && rate->step_den > 0);
     if (input_count == 0)
         return 0;
     /* The last output k satisfies k * num / den <= input_count - 1. */
-    return scaled_floor(input_count - 1, timing->step_den, timing->step_num, NULL) + 1;
+    return scaled_floor(input_count - 1, rate->step_den, rate->step_num, NULL) + 1;
 }
 
-void mf_timing_locate(const mf_timing *timing, uint64_t output_index, uint64_t *out_input,
-                      double *out_fraction, int *out_is_input)
+void mf_rate_locate(const mf_rate *rate, uint64_t output_index, uint64_t *out_input,
+                    double *out_fraction, int *out_is_input)
 {
-    assert(timing && timing->step_num > 0 && timing->step_den > 0);
+    assert(rate && rate->step_num > 0 && rate->step_den > 0);
     uint64_t remainder = 0;
-    uint64_t input = scaled_floor(output_index, timing->step_num, timing->step_den, &remainder);
+    uint64_t input = scaled_floor(output_index, rate->step_num, rate->step_den, &remainder);
     if (out_input)
         *out_input = input;
     if (out_fraction)
-        *out_fraction = (double)remainder / (double)timing->step_den;
+        *out_fraction = (double)remainder / (double)rate->step_den;
     if (out_is_input)
         *out_is_input = remainder == 0;
 }
