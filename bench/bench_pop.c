@@ -175,7 +175,7 @@ static int cesium_table(const char *data)
            "color_error");
     static const struct {
         const char *name;
-        mf_refine_mode refine;
+        mf_refine_mode refine_mode;
         mf_color_mode color;
     } settings[] = {
         {"default (refine, blend)", MF_REFINE_ON, MF_COLOR_BLEND},
@@ -185,7 +185,7 @@ static int cesium_table(const char *data)
     for (size_t k = 0; k < sizeof settings / sizeof settings[0]; k++) {
         mf_sequence_options options;
         mf_sequence_options_default(&options);
-        options.refine = settings[k].refine;
+        options.refine_mode = settings[k].refine_mode;
         options.color = settings[k].color;
         bench_remove_folder(out);
         pop_figures f;

@@ -170,7 +170,7 @@ typedef struct setting {
     mf_interp_mode interp;
     mf_track_cost cost;
     int hard;
-    mf_refine_mode refine;
+    mf_refine_mode refine_mode;
 } setting;
 
 static void quality_table(const dataset *sets, size_t set_count, const char *work)
@@ -196,7 +196,7 @@ static void quality_table(const dataset *sets, size_t set_count, const char *wor
             options.track.cost = settings[k].cost;
             if (settings[k].hard)
                 options.blend_voxels = 0;
-            options.refine = settings[k].refine;
+            options.refine_mode = settings[k].refine_mode;
             mf_sequence_summary summary;
             double program, repeat;
             if (!run_sequence(&sets[s], &options, out, &summary) || !score(&sets[s], out, &program, &repeat))
@@ -305,7 +305,7 @@ static void speed_table(const dataset *sets, size_t set_count, const char *work,
                     options[mode].grid.resolution = resolutions[r];
                     options[mode].track.threads = threads[t];
                 }
-                options[0].refine = MF_REFINE_OFF;
+                options[0].refine_mode = MF_REFINE_OFF;
                 options[0].color = MF_COLOR_KEEP;
                 mf_sequence_summary summary[2];
                 double cpu[2] = {0, 0};

@@ -60,7 +60,7 @@ static const cli_option run_midframes[] = {
     {"blend", 0, "W", CLI_DOUBLE, SEQ(blend_voxels), 0, 100, NULL, NULL, NULL,
      "joint blend width in voxels; 0 = hard assignment (the\n"
      "paper's); default %s"},
-    {"refine", 0, "on|off", CLI_CHOICE, SEQ(refine), 0, 0, cli_refine_names, NULL, NULL,
+    {"refine", 0, "on|off", CLI_CHOICE, SEQ(refine_mode), 0, 0, cli_refine_names, NULL, NULL,
      "non-rigid endpoint refinement: the fraction s of each\n"
      "vertex's offset to mesh t2's surface at s = 1 is added to\n"
      "the articulated motion, so mid-frames arrive on t2;\n"

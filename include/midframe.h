@@ -1292,7 +1292,7 @@ typedef struct mf_sequence_options {
     double fps_in;                   /* input frame rate, for motion.json; > 0 */
     mf_interpolate_options interpolate;
     double blend_voxels;             /* joint blend width in voxels; 0 = hard assignment (the paper's) */
-    mf_refine_mode refine;
+    mf_refine_mode refine_mode;      /* the endpoint refinement on or off */
     mf_refine_options refine_options; /* max_distance in voxels */
     mf_color_mode color;
     int measure_endpoints;           /* non-zero: score every pair's s = 1 mesh against t2 (slower) */
@@ -1344,7 +1344,7 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
  * the previous and the current frame. Writes output_dir/frame_NNNNNN.<ext>
  * (frames at input times are the input meshes themselves; mid-frames keep the
  * earlier input's triangles, move by the tracked motion plus the fraction s
- * of the pair's endpoint refinement unless options->refine is off, and carry
+ * of the pair's endpoint refinement unless options->refine_mode is off, and carry
  * the earlier input's colours, blended by s towards the later input's under
  * each vertex unless options->color is MF_COLOR_KEEP) and output_dir/motion.json
  * (midframe-motion/1, one record per input frame), every file atomically.

@@ -265,7 +265,7 @@ void mf_sequence_options_default(mf_sequence_options *out_options)
     out_options->fps_in = 8.0;
     mf_interpolate_options_default(&out_options->interpolate);
     out_options->blend_voxels = 1.5;
-    out_options->refine = MF_REFINE_ON;
+    out_options->refine_mode = MF_REFINE_ON;
     mf_refine_options_default(&out_options->refine_options);
     out_options->color = MF_COLOR_BLEND;
     out_options->format = MF_MESH_FORMAT_PLY;
@@ -277,7 +277,7 @@ void mf_sequence_options_paper(mf_sequence_options *options)
     options->interpolate.mode = MF_INTERP_LINEAR;
     options->interpolate.timing = MF_INTERP_TIMING_CONSTANT;
     options->blend_voxels = 0;
-    options->refine = MF_REFINE_OFF;
+    options->refine_mode = MF_REFINE_OFF;
     options->color = MF_COLOR_KEEP;
 }
 
@@ -512,7 +512,7 @@ static mf_status refine_pair(run_state *run, size_t pair_start, const mf_pose *p
     run->endpoint_before = run->endpoint_after = NAN;
     const mf_sequence_options *o = &run->options;
     const mf_mesh *mesh = run->previous;
-    int displace = o->refine == MF_REFINE_ON;
+    int displace = o->refine_mode == MF_REFINE_ON;
     int colors = o->color == MF_COLOR_BLEND && mesh->colors && run->current->colors;
     if ((!displace && !colors && !o->measure_endpoints) || !pair_has_midframes(run, pair_start))
         return MF_OK;
