@@ -1,5 +1,5 @@
 /* Tests for the first-frame segmentation (segment.c) and the nearest-point
- * bucket grid it shares with the tracker (point_grid.c). */
+ * bucket index it shares with the tracker (point_buckets.c). */
 #include "test_support.h"
 
 #include <float.h>
@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "base/point_grid.h"
+#include "base/point_buckets.h"
 
 /* Frame 0 of a synthetic body with its labels, voxelized on a 64 grid. */
 typedef struct frame0 {
@@ -237,7 +237,7 @@ static void test_label_count_must_match_the_vertices(void **state)
     frame0_free(&f);
 }
 
-static void test_point_grid_finds_the_nearest_point(void **state)
+static void test_point_buckets_finds_the_nearest_point(void **state)
 {
     (void)state;
     const int32_t dims[3] = {40, 25, 31};
@@ -252,13 +252,13 @@ static void test_point_grid_finds_the_nearest_point(void **state)
     }
     memcpy(points + 3 * 5, points + 3 * 9, 3 * sizeof *points);
     /* One grid rebuilt with several cell sizes and point counts reuses its arrays. */
-    mf__point_grid grid;
+    mf__point_buckets grid;
     memset(&grid, 0, sizeof grid);
     for (int round = 0; round < 6; round++) {
         int cell = 1 + round % 3;
         size_t count = round < 3 ? POINTS : POINTS / 2 + 10;
         mf_error err;
-        assert_int_equal(mf__point_grid_build(&grid, dims, cell, points, count, &err), MF_OK);
+        assert_int_equal(mf__point_buckets_build(&grid, dims, cell, points, count, &err), MF_OK);
         for (int q = 0; q < QUERIES; q++) {
             double p[3];
             for (int a = 0; a < 3; a++) {
@@ -278,19 +278,19 @@ static void test_point_grid_finds_the_nearest_point(void **state)
                 }
             }
             double found_d2;
-            size_t found = mf__point_grid_nearest(&grid, p, &found_d2);
+            size_t found = mf__point_buckets_nearest(&grid, p, &found_d2);
             assert_int_equal(found, best_index);
             assert_true(found_d2 == best);
         }
     }
-    mf__point_grid_free(&grid);
-    mf__point_grid empty;
+    mf__point_buckets_free(&grid);
+    mf__point_buckets empty;
     memset(&empty, 0, sizeof empty);
     mf_error err;
-    assert_int_equal(mf__point_grid_build(&empty, dims, 2, points, 0, &err), MF_OK);
+    assert_int_equal(mf__point_buckets_build(&empty, dims, 2, points, 0, &err), MF_OK);
     const double origin[3] = {0, 0, 0};
-    assert_int_equal(mf__point_grid_nearest(&empty, origin, NULL), SIZE_MAX);
-    mf__point_grid_free(&empty);
+    assert_int_equal(mf__point_buckets_nearest(&empty, origin, NULL), SIZE_MAX);
+    mf__point_buckets_free(&empty);
     free(points);
 }
 
@@ -359,7 +359,7 @@ int main(void)
         cmocka_unit_test(test_rig_outside_the_grid_is_refused),
         cmocka_unit_test(test_a_segment_without_voxels_is_refused),
         cmocka_unit_test(test_label_count_must_match_the_vertices),
-        cmocka_unit_test(test_point_grid_finds_the_nearest_point),
+        cmocka_unit_test(test_point_buckets_finds_the_nearest_point),
         cmocka_unit_test(test_cesiumman_labels_and_bones),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -19,7 +19,7 @@
 
 /* Reference points bucketed in a uniform grid (compressed rows: the points
  * of cell c are sorted[cell_start[c] .. cell_start[c + 1])). */
-typedef struct point_grid {
+typedef struct point_buckets {
     double origin[3];
     double cell_size;
     int32_t dims[3];
@@ -27,9 +27,9 @@ typedef struct point_grid {
     uint16_t *cell_labels; /* per cell: bit s set when it holds a point of segment s */
     double *points; /* 3 per point, in cell order */
     uint8_t *labels;
-} point_grid;
+} point_buckets;
 
-static void point_grid_release(point_grid *grid)
+static void point_buckets_release(point_buckets *grid)
 {
     free(grid->cell_start);
     free(grid->cell_labels);
@@ -43,7 +43,7 @@ static void point_grid_release(point_grid *grid)
 #define MAX_GRID_CELLS ((size_t)1 << 24)
 
 /* Cells of edge `cell` over the box from lo, at most MAX_GRID_CELLS of them. */
-static void set_cells(point_grid *grid, const double lo[3], const double hi[3], double cell)
+static void set_cells(point_buckets *grid, const double lo[3], const double hi[3], double cell)
 {
     for (;;) {
         size_t cells = 1;
@@ -59,12 +59,12 @@ static void set_cells(point_grid *grid, const double lo[3], const double hi[3], 
     memcpy(grid->origin, lo, sizeof grid->origin);
 }
 
-static size_t cell_total(const point_grid *grid)
+static size_t cell_total(const point_buckets *grid)
 {
     return (size_t)grid->dims[0] * (size_t)grid->dims[1] * (size_t)grid->dims[2];
 }
 
-static int32_t cell_coordinate(const point_grid *grid, const double p[3], int axis)
+static int32_t cell_coordinate(const point_buckets *grid, const double p[3], int axis)
 {
     double c = floor((p[axis] - grid->origin[axis]) / grid->cell_size);
     if (c < 0)
@@ -74,7 +74,7 @@ static int32_t cell_coordinate(const point_grid *grid, const double p[3], int ax
     return (int32_t)c;
 }
 
-static size_t cell_index(const point_grid *grid, int32_t x, int32_t y, int32_t z)
+static size_t cell_index(const point_buckets *grid, int32_t x, int32_t y, int32_t z)
 {
     return (size_t)x + (size_t)grid->dims[0] * ((size_t)y + (size_t)grid->dims[1] * (size_t)z);
 }
@@ -82,7 +82,7 @@ static size_t cell_index(const point_grid *grid, int32_t x, int32_t y, int32_t z
 /* Counts the points of every cell into cell_start[c + 1] (cell_start zeroed,
  * cells + 1 entries) and records each point's cell; returns the number of
  * occupied cells. */
-static size_t count_cells(point_grid *grid, const double *points, size_t count, uint32_t *cell_of)
+static size_t count_cells(point_buckets *grid, const double *points, size_t count, uint32_t *cell_of)
 {
     size_t occupied = 0;
     for (size_t i = 0; i < count; i++) {
@@ -95,17 +95,17 @@ static size_t count_cells(point_grid *grid, const double *points, size_t count, 
     return occupied;
 }
 
-static mf_status grid_out_of_memory(point_grid *grid, uint32_t *cell_of, size_t count, mf_error *err)
+static mf_status grid_out_of_memory(point_buckets *grid, uint32_t *cell_of, size_t count, mf_error *err)
 {
     free(cell_of);
-    point_grid_release(grid);
+    point_buckets_release(grid);
     return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for a grid of %zu reference points", count);
 }
 
 /* The cell size: first from the box as if the points filled it, then,
  * since a body fills a small part of its box (arms out, legs apart), once
  * more from the points per occupied cell actually found. */
-static mf_status point_grid_build(point_grid *grid, const double *points, const uint8_t *labels,
+static mf_status point_buckets_build(point_buckets *grid, const double *points, const uint8_t *labels,
                                   size_t count, mf_error *err)
 {
     memset(grid, 0, sizeof *grid);
@@ -172,7 +172,7 @@ typedef struct nearest_hit {
     double distance_squared;
 } nearest_hit;
 
-static void scan_cell(const point_grid *grid, size_t cell, const double q[3], uint32_t label_mask,
+static void scan_cell(const point_buckets *grid, size_t cell, const double q[3], uint32_t label_mask,
                       nearest_hit *best)
 {
     if (!(grid->cell_labels[cell] & label_mask))
@@ -195,7 +195,7 @@ static void scan_cell(const point_grid *grid, size_t cell, const double q[3], ui
  * [centre - r, centre + r] can be: the distance to the box's nearest face,
  * leaving out faces at the grid's border (nothing lies beyond them);
  * INFINITY once the box covers the whole grid. */
-static double unsearched_distance(const point_grid *grid, const double q[3], const int32_t centre[3], int32_t r)
+static double unsearched_distance(const point_buckets *grid, const double q[3], const int32_t centre[3], int32_t r)
 {
     double bound = INFINITY;
     for (int a = 0; a < 3; a++) {
@@ -210,7 +210,7 @@ static double unsearched_distance(const point_grid *grid, const double q[3], con
 /* Nearest point whose label is in label_mask and no farther than max_distance
  * (INFINITY: no limit): rings of cells around the query's cell, until no
  * point outside the searched box can be closer than the best one found. */
-static nearest_hit point_grid_nearest(const point_grid *grid, const double q[3], uint32_t label_mask,
+static nearest_hit point_buckets_nearest(const point_buckets *grid, const double q[3], uint32_t label_mask,
                                       double max_distance)
 {
     nearest_hit best = {0, 0, INFINITY};
@@ -308,10 +308,10 @@ static mf_status binding_allocate(uint32_t vertex_count, mf_binding **out_bindin
  * nearest a point lies under the vertex, the nearest b point across the
  * boundary), and it is 0 on the boundary from either side, so the weights of
  * the two sides meet at 1/2 there. */
-static void bind_vertex(const point_grid *grid, const double q[3], double blend_width, uint8_t *out_segment,
+static void bind_vertex(const point_buckets *grid, const double q[3], double blend_width, uint8_t *out_segment,
                         uint8_t *out_partner, float *out_weight)
 {
-    nearest_hit own = point_grid_nearest(grid, q, 0xFFFFFFFFu, INFINITY);
+    nearest_hit own = point_buckets_nearest(grid, q, 0xFFFFFFFFu, INFINITY);
     assert(own.found);
     *out_segment = own.label;
     *out_partner = own.label;
@@ -319,7 +319,7 @@ static void bind_vertex(const point_grid *grid, const double q[3], double blend_
     if (!(blend_width > 0))
         return;
     double own_distance = sqrt(own.distance_squared);
-    nearest_hit other = point_grid_nearest(grid, q, adjacent_mask(own.label), own_distance + blend_width);
+    nearest_hit other = point_buckets_nearest(grid, q, adjacent_mask(own.label), own_distance + blend_width);
     if (!other.found)
         return;
     double to_boundary = sqrt(other.distance_squared) - own_distance;
@@ -356,14 +356,14 @@ mf_status mf_binding_compute(const mf_mesh *mesh, const double *points, const ui
             return mf__error_set(err, MF_ERROR_INVALID, "reference point %zu has segment %u (expected 0..%d)", i,
                                  labels[i], MF_SEGMENT_COUNT - 1);
     }
-    point_grid grid;
-    mf_status status = point_grid_build(&grid, points, labels, point_count, err);
+    point_buckets grid;
+    mf_status status = point_buckets_build(&grid, points, labels, point_count, err);
     if (status != MF_OK)
         return status;
     mf_binding *binding = NULL;
     status = binding_allocate(mesh->vertex_count, &binding, err);
     if (status != MF_OK) {
-        point_grid_release(&grid);
+        point_buckets_release(&grid);
         return status;
     }
     const long long vertex_count = (long long)mesh->vertex_count;
@@ -375,7 +375,7 @@ mf_status mf_binding_compute(const mf_mesh *mesh, const double *points, const ui
         bind_vertex(&grid, q, blend_width, &binding->segments[v], &binding->partners[v],
                     &binding->partner_weights[v]);
     }
-    point_grid_release(&grid);
+    point_buckets_release(&grid);
     *out_binding = binding;
     return MF_OK;
 }

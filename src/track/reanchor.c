@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "base/point_grid.h"
+#include "base/point_buckets.h"
 #include "base/internal.h"
 #include "base/mathx.h"
 #include "track/track_internal.h"
@@ -82,7 +82,7 @@ mf_status mf__tracker_reanchor(mf_tracker *t, const mf_volume *volume, mf_error 
         goto cleanup;
     }
     mf__tracker_move_reference(t);
-    status = mf__point_grid_build(&t->buckets, volume->grid.dims, ASSIGNMENT_CELL, t->moved, b->point_count, err);
+    status = mf__point_buckets_build(&t->buckets, volume->grid.dims, ASSIGNMENT_CELL, t->moved, b->point_count, err);
     if (status != MF_OK)
         goto cleanup;
     double inverse[MF_SEGMENT_COUNT][9], shift[MF_SEGMENT_COUNT][3];
@@ -92,12 +92,12 @@ mf_status mf__tracker_reanchor(mf_tracker *t, const mf_volume *volume, mf_error 
         mf_mat3_transpose(inverse[s], r);
     }
     ptrdiff_t count = (ptrdiff_t)n;
-    const mf__point_grid *buckets = &t->buckets;
+    const mf__point_buckets *buckets = &t->buckets;
 #pragma omp parallel for num_threads(t->options.threads) schedule(dynamic, 256)
     for (ptrdiff_t k = 0; k < count; k++) {
         double v[3], u[3], rest[3];
         mf__voxel_coordinates(&volume->grid, volume->occupied[k], v);
-        uint8_t label = b->labels[mf__point_grid_nearest(buckets, v, NULL)];
+        uint8_t label = b->labels[mf__point_buckets_nearest(buckets, v, NULL)];
         mf_v3_sub(u, v, shift[label]);
         mf_mat3_apply(inverse[label], u, rest);
         found[k] = label;

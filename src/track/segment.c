@@ -12,9 +12,9 @@
 
 #include "base/internal.h"
 #include "base/mathx.h"
-#include "base/point_grid.h"
+#include "base/point_buckets.h"
 
-/* Cell edge (voxels) of the bucket grid used for nearest-vertex queries. */
+/* Cell edge (voxels) of the bucket index used for nearest-vertex queries. */
 #define VERTEX_CELL 4
 
 size_t mf_reference_segment_count(const mf_reference_body *body, int segment)
@@ -145,7 +145,7 @@ mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh 
     mf_status status = check_rig_inside(&frame0->grid, rest, err);
     if (status != MF_OK)
         return status;
-    mf__point_grid buckets = {0};
+    mf__point_buckets buckets = {0};
     uint8_t *voxel_labels = malloc(frame0->occupied_count);
     double *vertices = malloc(((size_t)mesh0->vertex_count + 1) * 3 * sizeof *vertices);
     if (!voxel_labels || !vertices) {
@@ -157,7 +157,7 @@ mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh 
                                  mesh0->positions[3 * v + 2]};
         mf_grid_world_to_voxel(&frame0->grid, world, vertices + 3 * (size_t)v);
     }
-    status = mf__point_grid_build(&buckets, frame0->grid.dims, VERTEX_CELL, vertices, mesh0->vertex_count, err);
+    status = mf__point_buckets_build(&buckets, frame0->grid.dims, VERTEX_CELL, vertices, mesh0->vertex_count, err);
     if (status != MF_OK)
         goto cleanup;
     ptrdiff_t n = (ptrdiff_t)frame0->occupied_count;
@@ -165,11 +165,11 @@ mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh 
     for (ptrdiff_t i = 0; i < n; i++) {
         double p[3];
         voxel_of_index(&frame0->grid, frame0->occupied[i], p);
-        voxel_labels[i] = labels[mf__point_grid_nearest(&buckets, p, NULL)];
+        voxel_labels[i] = labels[mf__point_buckets_nearest(&buckets, p, NULL)];
     }
     status = assemble_body(frame0, rest, voxel_labels, out_body, err);
 cleanup:
-    mf__point_grid_free(&buckets);
+    mf__point_buckets_free(&buckets);
     free(vertices);
     free(voxel_labels);
     return status;

@@ -50,7 +50,7 @@
 
 #include "base/internal.h"
 #include "base/mathx.h"
-#include "base/point_grid.h"
+#include "base/point_buckets.h"
 #include "track/track_internal.h"
 
 /* ---------------------------------------------------------------------
@@ -138,7 +138,7 @@ void mf_tracker_free(mf_tracker *tracker)
     free(tracker->point_order);
     mf_reference_free(tracker->own_body);
     mf__segment_box_free(&tracker->box);
-    mf__point_grid_free(&tracker->buckets);
+    mf__point_buckets_free(&tracker->buckets);
     free(tracker->search.memo.slots);
     free(tracker->search.pending);
     free(tracker->search.pending_cost);
@@ -348,8 +348,8 @@ mf_status mf__tracker_assign_surface(mf_tracker *t, const mf_volume *volume, mf_
         }
     }
     mf__tracker_move_reference(t);
-    mf__point_grid *buckets = &t->buckets;
-    mf_status status = mf__point_grid_build(buckets, volume->grid.dims, ASSIGNMENT_CELL, t->moved,
+    mf__point_buckets *buckets = &t->buckets;
+    mf_status status = mf__point_buckets_build(buckets, volume->grid.dims, ASSIGNMENT_CELL, t->moved,
                                             t->body->point_count, err);
     if (status != MF_OK)
         return status;
@@ -360,7 +360,7 @@ mf_status mf__tracker_assign_surface(mf_tracker *t, const mf_volume *volume, mf_
         double v[3];
         mf__voxel_coordinates(&volume->grid, volume->surface[k], v);
         double gap2;
-        t->surface_label[k] = labels[mf__point_grid_nearest(buckets, v, &gap2)];
+        t->surface_label[k] = labels[mf__point_buckets_nearest(buckets, v, &gap2)];
         t->surface_gap2_found[k] = (float)gap2;
     }
     size_t next[MF_SEGMENT_COUNT], counts[MF_SEGMENT_COUNT] = {0};

@@ -9,7 +9,7 @@
 #include <stdint.h>
 
 #include "midframe.h"
-#include "base/point_grid.h"
+#include "base/point_buckets.h"
 
 /* A read-only view of a distance grid stored as uint16 (L1) or float. */
 typedef struct mf__field_view {
@@ -139,7 +139,7 @@ struct mf_tracker {
     double *relative_surface;
     size_t surface_start[MF_SEGMENT_COUNT + 1];
     mf__segment_box box;
-    mf__point_grid buckets; /* the moved reference voxels, for the assignment */
+    mf__point_buckets buckets; /* the moved reference voxels, for the assignment */
     uint16_t *segment_mask; /* one bit per segment per voxel, for the inside share */
     uint8_t *rest_labels;   /* per voxel: the segment of frame 0's voxel there, 255 outside the body */
     uint32_t *point_order;  /* reference voxels by segment, frame-0 surface first, then far from the joint first */

@@ -1,15 +1,15 @@
-/* A bucket grid over points in voxel coordinates for nearest-point queries,
+/* A bucket index over points in voxel coordinates for nearest-point queries,
  * shared by the first-frame segmentation and the tracker's per-frame
  * assignment of surface voxels to segments. Internal to the library. */
-#ifndef MF_POINT_GRID_H
-#define MF_POINT_GRID_H
+#ifndef MF_POINT_BUCKETS_H
+#define MF_POINT_BUCKETS_H
 
 #include <stddef.h>
 #include <stdint.h>
 
 #include "midframe.h"
 
-typedef struct mf__point_grid {
+typedef struct mf__point_buckets {
     int32_t cells[3];       /* cell counts per axis */
     double cell_size;       /* cell edge in voxels */
     uint32_t *start;        /* cells + 1 prefix sums into order */
@@ -18,20 +18,20 @@ typedef struct mf__point_grid {
     size_t count;
     uint32_t *fill;         /* scratch for the counting sort */
     size_t cell_capacity, point_capacity;
-} mf__point_grid;
+} mf__point_buckets;
 
 /* Buckets count points (3 doubles each, voxel coordinates, borrowed: they
- * must outlive the grid) over a volume of dims voxels; points outside the
+ * must outlive the buckets) over a volume of dims voxels; points outside the
  * volume go to its border cells. cell_size: > 0, in voxels.
- * grid: zeroed, or built before (its arrays are reused). */
-mf_status mf__point_grid_build(mf__point_grid *grid, const int32_t dims[3], double cell_size,
+ * buckets: zeroed, or built before (its arrays are reused). */
+mf_status mf__point_buckets_build(mf__point_buckets *buckets, const int32_t dims[3], double cell_size,
                                const double *points, size_t count, mf_error *err);
 
 /* Index of the point nearest to p (ties: the lower index), or SIZE_MAX when
- * the grid holds no point. out_distance2: may be NULL; the squared distance. */
-size_t mf__point_grid_nearest(const mf__point_grid *grid, const double p[3], double *out_distance2);
+ * the buckets hold no point. out_distance2: may be NULL; the squared distance. */
+size_t mf__point_buckets_nearest(const mf__point_buckets *buckets, const double p[3], double *out_distance2);
 
-/* Releases the grid's arrays (not the points). grid: may be zeroed. */
-void mf__point_grid_free(mf__point_grid *grid);
+/* Releases the buckets' arrays (not the points). buckets: may be zeroed. */
+void mf__point_buckets_free(mf__point_buckets *buckets);
 
 #endif
