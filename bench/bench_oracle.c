@@ -96,20 +96,6 @@ static int write_oracle(size_t step, const char *out_dir, char **frames, size_t 
     return 0;
 }
 
-static int compare_doubles(const void *x, const void *y)
-{
-    double a = *(const double *)x, b = *(const double *)y;
-    return (a > b) - (a < b);
-}
-
-/* The nearest-rank 95th percentile, as `midframe eval` gives it. */
-static double percentile95(double *values, size_t count)
-{
-    qsort(values, count, sizeof *values, compare_doubles);
-    size_t rank = (size_t)ceil(0.95 * (double)count);
-    return values[rank > 0 ? rank - 1 : 0];
-}
-
 static double chamfer(const mf_mesh *a, const mf_mesh *b)
 {
     mf_metrics_options metrics = {SAMPLES, 0};
@@ -156,7 +142,7 @@ static void score_step(char **frames, size_t count, size_t step)
     if (mids) {
         double o = oracle_sum / (double)mids, r = repeat_sum / (double)mids;
         printf("%-10s %5zu %6zu %12.6f %12.6f %12.6f %12.6f %8.3f\n", "cesiumman", step, mids, o,
-               percentile95(oracle, mids), r, percentile95(repeat, mids), o / r);
+               mf_percentile(oracle, mids, 0.95), r, mf_percentile(repeat, mids, 0.95), o / r);
     }
     free(oracle);
     free(repeat);

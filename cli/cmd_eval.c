@@ -274,19 +274,6 @@ typedef struct eval_summary {
     double input_chamfer_max;                       /* the result at input times against the inputs */
 } eval_summary;
 
-static int compare_doubles(const void *x, const void *y)
-{
-    double a = *(const double *)x, b = *(const double *)y;
-    return (a > b) - (a < b);
-}
-
-static double percentile95(double *values, size_t count)
-{
-    qsort(values, count, sizeof *values, compare_doubles);
-    size_t rank = (size_t)ceil(0.95 * (double)count);
-    return values[rank > 0 ? rank - 1 : 0];
-}
-
 static int summarize(const frame_score *scores, size_t count, eval_summary *out)
 {
     memset(out, 0, sizeof *out);
@@ -320,8 +307,8 @@ static int summarize(const frame_score *scores, size_t count, eval_summary *out)
         out->repeat_chamfer /= n;
         out->program_hausdorff95 /= n;
         out->repeat_hausdorff95 /= n;
-        out->program_chamfer_p95 = percentile95(program, out->mid_count);
-        out->repeat_chamfer_p95 = percentile95(repeat, out->mid_count);
+        out->program_chamfer_p95 = mf_percentile(program, out->mid_count, 0.95);
+        out->repeat_chamfer_p95 = mf_percentile(repeat, out->mid_count, 0.95);
     }
     free(program);
     free(repeat);

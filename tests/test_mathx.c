@@ -71,6 +71,20 @@ static void test_box_helper_is_closed_and_bounded(void **state)
     mf_mesh_free(NULL);
 }
 
+static void test_percentile_is_nearest_rank(void **state)
+{
+    (void)state;
+    double values[20];
+    for (int i = 0; i < 20; i++)
+        values[i] = (double)((i * 7) % 20); /* 0..19, shuffled */
+    assert_true(mf_percentile(values, 20, 0.95) == 18.0); /* rank ceil(19) = 19 */
+    assert_true(values[0] == 0.0 && values[19] == 19.0); /* sorted in place */
+    assert_true(mf_percentile(values, 20, 1.0) == 19.0);
+    assert_true(mf_percentile(values, 20, 0.0) == 0.0);
+    double one = 4.5;
+    assert_true(mf_percentile(&one, 1, 0.95) == 4.5);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -78,6 +92,7 @@ int main(void)
         cmocka_unit_test(test_euler_order_is_x_then_y_then_z),
         cmocka_unit_test(test_slerp_halfway_keeps_length_and_halves_angle),
         cmocka_unit_test(test_box_helper_is_closed_and_bounded),
+        cmocka_unit_test(test_percentile_is_nearest_rank),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
