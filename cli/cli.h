@@ -45,11 +45,6 @@ int cli_usage_error(const char *command, const char *format, ...) CLI_PRINTF(2, 
 int cli_parse_int(const char *command, const char *option, const char *text, long min, long max, int *out);
 int cli_parse_double(const char *command, const char *option, const char *text, double min, double max,
                      double *out);
-/* --recover: "off" (never, stored as -1) or a positive cost per voxel. */
-int cli_parse_recover(const char *command, const char *text, double *out_threshold);
-/* The paper's tracking settings (--paper): one-sided cost over every reference
- * voxel, one sweep, no lost-limb recovery; other fields stay. */
-void cli_set_paper_tracking(mf_track_options *options);
 
 /* Expands the input arguments: either files, or exactly one directory whose
  * mesh files (.ply .obj .off) are taken in natural order (2.ply before 10.ply).

@@ -2,9 +2,9 @@
  * of mesh sequences, drawn by the library's software renderer. */
 #include <ctype.h>
 #include <errno.h>
-#include <getopt.h>
 #include <limits.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,6 +12,7 @@
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "options.h"
 
 #define COMMAND "render"
 
@@ -71,24 +72,6 @@ static void print_usage(FILE *out)
             "\n"
             "exit codes: 0 ok, 1 usage, 2 bad input, 3 output failure, 4 internal error\n");
 }
-
-enum {
-    OPT_VIEW = 256,
-    OPT_SIZE,
-    OPT_COLUMNS,
-    OPT_COLOR,
-    OPT_LABELS,
-    OPT_SKELETON,
-    OPT_CAPTION_KINDS,
-    OPT_INPUT_EVERY,
-    OPT_NO_CAPTIONS,
-    OPT_BACKGROUND,
-    OPT_MARGIN,
-    OPT_SUPERSAMPLE,
-    OPT_FPS,
-    OPT_GIF,
-    OPT_COMPARE,
-};
 
 /* Everything the command line asked for. */
 typedef struct render_request {
@@ -156,111 +139,102 @@ static int append_arg(char ***list, int *count, char *arg)
     return 0;
 }
 
+static int parse_view(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)option;
+    int value = mf_render_view_from_name(text);
+    if (value < 0)
+        return cli_usage_error(command, "--view expects front, side, back, top or three-quarter, not '%s'", text);
+    *(mf_render_view *)field = (mf_render_view)value;
+    return 0;
+}
+
+static int parse_size_option(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)command, (void)option;
+    mf_render_options *o = field;
+    return parse_size(text, &o->width, &o->height);
+}
+
+static int parse_background_option(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)command, (void)option;
+    mf_render_options *o = field;
+    if (parse_background(text, o->background))
+        return 1;
+    o->custom_background = 1;
+    return 0;
+}
+
+static int parse_margin(const char *command, const cli_option *option, const char *text, void *field)
+{
+    int value = 0;
+    if (cli_parse_int(command, "--margin", text, (long)option->min, (long)option->max, &value))
+        return 1;
+    *(int32_t *)field = value ? value : -1; /* the library's 0 means the default */
+    return 0;
+}
+
+static int parse_label_file(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)command, (void)option;
+    render_request *req = field;
+    return append_arg(&req->labels, &req->label_count, (char *)text);
+}
+
+static int parse_compare(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)command, (void)option;
+    render_request *req = field;
+    return append_arg(&req->compare, &req->compare_count, (char *)text);
+}
+
+static const cli_choice render_color_names[] = {
+    {"mesh", MF_RENDER_COLOR_MESH}, {"segments", MF_RENDER_COLOR_SEGMENTS}, {NULL, 0}};
+
+#define REQ(field) CLI_TARGET_COMMAND, offsetof(render_request, field)
+#define RENDER(field) CLI_TARGET_COMMAND, offsetof(render_request, options.field)
+
+/* The help is print_usage's (two meanings of -o); the table parses. */
+static const cli_option render_options[] = {
+    {"output", 'o', "OUT", CLI_STRING, REQ(output), 0, 0, NULL, NULL, NULL, NULL},
+    {"view", 0, "V", CLI_CUSTOM, RENDER(view), 0, 0, NULL, NULL, parse_view, NULL},
+    {"size", 0, "WxH", CLI_CUSTOM, REQ(options), 0, 0, NULL, NULL, parse_size_option, NULL},
+    {"columns", 0, "N", CLI_INT, RENDER(columns), 1, 4096, NULL, NULL, NULL, NULL},
+    {"color", 0, "MODE", CLI_CHOICE, RENDER(color), 0, 0, render_color_names, NULL, NULL, NULL},
+    {"labels", 0, "FILE", CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, parse_label_file, NULL},
+    {"skeleton", 0, "FILE", CLI_STRING, REQ(skeleton), 0, 0, NULL, NULL, NULL, NULL},
+    {"caption-kinds", 0, "LIST", CLI_STRING, REQ(caption_kinds), 0, 0, NULL, NULL, NULL, NULL},
+    {"input-every", 0, "K", CLI_INT, REQ(input_every), 1, INT_MAX, NULL, NULL, NULL, NULL},
+    {"no-captions", 0, NULL, CLI_FLAG, RENDER(no_captions), 0, 0, NULL, NULL, NULL, NULL},
+    {"background", 0, "RRGGBB", CLI_CUSTOM, REQ(options), 0, 0, NULL, NULL, parse_background_option, NULL},
+    {"margin", 0, "PX", CLI_CUSTOM, RENDER(margin), 0, 4096, NULL, NULL, parse_margin, NULL},
+    {"supersample", 0, "N", CLI_INT, RENDER(supersample), 1, 4, NULL, NULL, NULL, NULL},
+    {"fps", 0, "F", CLI_DOUBLE, RENDER(fps), 1e-3, 100, NULL, NULL, NULL, NULL},
+    {"gif", 0, "FILE", CLI_STRING, REQ(gif), 0, 0, NULL, NULL, NULL, NULL},
+    {"compare", 0, "INPUT", CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, parse_compare, NULL},
+    {"quiet", 'q', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_quiet, NULL},
+    {"verbose", 'v', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_verbose, NULL},
+    {"help", 'h', NULL, CLI_FLAG, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, NULL, NULL},
+    CLI_OPTION_END,
+};
+
 /* Parses the options; *out_first is the index of the first mesh argument,
  * *out_done set when --help was printed. */
 static int parse_options(int argc, char **argv, render_request *req, int *out_first, int *out_done)
 {
-    static const struct option long_options[] = {
-        {"output", required_argument, NULL, 'o'},
-        {"view", required_argument, NULL, OPT_VIEW},
-        {"size", required_argument, NULL, OPT_SIZE},
-        {"columns", required_argument, NULL, OPT_COLUMNS},
-        {"color", required_argument, NULL, OPT_COLOR},
-        {"labels", required_argument, NULL, OPT_LABELS},
-        {"skeleton", required_argument, NULL, OPT_SKELETON},
-        {"caption-kinds", required_argument, NULL, OPT_CAPTION_KINDS},
-        {"input-every", required_argument, NULL, OPT_INPUT_EVERY},
-        {"no-captions", no_argument, NULL, OPT_NO_CAPTIONS},
-        {"background", required_argument, NULL, OPT_BACKGROUND},
-        {"margin", required_argument, NULL, OPT_MARGIN},
-        {"supersample", required_argument, NULL, OPT_SUPERSAMPLE},
-        {"fps", required_argument, NULL, OPT_FPS},
-        {"gif", required_argument, NULL, OPT_GIF},
-        {"compare", required_argument, NULL, OPT_COMPARE},
-        {"quiet", no_argument, NULL, 'q'},
-        {"verbose", no_argument, NULL, 'v'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
-    mf_render_options *o = &req->options;
-    int c, value, code;
-    double number;
-    *out_done = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":o:qvh", long_options, NULL)) != -1) {
-        switch (c) {
-        case 'o': req->output = optarg; break;
-        case OPT_VIEW:
-            value = mf_render_view_from_name(optarg);
-            if (value < 0)
-                return cli_usage_error(COMMAND, "--view expects front, side, back, top or three-quarter, not '%s'",
-                                       optarg);
-            o->view = (mf_render_view)value;
-            break;
-        case OPT_SIZE:
-            if (parse_size(optarg, &o->width, &o->height))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_COLUMNS:
-            if (cli_parse_int(COMMAND, "--columns", optarg, 1, 4096, &value))
-                return CLI_EXIT_USAGE;
-            o->columns = value;
-            break;
-        case OPT_COLOR:
-            if (strcmp(optarg, "mesh") == 0)
-                o->color = MF_RENDER_COLOR_MESH;
-            else if (strcmp(optarg, "segments") == 0)
-                o->color = MF_RENDER_COLOR_SEGMENTS;
-            else
-                return cli_usage_error(COMMAND, "--color expects mesh or segments, not '%s'", optarg);
-            break;
-        case OPT_LABELS:
-            if ((code = append_arg(&req->labels, &req->label_count, optarg)) != 0)
-                return code;
-            break;
-        case OPT_SKELETON: req->skeleton = optarg; break;
-        case OPT_CAPTION_KINDS: req->caption_kinds = optarg; break;
-        case OPT_INPUT_EVERY:
-            if (cli_parse_int(COMMAND, "--input-every", optarg, 1, INT_MAX, &req->input_every))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_NO_CAPTIONS: o->no_captions = 1; break;
-        case OPT_BACKGROUND:
-            if (parse_background(optarg, o->background))
-                return CLI_EXIT_USAGE;
-            o->custom_background = 1;
-            break;
-        case OPT_MARGIN:
-            if (cli_parse_int(COMMAND, "--margin", optarg, 0, 4096, &value))
-                return CLI_EXIT_USAGE;
-            o->margin = value ? value : -1; /* the library's 0 means the default */
-            break;
-        case OPT_SUPERSAMPLE:
-            if (cli_parse_int(COMMAND, "--supersample", optarg, 1, 4, &value))
-                return CLI_EXIT_USAGE;
-            o->supersample = value;
-            break;
-        case OPT_FPS:
-            if (cli_parse_double(COMMAND, "--fps", optarg, 1e-3, 100, &number))
-                return CLI_EXIT_USAGE;
-            o->fps = number;
-            break;
-        case OPT_GIF: req->gif = optarg; break;
-        case OPT_COMPARE:
-            if ((code = append_arg(&req->compare, &req->compare_count, optarg)) != 0)
-                return code;
-            break;
-        case 'q': cli_verbosity = 0; break;
-        case 'v': cli_verbosity++; break;
-        case 'h':
+    static const cli_option *const tables[] = {render_options, NULL};
+    cli_targets targets = {{NULL, NULL, NULL, NULL, req}};
+    cli_parsed parsed;
+    int code = cli_parse_options(COMMAND, argc, argv, tables, NULL, &targets, &parsed);
+    *out_done = parsed.help && !code;
+    if (code || parsed.help) {
+        if (*out_done)
             print_usage(stdout);
-            *out_done = 1;
-            return CLI_EXIT_OK;
-        case ':': return cli_usage_error(COMMAND, "option '%s' needs a value", argv[optind - 1]);
-        default: return cli_usage_error(COMMAND, "unknown option '%s'", argv[optind - 1]);
-        }
+        return code;
     }
-    if (optind >= argc)
+    const mf_render_options *o = &req->options;
+    if (parsed.first_operand >= argc)
         return cli_usage_error(COMMAND, "no input mesh");
     if (!req->output && !req->gif)
         return cli_usage_error(COMMAND, "nothing to write: give -o FILE.png, -o DIR/ or --gif FILE.gif");
@@ -272,7 +246,7 @@ static int parse_options(int argc, char **argv, render_request *req, int *out_fi
         return cli_usage_error(COMMAND, "--color segments needs --labels");
     if (o->color != MF_RENDER_COLOR_SEGMENTS && req->label_count)
         return cli_usage_error(COMMAND, "--labels goes with --color segments");
-    *out_first = optind;
+    *out_first = parsed.first_operand;
     return CLI_EXIT_OK;
 }
 

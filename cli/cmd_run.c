@@ -282,6 +282,27 @@ static void report_partial_run(const run_args *args, const mf_sequence_summary *
             "finish)", args->output_dir, (unsigned long long)summary->output_count, last);
 }
 
+/* What a finished run did. */
+static void report_run(const run_args *args, const mf_sequence_summary *summary, size_t crowded_frames)
+{
+    size_t input_count = summary->input_count;
+    if (crowded_frames)
+        cli_warning("%zu of %zu frames have a segment with over %.0f%% of its voxels inside another one "
+                    "(a limb captured by the torso?); see inside_share in %s/motion.json",
+                    crowded_frames, input_count, 100 * INSIDE_SHARE_WARNING, args->output_dir);
+    cli_log(1, "%zu input frames -> %llu output frames in %s (grid %dx%dx%d, voxel %.4g; %.2f s, %.3f s a frame)",
+            input_count, (unsigned long long)summary->output_count, args->output_dir, summary->grid.dims[0],
+            summary->grid.dims[1], summary->grid.dims[2], summary->grid.voxel_size, summary->total_ms / 1e3,
+            summary->total_ms / 1e3 / (double)input_count);
+    if (!isnan(summary->endpoint_chamfer_before))
+        cli_log(1, "mid-frames at s = 1 against the next input: mean chamfer %.6g articulated, %.6g refined",
+                summary->endpoint_chamfer_before, summary->endpoint_chamfer_after);
+    if (cli_verbosity >= 2) {
+        for (int s = 0; s < MF_STAGE_COUNT; s++)
+            cli_log(2, "  %-12s %9.1f ms", mf_sequence_stage_name(s), summary->stage_ms[s]);
+    }
+}
+
 /* ------------------------------------------------------------- preview */
 
 #define PREVIEW_PAIRS 2
@@ -425,21 +446,7 @@ int cmd_run(int argc, char **argv)
         report_partial_run(&args, &summary);
         goto cleanup;
     }
-    if (progress.crowded_frames)
-        cli_warning("%zu of %zu frames have a segment with over %.0f%% of its voxels inside another one "
-                    "(a limb captured by the torso?); see inside_share in %s/motion.json",
-                    progress.crowded_frames, input_count, 100 * INSIDE_SHARE_WARNING, args.output_dir);
-    cli_log(1, "%zu input frames -> %llu output frames in %s (grid %dx%dx%d, voxel %.4g; %.2f s, %.3f s a frame)",
-            input_count, (unsigned long long)summary.output_count, args.output_dir, summary.grid.dims[0],
-            summary.grid.dims[1], summary.grid.dims[2], summary.grid.voxel_size, summary.total_ms / 1e3,
-            summary.total_ms / 1e3 / (double)input_count);
-    if (!isnan(summary.endpoint_chamfer_before))
-        cli_log(1, "mid-frames at s = 1 against the next input: mean chamfer %.6g articulated, %.6g refined",
-                summary.endpoint_chamfer_before, summary.endpoint_chamfer_after);
-    if (cli_verbosity >= 2) {
-        for (int s = 0; s < MF_STAGE_COUNT; s++)
-            cli_log(2, "  %-12s %9.1f ms", mf_sequence_stage_name(s), summary.stage_ms[s]);
-    }
+    report_run(&args, &summary, progress.crowded_frames);
     if (args.preview_path)
         code = write_preview(&args, &rest, &summary);
 cleanup:

@@ -1,5 +1,4 @@
 /* midframe synth: writes a synthetic time-varying mesh with its ground truth. */
-#include <getopt.h>
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -7,6 +6,7 @@
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "options.h"
 
 static void print_usage(FILE *out)
 {
@@ -82,94 +82,88 @@ static void warn_about_stale_frames(const char *dir, int frames)
 
 int cmd_synth(int argc, char **argv); /* called from main.c */
 
+/* Everything the command line asked for. */
+typedef struct synth_args {
+    const char *dir;
+    int threads;
+    mf_synth_options synth;
+} synth_args;
+
+static int parse_motion(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)option;
+    int value = mf_synth_motion_from_name(text);
+    if (value < 0)
+        return cli_usage_error(command, "unknown motion '%s' (arms, walk, turn, dance)", text);
+    *(mf_synth_motion *)field = (mf_synth_motion)value;
+    return 0;
+}
+
+static int parse_build(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)option;
+    int value = mf_synth_build_from_name(text);
+    if (value < 0)
+        return cli_usage_error(command, "unknown build '%s' (slim, average, broad)", text);
+    *(mf_synth_build *)field = (mf_synth_build)value;
+    return 0;
+}
+
+static int parse_seed_option(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)option;
+    if (parse_seed(text, field))
+        return cli_usage_error(command, "--seed expects a non-negative integer, not '%s'", text);
+    return 0;
+}
+
+#define ARG(field) CLI_TARGET_COMMAND, offsetof(synth_args, field)
+
+/* The help is print_usage's; the table parses. */
+static const cli_option synth_options[] = {
+    {"output", 'o', "DIR", CLI_STRING, ARG(dir), 0, 0, NULL, NULL, NULL, NULL},
+    {"motion", 'm', "NAME", CLI_CUSTOM, ARG(synth.motion), 0, 0, NULL, NULL, parse_motion, NULL},
+    {"frames", 'n', "N", CLI_INT, ARG(synth.frames), 1, 1000000, NULL, NULL, NULL, NULL},
+    {"fps", 0, "F", CLI_DOUBLE, ARG(synth.fps), 0.001, 1e6, NULL, NULL, NULL, NULL},
+    {"height", 0, "M", CLI_DOUBLE, ARG(synth.height), 0.01, 1000, NULL, NULL, NULL, NULL},
+    {"build", 0, "NAME", CLI_CUSTOM, ARG(synth.build), 0, 0, NULL, NULL, parse_build, NULL},
+    {"amplitude", 0, "A", CLI_DOUBLE, ARG(synth.amplitude), 0.01, 2, NULL, NULL, NULL, NULL},
+    {"resolution", 0, "N", CLI_INT, ARG(synth.resolution), 8, 2048, NULL, NULL, NULL, NULL},
+    {"seed", 0, "S", CLI_CUSTOM, ARG(synth.seed), 0, 0, NULL, NULL, parse_seed_option, NULL},
+    {"threads", 0, "N", CLI_INT, ARG(threads), 1, 1024, NULL, NULL, NULL, NULL},
+    {"quiet", 'q', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_quiet, NULL},
+    {"verbose", 'v', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_verbose, NULL},
+    {"help", 'h', NULL, CLI_FLAG, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, NULL, NULL},
+    CLI_OPTION_END,
+};
+
 int cmd_synth(int argc, char **argv)
 {
-    enum { OPT_FPS = 256, OPT_HEIGHT, OPT_BUILD, OPT_AMPLITUDE, OPT_RESOLUTION, OPT_SEED, OPT_THREADS };
-    static const struct option options[] = {
-        {"output", required_argument, NULL, 'o'},
-        {"motion", required_argument, NULL, 'm'},
-        {"frames", required_argument, NULL, 'n'},
-        {"fps", required_argument, NULL, OPT_FPS},
-        {"height", required_argument, NULL, OPT_HEIGHT},
-        {"build", required_argument, NULL, OPT_BUILD},
-        {"amplitude", required_argument, NULL, OPT_AMPLITUDE},
-        {"resolution", required_argument, NULL, OPT_RESOLUTION},
-        {"seed", required_argument, NULL, OPT_SEED},
-        {"threads", required_argument, NULL, OPT_THREADS},
-        {"quiet", no_argument, NULL, 'q'},
-        {"verbose", no_argument, NULL, 'v'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
-    mf_synth_options so;
-    memset(&so, 0, sizeof so);
-    const char *dir = NULL;
-    int threads = 0, c;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":o:m:n:qvh", options, NULL)) != -1) {
-        int value;
-        switch (c) {
-        case 'o': dir = optarg; break;
-        case 'm':
-            value = mf_synth_motion_from_name(optarg);
-            if (value < 0)
-                return cli_usage_error("synth", "unknown motion '%s' (arms, walk, turn, dance)", optarg);
-            so.motion = (mf_synth_motion)value;
-            break;
-        case 'n':
-            if (cli_parse_int("synth", "--frames", optarg, 1, 1000000, &so.frames))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_FPS:
-            if (cli_parse_double("synth", "--fps", optarg, 0.001, 1e6, &so.fps))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_HEIGHT:
-            if (cli_parse_double("synth", "--height", optarg, 0.01, 1000, &so.height))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_BUILD:
-            value = mf_synth_build_from_name(optarg);
-            if (value < 0)
-                return cli_usage_error("synth", "unknown build '%s' (slim, average, broad)", optarg);
-            so.build = (mf_synth_build)value;
-            break;
-        case OPT_AMPLITUDE:
-            if (cli_parse_double("synth", "--amplitude", optarg, 0.01, 2, &so.amplitude))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_RESOLUTION:
-            if (cli_parse_int("synth", "--resolution", optarg, 8, 2048, &so.resolution))
-                return CLI_EXIT_USAGE;
-            break;
-        case OPT_SEED:
-            if (parse_seed(optarg, &so.seed))
-                return cli_usage_error("synth", "--seed expects a non-negative integer, not '%s'", optarg);
-            break;
-        case OPT_THREADS:
-            if (cli_parse_int("synth", "--threads", optarg, 1, 1024, &threads))
-                return CLI_EXIT_USAGE;
-            break;
-        case 'q': cli_verbosity = 0; break;
-        case 'v': cli_verbosity++; break;
-        case 'h': print_usage(stdout); return CLI_EXIT_OK;
-        case ':': return cli_usage_error("synth", "option '%s' needs a value", argv[optind - 1]);
-        default: return cli_usage_error("synth", "unknown option '%s'", argv[optind - 1]);
-        }
+    static const cli_option *const tables[] = {synth_options, NULL};
+    synth_args args;
+    memset(&args, 0, sizeof args);
+    cli_targets targets = {{NULL, NULL, NULL, NULL, &args}};
+    cli_parsed parsed;
+    int code = cli_parse_options("synth", argc, argv, tables, NULL, &targets, &parsed);
+    if (code || parsed.help) {
+        if (parsed.help && !code)
+            print_usage(stdout);
+        return code;
     }
-    if (optind < argc)
-        return cli_usage_error("synth", "unexpected argument '%s'", argv[optind]);
+    if (parsed.first_operand < argc)
+        return cli_usage_error("synth", "unexpected argument '%s'", argv[parsed.first_operand]);
+    const char *dir = args.dir;
+    mf_synth_options so = args.synth;
     if (!dir)
         return cli_usage_error("synth", "no output folder (-o DIR)");
-    if (threads > 0)
-        omp_set_num_threads(threads);
+    if (args.threads > 0)
+        omp_set_num_threads(args.threads);
 
     mf_error err = {0};
     mf_synth *synth = NULL;
     if (mf_synth_create(&so, &synth, &err) != MF_OK) {
-        int code = err.status == MF_ERROR_INVALID ? cli_usage_error("synth", "%s", err.message)
-                                                  : cli_fail_output(&err);
-        return code;
+        return err.status == MF_ERROR_INVALID ? cli_usage_error("synth", "%s", err.message)
+                                              : cli_fail_output(&err);
     }
     mf_synth_get_options(synth, &so);
     warn_about_stale_frames(dir, so.frames);

@@ -105,22 +105,6 @@ int cli_parse_double(const char *command, const char *option, const char *text, 
     return 0;
 }
 
-int cli_parse_recover(const char *command, const char *text, double *out_threshold)
-{
-    if (strcmp(text, "off") == 0) {
-        *out_threshold = -1;
-        return 0;
-    }
-    return cli_parse_double(command, "--recover", text, 1e-6, 1e6, out_threshold);
-}
-
-void cli_set_paper_tracking(mf_track_options *options)
-{
-    options->cost = MF_TRACK_COST_ONE_SIDED;
-    options->voxels = MF_TRACK_VOXELS_ALL;
-    options->passes = 1;
-    options->recover_threshold = -1;
-}
 
 int cli_natural_compare(const char *a, const char *b)
 {

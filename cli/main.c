@@ -1,5 +1,6 @@
 /* midframe: the command-line program. A table of subcommands; each lives in
- * its own cmd_*.c and parses its own options with getopt_long. */
+ * its own cmd_*.c and declares its options in tables (options.h) that one
+ * getopt_long parser reads; the grid and tracking tables are shared. */
 #include <stdio.h>
 #include <string.h>
 
