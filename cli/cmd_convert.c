@@ -1,10 +1,11 @@
 /* midframe convert: reads a mesh in any supported format and writes it in another. */
-#include <getopt.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "options.h"
 
 static void print_usage(FILE *out)
 {
@@ -26,24 +27,6 @@ static void print_usage(FILE *out)
             "exit codes: 0 ok, 1 usage, 2 IN cannot be read, 3 OUT cannot be written\n");
 }
 
-static int parse_format(const char *text, mf_mesh_format *out)
-{
-    static const struct {
-        const char *name;
-        mf_mesh_format format;
-    } names[] = {
-        {"ply", MF_MESH_FORMAT_PLY}, {"ply-ascii", MF_MESH_FORMAT_PLY_ASCII},
-        {"ply-be", MF_MESH_FORMAT_PLY_BIG_ENDIAN}, {"obj", MF_MESH_FORMAT_OBJ}, {"off", MF_MESH_FORMAT_OFF},
-    };
-    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
-        if (strcmp(text, names[i].name) == 0) {
-            *out = names[i].format;
-            return 0;
-        }
-    }
-    return 1;
-}
-
 /* The same path, or two names of one existing file (links, ./ prefixes). */
 static int same_file(const char *a, const char *b)
 {
@@ -57,34 +40,27 @@ int cmd_convert(int argc, char **argv); /* called from main.c */
 
 int cmd_convert(int argc, char **argv)
 {
-    static const struct option options[] = {
-        {"format", required_argument, NULL, 'f'},
-        {"quiet", no_argument, NULL, 'q'},
-        {"verbose", no_argument, NULL, 'v'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
+    static const cli_option convert_options[] = {
+        {"format", 'f', "FORMAT", CLI_CHOICE, CLI_TARGET_COMMAND, offsetof(mf_mesh_write_options, format), 0, 0,
+         cli_mesh_format_names, NULL, NULL, NULL},
+        CLI_OPTION_END,
     };
-    mf_mesh_write_options write_options = {MF_MESH_FORMAT_AUTO};
-    int c;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":f:qvh", options, NULL)) != -1) {
-        switch (c) {
-        case 'f':
-            if (parse_format(optarg, &write_options.format))
-                return cli_usage_error("convert", "--format expects ply, ply-ascii, ply-be, obj or off, not '%s'",
-                                       optarg);
-            break;
-        case 'q': cli_verbosity = 0; break;
-        case 'v': cli_verbosity++; break;
-        case 'h': print_usage(stdout); return CLI_EXIT_OK;
-        case ':': return cli_usage_error("convert", "option '%s' needs a value", argv[optind - 1]);
-        default: return cli_usage_error("convert", "unknown option '%s'", argv[optind - 1]);
-        }
+    static const cli_option *const tables[] = {convert_options, cli_common_options, NULL};
+    mf_mesh_write_options write_options;
+    mf_mesh_write_options_default(&write_options);
+    cli_targets targets = {{NULL, NULL, NULL, NULL, &write_options}};
+    cli_parsed parsed;
+    int code = cli_parse_options("convert", argc, argv, tables, NULL, &targets, &parsed);
+    if (code || parsed.help) {
+        if (parsed.help && !code)
+            print_usage(stdout);
+        return code;
     }
-    if (argc - optind != 2)
-        return cli_usage_error("convert", "expected IN and OUT, got %d argument%s", argc - optind,
-                               argc - optind == 1 ? "" : "s");
-    const char *in = argv[optind], *out = argv[optind + 1];
+    int first = parsed.first_operand;
+    if (argc - first != 2)
+        return cli_usage_error("convert", "expected IN and OUT, got %d argument%s", argc - first,
+                               argc - first == 1 ? "" : "s");
+    const char *in = argv[first], *out = argv[first + 1];
     if (same_file(in, out))
         return cli_usage_error("convert", "IN and OUT are the same file (%s); refusing to overwrite the input", in);
     if (write_options.format == MF_MESH_FORMAT_AUTO && mf_mesh_format_from_path(out) == MF_MESH_FORMAT_AUTO)
@@ -94,7 +70,6 @@ int cmd_convert(int argc, char **argv)
     mf_mesh_format found = MF_MESH_FORMAT_AUTO;
     if (mf_mesh_read(in, &mesh, &found, &err) != MF_OK)
         return cli_fail_input(&err);
-    int code = CLI_EXIT_OK;
     if (mf_mesh_write(out, mesh, &write_options, &err) != MF_OK)
         code = cli_fail_output(&err);
     else

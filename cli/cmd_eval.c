@@ -5,10 +5,10 @@
  * frame's truth and result, and the input the baseline repeats) are held. */
 #include <dirent.h>
 #include <errno.h>
-#include <getopt.h>
 #include <jansson.h>
 #include <limits.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "options.h"
 
 #define FRAME_DIGITS 6
 static const char *const frame_extensions[] = {".ply", ".obj", ".off"};
@@ -538,53 +539,59 @@ static int write_report(const eval_options *opt, char **truth, char **result, co
  * The command
  * ------------------------------------------------------------------- */
 
+static int parse_seed(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)option;
+    char *end = NULL;
+    errno = 0;
+    unsigned long long seed = strtoull(text, &end, 10);
+    if (errno || end == text || *end || text[0] == '-')
+        return cli_usage_error(command, "--seed expects a non-negative integer, not '%s'", text);
+    *(uint64_t *)field = (uint64_t)seed;
+    return 0;
+}
+
+static int parse_samples(const char *command, const cli_option *option, const char *text, void *field)
+{
+    int samples = 0;
+    if (cli_parse_int(command, "--samples", text, (long)option->min, (long)option->max, &samples))
+        return 1;
+    *(uint32_t *)field = (uint32_t)samples;
+    return 0;
+}
+
+#define OPT(field) CLI_TARGET_COMMAND, offsetof(eval_options, field)
+
+/* The help is print_usage's; the table parses. */
+static const cli_option eval_options_table[] = {
+    {"step", 'k', "K", CLI_INT, OPT(step), 1, 1000000, NULL, NULL, NULL, NULL},
+    {"result", 'r', "OUTDIR", CLI_STRING, OPT(result_dir), 0, 0, NULL, NULL, NULL, NULL},
+    {"samples", 'n', "N", CLI_CUSTOM, OPT(metrics.samples), 1, 100000000, NULL, NULL, parse_samples, NULL},
+    {"seed", 's', "S", CLI_CUSTOM, OPT(metrics.seed), 0, 0, NULL, NULL, parse_seed, NULL},
+    {"output", 'o', "FILE", CLI_STRING, OPT(output_path), 0, 0, NULL, NULL, NULL, NULL},
+    CLI_OPTION_END,
+};
+
+/* Returns 0, -1 after --help, or an exit code. */
 static int parse_options(int argc, char **argv, eval_options *opt, int *out_first_input)
 {
-    static const struct option long_options[] = {
-        {"step", required_argument, NULL, 'k'},   {"result", required_argument, NULL, 'r'},
-        {"samples", required_argument, NULL, 'n'}, {"seed", required_argument, NULL, 's'},
-        {"output", required_argument, NULL, 'o'}, {"quiet", no_argument, NULL, 'q'},
-        {"verbose", no_argument, NULL, 'v'},      {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
-    int c, samples = 20000;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":k:r:n:s:o:qvh", long_options, NULL)) != -1) {
-        switch (c) {
-        case 'k':
-            if (cli_parse_int("eval", "--step", optarg, 1, 1000000, &opt->step))
-                return CLI_EXIT_USAGE;
-            break;
-        case 'r': opt->result_dir = optarg; break;
-        case 'n':
-            if (cli_parse_int("eval", "--samples", optarg, 1, 100000000, &samples))
-                return CLI_EXIT_USAGE;
-            break;
-        case 's': {
-            char *end = NULL;
-            errno = 0;
-            unsigned long long seed = strtoull(optarg, &end, 10);
-            if (errno || end == optarg || *end || optarg[0] == '-')
-                return cli_usage_error("eval", "--seed expects a non-negative integer, not '%s'", optarg);
-            opt->metrics.seed = (uint64_t)seed;
-            break;
-        }
-        case 'o': opt->output_path = optarg; break;
-        case 'q': cli_verbosity = 0; break;
-        case 'v': cli_verbosity++; break;
-        case 'h': print_usage(stdout); return -1;
-        case ':': return cli_usage_error("eval", "option '%s' needs a value", argv[optind - 1]);
-        default: return cli_usage_error("eval", "unknown option '%s'", argv[optind - 1]);
-        }
+    static const cli_option *const tables[] = {eval_options_table, cli_common_options, NULL};
+    opt->metrics.samples = 20000;
+    cli_targets targets = {{NULL, NULL, NULL, NULL, opt}};
+    cli_parsed parsed;
+    int code = cli_parse_options("eval", argc, argv, tables, NULL, &targets, &parsed);
+    if (code || parsed.help) {
+        if (parsed.help && !code)
+            print_usage(stdout);
+        return code ? code : -1;
     }
-    opt->metrics.samples = (uint32_t)samples;
     if (!opt->step)
         return cli_usage_error("eval", "--step K is required (every K-th truth frame was an input)");
     if (!opt->result_dir)
         return cli_usage_error("eval", "--result OUTDIR is required (the folder of the run's frames)");
-    if (optind >= argc)
+    if (parsed.first_operand >= argc)
         return cli_usage_error("eval", "no truth frames given");
-    *out_first_input = optind;
+    *out_first_input = parsed.first_operand;
     return CLI_EXIT_OK;
 }
 

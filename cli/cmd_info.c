@@ -1,9 +1,9 @@
 /* midframe info: format, size, bounds and edge topology of mesh files. */
-#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 #include "cli.h"
+#include "options.h"
 
 static void print_usage(FILE *out)
 {
@@ -52,26 +52,20 @@ int cmd_info(int argc, char **argv); /* called from main.c */
 
 int cmd_info(int argc, char **argv)
 {
-    static const struct option options[] = {
-        {"quiet", no_argument, NULL, 'q'},
-        {"verbose", no_argument, NULL, 'v'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
-    int c;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, ":qvh", options, NULL)) != -1) {
-        switch (c) {
-        case 'q': cli_verbosity = 0; break;
-        case 'v': cli_verbosity++; break;
-        case 'h': print_usage(stdout); return CLI_EXIT_OK;
-        default: return cli_usage_error("info", "unknown option '%s'", argv[optind - 1]);
-        }
+    static const cli_option *const tables[] = {cli_common_options, NULL};
+    cli_targets targets = {{NULL, NULL, NULL, NULL, NULL}};
+    cli_parsed parsed;
+    int usage = cli_parse_options("info", argc, argv, tables, NULL, &targets, &parsed);
+    if (usage || parsed.help) {
+        if (parsed.help && !usage)
+            print_usage(stdout);
+        return usage;
     }
-    if (optind >= argc)
+    int first = parsed.first_operand;
+    if (first >= argc)
         return cli_usage_error("info", "no input file");
     int exit_code = CLI_EXIT_OK;
-    for (int i = optind; i < argc; i++) {
+    for (int i = first; i < argc; i++) {
         mf_error err = {0};
         mf_mesh *mesh = NULL;
         mf_mesh_format format = MF_MESH_FORMAT_AUTO;

@@ -29,6 +29,20 @@ const cli_choice cli_color_names[] = {{"keep", MF_COLOR_KEEP}, {"blend", MF_COLO
 const cli_choice cli_format_names[] = {
     {"ply", MF_MESH_FORMAT_PLY}, {"obj", MF_MESH_FORMAT_OBJ}, {"off", MF_MESH_FORMAT_OFF}, {NULL, 0}};
 
+const cli_choice cli_mesh_format_names[] = {
+    {"ply", MF_MESH_FORMAT_PLY},       {"ply-ascii", MF_MESH_FORMAT_PLY_ASCII},
+    {"ply-be", MF_MESH_FORMAT_PLY_BIG_ENDIAN}, {"obj", MF_MESH_FORMAT_OBJ},
+    {"off", MF_MESH_FORMAT_OFF},       {NULL, 0}};
+
+/* -q, -v and -h with their usual help lines. */
+const cli_option cli_common_options[] = {
+    {"quiet", 'q', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_quiet, "print errors only"},
+    {"verbose", 'v', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_verbose,
+     "more messages on stderr"},
+    {"help", 'h', NULL, CLI_FLAG, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, NULL, "show this help and exit"},
+    CLI_OPTION_END,
+};
+
 const char *cli_choice_name(const cli_choice *choices, int value)
 {
     for (size_t i = 0; choices[i].name; i++)

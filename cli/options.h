@@ -61,6 +61,8 @@ struct cli_option {
 #define CLI_OPTION_END {NULL, 0, NULL, CLI_FLAG, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, NULL, NULL}
 
 /* The names of the enum values, one table per enum. */
+int cli_parse_quiet(const char *command, const cli_option *option, const char *text, void *field);
+int cli_parse_verbose(const char *command, const cli_option *option, const char *text, void *field);
 extern const cli_choice cli_cost_names[];
 extern const cli_choice cli_sample_names[];
 extern const cli_choice cli_search_names[];
@@ -70,7 +72,8 @@ extern const cli_choice cli_interp_names[];
 extern const cli_choice cli_timing_names[];
 extern const cli_choice cli_refine_names[];
 extern const cli_choice cli_color_names[];
-extern const cli_choice cli_format_names[];
+extern const cli_choice cli_format_names[];      /* run's output frames: ply, obj, off */
+extern const cli_choice cli_mesh_format_names[]; /* every format mf_mesh_write writes */
 
 /* The name of value in choices ("?" when it is not there). */
 const char *cli_choice_name(const cli_choice *choices, int value);
@@ -79,6 +82,8 @@ const char *cli_choice_name(const cli_choice *choices, int value);
  * options (run, track). */
 extern const cli_option cli_grid_options[];
 extern const cli_option cli_track_options[];
+/* -q, -v, -h ("print errors only", "more messages on stderr"). */
+extern const cli_option cli_common_options[];
 
 /* Where a command's options go, and the defaults shown in its help: the
  * same structs filled by the library's mf_*_options_default. */

@@ -172,7 +172,7 @@ mf_status mf_mesh_write(const char *path, const mf_mesh *mesh,
                         const mf_mesh_write_options *options, mf_error *err);
 
 /* ======================================================================
- * The sequence grid (grid.c)
+ * The voxel grid (grid.c)
  * ==================================================================== */
 
 /* A regular grid of cubic voxels. Voxel (i, j, k) covers
