@@ -50,12 +50,9 @@ int cmd_convert(int argc, char **argv)
     mf_mesh_write_options_default(&write_options);
     cli_targets targets = {{NULL, NULL, NULL, NULL, &write_options}};
     cli_parsed parsed;
-    int code = cli_parse_options("convert", argc, argv, tables, NULL, &targets, &parsed);
-    if (code || parsed.help) {
-        if (parsed.help && !code)
-            print_usage(stdout);
+    int code = cli_parse_options("convert", argc, argv, tables, NULL, &targets, print_usage, &parsed);
+    if (code || parsed.help)
         return code;
-    }
     int first = parsed.first_operand;
     if (argc - first != 2)
         return cli_usage_error("convert", "expected IN and OUT, got %d argument%s", argc - first,

@@ -579,12 +579,9 @@ static int parse_options(int argc, char **argv, eval_options *opt, int *out_firs
     opt->metrics.samples = 20000;
     cli_targets targets = {{NULL, NULL, NULL, NULL, opt}};
     cli_parsed parsed;
-    int code = cli_parse_options("eval", argc, argv, tables, NULL, &targets, &parsed);
-    if (code || parsed.help) {
-        if (parsed.help && !code)
-            print_usage(stdout);
+    int code = cli_parse_options("eval", argc, argv, tables, NULL, &targets, print_usage, &parsed);
+    if (code || parsed.help)
         return code ? code : -1;
-    }
     if (!opt->step)
         return cli_usage_error("eval", "--step K is required (every K-th truth frame was an input)");
     if (!opt->result_dir)

@@ -55,12 +55,9 @@ int cmd_info(int argc, char **argv)
     static const cli_option *const tables[] = {cli_common_options, NULL};
     cli_targets targets = {{NULL, NULL, NULL, NULL, NULL}};
     cli_parsed parsed;
-    int usage = cli_parse_options("info", argc, argv, tables, NULL, &targets, &parsed);
-    if (usage || parsed.help) {
-        if (parsed.help && !usage)
-            print_usage(stdout);
+    int usage = cli_parse_options("info", argc, argv, tables, NULL, &targets, print_usage, &parsed);
+    if (usage || parsed.help)
         return usage;
-    }
     int first = parsed.first_operand;
     if (first >= argc)
         return cli_usage_error("info", "no input file");

@@ -226,13 +226,10 @@ static int parse_options(int argc, char **argv, render_request *req, int *out_fi
     static const cli_option *const tables[] = {render_options, NULL};
     cli_targets targets = {{NULL, NULL, NULL, NULL, req}};
     cli_parsed parsed;
-    int code = cli_parse_options(COMMAND, argc, argv, tables, NULL, &targets, &parsed);
-    *out_done = parsed.help && !code;
-    if (code || parsed.help) {
-        if (*out_done)
-            print_usage(stdout);
+    int code = cli_parse_options(COMMAND, argc, argv, tables, NULL, &targets, print_usage, &parsed);
+    *out_done = parsed.help;
+    if (code || parsed.help)
         return code;
-    }
     const mf_render_options *o = &req->options;
     if (parsed.first_operand >= argc)
         return cli_usage_error(COMMAND, "no input mesh");

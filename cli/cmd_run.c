@@ -390,12 +390,9 @@ int cmd_run(int argc, char **argv)
     default_args(&args);
     cli_targets targets = targets_of(&args);
     cli_parsed parsed;
-    int code = cli_parse_options("run", argc, argv, run_tables, NULL, &targets, &parsed);
-    if (code || parsed.help) {
-        if (parsed.help && !code)
-            print_usage(stdout);
+    int code = cli_parse_options("run", argc, argv, run_tables, NULL, &targets, print_usage, &parsed);
+    if (code || parsed.help)
         return code;
-    }
     code = finish_options(&args, &parsed);
     if (code)
         return code;

@@ -144,12 +144,9 @@ int cmd_synth(int argc, char **argv)
     memset(&args, 0, sizeof args);
     cli_targets targets = {{NULL, NULL, NULL, NULL, &args}};
     cli_parsed parsed;
-    int code = cli_parse_options("synth", argc, argv, tables, NULL, &targets, &parsed);
-    if (code || parsed.help) {
-        if (parsed.help && !code)
-            print_usage(stdout);
+    int code = cli_parse_options("synth", argc, argv, tables, NULL, &targets, print_usage, &parsed);
+    if (code || parsed.help)
         return code;
-    }
     if (parsed.first_operand < argc)
         return cli_usage_error("synth", "unexpected argument '%s'", argv[parsed.first_operand]);
     const char *dir = args.dir;

@@ -103,13 +103,10 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
     cli_default_pipeline(&a->grid, &a->metric, &a->track);
     cli_targets targets = {{&a->grid, &a->metric, &a->track, NULL, a}};
     cli_parsed parsed;
-    int code = cli_parse_options("track", argc, argv, track_tables, NULL, &targets, &parsed);
+    int code = cli_parse_options("track", argc, argv, track_tables, NULL, &targets, print_usage, &parsed);
     *done = parsed.help;
-    if (code != CLI_EXIT_OK || parsed.help) {
-        if (parsed.help && code == CLI_EXIT_OK)
-            print_usage(stdout);
+    if (code != CLI_EXIT_OK || parsed.help)
         return code;
-    }
     if (!a->rig_path)
         return cli_usage_error("track", "--rig is required");
     if (!a->output_path && !a->truth_path)

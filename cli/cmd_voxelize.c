@@ -98,12 +98,10 @@ static int parse_args(int argc, char **argv, voxelize_args *a)
     default_args(a);
     cli_targets targets = {{&a->grid, &a->metric, NULL, NULL, a}};
     cli_parsed parsed;
-    int code = cli_parse_options("voxelize", argc, argv, voxelize_tables, voxelize_aliases, &targets, &parsed);
-    if (code || parsed.help) {
-        if (parsed.help && !code)
-            print_usage(stdout);
+    int code = cli_parse_options("voxelize", argc, argv, voxelize_tables, voxelize_aliases, &targets, print_usage,
+                                 &parsed);
+    if (code || parsed.help)
         return code ? code : -1;
-    }
     if ((code = cli_finish_grid_options("voxelize", &parsed, voxelize_tables)) != 0)
         return code;
     if (!a->output_dir)

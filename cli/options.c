@@ -264,7 +264,8 @@ static void build_getopt(const cli_option *const *all, size_t count, const cli_a
 }
 
 int cli_parse_options(const char *command, int argc, char **argv, const cli_option *const *tables,
-                      const cli_alias *aliases, const cli_targets *targets, cli_parsed *out)
+                      const cli_alias *aliases, const cli_targets *targets, void (*print_help)(FILE *out),
+                      cli_parsed *out)
 {
     const cli_option *all[MAX_OPTIONS];
     size_t count = flatten(tables, all);
@@ -288,6 +289,7 @@ int cli_parse_options(const char *command, int argc, char **argv, const cli_opti
         const cli_option *option = all[i];
         out->given[i] = 1;
         if (strcmp(option->name, "help") == 0) {
+            print_help(stdout);
             out->help = 1;
             return 0;
         }

@@ -106,10 +106,11 @@ typedef struct cli_alias {
 } cli_alias;
 
 /* Parses argv with getopt_long over tables (a NULL-terminated list) into
- * targets. -q, -v and -h are the common ones (cli_common_options, put it in
- * tables). Returns 0 or a usage exit code after printing the error. */
+ * targets. An option named "help" calls print_help(stdout) and stops with
+ * out->help set. Returns 0, or a usage exit code after printing the error. */
 int cli_parse_options(const char *command, int argc, char **argv, const cli_option *const *tables,
-                      const cli_alias *aliases, const cli_targets *targets, cli_parsed *out);
+                      const cli_alias *aliases, const cli_targets *targets, void (*print_help)(FILE *out),
+                      cli_parsed *out);
 
 /* Parsers for CLI_CUSTOM options: -q (verbosity 0), -v (one more),
  * --paper on an mf_track_options or an mf_sequence_options field. */
