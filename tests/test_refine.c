@@ -143,6 +143,11 @@ static void test_grown_sphere_lands_on_the_larger_sphere(void **state)
     mf_surface_index *index = index_of(t2);
     mf_refinement *r = refine(t1, t2, index, 0.05, NULL); /* 3 voxels = 0.15 > 0.06 */
     assert_int_equal(r->matched, t1->vertex_count);
+    /* A zero struct is taken literally: 0 iterations are refused, not read as the default. */
+    mf_refine_options zero = {0};
+    mf_refinement *none = NULL;
+    assert_int_equal(mf_refine_compute(t1, t1->positions, t2, index, 0.05, &zero, &none, NULL), MF_ERROR_INVALID);
+    assert_null(none);
     assert_true(fabs(r->first_distance - 0.06) < 0.01);
     assert_true(r->last_distance < r->first_distance * 0.1);
     mf_mesh *end = corrected(t1, r);

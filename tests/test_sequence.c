@@ -27,6 +27,16 @@ static void test_frame_names(void **state)
     mf_sequence_frame_name(3, MF_MESH_FORMAT_PLY_ASCII, name, sizeof name);
     assert_string_equal(name, "frame_000003.ply");
     assert_string_equal(mf_sequence_stage_name(MF_STAGE_TRACK), "track");
+    /* A zero options struct is taken literally (a rate of 0/0) and refused before any file is touched. */
+    mf_sequence_options zero;
+    memset(&zero, 0, sizeof zero);
+    const char *inputs[1] = {"no-such-frame.ply"};
+    mf_rig rig;
+    memset(&rig, 0, sizeof rig);
+    mf_error err;
+    assert_int_equal(mf_sequence_run(inputs, 1, &rig, NULL, 0, "no-such-folder", &zero, NULL, &err),
+                     MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "rate"));
 }
 
 static void test_output_folder_rules(void **state)

@@ -417,6 +417,12 @@ static void test_recovery_options_are_checked(void **state)
     options.recover_threshold = -1; /* recovery off: its settings are not used */
     assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_OK);
     mf_tracker_free(tracker);
+    /* A zero struct is taken literally: a step of 0 degrees is refused, not read as the default. */
+    mf_track_options zero;
+    memset(&zero, 0, sizeof zero);
+    tracker = NULL;
+    assert_int_equal(mf_tracker_create(body, &zero, &tracker, &err), MF_ERROR_INVALID);
+    assert_null(tracker);
     mf_reference_free(body);
     fixture_free(&f);
 }
