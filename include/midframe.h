@@ -17,13 +17,16 @@
  *   place (line or byte offset). Programmer errors are assert()s.
  * - A function that creates an object returns it through out_* and the
  *   caller owns it and frees it with the matching mf_*_free (NULL is fine).
- * - Options: a NULL options pointer means the defaults. To change a field,
- *   fill the struct with its mf_*_options_default() and set the field: every
- *   value, 0 included, then means what it says (a margin of 0 is no margin).
- *   The defaults are written once, in those functions. A zero-initialised
- *   struct is taken literally too: it never crashes, and where a zero is out
- *   of range (a resolution or an angle step of 0) the call that receives it
- *   fails with MF_ERROR_INVALID.
+ * - Options of the pipeline (mesh writing, grid, voxelization, tracking,
+ *   binding, interpolation, refinement, the run): a NULL options pointer
+ *   means the defaults. To change a field, fill the struct with its
+ *   mf_*_options_default() and set the field: every value, 0 included, then
+ *   means what it says (a margin of 0 is no margin). The defaults are written
+ *   once, in those functions. A zero-initialised struct is taken literally
+ *   too: it never crashes, and where a zero is out of range (a resolution or
+ *   an angle step of 0) the call that receives it fails with
+ *   MF_ERROR_INVALID. (The tools' options -- synth, metrics, render -- still
+ *   read a zero field as its default, as their comments say.)
  * - Meshes are in their own units; volumes in voxel units, where voxel
  *   (i, j, k) has its centre at the integer coordinates (i, j, k). Only
  *   mf_grid converts between the two.
