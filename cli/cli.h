@@ -16,8 +16,9 @@ enum {
     CLI_EXIT_INTERNAL = 4
 };
 
-/* -q gives 0, default 1, -v gives 2 (each -v adds one). */
-extern int cli_verbosity;
+/* The verbosity: -q gives 0, default 1, -v gives 2 (each -v adds one). */
+int cli_verbosity(void);
+void cli_set_verbosity(int level);
 
 #if defined(__GNUC__)
 #define CLI_PRINTF(fmt, args) __attribute__((format(printf, fmt, args)))

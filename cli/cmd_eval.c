@@ -627,7 +627,7 @@ static int evaluate(const eval_options *opt, char **truth, char **result, size_t
     eval_summary sum;
     if (code == CLI_EXIT_OK)
         code = summarize(scores, count, &sum);
-    if (code == CLI_EXIT_OK && cli_verbosity >= 1) {
+    if (code == CLI_EXIT_OK && cli_verbosity() >= 1) {
         print_table(scores, count, &sum);
         fflush(stdout);
     }

@@ -193,7 +193,7 @@ static int on_progress(void *user, const mf_sequence_progress *p)
     for (int s = 0; s < MF_SEGMENT_COUNT; s++)
         crowded |= frame->inside_share[s] > INSIDE_SHARE_WARNING;
     state->crowded_frames += (size_t)crowded;
-    if (cli_verbosity >= 2) {
+    if (cli_verbosity() >= 2) {
         if (state->bar.enabled)
             fputs("\r\033[K", stderr);
         char line[512];
@@ -297,7 +297,7 @@ static void report_run(const run_args *args, const mf_sequence_summary *summary,
     if (!isnan(summary->endpoint_chamfer_before))
         cli_log(1, "mid-frames at s = 1 against the next input: mean chamfer %.6g articulated, %.6g refined",
                 summary->endpoint_chamfer_before, summary->endpoint_chamfer_after);
-    if (cli_verbosity >= 2) {
+    if (cli_verbosity() >= 2) {
         for (int s = 0; s < MF_STAGE_COUNT; s++)
             cli_log(2, "  %-12s %9.1f ms", mf_sequence_stage_name(s), summary->stage_ms[s]);
     }

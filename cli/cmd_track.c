@@ -227,7 +227,7 @@ static void report_frame(const track_args *a, size_t i, const mf_motion_frame *f
             cli_warning("frame %zu: %.0f%% of %s lies inside another segment (lost track?)", i,
                         100 * f->inside_share[s], mf_segment_name(s));
     }
-    if (cli_verbosity < 2)
+    if (cli_verbosity() < 2)
         return;
     cli_log(2, "frame %zu: %llu evaluations, %.1f ms", i, (unsigned long long)f->evaluations, f->milliseconds);
     for (int s = 0; s < MF_SEGMENT_COUNT; s++) {

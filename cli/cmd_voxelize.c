@@ -267,7 +267,7 @@ static int process_frame(const voxelize_args *a, const mf_grid *grid, const char
     }
     double t4 = cli_now_seconds();
     double s = grid->voxel_size;
-    if (cli_verbosity >= 1)
+    if (cli_verbosity() >= 1)
         printf("%-24s %10zu %9zu %13.6g %12g %8.1f %11.1f %11.1f %8.1f\n", base_name(input), vol->occupied_count,
                vol->surface_count, (double)vol->inside_count * s * s * s, field_max(field), 1e3 * (t1 - t0),
                1e3 * (t2 - t1), 1e3 * (t3 - t2), 1e3 * (t4 - t3));
@@ -319,7 +319,7 @@ int cmd_voxelize(int argc, char **argv)
     code = make_output_dir(a.output_dir);
     if (code != CLI_EXIT_OK)
         goto cleanup;
-    if (cli_verbosity >= 1) {
+    if (cli_verbosity() >= 1) {
         printf("grid: %d x %d x %d voxels of %.6g, origin [%.6g, %.6g, %.6g], %s distance; bounds read in %.1f ms\n",
                (int)grid.dims[0], (int)grid.dims[1], (int)grid.dims[2], grid.voxel_size, grid.origin[0],
                grid.origin[1], grid.origin[2], a.metric == MF_DISTANCE_L1 ? "l1" : "euclidean",

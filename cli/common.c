@@ -12,7 +12,19 @@
 
 #include "cli.h"
 
-int cli_verbosity = 1;
+/* The program's one piece of state: -q and -v set it while the options are
+ * parsed, the printing functions read it. */
+static int verbosity = 1;
+
+int cli_verbosity(void)
+{
+    return verbosity;
+}
+
+void cli_set_verbosity(int level)
+{
+    verbosity = level;
+}
 
 static void print_prefixed(const char *prefix, const char *format, va_list args)
 {
@@ -31,7 +43,7 @@ void cli_error(const char *format, ...)
 
 void cli_warning(const char *format, ...)
 {
-    if (cli_verbosity < 1)
+    if (cli_verbosity() < 1)
         return;
     va_list args;
     va_start(args, format);
@@ -41,7 +53,7 @@ void cli_warning(const char *format, ...)
 
 void cli_log(int level, const char *format, ...)
 {
-    if (cli_verbosity < level)
+    if (cli_verbosity() < level)
         return;
     va_list args;
     va_start(args, format);
@@ -257,7 +269,7 @@ double cli_now_seconds(void)
 
 void cli_progress_begin(cli_progress *progress, const char *label)
 {
-    progress->enabled = cli_verbosity >= 1 && isatty(STDERR_FILENO);
+    progress->enabled = cli_verbosity() >= 1 && isatty(STDERR_FILENO);
     progress->start_seconds = cli_now_seconds();
     progress->last_draw_seconds = -1.0;
     progress->label = label;

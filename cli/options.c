@@ -54,14 +54,14 @@ const char *cli_choice_name(const cli_choice *choices, int value)
 int cli_parse_quiet(const char *command, const cli_option *option, const char *text, void *field)
 {
     (void)command, (void)option, (void)text, (void)field;
-    cli_verbosity = 0;
+    cli_set_verbosity(0);
     return 0;
 }
 
 int cli_parse_verbose(const char *command, const cli_option *option, const char *text, void *field)
 {
     (void)command, (void)option, (void)text, (void)field;
-    cli_verbosity++;
+    cli_set_verbosity(cli_verbosity() + 1);
     return 0;
 }
 
