@@ -175,17 +175,17 @@ static int cesium_table(const char *data)
            "color_error");
     static const struct {
         const char *name;
-        mf_refine_mode refine;
+        mf_refine_mode refine_mode;
         mf_color_mode color;
     } settings[] = {
-        {"default (refine, blend)", MF_REFINE_DEFAULT, MF_COLOR_DEFAULT},
-        {"--refine off", MF_REFINE_OFF, MF_COLOR_DEFAULT},
-        {"--color keep", MF_REFINE_DEFAULT, MF_COLOR_KEEP},
+        {"default (refine, blend)", MF_REFINE_ON, MF_COLOR_BLEND},
+        {"--refine off", MF_REFINE_OFF, MF_COLOR_BLEND},
+        {"--color keep", MF_REFINE_ON, MF_COLOR_KEEP},
     };
     for (size_t k = 0; k < sizeof settings / sizeof settings[0]; k++) {
         mf_sequence_options options;
-        memset(&options, 0, sizeof options);
-        options.refine = settings[k].refine;
+        mf_sequence_options_default(&options);
+        options.refine_mode = settings[k].refine_mode;
         options.color = settings[k].color;
         bench_remove_folder(out);
         pop_figures f;

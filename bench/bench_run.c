@@ -170,7 +170,7 @@ typedef struct setting {
     mf_interp_mode interp;
     mf_track_cost cost;
     int hard;
-    mf_refine_mode refine;
+    mf_refine_mode refine_mode;
 } setting;
 
 static void quality_table(const dataset *sets, size_t set_count, const char *work)
@@ -194,8 +194,9 @@ static void quality_table(const dataset *sets, size_t set_count, const char *wor
             memset(&options, 0, sizeof options);
             options.interpolate.mode = settings[k].interp;
             options.track.cost = settings[k].cost;
-            options.hard_assignment = settings[k].hard;
-            options.refine = settings[k].refine;
+            if (settings[k].hard)
+                options.blend_voxels = 0;
+            options.refine_mode = settings[k].refine_mode;
             mf_sequence_summary summary;
             double program, repeat;
             if (!run_sequence(&sets[s], &options, out, &summary) || !score(&sets[s], out, &program, &repeat))
@@ -298,12 +299,13 @@ static void speed_table(const dataset *sets, size_t set_count, const char *work,
             for (int t = 0; t < plan->thread_count; t++) {
                 omp_set_num_threads(threads[t]);
                 mf_sequence_options options[2];
-                memset(options, 0, sizeof options);
+                for (size_t i_ = 0; i_ < sizeof options / sizeof options[0]; i_++)
+                    mf_sequence_options_default(&options[i_]);
                 for (int mode = 0; mode < 2; mode++) {
                     options[mode].grid.resolution = resolutions[r];
                     options[mode].track.threads = threads[t];
                 }
-                options[0].refine = MF_REFINE_OFF;
+                options[0].refine_mode = MF_REFINE_OFF;
                 options[0].color = MF_COLOR_KEEP;
                 mf_sequence_summary summary[2];
                 double cpu[2] = {0, 0};

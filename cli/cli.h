@@ -16,8 +16,9 @@ enum {
     CLI_EXIT_INTERNAL = 4
 };
 
-/* -q gives 0, default 1, -v gives 2 (each -v adds one). */
-extern int cli_verbosity;
+/* The verbosity: -q gives 0, default 1, -v gives 2 (each -v adds one). */
+int cli_verbosity(void);
+void cli_set_verbosity(int level);
 
 #if defined(__GNUC__)
 #define CLI_PRINTF(fmt, args) __attribute__((format(printf, fmt, args)))
@@ -45,11 +46,6 @@ int cli_usage_error(const char *command, const char *format, ...) CLI_PRINTF(2, 
 int cli_parse_int(const char *command, const char *option, const char *text, long min, long max, int *out);
 int cli_parse_double(const char *command, const char *option, const char *text, double min, double max,
                      double *out);
-/* --recover: "off" (never, stored as -1) or a positive cost per voxel. */
-int cli_parse_recover(const char *command, const char *text, double *out_threshold);
-/* The paper's tracking settings (--paper): one-sided cost over every reference
- * voxel, one sweep, no lost-limb recovery; other fields stay. */
-void cli_set_paper_tracking(mf_track_options *options);
 
 /* Expands the input arguments: either files, or exactly one directory whose
  * mesh files (.ply .obj .off) are taken in natural order (2.ply before 10.ply).

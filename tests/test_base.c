@@ -1,5 +1,5 @@
 /* Tests for the base layer's shared algorithms, each the one copy of what
- * several stages used to write themselves: the point grid (point_grid.c)
+ * several stages used to write themselves: the point buckets (point_buckets.c)
  * against brute force, with labels, masks and distance bounds; the radix
  * sort (radix_sort.c) against a stable reference; the triangle list
  * (model/triangle_list.c); the generator (rng.c). */
@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "base/point_grid.h"
+#include "base/point_buckets.h"
 #include "base/radix_sort.h"
 #include "base/rng.h"
 #include "model/triangle_list.h"
@@ -54,8 +54,8 @@ static void test_labelled_grid_equals_brute_force(void **state)
     assert_non_null(points);
     assert_non_null(labels);
     lattice_points(&rng, points, labels, COUNT);
-    mf__point_grid grid = {0};
-    assert_int_equal(mf__point_grid_build_labelled(&grid, points, labels, COUNT, NULL), MF_OK);
+    mf__point_buckets grid = {0};
+    assert_int_equal(mf__point_buckets_build_labelled(&grid, points, labels, COUNT, NULL), MF_OK);
     for (int k = 0; k < QUERIES; k++) {
         /* Queries inside, on and beyond the points' box, on lattice points too. */
         double q[3];
@@ -64,12 +64,12 @@ static void test_labelled_grid_equals_brute_force(void **state)
         uint32_t mask = k % 2 ? 0xFFFFFFFFu : (uint32_t)(mf__rng_unit(&rng) * 1024);
         double max_distance = k % 4 == 1 ? mf__rng_unit(&rng) * 2 : INFINITY;
         double d2;
-        size_t got = mf__point_grid_nearest_labelled(&grid, q, mask, max_distance, &d2);
+        size_t got = mf__point_buckets_nearest_labelled(&grid, q, mask, max_distance, &d2);
         assert_int_equal(got, brute_nearest(points, labels, COUNT, q, mask, max_distance));
         if (mask == 0xFFFFFFFFu && max_distance == INFINITY)
-            assert_int_equal(mf__point_grid_nearest(&grid, q, NULL), got);
+            assert_int_equal(mf__point_buckets_nearest(&grid, q, NULL), got);
     }
-    mf__point_grid_free(&grid);
+    mf__point_buckets_free(&grid);
     free(points);
     free(labels);
 }
@@ -84,13 +84,13 @@ static void test_voxel_grid_equals_brute_force(void **state)
     assert_non_null(points);
     for (size_t i = 0; i < 3 * COUNT; i++)
         points[i] = floor(mf__rng_unit(&rng) * 24) - 2; /* some outside the volume */
-    mf__point_grid grid = {0};
-    assert_int_equal(mf__point_grid_build(&grid, dims, 2.0, points, COUNT, NULL), MF_OK);
+    mf__point_buckets grid = {0};
+    assert_int_equal(mf__point_buckets_build(&grid, dims, 2.0, points, COUNT, NULL), MF_OK);
     for (int k = 0; k < QUERIES; k++) {
         const double q[3] = {mf__rng_unit(&rng) * 24 - 2, mf__rng_unit(&rng) * 18 - 2, mf__rng_unit(&rng) * 12 - 2};
-        assert_int_equal(mf__point_grid_nearest(&grid, q, NULL), brute_nearest(points, NULL, COUNT, q, 0, INFINITY));
+        assert_int_equal(mf__point_buckets_nearest(&grid, q, NULL), brute_nearest(points, NULL, COUNT, q, 0, INFINITY));
     }
-    mf__point_grid_free(&grid);
+    mf__point_buckets_free(&grid);
     free(points);
 }
 

@@ -27,6 +27,16 @@ static void test_frame_names(void **state)
     mf_sequence_frame_name(3, MF_MESH_FORMAT_PLY_ASCII, name, sizeof name);
     assert_string_equal(name, "frame_000003.ply");
     assert_string_equal(mf_sequence_stage_name(MF_STAGE_TRACK), "track");
+    /* A zero options struct is taken literally (a rate of 0/0) and refused before any file is touched. */
+    mf_sequence_options zero;
+    memset(&zero, 0, sizeof zero);
+    const char *inputs[1] = {"no-such-frame.ply"};
+    mf_rig rig;
+    memset(&rig, 0, sizeof rig);
+    mf_error err;
+    assert_int_equal(mf_sequence_run(inputs, 1, &rig, NULL, 0, "no-such-folder", &zero, NULL, &err),
+                     MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "rate"));
 }
 
 static void test_output_folder_rules(void **state)
@@ -137,7 +147,7 @@ static int record_progress(void *user, const mf_sequence_progress *p)
 
 static void small_run_options(mf_sequence_options *options)
 {
-    memset(options, 0, sizeof *options);
+    mf_sequence_options_default(options);
     options->grid.resolution = 64;
     options->track.threads = 1;
 }
@@ -316,10 +326,10 @@ static void test_run_with_fps_ratio_and_rig_only(void **state)
     mf_sequence_options options;
     small_run_options(&options);
     options.interpolate.mode = MF_INTERP_LINEAR;
-    options.hard_assignment = 1;
+    options.blend_voxels = 0;
     options.format = MF_MESH_FORMAT_OBJ;
     options.fps_in = 2;
-    assert_int_equal(mf_timing_from_fps(2, 5, &options.timing, NULL), MF_OK);
+    assert_int_equal(mf_rate_from_fps(2, 5, &options.rate, NULL), MF_OK);
     mf_sequence_summary summary;
     mf_error err;
     /* No labels: frame 0 is segmented from the rig's bones. */
@@ -414,7 +424,7 @@ static void make_synth(synth_fixture *f, const char *tag)
 
 static void synth_options(mf_sequence_options *options)
 {
-    memset(options, 0, sizeof *options);
+    mf_sequence_options_default(options);
     options->grid.resolution = 40;
     options->track.threads = 1;
 }

@@ -10,9 +10,10 @@
 #include <assert.h>
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "base/internal.h"
-#include "base/point_grid.h"
+#include "base/point_buckets.h"
 
 /* ------------------------------------------------------------- binding */
 
@@ -72,11 +73,11 @@ static mf_status binding_allocate(uint32_t vertex_count, mf_binding **out_bindin
  * nearest a point lies under the vertex, the nearest b point across the
  * boundary), and it is 0 on the boundary from either side, so the weights of
  * the two sides meet at 1/2 there. */
-static void bind_vertex(const mf__point_grid *grid, const double q[3], double blend_width, uint8_t *out_segment,
+static void bind_vertex(const mf__point_buckets *grid, const double q[3], double blend_width, uint8_t *out_segment,
                         uint8_t *out_partner, float *out_weight)
 {
     double own_distance2, other_distance2;
-    size_t own = mf__point_grid_nearest(grid, q, &own_distance2);
+    size_t own = mf__point_buckets_nearest(grid, q, &own_distance2);
     assert(own != SIZE_MAX);
     uint8_t label = grid->labels[own];
     *out_segment = label;
@@ -85,7 +86,7 @@ static void bind_vertex(const mf__point_grid *grid, const double q[3], double bl
     if (!(blend_width > 0))
         return;
     double own_distance = sqrt(own_distance2);
-    size_t other = mf__point_grid_nearest_labelled(grid, q, adjacent_mask(label), own_distance + blend_width,
+    size_t other = mf__point_buckets_nearest_labelled(grid, q, adjacent_mask(label), own_distance + blend_width,
                                                    &other_distance2);
     if (other == SIZE_MAX)
         return;
@@ -96,13 +97,24 @@ static void bind_vertex(const mf__point_grid *grid, const double q[3], double bl
     *out_weight = (float)(0.5 * (1.0 - smoothstep(to_boundary / blend_width)));
 }
 
+void mf_binding_options_default(mf_binding_options *out_options)
+{
+    memset(out_options, 0, sizeof *out_options);
+    out_options->blend_width = 0.0; /* hard assignment, the paper's */
+}
+
 mf_status mf_binding_compute(const mf_mesh *mesh, const double *points, const uint8_t *labels,
                              size_t point_count, const mf_binding_options *options,
                              mf_binding **out_binding, mf_error *err)
 {
     assert(mesh && out_binding && (point_count == 0 || (points && labels)));
     *out_binding = NULL;
-    double blend_width = options ? options->blend_width : 0.0;
+    mf_binding_options defaults;
+    if (!options) {
+        mf_binding_options_default(&defaults);
+        options = &defaults;
+    }
+    double blend_width = options->blend_width;
     if (point_count == 0)
         return mf__error_set(err, MF_ERROR_INVALID, "no reference points to bind the mesh to");
     if (!(blend_width >= 0) || !isfinite(blend_width))
@@ -118,14 +130,14 @@ mf_status mf_binding_compute(const mf_mesh *mesh, const double *points, const ui
         if (!isfinite(points[i]))
             return mf__error_set(err, MF_ERROR_INVALID, "reference point %zu is not finite", i / 3);
     }
-    mf__point_grid grid = {0};
-    mf_status status = mf__point_grid_build_labelled(&grid, points, labels, point_count, err);
+    mf__point_buckets grid = {0};
+    mf_status status = mf__point_buckets_build_labelled(&grid, points, labels, point_count, err);
     if (status != MF_OK)
         return status;
     mf_binding *binding = NULL;
     status = binding_allocate(mesh->vertex_count, &binding, err);
     if (status != MF_OK) {
-        mf__point_grid_free(&grid);
+        mf__point_buckets_free(&grid);
         return status;
     }
     const long long vertex_count = (long long)mesh->vertex_count;
@@ -137,7 +149,7 @@ mf_status mf_binding_compute(const mf_mesh *mesh, const double *points, const ui
         bind_vertex(&grid, q, blend_width, &binding->segments[v], &binding->partners[v],
                     &binding->partner_weights[v]);
     }
-    mf__point_grid_free(&grid);
+    mf__point_buckets_free(&grid);
     *out_binding = binding;
     return MF_OK;
 }

@@ -1,4 +1,4 @@
-/* Bucket grid for exact nearest-point queries (see point_grid.h): points
+/* Bucket grid for exact nearest-point queries (see point_buckets.h): points
  * sorted into cubic cells by a stable counting sort; a query visits shells
  * of cells around its own and stops once no unvisited cell can hold a
  * closer point. Ties go to the lowest point index, whatever the cell size or
@@ -11,13 +11,13 @@
 #include <string.h>
 
 #include "base/internal.h"
-#include "base/point_grid.h"
+#include "base/point_buckets.h"
 
 /* About this many points per occupied cell (labelled grids). */
 #define POINTS_PER_CELL 8.0
 #define MAX_LABELLED_CELLS ((size_t)1 << 24)
 
-void mf__point_grid_free(mf__point_grid *grid)
+void mf__point_buckets_free(mf__point_buckets *grid)
 {
     if (!grid)
         return;
@@ -28,7 +28,7 @@ void mf__point_grid_free(mf__point_grid *grid)
     memset(grid, 0, sizeof *grid);
 }
 
-static int32_t cell_coordinate(const mf__point_grid *grid, double coordinate, int axis)
+static int32_t cell_coordinate(const mf__point_buckets *grid, double coordinate, int axis)
 {
     double c = floor((coordinate - grid->origin[axis]) / grid->cell_size);
     if (!(c >= 0))
@@ -38,23 +38,23 @@ static int32_t cell_coordinate(const mf__point_grid *grid, double coordinate, in
     return (int32_t)c;
 }
 
-static size_t cell_index(const mf__point_grid *grid, int32_t x, int32_t y, int32_t z)
+static size_t cell_index(const mf__point_buckets *grid, int32_t x, int32_t y, int32_t z)
 {
     return mf__voxel_index(grid->cells, (size_t)x, (size_t)y, (size_t)z);
 }
 
-static size_t cell_of_point(const mf__point_grid *grid, const double p[3])
+static size_t cell_of_point(const mf__point_buckets *grid, const double p[3])
 {
     return cell_index(grid, cell_coordinate(grid, p[0], 0), cell_coordinate(grid, p[1], 1),
                       cell_coordinate(grid, p[2], 2));
 }
 
-static size_t cell_total(const mf__point_grid *grid)
+static size_t cell_total(const mf__point_buckets *grid)
 {
     return (size_t)grid->cells[0] * (size_t)grid->cells[1] * (size_t)grid->cells[2];
 }
 
-static mf_status reserve(mf__point_grid *grid, size_t cell_count, size_t count, mf_error *err)
+static mf_status reserve(mf__point_buckets *grid, size_t cell_count, size_t count, mf_error *err)
 {
     if (cell_count + 1 > grid->cell_capacity) {
         free(grid->start);
@@ -69,14 +69,14 @@ static mf_status reserve(mf__point_grid *grid, size_t cell_count, size_t count, 
         grid->point_capacity = grid->order ? count + 1 : 0;
     }
     if (!grid->cell_capacity || !grid->point_capacity) {
-        mf__point_grid_free(grid);
+        mf__point_buckets_free(grid);
         return mf__error_set(err, MF_ERROR_NOMEM, "point grid: out of memory for %zu points", count);
     }
     return MF_OK;
 }
 
 /* Sorts the points into the cells already laid out (origin, cells, cell_size). */
-static mf_status fill_cells(mf__point_grid *grid, const double *points, size_t count, mf_error *err)
+static mf_status fill_cells(mf__point_buckets *grid, const double *points, size_t count, mf_error *err)
 {
     size_t cell_count = cell_total(grid);
     mf_status status = reserve(grid, cell_count, count, err);
@@ -95,7 +95,7 @@ static mf_status fill_cells(mf__point_grid *grid, const double *points, size_t c
     return MF_OK;
 }
 
-mf_status mf__point_grid_build(mf__point_grid *grid, const int32_t dims[3], double cell_size,
+mf_status mf__point_buckets_build(mf__point_buckets *grid, const int32_t dims[3], double cell_size,
                                const double *points, size_t count, mf_error *err)
 {
     assert(grid && dims && cell_size > 0 && (points || count == 0));
@@ -113,7 +113,7 @@ mf_status mf__point_grid_build(mf__point_grid *grid, const int32_t dims[3], doub
 }
 
 /* Cells of edge `cell` over the box from lo to hi, at most MAX_LABELLED_CELLS. */
-static void set_cells(mf__point_grid *grid, const double lo[3], const double hi[3], double cell)
+static void set_cells(mf__point_buckets *grid, const double lo[3], const double hi[3], double cell)
 {
     for (;;) {
         size_t cells = 1;
@@ -129,7 +129,7 @@ static void set_cells(mf__point_grid *grid, const double lo[3], const double hi[
     memcpy(grid->origin, lo, sizeof grid->origin);
 }
 
-static size_t occupied_cells(const mf__point_grid *grid)
+static size_t occupied_cells(const mf__point_buckets *grid)
 {
     size_t occupied = 0, cells = cell_total(grid);
     for (size_t c = 0; c < cells; c++)
@@ -137,7 +137,7 @@ static size_t occupied_cells(const mf__point_grid *grid)
     return occupied;
 }
 
-static mf_status mark_cell_labels(mf__point_grid *grid, const uint8_t *labels, mf_error *err)
+static mf_status mark_cell_labels(mf__point_buckets *grid, const uint8_t *labels, mf_error *err)
 {
     size_t cells = cell_total(grid);
     if (cells > grid->label_capacity) {
@@ -145,7 +145,7 @@ static mf_status mark_cell_labels(mf__point_grid *grid, const uint8_t *labels, m
         grid->cell_labels = malloc(cells * sizeof *grid->cell_labels);
         grid->label_capacity = grid->cell_labels ? cells : 0;
         if (!grid->cell_labels) {
-            mf__point_grid_free(grid);
+            mf__point_buckets_free(grid);
             return mf__error_set(err, MF_ERROR_NOMEM, "point grid: out of memory for %zu cells", cells);
         }
     }
@@ -162,7 +162,7 @@ static mf_status mark_cell_labels(mf__point_grid *grid, const uint8_t *labels, m
 /* The cell size: first from the box as if the points filled it, then,
  * since a body fills a small part of its box (arms out, legs apart), once
  * more from the points per occupied cell actually found. */
-mf_status mf__point_grid_build_labelled(mf__point_grid *grid, const double *points, const uint8_t *labels,
+mf_status mf__point_buckets_build_labelled(mf__point_buckets *grid, const double *points, const uint8_t *labels,
                                         size_t count, mf_error *err)
 {
     assert(grid && points && labels && count > 0);
@@ -194,7 +194,7 @@ mf_status mf__point_grid_build_labelled(mf__point_grid *grid, const double *poin
     return mark_cell_labels(grid, labels, err);
 }
 
-static void visit_cell(const mf__point_grid *grid, size_t cell, const double p[3], uint32_t label_mask,
+static void visit_cell(const mf__point_buckets *grid, size_t cell, const double p[3], uint32_t label_mask,
                        double *best, size_t *best_index)
 {
     if (grid->labels && !(grid->cell_labels[cell] & label_mask))
@@ -215,7 +215,7 @@ static void visit_cell(const mf__point_grid *grid, size_t cell, const double p[3
 
 /* How far p lies inside its own cell: every cell of ring r + 1 is at least
  * r * cell_size + margin away (zero on a clamped axis). */
-static double home_margin(const mf__point_grid *grid, const double p[3], const int32_t home[3])
+static double home_margin(const mf__point_buckets *grid, const double p[3], const int32_t home[3])
 {
     double margin = grid->cell_size;
     for (int a = 0; a < 3; a++) {
@@ -228,7 +228,7 @@ static double home_margin(const mf__point_grid *grid, const double p[3], const i
 }
 
 /* Visits the cells of one ring (the shell at Chebyshev distance ring) around home. */
-static void visit_ring(const mf__point_grid *grid, const int32_t home[3], int32_t ring, const double p[3],
+static void visit_ring(const mf__point_buckets *grid, const int32_t home[3], int32_t ring, const double p[3],
                        uint32_t label_mask, double *best, size_t *best_index)
 {
     for (int32_t dz = -ring; dz <= ring; dz++) {
@@ -250,7 +250,7 @@ static void visit_ring(const mf__point_grid *grid, const int32_t home[3], int32_
     }
 }
 
-static size_t nearest(const mf__point_grid *grid, const double p[3], uint32_t label_mask, double max_distance,
+static size_t nearest(const mf__point_buckets *grid, const double p[3], uint32_t label_mask, double max_distance,
                       double *out_distance2)
 {
     assert(grid && p);
@@ -283,12 +283,12 @@ static size_t nearest(const mf__point_grid *grid, const double p[3], uint32_t la
     return best_index;
 }
 
-size_t mf__point_grid_nearest(const mf__point_grid *grid, const double p[3], double *out_distance2)
+size_t mf__point_buckets_nearest(const mf__point_buckets *grid, const double p[3], double *out_distance2)
 {
     return nearest(grid, p, UINT32_MAX, INFINITY, out_distance2);
 }
 
-size_t mf__point_grid_nearest_labelled(const mf__point_grid *grid, const double p[3], uint32_t label_mask,
+size_t mf__point_buckets_nearest_labelled(const mf__point_buckets *grid, const double p[3], uint32_t label_mask,
                                        double max_distance, double *out_distance2)
 {
     assert(grid->labels);
