@@ -11,7 +11,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "midframe.h"
+#include "midframe_tools.h"
 
 static double now_seconds(void)
 {

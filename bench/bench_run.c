@@ -30,7 +30,7 @@
 #include <unistd.h>
 
 #include "bench_folder.h"
-#include "midframe.h"
+#include "midframe_tools.h"
 
 #define STEP 3
 #define MAX_FRAMES 64

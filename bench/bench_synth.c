@@ -14,7 +14,7 @@
 #include <unistd.h>
 
 #include "base/mathx.h"
-#include "midframe.h"
+#include "midframe_tools.h"
 
 static double now_seconds(void)
 {

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "midframe.h"
+#include "midframe_tools.h"
 
 typedef struct fixture {
     size_t count;               /* frames tracked */

@@ -5,7 +5,7 @@
 #include <stddef.h>
 #include <stdio.h>
 
-#include "midframe.h"
+#include "midframe_tools.h"
 
 /* Exit codes, the same for every command. */
 enum {

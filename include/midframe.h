@@ -6,10 +6,13 @@
  * Mesh by Motion Information" (University of Tokyo), with the extensions
  * described in README.md.
  *
- * This is the only public header. It is ordered like the data flow:
+ * This is the header of the up-conversion pipeline (library midframe); the
+ * tools -- synthetic sequences and rendering -- are in midframe_tools.h
+ * (library midframe_tools). It is ordered like the data flow:
  *   errors -> meshes and their files -> grid -> voxelization -> distance field
- *   -> human model, rig and motion files -> synthetic sequences -> tracking
- *   -> interpolation -> metrics -> rendering -> the streaming driver.
+ *   -> human model, rig and motion files -> tracking -> interpolation and
+ *   refinement -> the surface index and surface comparison -> the streaming
+ *   driver.
  *
  * Conventions
  * - Every function that can fail returns mf_status (MF_OK = 0) and, when the
@@ -479,101 +482,6 @@ mf_status mf_motion_read_memory(const void *data, size_t size, const char *name,
 mf_status mf_motion_write(const char *path, const mf_motion *motion, mf_error *err);
 
 /* ======================================================================
- * Synthetic sequences (synth.c)
- * ==================================================================== */
-
-/* A synthetic time-varying mesh with exact ground truth: an implicit
- * 10-segment body (capsules, tapered capsules and ellipsoids joined by a
- * smooth union), posed by the model's own forward kinematics and extracted
- * frame by frame on its own randomly shifted grid, so frames share no
- * vertices. Coordinates: metres, y up, the subject faces +z, its left is +x;
- * standing straight, the feet would rest on y = 0. */
-
-typedef enum mf_synth_motion {
-    MF_SYNTH_MOTION_ARMS = 0, /* both arms from the sides up by 120 deg and back (default) */
-    MF_SYNTH_MOTION_WALK,     /* one gait cycle: legs +-30 deg, knees, counter arm swing, forward travel */
-    MF_SYNTH_MOTION_TURN,     /* torso yaw of 90 deg with a forward bend and a step */
-    MF_SYNTH_MOTION_DANCE,    /* every segment at once; elbows and knees cross in front of the body */
-    MF_SYNTH_MOTION_COUNT
-} mf_synth_motion;
-
-typedef enum mf_synth_build {
-    MF_SYNTH_BUILD_AVERAGE = 0,
-    MF_SYNTH_BUILD_SLIM,
-    MF_SYNTH_BUILD_BROAD,
-    MF_SYNTH_BUILD_COUNT
-} mf_synth_build;
-
-typedef struct mf_synth_options {
-    mf_synth_motion motion; /* default arms */
-    int frames;             /* frames in the clip; 0 = 60. The motion plays once over the clip */
-    double fps;             /* 0 = 30 */
-    double height;          /* body height in metres; 0 = 1.7 */
-    mf_synth_build build;   /* limb and trunk thickness; default average */
-    double amplitude;       /* scales every angle and the travel; 0 = 1 */
-    int resolution;         /* grid cells along the height; 0 = 160 */
-    uint64_t seed;          /* seeds the per-frame sub-cell grid offsets (0 is a seed like any other) */
-} mf_synth_options;
-
-/* A body and a motion, ready to produce frames. Immutable once created, so
- * frames may be made from several threads at once. */
-typedef struct mf_synth mf_synth;
-
-/* Names as on the command line ("arms", "walk", "turn", "dance"; "slim",
- * "average", "broad"); from_name returns -1 for an unknown name. */
-const char *mf_synth_motion_name(mf_synth_motion motion);
-int mf_synth_motion_from_name(const char *name);
-const char *mf_synth_build_name(mf_synth_build build);
-int mf_synth_build_from_name(const char *name);
-
-/* Builds the body and the motion. options: may be NULL (defaults); invalid
- * values (negative frames, fps, height, resolution < 8 or > 2048) are
- * MF_ERROR_INVALID. out_synth: owned by the caller (mf_synth_free). */
-mf_status mf_synth_create(const mf_synth_options *options, mf_synth **out_synth, mf_error *err);
-
-/* Frees a generator. synth: may be NULL. */
-void mf_synth_free(mf_synth *synth);
-
-/* The options in effect, defaults filled in. */
-void mf_synth_get_options(const mf_synth *synth, mf_synth_options *out_options);
-
-/* Frame 0's joints and all five ends (the rig.json that is written). */
-void mf_synth_rest_rig(const mf_synth *synth, mf_rig *out_rig);
-
-/* The true pose of a frame, relative to frame 0 (frame 0 is the identity).
- * frame: 0 <= frame < frame count. */
-void mf_synth_pose(const mf_synth *synth, int frame, mf_pose *out_pose);
-
-/* The implicit function of a frame at a point (metres): negative inside the
- * body, about the distance to the surface nearby.
- * out_segment: may be NULL; receives the segment that dominates there. */
-double mf_synth_field(const mf_synth *synth, int frame, const double point[3], int *out_segment);
-
-/* Extracts one frame's surface: a closed, consistently oriented (counter-
- * clockwise seen from outside) manifold with per-vertex colours (a checker
- * per segment, fixed to the segment). On coarse grids (below ~64 cells) a
- * thin part, or the blend between two nearly touching limbs, may come out as
- * a separate small closed component.
- * out_mesh: owned by the caller. out_labels: may be NULL; receives one
- * segment index per vertex (malloc'd, the caller frees it). */
-mf_status mf_synth_frame(const mf_synth *synth, int frame, mf_mesh **out_mesh, uint8_t **out_labels,
-                         mf_error *err);
-
-/* The ground truth of every frame as a midframe-joints/1 motion.
- * out_motion: owned by the caller (mf_motion_free). */
-mf_status mf_synth_truth(const mf_synth *synth, mf_motion **out_motion, mf_error *err);
-
-/* Called after each frame written; returning non-zero stops with MF_ERROR_INTERRUPTED. */
-typedef int (*mf_synth_progress_fn)(void *user, size_t done, size_t total);
-
-/* Writes the whole sequence into dir (created when missing): frame_0000.ply ...
- * (binary little-endian PLY), rig.json, labels.txt (frame 0) and joints.json.
- * Frames are made in parallel (OpenMP) and written in order; the files do not
- * depend on the thread count. progress: may be NULL. */
-mf_status mf_synth_write(const mf_synth *synth, const char *dir, mf_synth_progress_fn progress, void *user,
-                         mf_error *err);
-
-/* ======================================================================
  * First-frame segmentation and tracking (segment.c, track.c)
  * ==================================================================== */
 
@@ -1032,147 +940,6 @@ mf_status mf_surface_compare_indexed(const mf_surface_index *a, const mf_surface
  * seed derived from it. */
 mf_status mf_surface_compare(const mf_mesh *a, const mf_mesh *b, const mf_metrics_options *options,
                              mf_surface_distance *out, mf_error *err);
-
-/* ======================================================================
- * Rendering (render.c, render_image.c)
- * ==================================================================== */
-
-/* An RGB image, 8 bits a channel, rows top to bottom. Owns its pixels. */
-typedef struct mf_image {
-    int32_t width;
-    int32_t height;
-    uint8_t *pixels; /* 3 * width * height bytes: r g b */
-} mf_image;
-
-/* Allocates an image filled with one colour.
- * width, height: >= 1 (MF_ERROR_LIMIT above 32768 or 2^28 pixels).
- * fill: r g b, or NULL for black. out_image: owned by the caller (mf_image_free). */
-mf_status mf_image_create(int32_t width, int32_t height, const uint8_t fill[3], mf_image **out_image,
-                          mf_error *err);
-
-/* Frees an image. image: may be NULL. */
-void mf_image_free(mf_image *image);
-
-/* Writes an image as PNG (stb_image_write) to a temporary file beside path
- * and renames it into place. image: not NULL. */
-mf_status mf_image_write_png(const char *path, const mf_image *image, mf_error *err);
-
-/* Writes an animated, endlessly looping GIF (NETSCAPE2.0) of equally sized
- * images, with one deterministic median-cut palette for all frames, atomically.
- * images: count >= 1 pointers, all of the same size.
- * fps: > 0; the delays (centiseconds) add up to the exact frame times. */
-mf_status mf_image_write_gif(const char *path, const mf_image *const *images, size_t count, double fps,
-                             mf_error *err);
-
-typedef enum mf_render_view {
-    MF_RENDER_VIEW_FRONT = 0,     /* camera on +Z looking along -Z, Y up (the subject's front) */
-    MF_RENDER_VIEW_SIDE,          /* camera on +X (the subject's left), Y up */
-    MF_RENDER_VIEW_BACK,          /* camera on -Z, Y up */
-    MF_RENDER_VIEW_TOP,           /* camera on +Y looking down, +Z (the front) at the bottom */
-    MF_RENDER_VIEW_THREE_QUARTER  /* front-left: 45 degrees towards +X, 20 degrees above */
-} mf_render_view;
-
-/* Name of a view ("front", "side", "back", "top", "three-quarter"). */
-const char *mf_render_view_name(mf_render_view view);
-
-/* View for a name, or -1 when the name is unknown. name: not NULL. */
-int mf_render_view_from_name(const char *name);
-
-typedef enum mf_render_color {
-    MF_RENDER_COLOR_MESH = 0,  /* the mesh's vertex colours; flat grey without them */
-    MF_RENDER_COLOR_SEGMENTS   /* one hue per segment label (mf_render_frame.labels) */
-} mf_render_color;
-
-/* Whether a frame is one of the inputs or a synthesised mid-frame: decides
- * the caption's wording and colour. */
-typedef enum mf_frame_kind {
-    MF_FRAME_KIND_NONE = 0, /* caption "frame 12" */
-    MF_FRAME_KIND_INPUT,    /* caption "frame 12 · input", blue */
-    MF_FRAME_KIND_MID       /* caption "frame 13 · mid", orange */
-} mf_frame_kind;
-
-/* One frame to draw. Nothing is owned. */
-typedef struct mf_render_frame {
-    const mf_mesh *mesh;     /* not NULL; triangles with an index out of range are skipped */
-    const uint8_t *labels;   /* MF_RENDER_COLOR_SEGMENTS: mesh->vertex_count segment indices
-                                (values over 9 draw grey); otherwise ignored, may be NULL */
-    const mf_rig *skeleton;  /* NULL, or the posed joints and ends drawn over the mesh */
-    int32_t number;          /* frame number shown in the caption */
-    mf_frame_kind kind;
-    const char *caption;     /* NULL: "frame N", "frame N · input" or "frame N · mid" */
-} mf_render_frame;
-
-typedef struct mf_render_options {
-    mf_render_view view;
-    mf_render_color color;
-    int32_t width, height;   /* one cell (one frame) in pixels; 0 = 256 */
-    int32_t margin;          /* free pixels around the framed box; 0 = 6 % of the smaller side, < 0 none */
-    int32_t columns;         /* contact sheet columns; 0 = min(frame count, 8) */
-    int32_t supersample;     /* anti-aliasing samples per pixel side, 1..4; 0 = 2 */
-    int no_captions;         /* non-zero: no caption strip under the cells of sheets and GIFs */
-    int custom_background;   /* non-zero: use background; otherwise white */
-    uint8_t background[3];
-    double fps;              /* GIF frame rate; 0 = 24 */
-} mf_render_options;
-
-/* An orthographic camera for one cell: pixel (x, y) of a width x height
- * cell shows world points p with
- *   x + 0.5 = width / 2 + pixels_per_unit * dot(p - center, right),
- *   y + 0.5 = height / 2 - pixels_per_unit * dot(p - center, up);
- * larger dot(p - center, toward) is nearer. */
-typedef struct mf_render_camera {
-    double right[3], up[3], toward[3];
-    double center[3];
-    double pixels_per_unit;
-    int32_t width, height;
-} mf_render_camera;
-
-/* Colour of a segment (0..9) in MF_RENDER_COLOR_SEGMENTS; grey for other values. */
-void mf_render_segment_color(int segment, uint8_t out_rgb[3]);
-
-/* Grows a bounding box to hold a frame's finite vertices and its skeleton.
- * Start from min = +HUGE_VAL, max = -HUGE_VAL. frame: not NULL. */
-void mf_render_extend_bounds(const mf_render_frame *frame, double bounds_min[3], double bounds_max[3]);
-
-/* Fits the camera of options->view so the box, seen from that view, fills
- * the cell less the margin, centred. An empty box (min > max) frames the unit
- * cube. options: may be NULL. */
-mf_status mf_render_fit_camera(const double bounds_min[3], const double bounds_max[3],
-                               const mf_render_options *options, mf_render_camera *out_camera,
-                               mf_error *err);
-
-/* Renders one frame into a camera->width x camera->height image, no caption:
- * z-buffer, colours interpolated across triangles, Lambert shading
- * (|n.l|, so either orientation is lit) from a light near the camera plus
- * ambient, supersampled; skeleton bones and joints on top.
- * out_image: owned by the caller. */
-mf_status mf_render_image(const mf_render_frame *frame, const mf_render_camera *camera,
-                          const mf_render_options *options, mf_image **out_image, mf_error *err);
-
-/* Renders a contact sheet: frames left to right in rows of options->columns
- * cells, all with one camera fitted to the union of their bounds (so they line
- * up and share one scale), each with a caption strip below unless
- * options->no_captions. Frames are rendered in parallel (OpenMP).
- * frames: count >= 1. out_sheet: owned by the caller. */
-mf_status mf_render_sheet(const mf_render_frame *frames, size_t count, const mf_render_options *options,
-                          mf_image **out_sheet, mf_error *err);
-
-/* mf_render_sheet, then mf_image_write_png to path. This is the call for
- * `midframe run --preview`: pass the first input pairs and their mid-frames
- * in time order, kind = MF_FRAME_KIND_INPUT or MF_FRAME_KIND_MID and number =
- * the frame number in the output sequence; set columns to a pair's length
- * (e.g. 4 for input, mid, mid, input at 3x) so each row shows one pair. */
-mf_status mf_render_write_sheet(const char *path, const mf_render_frame *frames, size_t count,
-                                const mf_render_options *options, mf_error *err);
-
-/* Writes an animated GIF of frames at options->fps (mf_image_write_gif),
- * one cell per frame plus its caption strip. With originals (original_count
- * >= 1, e.g. the input sequence), each GIF frame k shows frames[k] on the left
- * and originals[floor(k * original_count / count)] on the right, with one
- * camera for both; originals may be NULL when original_count is 0. */
-mf_status mf_render_write_gif(const char *path, const mf_render_frame *frames, size_t count,
-                              const mf_render_frame *originals, size_t original_count,
-                              const mf_render_options *options, mf_error *err);
 
 /* ======================================================================
  * The streaming driver (sequence.c)

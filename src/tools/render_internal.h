@@ -4,6 +4,7 @@
 #define MF_RENDER_INTERNAL_H
 
 #include "base/internal.h"
+#include "midframe_tools.h"
 
 /* Width in pixels of a caption drawn at the given scale (font pixels are
  * scale x scale image pixels). text: UTF-8; printable ASCII and U+00B7 are

@@ -31,6 +31,7 @@
 
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "midframe_tools.h"
 
 /* ---------------------------------------------------------------- options */
 

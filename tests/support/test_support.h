@@ -8,7 +8,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include "midframe.h"
+#include "midframe_tools.h"
 
 /* Creates a fresh, empty temporary directory for one test; returns its path
  * (static storage, valid until the next call). */
