@@ -41,27 +41,96 @@ find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb)
 find_path(GIF_INCLUDE_DIR gif_lib.h)
 find_library(GIF_LIBRARY gif)
 
+# ---- Libraries (branch api) ---------------------------------------------------------------
+# The pipeline `midframe` (include/midframe.h) and the tools `midframe_tools` (synth, render:
+# include/midframe_tools.h), each static and shared. The core is free of giflib and stb. One set
+# of objects per library serves both: position-independent, hidden by default, so the shared
+# libraries export exactly the MF_API functions of the public headers, while the CLI, tests,
+# benches and fuzzers link the static libraries and so still reach the internal functions.
+option(MF_SHARED "Build the shared libraries libmidframe.so and libmidframe_tools.so" ON)
+if(MF_FUZZ)
+  set(MF_SHARED OFF) # the fuzzers link the static library; no sanitizer runtime in a .so
+endif()
+# The version: project(VERSION) above is the one place it is written. The header's macros
+# (midframe_version.h), the soname and the pkg-config files come from it. Before 1.0 every
+# minor release may change the ABI, so the soname carries MAJOR.MINOR; from 1.0, MAJOR.
+configure_file(${CMAKE_SOURCE_DIR}/include/midframe_version.h.in
+               ${CMAKE_BINARY_DIR}/include/midframe_version.h @ONLY)
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+  set(MF_SOVERSION 0.${PROJECT_VERSION_MINOR})
+else()
+  set(MF_SOVERSION ${PROJECT_VERSION_MAJOR})
+endif()
+include(CheckCCompilerFlag)
+check_c_compiler_flag(-fno-semantic-interposition MF_HAVE_NO_INTERPOSITION)
+
 file(GLOB MF_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.c)
-add_library(midframe STATIC ${MF_LIB_SOURCES})
-target_include_directories(midframe PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
-target_compile_options(midframe PRIVATE ${MF_WARNINGS})
-target_compile_definitions(midframe PRIVATE MF_VERSION_FROM_BUILD="${PROJECT_VERSION}")
-target_include_directories(midframe PRIVATE ${JANSSON_INCLUDE_DIR})
-target_link_libraries(midframe PUBLIC OpenMP::OpenMP_C ${JANSSON_LIBRARY} m)
+file(GLOB MF_TOOLS_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/tools/*.c)
+list(REMOVE_ITEM MF_LIB_SOURCES ${MF_TOOLS_SOURCES})
+list(APPEND MF_LIB_SOURCES ${CMAKE_SOURCE_DIR}/src/tools/metrics.c) # moves to base/ on branch src
+list(REMOVE_ITEM MF_TOOLS_SOURCES ${CMAKE_SOURCE_DIR}/src/tools/metrics.c) # moves to base/ on branch src
+
+# mf_library_objects(NAME SOURCES...): the shared compile settings of a library's objects.
+function(mf_library_objects name)
+  add_library(${name} OBJECT ${ARGN})
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
+  target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/include
+                             PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  target_compile_options(${name} PRIVATE ${MF_WARNINGS})
+  if(MF_HAVE_NO_INTERPOSITION)
+    # Calls between the library's own public functions stay direct (and inlinable) under -fPIC.
+    target_compile_options(${name} PRIVATE -fno-semantic-interposition)
+  endif()
+  target_link_libraries(${name} PUBLIC OpenMP::OpenMP_C)
+endfunction()
+
+mf_library_objects(mf_core_objects ${MF_LIB_SOURCES})
+target_include_directories(mf_core_objects PRIVATE ${JANSSON_INCLUDE_DIR})
+mf_library_objects(mf_tools_objects ${MF_TOOLS_SOURCES})
 if(STB_INCLUDE_DIR)
-  target_include_directories(midframe PRIVATE ${STB_INCLUDE_DIR})
+  target_include_directories(mf_tools_objects PRIVATE ${STB_INCLUDE_DIR})
 endif()
 if(GIF_LIBRARY)
-  target_include_directories(midframe PRIVATE ${GIF_INCLUDE_DIR})
-  target_link_libraries(midframe PUBLIC ${GIF_LIBRARY})
+  target_include_directories(mf_tools_objects PRIVATE ${GIF_INCLUDE_DIR})
 endif()
+set(MF_PUBLIC_INCLUDES ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/include)
+
+add_library(midframe STATIC $<TARGET_OBJECTS:mf_core_objects>)
+target_include_directories(midframe PUBLIC ${MF_PUBLIC_INCLUDES})
+target_link_libraries(midframe PUBLIC OpenMP::OpenMP_C ${JANSSON_LIBRARY} m)
+add_library(midframe_tools STATIC $<TARGET_OBJECTS:mf_tools_objects>)
+target_link_libraries(midframe_tools PUBLIC midframe)
+if(GIF_LIBRARY)
+  target_link_libraries(midframe_tools PUBLIC ${GIF_LIBRARY})
+endif()
+
+if(MF_SHARED)
+  add_library(midframe_shared SHARED $<TARGET_OBJECTS:mf_core_objects>)
+  set_target_properties(midframe_shared PROPERTIES OUTPUT_NAME midframe
+                        VERSION ${PROJECT_VERSION} SOVERSION ${MF_SOVERSION})
+  target_include_directories(midframe_shared PUBLIC ${MF_PUBLIC_INCLUDES})
+  target_link_libraries(midframe_shared PRIVATE OpenMP::OpenMP_C ${JANSSON_LIBRARY} m)
+  # The tools' own copy of the internal helpers they use (errors, files, vector maths) comes
+  # from the static core, kept local to the .so (--exclude-libs); the public functions of the
+  # core resolve to libmidframe.so, listed first.
+  add_library(midframe_tools_shared SHARED $<TARGET_OBJECTS:mf_tools_objects>)
+  set_target_properties(midframe_tools_shared PROPERTIES OUTPUT_NAME midframe_tools
+                        VERSION ${PROJECT_VERSION} SOVERSION ${MF_SOVERSION})
+  target_include_directories(midframe_tools_shared PUBLIC ${MF_PUBLIC_INCLUDES})
+  target_link_libraries(midframe_tools_shared PUBLIC midframe_shared PRIVATE midframe)
+  target_link_options(midframe_tools_shared PRIVATE -Wl,--exclude-libs,libmidframe.a)
+  if(GIF_LIBRARY)
+    target_link_libraries(midframe_tools_shared PRIVATE ${GIF_LIBRARY})
+  endif()
+endif()
+# ---- end of the libraries block (branch api) -----------------------------------------------
 
 file(GLOB MF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.c)
 add_executable(midframe_cli ${MF_CLI_SOURCES})
 set_target_properties(midframe_cli PROPERTIES OUTPUT_NAME midframe)
 target_include_directories(midframe_cli PRIVATE ${CMAKE_SOURCE_DIR}/cli)
 target_compile_options(midframe_cli PRIVATE ${MF_WARNINGS})
-target_link_libraries(midframe_cli PRIVATE midframe)
+target_link_libraries(midframe_cli PRIVATE midframe_tools)
 
 if(MF_TESTS)
   enable_testing()
@@ -125,4 +194,19 @@ if(MF_FUZZ)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
     target_link_libraries(${name} PRIVATE midframe)
   endforeach()
+endif()
+
+# ---- Tests and benches against the split libraries (branch api) ------------------------------
+# They use the tools (synth, render) and the internal headers beside the sources.
+if(MF_TESTS)
+  target_link_libraries(mf_test_support PUBLIC midframe_tools)
+  if(MF_SHARED)
+    # The shared libraries export exactly the MF_API functions of the public headers.
+    add_test(NAME api_exports COMMAND bash ${CMAKE_SOURCE_DIR}/tests/api/exports.sh
+             ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+  endif()
+endif()
+if(MF_BENCH)
+  target_include_directories(mf_bench_shapes PUBLIC ${CMAKE_SOURCE_DIR}/src)
+  target_link_libraries(mf_bench_shapes PUBLIC midframe_tools)
 endif()

@@ -15,6 +15,7 @@
 #include "base/mathx.h"
 #include "midframe.h"
 #include "shapes.h"
+#include "tools/metrics_internal.h"
 
 static double now_seconds(void)
 {

@@ -15,6 +15,7 @@
 
 #include "base/mathx.h"
 #include "midframe_tools.h"
+#include "tools/synth_internal.h"
 
 static double now_seconds(void)
 {

@@ -24,6 +24,7 @@
 /* The analytic shapes (for the subdivision and the fallback mesh): test
  * support, linked into the benches too. */
 #include "shapes.h"
+#include "volume/volume_internal.h"
 
 #define REPEATS 7
 #define EUCLIDEAN_REPEATS 3

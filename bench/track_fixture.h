@@ -11,6 +11,9 @@
 #include <string.h>
 
 #include "midframe_tools.h"
+#include "model/model_internal.h"
+#include "tools/synth_internal.h"
+#include "volume/volume_internal.h"
 
 typedef struct fixture {
     size_t count;               /* frames tracked */

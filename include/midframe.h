@@ -36,14 +36,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "midframe_export.h"
+#include "midframe_version.h" /* MF_VERSION_MAJOR/MINOR/PATCH/STRING, generated */
+
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-#define MF_VERSION_MAJOR 0
-#define MF_VERSION_MINOR 1
-#define MF_VERSION_PATCH 0
-#define MF_VERSION_STRING "0.1.0"
 
 /* ======================================================================
  * Errors (error.c)
@@ -69,9 +67,11 @@ typedef struct mf_error {
 } mf_error;
 
 /* Returns a short constant name for a status ("ok", "parse error", ...). */
+MF_API
 const char *mf_status_string(mf_status status);
 
 /* Returns the library version, e.g. "0.1.0". */
+MF_API
 const char *mf_version_string(void);
 
 /* ======================================================================
@@ -90,18 +90,17 @@ typedef struct mf_mesh {
 /* Allocates a mesh with uninitialised arrays of the given sizes.
  * with_colors: non-zero to allocate the colour array.
  * out_mesh: receives the mesh, owned by the caller (mf_mesh_free). */
+MF_API
 mf_status mf_mesh_create(uint32_t vertex_count, uint32_t triangle_count, int with_colors,
                          mf_mesh **out_mesh, mf_error *err);
 
-/* Makes a deep copy of a mesh.
- * mesh: not NULL. out_copy: receives the copy, owned by the caller. */
-mf_status mf_mesh_copy(const mf_mesh *mesh, mf_mesh **out_copy, mf_error *err);
-
 /* Frees a mesh and its arrays. mesh: may be NULL. */
+MF_API
 void mf_mesh_free(mf_mesh *mesh);
 
 /* Computes the axis-aligned bounding box of the vertices.
  * mesh: not NULL; with no vertices, min = +inf and max = -inf. */
+MF_API
 void mf_mesh_compute_bounds(const mf_mesh *mesh, float out_min[3], float out_max[3]);
 
 /* Edge and topology figures of a mesh, as `midframe info` prints them. */
@@ -119,6 +118,7 @@ typedef struct mf_mesh_stats {
  * counted but left out of the edge figures; components count only vertices
  * used by a triangle; a mesh without triangles is not closed.
  * mesh: not NULL; an index out of range gives MF_ERROR_INVALID. */
+MF_API
 mf_status mf_mesh_compute_stats(const mf_mesh *mesh, mf_mesh_stats *out_stats, mf_error *err);
 
 /* ======================================================================
@@ -136,20 +136,24 @@ typedef enum mf_mesh_format {
 
 /* Returns the format named by a path's extension (.ply .obj .off, any case),
  * or MF_MESH_FORMAT_AUTO when the extension is unknown. path: not NULL. */
+MF_API
 mf_mesh_format mf_mesh_format_from_path(const char *path);
 
 /* Returns a short constant name: "ply binary_little_endian", "obj", ... */
+MF_API
 const char *mf_mesh_format_name(mf_mesh_format format);
 
 /* Reads a mesh file. Polygons are fan-triangulated.
  * path: not NULL. out_mesh: receives the mesh, owned by the caller.
  * out_format: may be NULL; receives the format actually found. */
+MF_API
 mf_status mf_mesh_read(const char *path, mf_mesh **out_mesh, mf_mesh_format *out_format,
                        mf_error *err);
 
 /* Reads a mesh from memory, as mf_mesh_read does from a file.
  * data: size bytes, not NUL-terminated necessarily. format: AUTO sniffs the content.
  * name: used in error messages only. */
+MF_API
 mf_status mf_mesh_read_memory(const void *data, size_t size, mf_mesh_format format,
                               const char *name, mf_mesh **out_mesh, mf_mesh_format *out_format,
                               mf_error *err);
@@ -163,6 +167,7 @@ typedef struct mf_mesh_write_options {
  * %.9g, so every float position reads back exactly. OFF becomes COFF when the
  * mesh has colours; a mesh without triangles gets a PLY without a face element.
  * mesh: not NULL; indices out of range give MF_ERROR_INVALID. options: may be NULL. */
+MF_API
 mf_status mf_mesh_write(const char *path, const mf_mesh *mesh,
                         const mf_mesh_write_options *options, mf_error *err);
 
@@ -188,14 +193,6 @@ typedef struct mf_grid_options {
                            * frame; 0 = 10, negative = no check */
 } mf_grid_options;
 
-/* Fits a grid around a bounding box (e.g. the union of a sequence's boxes),
- * centred on it. MF_ERROR_LIMIT, before anything is allocated, when a side would
- * exceed 65536 voxels, the voxel count 2^32 - 1, or a frame's volumes
- * (occupancy, lists and distance field, worst case) options->max_memory.
- * bounds_min/max: finite, min <= max. options: may be NULL. */
-mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
-                      const mf_grid_options *options, mf_grid *out_grid, mf_error *err);
-
 /* Fits the sequence grid around several frames' boxes: mf_grid_fit on their
  * union, after checking that the frames belong together. MF_ERROR_INVALID,
  * naming the frame, when a frame has no vertices (an empty or non-finite
@@ -208,17 +205,21 @@ mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
  * as mf_mesh_compute_bounds gives it. count: >= 1.
  * names: count names for messages (e.g. the file paths), or NULL ("frame i").
  * options: may be NULL. */
+MF_API
 mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, size_t count,
                              const char *const *names, const mf_grid_options *options,
                              mf_grid *out_grid, mf_error *err);
 
 /* Number of voxels in a grid. */
+MF_API
 size_t mf_grid_voxel_count(const mf_grid *grid);
 
 /* World (mesh) coordinates to continuous voxel coordinates. */
+MF_API
 void mf_grid_world_to_voxel(const mf_grid *grid, const double world[3], double out_voxel[3]);
 
 /* Continuous voxel coordinates to world (mesh) coordinates. */
+MF_API
 void mf_grid_voxel_to_world(const mf_grid *grid, const double voxel[3], double out_world[3]);
 
 /* ======================================================================
@@ -253,11 +254,13 @@ typedef struct mf_volume {
  * MF_ERROR_INVALID (as for non-finite vertices or indices out of range).
  * grid: not NULL. options: may be NULL.
  * out_volume: receives the volume, owned by the caller; NULL on failure. */
+MF_API
 mf_status mf_volume_build(const mf_mesh *mesh, const mf_grid *grid,
                           const mf_voxelize_options *options, mf_volume **out_volume,
                           mf_error *err);
 
 /* Frees a volume. volume: may be NULL. */
+MF_API
 void mf_volume_free(mf_volume *volume);
 
 /* ======================================================================
@@ -282,31 +285,31 @@ typedef struct mf_distance_field {
  * planes; the result does not depend on the thread count).
  * volume: not NULL. out_field: receives the field, owned by the caller.
  * Both metrics saturate at 65535, so with no occupied voxel every distance is 65535. */
+MF_API
 mf_status mf_distance_build(const mf_volume *volume, mf_distance_metric metric,
                             mf_distance_field **out_field, mf_error *err);
 
 /* Frees a distance field. field: may be NULL. */
+MF_API
 void mf_distance_free(mf_distance_field *field);
 
 /* L1 distance transform of a raw occupancy grid into a caller buffer.
  * occupancy: dims[0]*dims[1]*dims[2] bytes, non-zero = occupied. out: same count. */
+MF_API
 void mf_distance_compute_l1(const uint8_t *occupancy, const int32_t dims[3], uint16_t *out);
 
 /* Exact Euclidean distance transform (Felzenszwalb-Huttenlocher) into a caller buffer
  * (squared distances are kept in float: exact below 4096 voxels).
  * occupancy: as above. out: same count, distances in voxels. Fails only for memory. */
+MF_API
 mf_status mf_distance_compute_euclidean(const uint8_t *occupancy, const int32_t dims[3],
                                         float *out, mf_error *err);
 
 /* Value at the voxel nearest to a voxel-space point (rounding halves up);
  * outside the grid's box [-0.5, dims - 0.5] (or NaN): outside_value. */
+MF_API
 double mf_distance_sample_nearest(const mf_distance_field *field, const double voxel[3],
                                   double outside_value);
-
-/* Trilinear value between the 8 voxel centres around a voxel-space point; within
- * half a voxel of the border the border value holds; outside the grid's box: outside_value. */
-double mf_distance_sample_trilinear(const mf_distance_field *field, const double voxel[3],
-                                    double outside_value);
 
 /* ======================================================================
  * The human model (body.c)
@@ -353,19 +356,19 @@ enum {
 };
 
 /* Names as used in the JSON files ("left_upper_arm", "torso_center", "head_top"). */
+MF_API
 const char *mf_segment_name(int segment);
+MF_API
 const char *mf_joint_name(int joint);
+MF_API
 const char *mf_end_name(int end);
 
-/* Index for a name, or -1 when the name is unknown. name: not NULL. */
-int mf_segment_from_name(const char *name);
-int mf_joint_from_name(const char *name);
-int mf_end_from_name(const char *name);
-
 /* Parent segment of a segment (-1 for the torso). */
+MF_API
 int mf_segment_parent(int segment);
 
 /* Segment that carries an end (head_top -> head, left_hand -> left_forearm, ...). */
+MF_API
 int mf_end_segment(int end);
 
 /* Joint and end positions of the body in one frame (mesh units). */
@@ -384,21 +387,17 @@ typedef struct mf_pose {
 } mf_pose;
 
 /* Sets every rotation to identity and the translation to zero. */
+MF_API
 void mf_pose_set_identity(mf_pose *pose);
-
-/* Forward kinematics (the paper's Eq. 1): moves a rest-pose point that belongs
- * to a segment. The torso turns about torso_center and translates; each other
- * segment turns about its joint, which its parent carries.
- * rest: the frame-0 rig. pose: not NULL. point/out_point may alias. */
-void mf_pose_transform_point(const mf_rig *rest, const mf_pose *pose, int segment,
-                             const double point[3], double out_point[3]);
 
 /* The rigid transform of one segment: moved = rotation * point + translation.
  * out_rotation: row-major 3x3. */
+MF_API
 void mf_pose_segment_transform(const mf_rig *rest, const mf_pose *pose, int segment,
                                double out_rotation[9], double out_translation[3]);
 
 /* Joints and ends of the posed body (ends only where rest->has_end). */
+MF_API
 void mf_pose_apply_rig(const mf_rig *rest, const mf_pose *pose, mf_rig *out_posed);
 
 /* ======================================================================
@@ -407,27 +406,33 @@ void mf_pose_apply_rig(const mf_rig *rest, const mf_pose *pose, mf_rig *out_pose
 
 /* Reads a midframe-rig/1 file. Every joint is required; ends are optional.
  * path: not NULL. out_rig: filled on success. */
+MF_API
 mf_status mf_rig_read(const char *path, mf_rig *out_rig, mf_error *err);
 
 /* Reads a midframe-rig/1 text from memory, as mf_rig_read does from a file.
  * data: size bytes (not NUL-terminated necessarily). name: used in messages
  * only; NULL gives "(memory)". */
+MF_API
 mf_status mf_rig_read_memory(const void *data, size_t size, const char *name, mf_rig *out_rig,
                              mf_error *err);
 
 /* Writes a midframe-rig/1 file (atomically). */
+MF_API
 mf_status mf_rig_write(const char *path, const mf_rig *rig, mf_error *err);
 
 /* Reads a labels file: one segment index (0..9) per line, one line per vertex.
  * out_labels: receives out_count bytes, owned by the caller (free()). */
+MF_API
 mf_status mf_labels_read(const char *path, uint8_t **out_labels, size_t *out_count, mf_error *err);
 
 /* Reads a labels text from memory, as mf_labels_read does from a file.
  * data, size, name: as for mf_rig_read_memory. */
+MF_API
 mf_status mf_labels_read_memory(const void *data, size_t size, const char *name, uint8_t **out_labels,
                                 size_t *out_count, mf_error *err);
 
 /* Writes a labels file (atomically). labels: count values in 0..9. */
+MF_API
 mf_status mf_labels_write(const char *path, const uint8_t *labels, size_t count, mf_error *err);
 
 /* Per-frame record of a motion (tracked) or joints (ground truth) file. */
@@ -460,9 +465,11 @@ typedef struct mf_motion {
 
 /* Allocates a motion of frame_count frames, all identity poses.
  * out_motion: owned by the caller (mf_motion_free). */
+MF_API
 mf_status mf_motion_create(size_t frame_count, mf_motion **out_motion, mf_error *err);
 
 /* Frees a motion. motion: may be NULL. */
+MF_API
 void mf_motion_free(mf_motion *motion);
 
 /* Reads a midframe-joints/1 or midframe-motion/1 file. Rotations are kept as
@@ -470,15 +477,18 @@ void mf_motion_free(mf_motion *motion);
  * reading and writing again gives the same text. Without "translation" a
  * frame's translation is its torso_center minus frame 0's; without "index"
  * it is the frame's position in the list; without "t" it is index / fps. */
+MF_API
 mf_status mf_motion_read(const char *path, mf_motion **out_motion, mf_error *err);
 
 /* Reads a midframe-joints/1 or midframe-motion/1 text from memory, as
  * mf_motion_read does from a file. data, size, name: as for mf_rig_read_memory. */
+MF_API
 mf_status mf_motion_read_memory(const void *data, size_t size, const char *name, mf_motion **out_motion,
                                 mf_error *err);
 
 /* Writes motion->kind's format (atomically): one frame per line, 6 decimals,
  * rotations with w >= 0; cost/inside_share/ms that are NaN are written as null. */
+MF_API
 mf_status mf_motion_write(const char *path, const mf_motion *motion, mf_error *err);
 
 /* ======================================================================
@@ -505,6 +515,7 @@ typedef struct mf_reference_body {
  * rest: frame 0's rig (mesh units), every joint inside the grid.
  * out_body: owned by the caller (mf_reference_free). Fails with
  * MF_ERROR_INVALID naming the segment when a segment gets no voxel. */
+MF_API
 mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh *mesh0,
                                          const uint8_t *labels, size_t label_count,
                                          const mf_rig *rest, mf_reference_body **out_body,
@@ -517,13 +528,16 @@ mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh 
  * extrapolated along the parent bone. Fails with MF_ERROR_INVALID when a
  * rig point lies outside the grid or a segment gets no voxel.
  * frame0, rest: as above. out_body: owned by the caller. */
+MF_API
 mf_status mf_reference_build_from_rig(const mf_volume *frame0, const mf_rig *rest,
                                       mf_reference_body **out_body, mf_error *err);
 
 /* Number of reference voxels of a segment. body: not NULL. */
+MF_API
 size_t mf_reference_segment_count(const mf_reference_body *body, int segment);
 
 /* Frees a reference body. body: may be NULL. */
+MF_API
 void mf_reference_free(mf_reference_body *body);
 
 typedef enum mf_track_cost {
@@ -587,6 +601,7 @@ typedef struct mf_tracker mf_tracker;
 
 /* Creates a tracker. body: must outlive the tracker. options: may be NULL.
  * out_tracker: owned by the caller (mf_tracker_free). */
+MF_API
 mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_options *options,
                             mf_tracker **out_tracker, mf_error *err);
 
@@ -603,11 +618,13 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
  * out_frame: receives pose and posed rig (mesh units, relative to frame 0),
  * per-segment cost per voxel and inside share, evaluations and milliseconds;
  * index and time are left for the caller. */
+MF_API
 mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
                                  const mf_distance_field *field, mf_motion_frame *out_frame,
                                  mf_error *err);
 
 /* Frees a tracker. tracker: may be NULL. */
+MF_API
 void mf_tracker_free(mf_tracker *tracker);
 
 /* Position errors of one tracked frame against the truth, in mesh units. */
@@ -621,6 +638,7 @@ typedef struct mf_joint_error {
  * when every 3rd frame was tracked and indices count the tracked frames).
  * out_errors: tracked->frame_count entries. Fails with MF_ERROR_INVALID when
  * a matched truth frame does not exist. */
+MF_API
 mf_status mf_motion_compare_joints(const mf_motion *tracked, const mf_motion *truth,
                                    size_t truth_step, mf_joint_error *out_errors, mf_error *err);
 
@@ -635,6 +653,7 @@ typedef struct mf_joint_error_summary {
 } mf_joint_error_summary;
 
 /* Summarises per-frame errors (e.g. first = 1 leaves out the reference frame). */
+MF_API
 void mf_joint_error_summarize(const mf_joint_error *errors, size_t count, size_t first,
                               mf_joint_error_summary *out_summary);
 
@@ -652,20 +671,24 @@ typedef struct mf_timing {
 
 /* Timing for K output frames per input frame (K - 1 mid-frames per pair).
  * factor: >= 1. */
+MF_API
 void mf_timing_from_factor(uint32_t factor, mf_timing *out_timing);
 
 /* Timing for any frame-rate ratio (e.g. 25 -> 60), exact to 1e-6 fps.
  * fps_in, fps_out: in (0, 1000]; MF_ERROR_INVALID otherwise. */
+MF_API
 mf_status mf_timing_from_fps(double fps_in, double fps_out, mf_timing *out_timing, mf_error *err);
 
 /* Number of output frames for input_count inputs: the output starts at the
  * first input frame and ends at the last one (0 inputs give 0). */
+MF_API
 uint64_t mf_timing_output_count(const mf_timing *timing, uint64_t input_count);
 
 /* Where output frame k lies: between inputs *out_input and *out_input + 1, at
  * fraction *out_fraction in [0, 1); *out_is_input is non-zero (and the
  * fraction exactly 0) when k falls exactly on input frame *out_input.
  * Any pointer may be NULL. */
+MF_API
 void mf_timing_locate(const mf_timing *timing, uint64_t output_index, uint64_t *out_input,
                       double *out_fraction, int *out_is_input);
 
@@ -691,11 +714,13 @@ typedef struct mf_binding_options {
  * in the mesh's coordinates. labels: point_count segment indices (0..9).
  * point_count: >= 1 (MF_ERROR_INVALID otherwise). options: may be NULL.
  * out_binding: receives the binding, owned by the caller (mf_binding_free). */
+MF_API
 mf_status mf_binding_compute(const mf_mesh *mesh, const double *points, const uint8_t *labels,
                              size_t point_count, const mf_binding_options *options,
                              mf_binding **out_binding, mf_error *err);
 
 /* Frees a binding. binding: may be NULL. */
+MF_API
 void mf_binding_free(mf_binding *binding);
 
 typedef enum mf_interp_mode {
@@ -725,6 +750,7 @@ typedef struct mf_interpolate_options {
  * directions; forward kinematics (mf_pose_apply_rig) then places every joint
  * from its parent. rest: the frame-0 rig (for the bone directions).
  * a, b, out: not NULL (out may alias either). fraction: in [0, 1]. */
+MF_API
 void mf_pose_interpolate(const mf_rig *rest, const mf_pose *a, const mf_pose *b, double fraction,
                          mf_pose *out);
 
@@ -736,6 +762,7 @@ void mf_pose_interpolate(const mf_rig *rest, const mf_pose *a, const mf_pose *b,
  * before, after: the inputs' poses before a and after b, or NULL (that side
  * keeps the pair's own speed; both NULL: the same path as
  * mf_pose_interpolate). Other arguments as for mf_pose_interpolate. */
+MF_API
 void mf_pose_interpolate_smooth(const mf_rig *rest, const mf_pose *before, const mf_pose *a, const mf_pose *b,
                                 const mf_pose *after, double fraction, mf_pose *out);
 
@@ -747,6 +774,7 @@ void mf_pose_interpolate_smooth(const mf_rig *rest, const mf_pose *before, const
  * mesh_t1, binding (computed on mesh_t1), rest, pose_t1, pose_t2: not NULL.
  * fraction: in [0, 1]. options: may be NULL.
  * out_positions: 3 * vertex_count floats, written. */
+MF_API
 void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
                               const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
                               const mf_interpolate_options *options, float *out_positions);
@@ -759,17 +787,11 @@ void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding,
  * displacements: 3 * vertex_count floats, world offsets at t2 in mesh units,
  * or NULL (none: the same as mf_interpolate_positions). Other arguments as
  * for mf_interpolate_positions. */
+MF_API
 void mf_interpolate_positions_refined(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
                                       const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
                                       const mf_interpolate_options *options, const float *displacements,
                                       float *out_positions);
-
-/* A mid-frame: mesh t1's triangles and colours at the interpolated positions.
- * Arguments as for mf_interpolate_positions. out_mesh: owned by the caller. */
-mf_status mf_interpolate_mesh(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
-                              const mf_pose *pose_t1, const mf_pose *pose_t2, double fraction,
-                              const mf_interpolate_options *options, mf_mesh **out_mesh,
-                              mf_error *err);
 
 /* ----------------------------------------------------------------------
  * Non-rigid endpoint refinement (refine.c) -- interpolation stage
@@ -826,31 +848,27 @@ typedef struct mf_refinement {
  * scale: > 0, the unit of options->max_distance (mesh units per voxel).
  * options: may be NULL. out_refinement: owned by the caller
  * (mf_refinement_free); MF_ERROR_INVALID for indices out of range. */
+MF_API
 mf_status mf_refine_compute(const mf_mesh *mesh_t1, const float *moved, const mf_mesh *mesh_t2,
                             const struct mf_surface_index *index_t2, double scale,
                             const mf_refine_options *options, mf_refinement **out_refinement,
                             mf_error *err);
 
 /* Frees a refinement. refinement: may be NULL. */
+MF_API
 void mf_refinement_free(mf_refinement *refinement);
 
 /* Colours at fraction s: (1 - s) mesh t1's colour + s the target colour,
  * rounded to the nearest integer. mesh_t1: with colours. refinement: from
  * mesh_t1, with target_colors. fraction: in [0, 1].
  * out_colors: 3 * vertex_count bytes, written. */
+MF_API
 void mf_refine_blend_colors(const mf_mesh *mesh_t1, const mf_refinement *refinement, double fraction,
                             uint8_t *out_colors);
 
 /* ======================================================================
  * Metrics (metrics.c)
  * ==================================================================== */
-
-/* Closest point on triangle (a, b, c) to p (Ericson, "Real-Time Collision
- * Detection", 5.1.5); degenerate triangles fall back to their edges.
- * Returns the squared distance. out_point: receives the closest point.
- * out_barycentric: may be NULL; receives weights of a, b, c (sum 1). */
-double mf_triangle_closest_point(const double p[3], const double a[3], const double b[3],
-                                 const double c[3], double out_point[3], double out_barycentric[3]);
 
 /* A bounding-volume hierarchy over a mesh's triangles answering exact
  * nearest-surface queries. It copies the geometry (the mesh may be freed
@@ -869,19 +887,19 @@ typedef struct mf_surface_hit {
  * mesh: not NULL; MF_ERROR_INVALID for indices out of range, coordinates
  * that are not finite, or no triangle of non-zero area.
  * out_index: owned by the caller (mf_surface_index_free). */
+MF_API
 mf_status mf_surface_index_build(const mf_mesh *mesh, mf_surface_index **out_index, mf_error *err);
 
 /* Frees an index. index: may be NULL. */
+MF_API
 void mf_surface_index_free(mf_surface_index *index);
-
-/* Total surface area of the indexed mesh (mesh units squared). */
-double mf_surface_index_area(const mf_surface_index *index);
 
 /* Finds the exact nearest point of the surface to point, the same as a
  * brute-force search over every triangle with mf_triangle_closest_point.
  * max_distance: only points closer than this count (INFINITY: no limit).
  * Returns 1 and fills out_hit when found, 0 when nothing lies within
  * max_distance (or point is not finite). */
+MF_API
 int mf_surface_index_nearest(const mf_surface_index *index, const double point[3], double max_distance,
                              mf_surface_hit *out_hit);
 
@@ -889,6 +907,7 @@ int mf_surface_index_nearest(const mf_surface_index *index, const double point[3
  * same as mf_triangle_closest_point on its corners (out_hit->triangle is
  * triangle), from the index's copy, so without the mesh.
  * triangle: below the mesh's triangle count. */
+MF_API
 void mf_surface_index_project(const mf_surface_index *index, uint32_t triangle, const double point[3],
                               mf_surface_hit *out_hit);
 
@@ -896,13 +915,8 @@ void mf_surface_index_project(const mf_surface_index *index, uint32_t triangle, 
  * normalised. Returns 1, or 0 with out_normal zero for a sliver (an angle
  * so small that the direction is not reliable: sin^2 below 1e-10).
  * triangle: below the mesh's triangle count. */
+MF_API
 int mf_surface_index_triangle_normal(const mf_surface_index *index, uint32_t triangle, double out_normal[3]);
-
-/* Draws count area-weighted uniform points on the indexed surface with a
- * splitmix64 generator seeded by seed; the same index, count and seed give
- * the same points. out_points: 3 * count doubles. */
-void mf_surface_index_sample(const mf_surface_index *index, uint32_t count, uint64_t seed,
-                             double *out_points);
 
 typedef struct mf_metrics_options {
     uint32_t samples; /* points drawn on each surface; 0 = 20000 */
@@ -928,6 +942,7 @@ typedef struct mf_surface_distance {
 /* Compares two indexed surfaces (see mf_surface_compare). The per-sample
  * queries run in parallel; sums are taken in sample order afterwards, so
  * the result does not depend on the thread count. a, b: not NULL. */
+MF_API
 mf_status mf_surface_compare_indexed(const mf_surface_index *a, const mf_surface_index *b,
                                      const mf_metrics_options *options, mf_surface_distance *out,
                                      mf_error *err);
@@ -938,6 +953,7 @@ mf_status mf_surface_compare_indexed(const mf_surface_index *a, const mf_surface
  * so identical surfaces score 0). a, b: not NULL, with non-zero area.
  * options: may be NULL. Samples on a use options->seed, samples on b a
  * seed derived from it. */
+MF_API
 mf_status mf_surface_compare(const mf_mesh *a, const mf_mesh *b, const mf_metrics_options *options,
                              mf_surface_distance *out, mf_error *err);
 
@@ -959,6 +975,7 @@ typedef enum mf_sequence_stage {
 } mf_sequence_stage;
 
 /* Name of a stage ("read", "voxelize", ...). */
+MF_API
 const char *mf_sequence_stage_name(mf_sequence_stage stage);
 
 /* What the driver reports after each input frame. Nothing is owned. */
@@ -1039,12 +1056,14 @@ typedef struct mf_sequence_summary {
 
 /* Name of output frame `index` in format (AUTO = PLY): "frame_000012.ply".
  * Returns the length snprintf would write; out: size bytes. */
+MF_API
 int mf_sequence_frame_name(uint64_t index, mf_mesh_format format, char *out, size_t size);
 
 /* Checks that a run may write into output_dir: MF_ERROR_INVALID when the
  * folder holds one of the inputs (or is not a folder), MF_ERROR_IO when it
  * already holds output frames or motion.json and force is 0. A missing
  * folder passes. inputs: input_count paths. */
+MF_API
 mf_status mf_sequence_check_output(const char *output_dir, const char *const *inputs, size_t input_count,
                                    int force, mf_error *err);
 
@@ -1071,6 +1090,7 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
  * must exist); MF_ERROR_INVALID when it holds one of the inputs, and
  * MF_ERROR_IO when it already holds output files unless options->force.
  * options: may be NULL. out_summary: may be NULL. */
+MF_API
 mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const mf_rig *rest,
                           const uint8_t *labels, size_t label_count, const char *output_dir,
                           const mf_sequence_options *options, mf_sequence_summary *out_summary,

@@ -59,47 +59,28 @@ typedef struct mf_synth mf_synth;
 
 /* Names as on the command line ("arms", "walk", "turn", "dance"; "slim",
  * "average", "broad"); from_name returns -1 for an unknown name. */
+MF_API
 const char *mf_synth_motion_name(mf_synth_motion motion);
+MF_API
 int mf_synth_motion_from_name(const char *name);
+MF_API
 const char *mf_synth_build_name(mf_synth_build build);
+MF_API
 int mf_synth_build_from_name(const char *name);
 
 /* Builds the body and the motion. options: may be NULL (defaults); invalid
  * values (negative frames, fps, height, resolution < 8 or > 2048) are
  * MF_ERROR_INVALID. out_synth: owned by the caller (mf_synth_free). */
+MF_API
 mf_status mf_synth_create(const mf_synth_options *options, mf_synth **out_synth, mf_error *err);
 
 /* Frees a generator. synth: may be NULL. */
+MF_API
 void mf_synth_free(mf_synth *synth);
 
 /* The options in effect, defaults filled in. */
+MF_API
 void mf_synth_get_options(const mf_synth *synth, mf_synth_options *out_options);
-
-/* Frame 0's joints and all five ends (the rig.json that is written). */
-void mf_synth_rest_rig(const mf_synth *synth, mf_rig *out_rig);
-
-/* The true pose of a frame, relative to frame 0 (frame 0 is the identity).
- * frame: 0 <= frame < frame count. */
-void mf_synth_pose(const mf_synth *synth, int frame, mf_pose *out_pose);
-
-/* The implicit function of a frame at a point (metres): negative inside the
- * body, about the distance to the surface nearby.
- * out_segment: may be NULL; receives the segment that dominates there. */
-double mf_synth_field(const mf_synth *synth, int frame, const double point[3], int *out_segment);
-
-/* Extracts one frame's surface: a closed, consistently oriented (counter-
- * clockwise seen from outside) manifold with per-vertex colours (a checker
- * per segment, fixed to the segment). On coarse grids (below ~64 cells) a
- * thin part, or the blend between two nearly touching limbs, may come out as
- * a separate small closed component.
- * out_mesh: owned by the caller. out_labels: may be NULL; receives one
- * segment index per vertex (malloc'd, the caller frees it). */
-mf_status mf_synth_frame(const mf_synth *synth, int frame, mf_mesh **out_mesh, uint8_t **out_labels,
-                         mf_error *err);
-
-/* The ground truth of every frame as a midframe-joints/1 motion.
- * out_motion: owned by the caller (mf_motion_free). */
-mf_status mf_synth_truth(const mf_synth *synth, mf_motion **out_motion, mf_error *err);
 
 /* Called after each frame written; returning non-zero stops with MF_ERROR_INTERRUPTED. */
 typedef int (*mf_synth_progress_fn)(void *user, size_t done, size_t total);
@@ -108,6 +89,7 @@ typedef int (*mf_synth_progress_fn)(void *user, size_t done, size_t total);
  * (binary little-endian PLY), rig.json, labels.txt (frame 0) and joints.json.
  * Frames are made in parallel (OpenMP) and written in order; the files do not
  * depend on the thread count. progress: may be NULL. */
+MF_API
 mf_status mf_synth_write(const mf_synth *synth, const char *dir, mf_synth_progress_fn progress, void *user,
                          mf_error *err);
 
@@ -125,20 +107,24 @@ typedef struct mf_image {
 /* Allocates an image filled with one colour.
  * width, height: >= 1 (MF_ERROR_LIMIT above 32768 or 2^28 pixels).
  * fill: r g b, or NULL for black. out_image: owned by the caller (mf_image_free). */
+MF_API
 mf_status mf_image_create(int32_t width, int32_t height, const uint8_t fill[3], mf_image **out_image,
                           mf_error *err);
 
 /* Frees an image. image: may be NULL. */
+MF_API
 void mf_image_free(mf_image *image);
 
 /* Writes an image as PNG (stb_image_write) to a temporary file beside path
  * and renames it into place. image: not NULL. */
+MF_API
 mf_status mf_image_write_png(const char *path, const mf_image *image, mf_error *err);
 
 /* Writes an animated, endlessly looping GIF (NETSCAPE2.0) of equally sized
  * images, with one deterministic median-cut palette for all frames, atomically.
  * images: count >= 1 pointers, all of the same size.
  * fps: > 0; the delays (centiseconds) add up to the exact frame times. */
+MF_API
 mf_status mf_image_write_gif(const char *path, const mf_image *const *images, size_t count, double fps,
                              mf_error *err);
 
@@ -150,10 +136,8 @@ typedef enum mf_render_view {
     MF_RENDER_VIEW_THREE_QUARTER  /* front-left: 45 degrees towards +X, 20 degrees above */
 } mf_render_view;
 
-/* Name of a view ("front", "side", "back", "top", "three-quarter"). */
-const char *mf_render_view_name(mf_render_view view);
-
 /* View for a name, or -1 when the name is unknown. name: not NULL. */
+MF_API
 int mf_render_view_from_name(const char *name);
 
 typedef enum mf_render_color {
@@ -205,16 +189,15 @@ typedef struct mf_render_camera {
     int32_t width, height;
 } mf_render_camera;
 
-/* Colour of a segment (0..9) in MF_RENDER_COLOR_SEGMENTS; grey for other values. */
-void mf_render_segment_color(int segment, uint8_t out_rgb[3]);
-
 /* Grows a bounding box to hold a frame's finite vertices and its skeleton.
  * Start from min = +HUGE_VAL, max = -HUGE_VAL. frame: not NULL. */
+MF_API
 void mf_render_extend_bounds(const mf_render_frame *frame, double bounds_min[3], double bounds_max[3]);
 
 /* Fits the camera of options->view so the box, seen from that view, fills
  * the cell less the margin, centred. An empty box (min > max) frames the unit
  * cube. options: may be NULL. */
+MF_API
 mf_status mf_render_fit_camera(const double bounds_min[3], const double bounds_max[3],
                                const mf_render_options *options, mf_render_camera *out_camera,
                                mf_error *err);
@@ -224,6 +207,7 @@ mf_status mf_render_fit_camera(const double bounds_min[3], const double bounds_m
  * (|n.l|, so either orientation is lit) from a light near the camera plus
  * ambient, supersampled; skeleton bones and joints on top.
  * out_image: owned by the caller. */
+MF_API
 mf_status mf_render_image(const mf_render_frame *frame, const mf_render_camera *camera,
                           const mf_render_options *options, mf_image **out_image, mf_error *err);
 
@@ -232,6 +216,7 @@ mf_status mf_render_image(const mf_render_frame *frame, const mf_render_camera *
  * up and share one scale), each with a caption strip below unless
  * options->no_captions. Frames are rendered in parallel (OpenMP).
  * frames: count >= 1. out_sheet: owned by the caller. */
+MF_API
 mf_status mf_render_sheet(const mf_render_frame *frames, size_t count, const mf_render_options *options,
                           mf_image **out_sheet, mf_error *err);
 
@@ -240,6 +225,7 @@ mf_status mf_render_sheet(const mf_render_frame *frames, size_t count, const mf_
  * in time order, kind = MF_FRAME_KIND_INPUT or MF_FRAME_KIND_MID and number =
  * the frame number in the output sequence; set columns to a pair's length
  * (e.g. 4 for input, mid, mid, input at 3x) so each row shows one pair. */
+MF_API
 mf_status mf_render_write_sheet(const char *path, const mf_render_frame *frames, size_t count,
                                 const mf_render_options *options, mf_error *err);
 
@@ -248,6 +234,7 @@ mf_status mf_render_write_sheet(const char *path, const mf_render_frame *frames,
  * >= 1, e.g. the input sequence), each GIF frame k shows frames[k] on the left
  * and originals[floor(k * original_count / count)] on the right, with one
  * camera for both; originals may be NULL when original_count is 0. */
+MF_API
 mf_status mf_render_write_gif(const char *path, const mf_render_frame *frames, size_t count,
                               const mf_render_frame *originals, size_t original_count,
                               const mf_render_options *options, mf_error *err);

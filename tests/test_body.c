@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "base/mathx.h"
+#include "model/model_internal.h"
 
 static void assert_near3(const double a[3], const double b[3], double tolerance)
 {

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "shapes.h"
+#include "volume/volume_internal.h"
 
 /* Deterministic pseudo-random numbers (xorshift). */
 static uint32_t next_random(uint64_t *s)

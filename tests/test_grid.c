@@ -1,5 +1,6 @@
 /* Tests for the sequence grid (grid.c). */
 #include "test_support.h"
+#include "volume/volume_internal.h"
 
 #include <math.h>
 #include <string.h>

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "shapes.h"
+#include "volume/volume_internal.h"
 
 static void expect_message(const mf_error *err, const char *fragment)
 {

@@ -9,6 +9,8 @@
 #include <string.h>
 
 #include "base/mathx.h"
+#include "interp/interp_internal.h"
+#include "tools/synth_internal.h"
 
 /* ------------------------------------------------------------ timing */
 

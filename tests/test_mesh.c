@@ -1,6 +1,7 @@
 /* Tests for the mesh model (mesh.c): allocation, copies, bounds and the edge
  * statistics behind `midframe info`. */
 #include "test_support.h"
+#include "model/model_internal.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -11,6 +11,8 @@
 
 #include "base/mathx.h"
 #include "shapes.h"
+#include "model/model_internal.h"
+#include "tools/metrics_internal.h"
 
 /* A small generator of our own so the tests do not depend on rand(). */
 static uint64_t rng_state = 0x1234567ull;

@@ -13,6 +13,8 @@
 #include <string.h>
 
 #include "base/mathx.h"
+#include "model/model_internal.h"
+#include "tools/metrics_internal.h"
 
 /* A welded latitude-longitude sphere: two poles and rings x segments
  * vertices between them, outward-facing triangles; the segments start at

@@ -2,6 +2,7 @@
  * (render.c, render_image.c) and the `midframe render` command. They look at
  * pixels (decoded with stb_image and giflib), not at file bytes. */
 #include "test_support.h"
+#include "tools/render_internal.h"
 
 #include <dirent.h>
 #include <math.h>

@@ -9,6 +9,8 @@
 #include <string.h>
 
 #include "base/point_grid.h"
+#include "tools/synth_internal.h"
+#include "volume/volume_internal.h"
 
 /* Frame 0 of a synthetic body with its labels, voxelized on a 64 grid. */
 typedef struct frame0 {

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "base/mathx.h"
+#include "tools/synth_internal.h"
 
 static mf_synth *make_synth(mf_synth_motion motion, int frames, int resolution, uint64_t seed)
 {

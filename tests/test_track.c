@@ -16,6 +16,9 @@
 #include "../bench/track_fixture.h"
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "model/model_internal.h"
+#include "tools/synth_internal.h"
+#include "volume/volume_internal.h"
 
 static void fixture_synth(mf_synth_motion motion, size_t step, int resolution, fixture *f)
 {

@@ -8,6 +8,7 @@
 
 #include "base/mathx.h"
 #include "shapes.h"
+#include "volume/volume_internal.h"
 
 /* A grid whose voxel coordinates equal world coordinates: origin -0.5, size 1. */
 static mf_grid unit_grid(int n)

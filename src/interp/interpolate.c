@@ -42,6 +42,7 @@
 
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "interp/interp_internal.h"
 
 /* ---------------------------------------------------------------- timing */
 

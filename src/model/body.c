@@ -13,6 +13,7 @@
 
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "model/model_internal.h"
 
 static const char *const segment_names[MF_SEGMENT_COUNT] = {
     "torso",          "head",          "left_upper_arm", "left_forearm", "right_upper_arm",

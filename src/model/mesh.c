@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "base/internal.h"
+#include "model/model_internal.h"
 
 mf_status mf_mesh_create(uint32_t vertex_count, uint32_t triangle_count, int with_colors,
                          mf_mesh **out_mesh, mf_error *err)

@@ -34,6 +34,7 @@
 #include "base/internal.h"
 #include "base/morton.h"
 #include "base/mathx.h"
+#include "tools/metrics_internal.h"
 
 #define DEFAULT_SAMPLES 20000u
 #define LEAF_SIZE 2

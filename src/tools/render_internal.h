@@ -17,4 +17,13 @@ int mf__text_height(int scale);
 /* Draws a caption with its top-left corner at (x, y), clipped to the image. */
 void mf__image_draw_text(mf_image *image, int x, int y, int scale, const char *text, const uint8_t rgb[3]);
 
+/* Not in the public API: used only by the tests and benches (which link
+ * the static library). Not stable. */
+
+/* Name of a view ("front", "side", "back", "top", "three-quarter"). */
+const char *mf_render_view_name(mf_render_view view);
+
+/* Colour of a segment (0..9) in MF_RENDER_COLOR_SEGMENTS; grey for other values. */
+void mf_render_segment_color(int segment, uint8_t out_rgb[3]);
+
 #endif

@@ -31,7 +31,7 @@
 
 #include "base/internal.h"
 #include "base/mathx.h"
-#include "midframe_tools.h"
+#include "tools/synth_internal.h"
 
 /* ---------------------------------------------------------------- options */
 

@@ -20,4 +20,20 @@ void *mf__volume_alloc(size_t size, int zeroed);
 /* Upper bound of the bytes one frame's volume and distance field take. */
 double mf__grid_frame_bytes(const int32_t dims[3]);
 
+/* Not in the public API: used only by the tests and benches (which link
+ * the static library). Not stable. */
+
+/* Fits a grid around a bounding box (e.g. the union of a sequence's boxes),
+ * centred on it. MF_ERROR_LIMIT, before anything is allocated, when a side would
+ * exceed 65536 voxels, the voxel count 2^32 - 1, or a frame's volumes
+ * (occupancy, lists and distance field, worst case) options->max_memory.
+ * bounds_min/max: finite, min <= max. options: may be NULL. */
+mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
+                      const mf_grid_options *options, mf_grid *out_grid, mf_error *err);
+
+/* Trilinear value between the 8 voxel centres around a voxel-space point; within
+ * half a voxel of the border the border value holds; outside the grid's box: outside_value. */
+double mf_distance_sample_trilinear(const mf_distance_field *field, const double voxel[3],
+                                    double outside_value);
+
 #endif

@@ -5,6 +5,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "model/model_internal.h"
+
 #define SHAPES_PI 3.14159265358979323846
 
 static mf_mesh *new_mesh(uint32_t vertices, uint32_t triangles)
