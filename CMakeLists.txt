@@ -123,6 +123,23 @@ if(MF_SHARED)
     target_link_libraries(midframe_tools_shared PRIVATE ${GIF_LIBRARY})
   endif()
 endif()
+
+# Installation (`make install PREFIX=... DESTDIR=...`): headers, the libraries (static and
+# shared), the program and relocatable pkg-config files midframe.pc and midframe-tools.pc.
+include(GNUInstallDirs)
+file(RELATIVE_PATH MF_PC_TO_PREFIX /prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig /prefix)
+string(REGEX REPLACE "/$" "" MF_PC_TO_PREFIX "${MF_PC_TO_PREFIX}")
+foreach(pc midframe midframe-tools)
+  configure_file(${CMAKE_SOURCE_DIR}/cmake/${pc}.pc.in ${CMAKE_BINARY_DIR}/${pc}.pc @ONLY)
+  install(FILES ${CMAKE_BINARY_DIR}/${pc}.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+endforeach()
+install(FILES ${CMAKE_SOURCE_DIR}/include/midframe.h ${CMAKE_SOURCE_DIR}/include/midframe_tools.h
+              ${CMAKE_SOURCE_DIR}/include/midframe_export.h ${CMAKE_BINARY_DIR}/include/midframe_version.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS midframe midframe_tools ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+if(MF_SHARED)
+  install(TARGETS midframe_shared midframe_tools_shared LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
 # ---- end of the libraries block (branch api) -----------------------------------------------
 
 file(GLOB MF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.c)
@@ -131,6 +148,7 @@ set_target_properties(midframe_cli PROPERTIES OUTPUT_NAME midframe)
 target_include_directories(midframe_cli PRIVATE ${CMAKE_SOURCE_DIR}/cli)
 target_compile_options(midframe_cli PRIVATE ${MF_WARNINGS})
 target_link_libraries(midframe_cli PRIVATE midframe_tools)
+install(TARGETS midframe_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}) # branch api
 
 if(MF_TESTS)
   enable_testing()
@@ -204,6 +222,14 @@ if(MF_TESTS)
     # The shared libraries export exactly the MF_API functions of the public headers.
     add_test(NAME api_exports COMMAND bash ${CMAKE_SOURCE_DIR}/tests/api/exports.sh
              ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+    # make install into a temporary DESTDIR, then a program built with pkg-config against it.
+    set(MF_INSTALL_TEST_FLAGS "")
+    if(MF_SANITIZE)
+      set(MF_INSTALL_TEST_FLAGS -fsanitize=address,undefined)
+    endif()
+    add_test(NAME api_install COMMAND bash ${CMAKE_SOURCE_DIR}/tests/api/install.sh
+             ${CMAKE_BINARY_DIR} ${CMAKE_C_COMPILER} ${MF_INSTALL_TEST_FLAGS})
+    set_tests_properties(api_install PROPERTIES SKIP_RETURN_CODE 77)
   endif()
 endif()
 if(MF_BENCH)

@@ -7,8 +7,9 @@ CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=RelWithDebInfo
 FUZZ_DIR ?= build-fuzzers
 FUZZ_SECONDS ?= 60
 FUZZ_JOBS ?= 1
+PREFIX ?= /usr/local
 
-.PHONY: all deps build test demo sanitize fuzz valgrind bench clean
+.PHONY: all deps build test demo sanitize fuzz valgrind bench install clean
 
 all: build
 
@@ -44,6 +45,11 @@ demo: build
 
 bench: build
 	@sh bench/run.sh $(BUILD_DIR)
+
+# Headers, both libraries (static and shared), the program and the pkg-config files
+# under PREFIX (default /usr/local), staged below DESTDIR when it is set.
+install: build
+	@DESTDIR="$(DESTDIR)" cmake --install $(BUILD_DIR) --prefix "$(PREFIX)"
 
 clean:
 	rm -rf $(BUILD_DIR) $(ASAN_DIR) $(FUZZ_DIR)
