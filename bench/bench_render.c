@@ -77,7 +77,10 @@ static int compare_doubles(const void *a, const void *b)
 static double time_frame(const mf_mesh *mesh, int size, int supersample, int runs, double *out_best)
 {
     mf_render_frame frame = {.mesh = mesh};
-    mf_render_options options = {.width = size, .height = size, .supersample = supersample};
+    mf_render_options options;
+    mf_render_options_default(&options);
+    options.width = options.height = size;
+    options.supersample = supersample;
     double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
     mf_render_extend_bounds(&frame, lo, hi);
     mf_render_camera camera;
@@ -103,7 +106,8 @@ static double time_sheet(const mf_mesh *mesh, int frames, int threads)
     mf_render_frame list[16];
     for (int i = 0; i < frames; i++)
         list[i] = (mf_render_frame){.mesh = mesh, .number = i, .kind = i % 3 ? MF_FRAME_KIND_MID : MF_FRAME_KIND_INPUT};
-    mf_render_options options = {.width = 256, .height = 256};
+    mf_render_options options;
+    mf_render_options_default(&options);
     omp_set_num_threads(threads);
     mf_image *sheet = NULL;
     double start = now_seconds();

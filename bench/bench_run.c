@@ -347,7 +347,7 @@ static void speed_table(const dataset *sets, size_t set_count, const char *work,
 static int make_synth(const char *dir, mf_synth_motion motion, int resolution, int frames)
 {
     mf_synth_options options;
-    memset(&options, 0, sizeof options);
+    mf_synth_options_default(&options);
     options.motion = motion;
     options.frames = frames;
     options.resolution = resolution;

@@ -55,7 +55,7 @@ int main(int argc, char **argv)
            "V min", "V mean", "V max", "T mean");
     for (int m = 0; m < MF_SYNTH_MOTION_COUNT; m++) {
         mf_synth_options o;
-        memset(&o, 0, sizeof o);
+        mf_synth_options_default(&o);
         o.motion = (mf_synth_motion)m;
         o.frames = frames;
         o.resolution = resolution;

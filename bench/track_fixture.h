@@ -119,7 +119,8 @@ static inline mf_status fixture_make_synth(mf_synth_motion motion, int clip_fram
                                     int resolution, mf_distance_metric metric, fixture *f, mf_error *err)
 {
     memset(f, 0, sizeof *f);
-    mf_synth_options options = {0};
+    mf_synth_options options;
+    mf_synth_options_default(&options);
     options.motion = motion;
     options.frames = clip_frames;
     options.fps = fps;

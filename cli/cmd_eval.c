@@ -560,7 +560,8 @@ static int parse_options(int argc, char **argv, eval_options *opt, int *out_firs
         {"verbose", no_argument, NULL, 'v'},      {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
-    int c, samples = 20000;
+    mf_metrics_options_default(&opt->metrics);
+    int c, samples = (int)opt->metrics.samples;
     opterr = 0;
     while ((c = getopt_long(argc, argv, ":k:r:n:s:o:qvh", long_options, NULL)) != -1) {
         switch (c) {

@@ -228,12 +228,11 @@ static int parse_options(int argc, char **argv, render_request *req, int *out_fi
         case OPT_BACKGROUND:
             if (parse_background(optarg, o->background))
                 return CLI_EXIT_USAGE;
-            o->custom_background = 1;
             break;
         case OPT_MARGIN:
             if (cli_parse_int(COMMAND, "--margin", optarg, 0, 4096, &value))
                 return CLI_EXIT_USAGE;
-            o->margin = value ? value : -1; /* the library's 0 means the default */
+            o->margin = value;
             break;
         case OPT_SUPERSAMPLE:
             if (cli_parse_int(COMMAND, "--supersample", optarg, 1, 4, &value))
@@ -697,6 +696,7 @@ int cmd_render(int argc, char **argv)
 {
     render_request req;
     memset(&req, 0, sizeof req);
+    mf_render_options_default(&req.options);
     loaded_frames set = {0}, originals = {0};
     label_files labels = {0};
     skeleton_source skeleton = {0};

@@ -514,7 +514,8 @@ static int write_preview(const run_args *args, const mf_rig *rest, const mf_sequ
             columns = row;
     }
     if (code == CLI_EXIT_OK && count > 0) {
-        mf_render_options render = {0};
+        mf_render_options render;
+        mf_render_options_default(&render);
         render.columns = (int32_t)columns;
         if (mf_render_write_sheet(args->preview_path, frames, count, &render, &err) != MF_OK)
             code = cli_fail_output(&err);

@@ -102,7 +102,7 @@ int cmd_synth(int argc, char **argv)
         {NULL, 0, NULL, 0},
     };
     mf_synth_options so;
-    memset(&so, 0, sizeof so);
+    mf_synth_options_default(&so);
     const char *dir = NULL;
     int threads = 0, c;
     opterr = 0;

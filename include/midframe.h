@@ -918,10 +918,17 @@ void mf_surface_index_project(const mf_surface_index *index, uint32_t triangle, 
 MF_API
 int mf_surface_index_triangle_normal(const mf_surface_index *index, uint32_t triangle, double out_normal[3]);
 
+/* Options of the surface comparison. Start from mf_metrics_options_default:
+ * every field is read as given, so a zero-initialised struct (0 samples) is
+ * rejected with MF_ERROR_INVALID. A NULL options pointer means the defaults. */
 typedef struct mf_metrics_options {
-    uint32_t samples; /* points drawn on each surface; 0 = 20000 */
-    uint64_t seed;    /* sampling seed (0 is a seed like any other) */
+    uint32_t samples; /* points drawn on each surface, >= 1; default 20000 */
+    uint64_t seed;    /* sampling seed (0 is a seed like any other); default 0 */
 } mf_metrics_options;
+
+/* Fills options with the defaults (the values above). options: not NULL. */
+MF_API
+void mf_metrics_options_default(mf_metrics_options *options);
 
 /* Distances from the samples on one surface to the other surface. */
 typedef struct mf_directed_distance {

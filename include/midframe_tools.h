@@ -42,16 +42,25 @@ typedef enum mf_synth_build {
     MF_SYNTH_BUILD_COUNT
 } mf_synth_build;
 
+/* Options of a synthetic sequence. Start from mf_synth_options_default and
+ * change what you need: every field is read as given (0 means 0), so a
+ * zero-initialised struct is not the defaults -- it has 0 frames and is
+ * rejected with MF_ERROR_INVALID. A NULL options pointer means the defaults. */
 typedef struct mf_synth_options {
     mf_synth_motion motion; /* default arms */
-    int frames;             /* frames in the clip; 0 = 60. The motion plays once over the clip */
-    double fps;             /* 0 = 30 */
-    double height;          /* body height in metres; 0 = 1.7 */
+    int frames;             /* frames in the clip, >= 1; default 60. The motion plays once over the clip */
+    double fps;             /* > 0; default 30 */
+    double height;          /* body height in metres, > 0; default 1.7 */
     mf_synth_build build;   /* limb and trunk thickness; default average */
-    double amplitude;       /* scales every angle and the travel; 0 = 1 */
-    int resolution;         /* grid cells along the height; 0 = 160 */
-    uint64_t seed;          /* seeds the per-frame sub-cell grid offsets (0 is a seed like any other) */
+    double amplitude;       /* scales every angle and the travel, -2..2 (0: a still body); default 1 */
+    int resolution;         /* grid cells along the height, 8..2048; default 160 */
+    uint64_t seed;          /* seeds the per-frame sub-cell grid offsets (0 is a seed like any other);
+                             * default 0 */
 } mf_synth_options;
+
+/* Fills options with the defaults (the values above). options: not NULL. */
+MF_API
+void mf_synth_options_default(mf_synth_options *options);
 
 /* A body and a motion, ready to produce frames. Immutable once created, so
  * frames may be made from several threads at once. */
@@ -164,18 +173,30 @@ typedef struct mf_render_frame {
     const char *caption;     /* NULL: "frame N", "frame N · input" or "frame N · mid" */
 } mf_render_frame;
 
+/* Chosen from the rest: margin 6 % of the cell's smaller side, columns
+ * min(frame count, 8). */
+#define MF_RENDER_AUTO (-1)
+
+/* Options of the renderer. Start from mf_render_options_default and change
+ * what you need: every field is read as given (0 means 0: a margin of 0 is
+ * no margin), so a zero-initialised struct is not the defaults -- its cells
+ * of 0 x 0 pixels are rejected with MF_ERROR_INVALID. A NULL options pointer
+ * means the defaults. */
 typedef struct mf_render_options {
-    mf_render_view view;
-    mf_render_color color;
-    int32_t width, height;   /* one cell (one frame) in pixels; 0 = 256 */
-    int32_t margin;          /* free pixels around the framed box; 0 = 6 % of the smaller side, < 0 none */
-    int32_t columns;         /* contact sheet columns; 0 = min(frame count, 8) */
-    int32_t supersample;     /* anti-aliasing samples per pixel side, 1..4; 0 = 2 */
-    int no_captions;         /* non-zero: no caption strip under the cells of sheets and GIFs */
-    int custom_background;   /* non-zero: use background; otherwise white */
-    uint8_t background[3];
-    double fps;              /* GIF frame rate; 0 = 24 */
+    mf_render_view view;     /* default front */
+    mf_render_color color;   /* default the mesh's colours */
+    int32_t width, height;   /* one cell (one frame) in pixels, 1..8192; default 256 x 256 */
+    int32_t margin;          /* free pixels around the framed box, >= 0, or MF_RENDER_AUTO (default) */
+    int32_t columns;         /* contact sheet columns, >= 1, or MF_RENDER_AUTO (default) */
+    int32_t supersample;     /* anti-aliasing samples per pixel side, 1..4; default 2 */
+    int no_captions;         /* non-zero: no caption strip under the cells of sheets and GIFs; default 0 */
+    uint8_t background[3];   /* r g b; default white */
+    double fps;              /* GIF frame rate, > 0; default 24 */
 } mf_render_options;
+
+/* Fills options with the defaults (the values above). options: not NULL. */
+MF_API
+void mf_render_options_default(mf_render_options *options);
 
 /* An orthographic camera for one cell: pixel (x, y) of a width x height
  * cell shows world points p with

@@ -706,7 +706,7 @@ static void test_results_do_not_depend_on_thread_count(void **state)
 {
     (void)state;
     mf_synth_options synth_options;
-    memset(&synth_options, 0, sizeof synth_options);
+    mf_synth_options_default(&synth_options);
     synth_options.motion = MF_SYNTH_MOTION_DANCE;
     synth_options.frames = 10;
     mf_synth *synth = NULL;
@@ -770,7 +770,7 @@ static void test_synthetic_arm_keeps_its_length_with_rigid(void **state)
 {
     (void)state;
     mf_synth_options synth_options;
-    memset(&synth_options, 0, sizeof synth_options);
+    mf_synth_options_default(&synth_options);
     synth_options.motion = MF_SYNTH_MOTION_ARMS;
     synth_options.frames = 25;
     synth_options.resolution = 64;

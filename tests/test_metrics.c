@@ -524,6 +524,11 @@ static void test_parallel_squares_are_their_offset_apart(void **state)
     assert_true(fabs(d.chamfer - 0.375) < 1e-12);
     assert_true(fabs(d.hausdorff95 - 0.375) < 1e-12);
     assert_true(fabs(d.a_to_b.mean - 0.375) < 1e-12 && fabs(d.b_to_a.max - 0.375) < 1e-12);
+    mf_metrics_options defaults;
+    mf_metrics_options_default(&defaults);
+    assert_true(defaults.samples == 20000 && defaults.seed == 0);
+    options.samples = 0; /* 0 means 0: nothing to compare, rejected */
+    assert_int_equal(mf_surface_compare(low, high, &options, &d, NULL), MF_ERROR_INVALID);
     mf_mesh_free(low);
     mf_mesh_free(high);
 }

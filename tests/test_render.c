@@ -154,6 +154,17 @@ static mf_mesh *make_triangle(const float xy[3][2], float depth, const uint8_t c
     return mesh;
 }
 
+/* The defaults with another cell size: every options struct here starts
+ * from mf_render_options_default. */
+static mf_render_options cell_options(int32_t width, int32_t height)
+{
+    mf_render_options options;
+    mf_render_options_default(&options);
+    options.width = width;
+    options.height = height;
+    return options;
+}
+
 static mf_image *render_one(const mf_render_frame *frame, const mf_render_options *options)
 {
     double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
@@ -174,7 +185,8 @@ static void test_unit_cube_front_covers_expected_rectangle(void **state)
 {
     (void)state;
     mf_mesh *cube = make_box(-0.5f, -0.5f, -0.5f, 0.5f, 0.5f, 0.5f);
-    mf_render_options options = {.width = 200, .height = 160, .margin = 20};
+    mf_render_options options = cell_options(200, 160);
+    options.margin = 20;
     mf_render_frame frame = {.mesh = cube};
     mf_image *image = render_one(&frame, &options);
     assert_int_equal(image->width, 200);
@@ -191,7 +203,8 @@ static void test_unit_cube_front_covers_expected_rectangle(void **state)
     mf_image_free(image);
 
     /* A portrait cell: now the width binds, 100 free pixels: 30..129 across, 50..149 down. */
-    options = (mf_render_options){.width = 160, .height = 200, .margin = 30};
+    options = cell_options(160, 200);
+    options.margin = 30;
     image = render_one(&frame, &options);
     box = covered(image->pixels, image->width, 0, 0, image->width, image->height, WHITE);
     assert_true(abs(box.min_x - 30) <= 1 && abs(box.max_x - 129) <= 1);
@@ -226,7 +239,8 @@ static void test_views_look_from_the_documented_sides(void **state)
         {MF_RENDER_VIEW_THREE_QUARTER, +1, -1, -1, 0},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        mf_render_options options = {.view = cases[i].view, .width = 120, .height = 120};
+        mf_render_options options = cell_options(120, 120);
+        options.view = cases[i].view;
         mf_image *image = render_one(&frame, &options);
         double x = 0, y = 0, centre = 60.0;
         if (cases[i].red_side != 0) {
@@ -264,13 +278,14 @@ static void test_nearer_triangle_hides_farther(void **state)
         mf_mesh *parts[2] = {order ? near_blue : far_red, order ? far_red : near_blue};
         mf_mesh *both = merge(parts, 2);
         mf_render_frame frame = {.mesh = both};
-        mf_render_options front = {.width = 64, .height = 64};
+        mf_render_options front = cell_options(64, 64);
         mf_image *image = render_one(&frame, &front);
         const uint8_t *p = pixel_at(image->pixels, 64, 32, 36);
         assert_true(p[2] > 150 && p[0] < 20);
         mf_image_free(image);
         /* From behind, the red one is nearer. */
-        mf_render_options back = {.view = MF_RENDER_VIEW_BACK, .width = 64, .height = 64};
+        mf_render_options back = cell_options(64, 64);
+        back.view = MF_RENDER_VIEW_BACK;
         image = render_one(&frame, &back);
         p = pixel_at(image->pixels, 64, 32, 36);
         assert_true(p[0] > 150 && p[2] < 20);
@@ -288,7 +303,8 @@ static void test_red_vertex_triangle_renders_red_and_colours_interpolate(void **
     const uint8_t red[3][3] = {{255, 0, 0}, {255, 0, 0}, {255, 0, 0}};
     mf_mesh *triangle = make_triangle(xy, 0.0f, red);
     mf_render_frame frame = {.mesh = triangle};
-    mf_render_options options = {.width = 100, .height = 100, .margin = -1};
+    mf_render_options options = cell_options(100, 100);
+    options.margin = 0;
     mf_image *image = render_one(&frame, &options);
     const uint8_t *p = pixel_at(image->pixels, 100, 50, 60);
     assert_true(p[0] > 180);
@@ -320,7 +336,8 @@ static void test_segments_and_skeleton_colours(void **state)
     uint8_t labels[8];
     memset(labels, MF_SEGMENT_LEFT_FOREARM, sizeof labels);
     mf_render_frame frame = {.mesh = cube, .labels = labels};
-    mf_render_options options = {.width = 80, .height = 80, .color = MF_RENDER_COLOR_SEGMENTS};
+    mf_render_options options = cell_options(80, 80);
+    options.color = MF_RENDER_COLOR_SEGMENTS;
     mf_image *image = render_one(&frame, &options);
     uint8_t expected[3];
     mf_render_segment_color(MF_SEGMENT_LEFT_FOREARM, expected);
@@ -353,7 +370,7 @@ static void test_segments_and_skeleton_colours(void **state)
     frame.skeleton = &rig;
     options.color = MF_RENDER_COLOR_MESH;
     options.width = options.height = 200;
-    options.margin = -1; /* the cube fills the cell: 100 pixels a unit, centre (100, 100) */
+    options.margin = 0; /* the cube fills the cell: 100 pixels a unit, centre (100, 100) */
     image = render_one(&frame, &options);
     for (int j = 0; j < MF_JOINT_COUNT; j++) {
         p = pixel_at(image->pixels, 200, (int)(100 + 100 * rig.joints[j][0]), (int)(100 - 100 * rig.joints[j][1]));
@@ -378,7 +395,8 @@ static void test_sheet_frames_share_one_scale(void **state)
     mf_mesh *small = make_box(-0.5f, -0.5f, -0.5f, 0.5f, 0.5f, 0.5f);
     mf_mesh *large = make_box(-1, -1, -1, 1, 1, 1);
     mf_render_frame frames[2] = {{.mesh = small}, {.mesh = large}};
-    mf_render_options options = {.width = 160, .height = 160, .no_captions = 1};
+    mf_render_options options = cell_options(160, 160);
+    options.no_captions = 1;
     mf_image *sheet = NULL;
     mf_error err;
     assert_int_equal(mf_render_sheet(frames, 2, &options, &sheet, &err), MF_OK);
@@ -441,7 +459,7 @@ static void test_captions_appear_and_differ_by_kind(void **state)
         {.mesh = box, .number = 13, .kind = MF_FRAME_KIND_MID},
         {.mesh = box, .number = 14, .caption = "custom"},
     };
-    mf_render_options options = {.width = 100, .height = 100};
+    mf_render_options options = cell_options(100, 100);
     mf_image *sheet = NULL;
     mf_error err;
     assert_int_equal(mf_render_sheet(frames, 3, &options, &sheet, &err), MF_OK);
@@ -514,7 +532,8 @@ static void test_png_written_is_decodable_and_sized(void **state)
     /* A sheet: 3 cells of 90x70 in 2 columns, with caption strips. */
     mf_mesh *box = make_box(0, 0, 0, 1, 2, 1);
     mf_render_frame frames[3] = {{.mesh = box}, {.mesh = box}, {.mesh = box}};
-    mf_render_options options = {.width = 90, .height = 70, .columns = 2};
+    mf_render_options options = cell_options(90, 70);
+    options.columns = 2;
     snprintf(path, sizeof path, "%s/sheet.png", dir);
     assert_int_equal(mf_render_write_sheet(path, frames, 3, &options, &err), MF_OK);
     decoded = stbi_load(path, &w, &h, &channels, 3);
@@ -531,9 +550,21 @@ static void test_png_written_is_decodable_and_sized(void **state)
     mf_mesh_free(box);
 
     /* Invalid options are reported, not clamped. */
-    mf_render_options bad = {.supersample = 9};
+    mf_render_options bad = cell_options(256, 256);
+    bad.supersample = 9;
     assert_int_equal(mf_render_sheet(frames, 1, &bad, &image, &err), MF_ERROR_INVALID);
-    bad = (mf_render_options){.width = 20, .height = 20, .margin = 10};
+    bad = cell_options(20, 20);
+    bad.margin = 10;
+    assert_int_equal(mf_render_sheet(frames, 1, &bad, &image, &err), MF_ERROR_INVALID);
+    /* 0 means 0: a zero-initialised struct (cells of 0 x 0) and 0 columns are rejected, a
+     * negative margin other than MF_RENDER_AUTO too. */
+    bad = (mf_render_options){0};
+    assert_int_equal(mf_render_sheet(frames, 1, &bad, &image, &err), MF_ERROR_INVALID);
+    bad = cell_options(64, 64);
+    bad.columns = 0;
+    assert_int_equal(mf_render_sheet(frames, 1, &bad, &image, &err), MF_ERROR_INVALID);
+    bad = cell_options(64, 64);
+    bad.margin = -2;
     assert_int_equal(mf_render_sheet(frames, 1, &bad, &image, &err), MF_ERROR_INVALID);
     assert_int_equal(mf_image_create(0, 5, NULL, &image, &err), MF_ERROR_INVALID);
     assert_int_equal(mf_image_create(40000, 5, NULL, &image, &err), MF_ERROR_LIMIT);
@@ -589,7 +620,8 @@ static void test_gif_has_frames_delays_and_loops(void **state)
         frames[i] = (mf_render_frame){.mesh = boxes[i], .number = i, .kind = i % 2 ? MF_FRAME_KIND_MID
                                                                                      : MF_FRAME_KIND_INPUT};
     }
-    mf_render_options options = {.width = 64, .height = 48, .fps = 10};
+    mf_render_options options = cell_options(64, 48);
+    options.fps = 10;
     mf_error err;
     assert_int_equal(mf_render_write_gif(path, frames, 5, NULL, 0, &options, &err), MF_OK);
     GifFileType *gif = open_gif(path);
@@ -655,7 +687,9 @@ static void test_gif_compare_repeats_originals(void **state)
     }
     for (int k = 0; k < 7; k++)
         frames[k] = (mf_render_frame){.mesh = grey, .number = k};
-    mf_render_options options = {.width = 40, .height = 40, .fps = 7, .no_captions = 1};
+    mf_render_options options = cell_options(40, 40);
+    options.fps = 7;
+    options.no_captions = 1;
     mf_error err;
     assert_int_equal(mf_render_write_gif(path, frames, 7, originals, 3, &options, &err), MF_OK);
     GifFileType *gif = open_gif(path);
@@ -683,7 +717,8 @@ static void test_output_is_deterministic(void **state)
     (void)state;
     mf_mesh *a = make_box(-1, -1, -1, 1, 2, 1), *b = make_box(-0.5f, 0, -2, 1, 1, 0);
     mf_render_frame frames[4] = {{.mesh = a}, {.mesh = b}, {.mesh = a, .kind = MF_FRAME_KIND_MID}, {.mesh = b}};
-    mf_render_options options = {.view = MF_RENDER_VIEW_THREE_QUARTER, .width = 64, .height = 64};
+    mf_render_options options = cell_options(64, 64);
+    options.view = MF_RENDER_VIEW_THREE_QUARTER;
     mf_image *first = NULL, *second = NULL;
     /* Frames are rendered in parallel: one thread and several give the same pixels. */
     int threads = omp_get_max_threads();

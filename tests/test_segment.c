@@ -26,7 +26,7 @@ static void frame0_make(frame0 *f, mf_synth_motion motion, int resolution)
 {
     memset(f, 0, sizeof *f);
     mf_synth_options o;
-    memset(&o, 0, sizeof o);
+    mf_synth_options_default(&o);
     o.motion = motion;
     o.frames = 4;
     o.resolution = 96;

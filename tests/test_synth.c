@@ -14,10 +14,11 @@
 static mf_synth *make_synth(mf_synth_motion motion, int frames, int resolution, uint64_t seed)
 {
     mf_synth_options o;
-    memset(&o, 0, sizeof o);
+    mf_synth_options_default(&o);
     o.motion = motion;
     o.frames = frames;
-    o.resolution = resolution;
+    if (resolution) /* 0: keep the default */
+        o.resolution = resolution;
     o.seed = seed;
     mf_synth *synth = NULL;
     mf_error err;
@@ -461,20 +462,32 @@ static void test_options_defaults_and_errors(void **state)
         {-1, 0, 0, 0, 0}, {0, -5, 0, 0, 0}, {0, 0, -1, 0, 0}, {0, 0, 0, 3, 0}, {0, 0, 0, 0, 4}, {0, 0, 0, 0, 5000},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
-        memset(&o, 0, sizeof o);
-        o.frames = bad[i].frames;
-        o.fps = bad[i].fps;
-        o.height = bad[i].height;
-        o.amplitude = bad[i].amplitude;
-        o.resolution = bad[i].resolution;
+        mf_synth_options_default(&o); /* then the one bad value (0 in the table: keep) */
+        o.frames = bad[i].frames ? bad[i].frames : o.frames;
+        o.fps = bad[i].fps ? bad[i].fps : o.fps;
+        o.height = bad[i].height ? bad[i].height : o.height;
+        o.amplitude = bad[i].amplitude ? bad[i].amplitude : o.amplitude;
+        o.resolution = bad[i].resolution ? bad[i].resolution : o.resolution;
         synth = (mf_synth *)1;
         assert_int_equal(mf_synth_create(&o, &synth, &err), MF_ERROR_INVALID);
         assert_null(synth);
         assert_non_null(strstr(err.message, "synth"));
     }
-    memset(&o, 0, sizeof o);
+    mf_synth_options_default(&o);
     o.motion = MF_SYNTH_MOTION_COUNT;
     assert_int_equal(mf_synth_create(&o, &synth, &err), MF_ERROR_INVALID);
+    /* 0 means 0: a zero-initialised struct (0 frames) is rejected; an amplitude of 0 is a still body. */
+    memset(&o, 0, sizeof o);
+    assert_int_equal(mf_synth_create(&o, &synth, &err), MF_ERROR_INVALID);
+    mf_synth_options_default(&o);
+    o.amplitude = 0;
+    o.frames = 2;
+    assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
+    mf_pose still;
+    mf_synth_pose(synth, 1, &still);
+    assert_true(fabs(still.rotations[MF_SEGMENT_LEFT_UPPER_ARM][0] - 1) < 1e-12);
+    assert_true(fabs(still.translation[0]) < 1e-12);
+    mf_synth_free(synth);
     for (int m = 0; m < MF_SYNTH_MOTION_COUNT; m++)
         assert_int_equal(mf_synth_motion_from_name(mf_synth_motion_name((mf_synth_motion)m)), m);
     for (int b = 0; b < MF_SYNTH_BUILD_COUNT; b++)
@@ -490,7 +503,7 @@ static void test_builds_and_heights_scale_the_body(void **state)
     double volumes[MF_SYNTH_BUILD_COUNT];
     for (int b = 0; b < MF_SYNTH_BUILD_COUNT; b++) {
         mf_synth_options o;
-        memset(&o, 0, sizeof o);
+        mf_synth_options_default(&o);
         o.build = (mf_synth_build)b;
         o.frames = 1;
         o.resolution = 64;
@@ -505,7 +518,7 @@ static void test_builds_and_heights_scale_the_body(void **state)
     assert_true(volumes[MF_SYNTH_BUILD_SLIM] < volumes[MF_SYNTH_BUILD_AVERAGE]);
     assert_true(volumes[MF_SYNTH_BUILD_AVERAGE] < volumes[MF_SYNTH_BUILD_BROAD]);
     mf_synth_options o;
-    memset(&o, 0, sizeof o);
+    mf_synth_options_default(&o);
     o.height = 2.0;
     o.frames = 1;
     o.resolution = 64;

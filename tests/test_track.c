@@ -149,7 +149,7 @@ static void test_whole_voxel_shift_is_found_exactly(void **state)
 {
     (void)state;
     mf_synth_options o;
-    memset(&o, 0, sizeof o);
+    mf_synth_options_default(&o);
     o.frames = 2;
     o.resolution = 96;
     mf_synth *synth = NULL;

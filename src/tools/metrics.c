@@ -785,12 +785,26 @@ static mf_status directed_distance(const mf_surface_index *from, const mf_surfac
     return MF_OK;
 }
 
+void mf_metrics_options_default(mf_metrics_options *options)
+{
+    assert(options);
+    options->samples = DEFAULT_SAMPLES;
+    options->seed = 0;
+}
+
 mf_status mf_surface_compare_indexed(const mf_surface_index *a, const mf_surface_index *b,
                                      const mf_metrics_options *options, mf_surface_distance *out, mf_error *err)
 {
     assert(a && b && out);
-    uint32_t count = options && options->samples ? options->samples : DEFAULT_SAMPLES;
-    uint64_t seed = options ? options->seed : 0;
+    mf_metrics_options o;
+    if (options)
+        o = *options;
+    else
+        mf_metrics_options_default(&o);
+    if (o.samples == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "surface comparison: 0 samples");
+    uint32_t count = o.samples;
+    uint64_t seed = o.seed;
     size_t point_bytes;
     if (mf__mul_size(count, 3 * sizeof(double), &point_bytes))
         return mf__error_set(err, MF_ERROR_LIMIT, "too many samples (%u)", count);

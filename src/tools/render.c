@@ -94,44 +94,52 @@ void mf_render_segment_color(int segment, uint8_t out_rgb[3])
  * Options
  * ------------------------------------------------------------------- */
 
-/* Copies options with every default filled in, or explains what is wrong. */
+void mf_render_options_default(mf_render_options *options)
+{
+    assert(options);
+    memset(options, 0, sizeof *options);
+    options->view = MF_RENDER_VIEW_FRONT;
+    options->color = MF_RENDER_COLOR_MESH;
+    options->width = DEFAULT_CELL_SIZE;
+    options->height = DEFAULT_CELL_SIZE;
+    options->margin = MF_RENDER_AUTO;
+    options->columns = MF_RENDER_AUTO;
+    options->supersample = DEFAULT_SUPERSAMPLE;
+    memcpy(options->background, DEFAULT_BACKGROUND, 3);
+    options->fps = DEFAULT_FPS;
+}
+
+/* Copies options (the defaults for NULL) with the margin resolved, or
+ * explains what is wrong. */
 static mf_status resolve_options(const mf_render_options *options, mf_render_options *out, mf_error *err)
 {
-    static const mf_render_options zero;
-    *out = options ? *options : zero;
+    if (options)
+        *out = *options;
+    else
+        mf_render_options_default(out);
     if ((unsigned)out->view > MF_RENDER_VIEW_THREE_QUARTER)
         return mf__error_set(err, MF_ERROR_INVALID, "render: unknown view %d", (int)out->view);
     if ((unsigned)out->color > MF_RENDER_COLOR_SEGMENTS)
         return mf__error_set(err, MF_ERROR_INVALID, "render: unknown colour mode %d", (int)out->color);
-    if (out->width == 0)
-        out->width = DEFAULT_CELL_SIZE;
-    if (out->height == 0)
-        out->height = DEFAULT_CELL_SIZE;
     if (out->width < 1 || out->height < 1 || out->width > MAX_CELL_SIDE || out->height > MAX_CELL_SIDE)
         return mf__error_set(err, MF_ERROR_INVALID, "render: cell size %dx%d is not within 1..%d a side",
                              (int)out->width, (int)out->height, MAX_CELL_SIDE);
-    if (out->supersample == 0)
-        out->supersample = DEFAULT_SUPERSAMPLE;
     if (out->supersample < 1 || out->supersample > MAX_SUPERSAMPLE)
         return mf__error_set(err, MF_ERROR_INVALID, "render: supersampling %d is not within 1..%d",
                              (int)out->supersample, MAX_SUPERSAMPLE);
     int smaller = out->width < out->height ? out->width : out->height;
-    if (out->margin == 0)
+    if (out->margin == MF_RENDER_AUTO)
         out->margin = (int32_t)floor(MARGIN_SHARE * smaller + 0.5);
     else if (out->margin < 0)
-        out->margin = 0;
+        return mf__error_set(err, MF_ERROR_INVALID, "render: a margin of %d pixels (MF_RENDER_AUTO is %d)",
+                             (int)out->margin, MF_RENDER_AUTO);
     if (2 * out->margin >= smaller)
         return mf__error_set(err, MF_ERROR_INVALID, "render: a margin of %d pixels leaves nothing of a %dx%d cell",
                              (int)out->margin, (int)out->width, (int)out->height);
-    if (out->columns < 0)
+    if (out->columns < 1 && out->columns != MF_RENDER_AUTO)
         return mf__error_set(err, MF_ERROR_INVALID, "render: %d columns", (int)out->columns);
-    if (out->fps == 0)
-        out->fps = DEFAULT_FPS;
     if (!(out->fps > 0) || !isfinite(out->fps))
         return mf__error_set(err, MF_ERROR_INVALID, "render: frame rate %g is not positive", out->fps);
-    if (!out->custom_background)
-        memcpy(out->background, DEFAULT_BACKGROUND, 3);
-    out->custom_background = 1;
     return MF_OK;
 }
 
@@ -655,7 +663,7 @@ mf_status mf_render_sheet(const mf_render_frame *frames, size_t count, const mf_
     union_bounds(frames, count, lo, hi);
     mf_render_camera cam;
     fit_camera(lo, hi, &opts, &cam);
-    size_t columns = opts.columns ? (size_t)opts.columns : count < DEFAULT_MAX_COLUMNS ? count : DEFAULT_MAX_COLUMNS;
+    size_t columns = opts.columns != MF_RENDER_AUTO ? (size_t)opts.columns : count < DEFAULT_MAX_COLUMNS ? count : DEFAULT_MAX_COLUMNS;
     if (columns > count)
         columns = count;
     size_t rows = (count + columns - 1) / columns;

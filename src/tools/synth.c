@@ -39,6 +39,7 @@
 #define DEFAULT_FPS 30.0
 #define DEFAULT_HEIGHT 1.7
 #define DEFAULT_RESOLUTION 160
+#define DEFAULT_AMPLITUDE 1.0
 #define MAX_FRAMES 1000000
 #define MAX_PRIMITIVES 32
 
@@ -740,26 +741,32 @@ static void build_patterns(mf_synth *synth)
     }
 }
 
+void mf_synth_options_default(mf_synth_options *options)
+{
+    assert(options);
+    memset(options, 0, sizeof *options);
+    options->motion = MF_SYNTH_MOTION_ARMS;
+    options->frames = DEFAULT_FRAMES;
+    options->fps = DEFAULT_FPS;
+    options->height = DEFAULT_HEIGHT;
+    options->build = MF_SYNTH_BUILD_AVERAGE;
+    options->amplitude = DEFAULT_AMPLITUDE;
+    options->resolution = DEFAULT_RESOLUTION;
+    options->seed = 0;
+}
+
+/* Copies the options (the defaults for NULL), or explains what is wrong. */
 static mf_status resolve_options(const mf_synth_options *given, mf_synth_options *out, mf_error *err)
 {
     mf_synth_options o;
-    memset(&o, 0, sizeof o);
     if (given)
         o = *given;
+    else
+        mf_synth_options_default(&o);
     if ((int)o.motion < 0 || o.motion >= MF_SYNTH_MOTION_COUNT)
         return mf__error_set(err, MF_ERROR_INVALID, "synth: unknown motion %d", (int)o.motion);
     if ((int)o.build < 0 || o.build >= MF_SYNTH_BUILD_COUNT)
         return mf__error_set(err, MF_ERROR_INVALID, "synth: unknown build %d", (int)o.build);
-    if (o.frames == 0)
-        o.frames = DEFAULT_FRAMES;
-    if (o.fps == 0)
-        o.fps = DEFAULT_FPS;
-    if (o.height == 0)
-        o.height = DEFAULT_HEIGHT;
-    if (o.amplitude == 0)
-        o.amplitude = 1;
-    if (o.resolution == 0)
-        o.resolution = DEFAULT_RESOLUTION;
     if (o.frames < 1 || o.frames > MAX_FRAMES)
         return mf__error_set(err, MF_ERROR_INVALID, "synth: frames must be 1..%d (got %d)", MAX_FRAMES, o.frames);
     if (!(o.fps > 0) || !isfinite(o.fps))
