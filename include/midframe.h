@@ -20,8 +20,8 @@
  *   place (line or byte offset). Programmer errors are assert()s.
  * - A function that creates an object returns it through out_* and the
  *   caller owns it and frees it with the matching mf_*_free (NULL is fine).
- * - A zero-initialised options struct means the defaults; a NULL options
- *   pointer means the same.
+ * - A NULL options pointer means the defaults; mf_*_options_default fills
+ *   a struct with them, to change a field or two.
  * - Meshes are in their own units; volumes in voxel units, where voxel
  *   (i, j, k) has its centre at the integer coordinates (i, j, k). Only
  *   mf_grid converts between the two.
@@ -29,6 +29,12 @@
  *   3 left_forearm, 4 right_upper_arm, 5 right_forearm, 6 left_thigh,
  *   7 left_shin, 8 right_thigh, 9 right_shin ("left" = the subject's left).
  * - Results never depend on the number of OpenMP threads.
+ *
+ * Stability: the functions declared here and in midframe_tools.h, each
+ * marked MF_API, are the API, and the only symbols the shared libraries
+ * export; the soname (libmidframe.so.0.1 before 1.0: MAJOR.MINOR) changes
+ * with any incompatible change. Everything under src/ (the mf__ helpers and
+ * the src/<layer>/ internal headers) is internal. See docs/api.md.
  */
 #ifndef MIDFRAME_H
 #define MIDFRAME_H

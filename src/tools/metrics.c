@@ -788,8 +788,7 @@ static mf_status directed_distance(const mf_surface_index *from, const mf_surfac
 void mf_metrics_options_default(mf_metrics_options *options)
 {
     assert(options);
-    options->samples = DEFAULT_SAMPLES;
-    options->seed = 0;
+    *options = (mf_metrics_options){.samples = DEFAULT_SAMPLES, .seed = 0};
 }
 
 mf_status mf_surface_compare_indexed(const mf_surface_index *a, const mf_surface_index *b,

@@ -32,7 +32,6 @@ enum {
 static const double DEFAULT_FPS = 24.0;
 static const double MARGIN_SHARE = 0.06;
 static const double AMBIENT = 0.3;
-static const uint8_t DEFAULT_BACKGROUND[3] = {255, 255, 255};
 static const uint8_t FLAT_GREY[3] = {200, 200, 200};
 static const uint8_t UNLABELLED_GREY[3] = {150, 150, 150};
 
@@ -97,16 +96,17 @@ void mf_render_segment_color(int segment, uint8_t out_rgb[3])
 void mf_render_options_default(mf_render_options *options)
 {
     assert(options);
-    memset(options, 0, sizeof *options);
-    options->view = MF_RENDER_VIEW_FRONT;
-    options->color = MF_RENDER_COLOR_MESH;
-    options->width = DEFAULT_CELL_SIZE;
-    options->height = DEFAULT_CELL_SIZE;
-    options->margin = MF_RENDER_AUTO;
-    options->columns = MF_RENDER_AUTO;
-    options->supersample = DEFAULT_SUPERSAMPLE;
-    memcpy(options->background, DEFAULT_BACKGROUND, 3);
-    options->fps = DEFAULT_FPS;
+    *options = (mf_render_options){
+        .view = MF_RENDER_VIEW_FRONT,
+        .color = MF_RENDER_COLOR_MESH,
+        .width = DEFAULT_CELL_SIZE,
+        .height = DEFAULT_CELL_SIZE,
+        .margin = MF_RENDER_AUTO,
+        .columns = MF_RENDER_AUTO,
+        .supersample = DEFAULT_SUPERSAMPLE,
+        .background = {255, 255, 255}, /* white */
+        .fps = DEFAULT_FPS,
+    };
 }
 
 /* Copies options (the defaults for NULL) with the margin resolved, or

@@ -744,15 +744,16 @@ static void build_patterns(mf_synth *synth)
 void mf_synth_options_default(mf_synth_options *options)
 {
     assert(options);
-    memset(options, 0, sizeof *options);
-    options->motion = MF_SYNTH_MOTION_ARMS;
-    options->frames = DEFAULT_FRAMES;
-    options->fps = DEFAULT_FPS;
-    options->height = DEFAULT_HEIGHT;
-    options->build = MF_SYNTH_BUILD_AVERAGE;
-    options->amplitude = DEFAULT_AMPLITUDE;
-    options->resolution = DEFAULT_RESOLUTION;
-    options->seed = 0;
+    *options = (mf_synth_options){
+        .motion = MF_SYNTH_MOTION_ARMS,
+        .frames = DEFAULT_FRAMES,
+        .fps = DEFAULT_FPS,
+        .height = DEFAULT_HEIGHT,
+        .build = MF_SYNTH_BUILD_AVERAGE,
+        .amplitude = DEFAULT_AMPLITUDE,
+        .resolution = DEFAULT_RESOLUTION,
+        .seed = 0,
+    };
 }
 
 /* Copies the options (the defaults for NULL), or explains what is wrong. */
