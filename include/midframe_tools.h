@@ -77,9 +77,10 @@ const char *mf_synth_build_name(mf_synth_build build);
 MF_API
 int mf_synth_build_from_name(const char *name);
 
-/* Builds the body and the motion. options: may be NULL (defaults); invalid
- * values (negative frames, fps, height, resolution < 8 or > 2048) are
- * MF_ERROR_INVALID. out_synth: owned by the caller (mf_synth_free). */
+/* Builds the body and the motion. options: may be NULL (defaults); values
+ * out of the ranges above (frames < 1, fps or height <= 0, resolution < 8
+ * or > 2048, ...) are MF_ERROR_INVALID. out_synth: owned by the caller
+ * (mf_synth_free). */
 MF_API
 mf_status mf_synth_create(const mf_synth_options *options, mf_synth **out_synth, mf_error *err);
 
@@ -87,7 +88,7 @@ mf_status mf_synth_create(const mf_synth_options *options, mf_synth **out_synth,
 MF_API
 void mf_synth_free(mf_synth *synth);
 
-/* The options in effect, defaults filled in. */
+/* The options in effect (the defaults where mf_synth_create had NULL). */
 MF_API
 void mf_synth_get_options(const mf_synth *synth, mf_synth_options *out_options);
 
