@@ -15,6 +15,7 @@
 #include "base/mathx.h"
 #include "midframe.h"
 #include "shapes.h"
+#include "base/spatial_internal.h"
 
 static double now_seconds(void)
 {

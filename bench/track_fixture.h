@@ -10,7 +10,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "midframe.h"
+#include "midframe_tools.h"
+#include "model/model_internal.h"
+#include "tools/synth_internal.h"
+#include "volume/volume_internal.h"
 
 typedef struct fixture {
     size_t count;               /* frames tracked */
@@ -117,7 +120,8 @@ static inline mf_status fixture_make_synth(mf_synth_motion motion, int clip_fram
                                     int resolution, mf_distance_metric metric, fixture *f, mf_error *err)
 {
     memset(f, 0, sizeof *f);
-    mf_synth_options options = {0};
+    mf_synth_options options;
+    mf_synth_options_default(&options);
     options.motion = motion;
     options.frames = clip_frames;
     options.fps = fps;

@@ -576,7 +576,7 @@ static const cli_option eval_options_table[] = {
 static int parse_options(int argc, char **argv, eval_options *opt, int *out_first_input)
 {
     static const cli_option *const tables[] = {eval_options_table, cli_common_options, NULL};
-    opt->metrics.samples = 20000;
+    mf_metrics_options_default(&opt->metrics);
     cli_targets targets = {{NULL, NULL, NULL, NULL, opt}};
     cli_parsed parsed;
     int code = cli_parse_options("eval", argc, argv, tables, NULL, &targets, print_usage, &parsed);

@@ -162,7 +162,6 @@ static int parse_background_option(const char *command, const cli_option *option
     mf_render_options *o = field;
     if (parse_background(text, o->background))
         return 1;
-    o->custom_background = 1;
     return 0;
 }
 
@@ -171,7 +170,7 @@ static int parse_margin(const char *command, const cli_option *option, const cha
     int value = 0;
     if (cli_parse_int(command, "--margin", text, (long)option->min, (long)option->max, &value))
         return 1;
-    *(int32_t *)field = value ? value : -1; /* the library's 0 means the default */
+    *(int32_t *)field = value;
     return 0;
 }
 
@@ -668,6 +667,7 @@ int cmd_render(int argc, char **argv)
 {
     render_request req;
     memset(&req, 0, sizeof req);
+    mf_render_options_default(&req.options);
     loaded_frames set = {0}, originals = {0};
     label_files labels = {0};
     skeleton_source skeleton = {0};

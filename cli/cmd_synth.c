@@ -142,6 +142,7 @@ int cmd_synth(int argc, char **argv)
     static const cli_option *const tables[] = {synth_options, NULL};
     synth_args args;
     memset(&args, 0, sizeof args);
+    mf_synth_options_default(&args.synth);
     cli_targets targets = {{NULL, NULL, NULL, NULL, &args}};
     cli_parsed parsed;
     int code = cli_parse_options("synth", argc, argv, tables, NULL, &targets, print_usage, &parsed);

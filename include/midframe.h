@@ -6,10 +6,13 @@
  * Mesh by Motion Information" (University of Tokyo), with the extensions
  * described in README.md.
  *
- * This is the only public header. It is ordered like the data flow:
+ * This is the header of the up-conversion pipeline (library midframe); the
+ * tools -- synthetic sequences and rendering -- are in midframe_tools.h
+ * (library midframe_tools). It is ordered like the data flow:
  *   errors -> meshes and their files -> grid -> voxelization -> distance field
- *   -> human model, rig and motion files -> synthetic sequences -> tracking
- *   -> interpolation -> metrics -> rendering -> the streaming driver.
+ *   -> human model, rig and motion files -> tracking -> interpolation and
+ *   refinement -> the surface index and surface comparison -> the streaming
+ *   driver.
  *
  * Conventions
  * - Every function that can fail returns mf_status (MF_OK = 0) and, when the
@@ -25,8 +28,8 @@
  *   once, in those functions. A zero-initialised struct is taken literally
  *   too: it never crashes, and where a zero is out of range (a resolution or
  *   an angle step of 0) the call that receives it fails with
- *   MF_ERROR_INVALID. (The tools' options -- synth, metrics, render -- still
- *   read a zero field as its default, as their comments say.)
+ *   MF_ERROR_INVALID. The tools' options (midframe_tools.h) follow the
+ *   same rule.
  * - Meshes are in their own units; volumes in voxel units, where voxel
  *   (i, j, k) has its centre at the integer coordinates (i, j, k). Only
  *   mf_grid converts between the two.
@@ -34,6 +37,12 @@
  *   3 left_forearm, 4 right_upper_arm, 5 right_forearm, 6 left_thigh,
  *   7 left_shin, 8 right_thigh, 9 right_shin ("left" = the subject's left).
  * - Results never depend on the number of OpenMP threads.
+ *
+ * Stability: the functions declared here and in midframe_tools.h, each
+ * marked MF_API, are the API, and the only symbols the shared libraries
+ * export; the soname (libmidframe.so.0.1 before 1.0: MAJOR.MINOR) changes
+ * with any incompatible change. Everything under src/ (the mf__ helpers and
+ * the src/<layer>/ internal headers) is internal. See docs/api.md.
  */
 #ifndef MIDFRAME_H
 #define MIDFRAME_H
@@ -41,14 +50,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "midframe_export.h"
+#include "midframe_version.h" /* MF_VERSION_MAJOR/MINOR/PATCH/STRING, generated */
+
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-#define MF_VERSION_MAJOR 0
-#define MF_VERSION_MINOR 1
-#define MF_VERSION_PATCH 0
-#define MF_VERSION_STRING "0.1.0"
 
 /* ======================================================================
  * Errors (error.c)
@@ -74,9 +81,11 @@ typedef struct mf_error {
 } mf_error;
 
 /* Returns a short constant name for a status ("ok", "parse error", ...). */
+MF_API
 const char *mf_status_string(mf_status status);
 
 /* Returns the library version, e.g. "0.1.0". */
+MF_API
 const char *mf_version_string(void);
 
 /* ======================================================================
@@ -95,18 +104,17 @@ typedef struct mf_mesh {
 /* Allocates a mesh with uninitialised arrays of the given sizes.
  * with_colors: non-zero to allocate the colour array.
  * out_mesh: receives the mesh, owned by the caller (mf_mesh_free). */
+MF_API
 mf_status mf_mesh_create(uint32_t vertex_count, uint32_t triangle_count, int with_colors,
                          mf_mesh **out_mesh, mf_error *err);
 
-/* Makes a deep copy of a mesh.
- * mesh: not NULL. out_copy: receives the copy, owned by the caller. */
-mf_status mf_mesh_copy(const mf_mesh *mesh, mf_mesh **out_copy, mf_error *err);
-
 /* Frees a mesh and its arrays. mesh: may be NULL. */
+MF_API
 void mf_mesh_free(mf_mesh *mesh);
 
 /* Computes the axis-aligned bounding box of the vertices.
  * mesh: not NULL; with no vertices, min = +inf and max = -inf. */
+MF_API
 void mf_mesh_compute_bounds(const mf_mesh *mesh, float out_min[3], float out_max[3]);
 
 /* Edge and topology figures of a mesh, as `midframe info` prints them. */
@@ -124,6 +132,7 @@ typedef struct mf_mesh_stats {
  * counted but left out of the edge figures; components count only vertices
  * used by a triangle; a mesh without triangles is not closed.
  * mesh: not NULL; an index out of range gives MF_ERROR_INVALID. */
+MF_API
 mf_status mf_mesh_compute_stats(const mf_mesh *mesh, mf_mesh_stats *out_stats, mf_error *err);
 
 /* ======================================================================
@@ -141,20 +150,24 @@ typedef enum mf_mesh_format {
 
 /* Returns the format named by a path's extension (.ply .obj .off, any case),
  * or MF_MESH_FORMAT_AUTO when the extension is unknown. path: not NULL. */
+MF_API
 mf_mesh_format mf_mesh_format_from_path(const char *path);
 
 /* Returns a short constant name: "ply binary_little_endian", "obj", ... */
+MF_API
 const char *mf_mesh_format_name(mf_mesh_format format);
 
 /* Reads a mesh file. Polygons are fan-triangulated.
  * path: not NULL. out_mesh: receives the mesh, owned by the caller.
  * out_format: may be NULL; receives the format actually found. */
+MF_API
 mf_status mf_mesh_read(const char *path, mf_mesh **out_mesh, mf_mesh_format *out_format,
                        mf_error *err);
 
 /* Reads a mesh from memory, as mf_mesh_read does from a file.
  * data: size bytes, not NUL-terminated necessarily. format: AUTO sniffs the content.
  * name: used in error messages only. */
+MF_API
 mf_status mf_mesh_read_memory(const void *data, size_t size, mf_mesh_format format,
                               const char *name, mf_mesh **out_mesh, mf_mesh_format *out_format,
                               mf_error *err);
@@ -164,6 +177,7 @@ typedef struct mf_mesh_write_options {
 } mf_mesh_write_options;
 
 /* The defaults of mf_mesh_write: the format from the extension. */
+MF_API
 void mf_mesh_write_options_default(mf_mesh_write_options *out_options);
 
 /* Writes a mesh to a temporary file beside path and renames it into place,
@@ -171,6 +185,7 @@ void mf_mesh_write_options_default(mf_mesh_write_options *out_options);
  * %.9g, so every float position reads back exactly. OFF becomes COFF when the
  * mesh has colours; a mesh without triangles gets a PLY without a face element.
  * mesh: not NULL; indices out of range give MF_ERROR_INVALID. options: may be NULL. */
+MF_API
 mf_status mf_mesh_write(const char *path, const mf_mesh *mesh,
                         const mf_mesh_write_options *options, mf_error *err);
 
@@ -198,15 +213,8 @@ typedef struct mf_grid_options {
 
 /* The default grid options (what NULL means): the resolution and margin of
  * midframe run, no voxel size, half the RAM, the outlier check on. */
+MF_API
 void mf_grid_options_default(mf_grid_options *out_options);
-
-/* Fits a grid around a bounding box (e.g. the union of a sequence's boxes),
- * centred on it. MF_ERROR_LIMIT, before anything is allocated, when a side would
- * exceed 65536 voxels, the voxel count 2^32 - 1, or a frame's volumes
- * (occupancy, lists and distance field, worst case) options->max_memory.
- * bounds_min/max: finite, min <= max. options: may be NULL. */
-mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
-                      const mf_grid_options *options, mf_grid *out_grid, mf_error *err);
 
 /* Fits the sequence grid around several frames' boxes: mf_grid_fit on their
  * union, after checking that the frames belong together. MF_ERROR_INVALID,
@@ -220,6 +228,7 @@ mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
  * as mf_mesh_compute_bounds gives it. count: >= 1.
  * names: count names for messages (e.g. the file paths), or NULL ("frame i").
  * options: may be NULL. */
+MF_API
 mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, size_t count,
                              const char *const *names, const mf_grid_options *options,
                              mf_grid *out_grid, mf_error *err);
@@ -235,17 +244,21 @@ typedef int (*mf_grid_progress_fn)(void *user, size_t done, size_t total);
  * triangles; the reader's error for an unreadable one.
  * paths: count mesh files (count >= 1). options: may be NULL.
  * progress: may be NULL. */
+MF_API
 mf_status mf_grid_fit_sequence(const char *const *paths, size_t count, const mf_grid_options *options,
                                mf_grid_progress_fn progress, void *progress_user, mf_grid *out_grid,
                                mf_error *err);
 
 /* Number of voxels in a grid. */
+MF_API
 size_t mf_grid_voxel_count(const mf_grid *grid);
 
 /* World (mesh) coordinates to continuous voxel coordinates. */
+MF_API
 void mf_grid_world_to_voxel(const mf_grid *grid, const double world[3], double out_voxel[3]);
 
 /* Continuous voxel coordinates to world (mesh) coordinates. */
+MF_API
 void mf_grid_voxel_to_world(const mf_grid *grid, const double voxel[3], double out_world[3]);
 
 /* ======================================================================
@@ -259,6 +272,7 @@ typedef struct mf_voxelize_options {
 
 /* The default voxelization (what NULL means): all three directions, surface
  * voxels added. */
+MF_API
 void mf_voxelize_options_default(mf_voxelize_options *out_options);
 
 /* A voxelized frame. Arrays are owned by the volume. */
@@ -284,11 +298,13 @@ typedef struct mf_volume {
  * MF_ERROR_INVALID (as for non-finite vertices or indices out of range).
  * grid: not NULL. options: may be NULL.
  * out_volume: receives the volume, owned by the caller; NULL on failure. */
+MF_API
 mf_status mf_volume_build(const mf_mesh *mesh, const mf_grid *grid,
                           const mf_voxelize_options *options, mf_volume **out_volume,
                           mf_error *err);
 
 /* Frees a volume. volume: may be NULL. */
+MF_API
 void mf_volume_free(mf_volume *volume);
 
 /* ======================================================================
@@ -313,19 +329,23 @@ typedef struct mf_distance_field {
  * planes; the result does not depend on the thread count).
  * volume: not NULL. out_field: receives the field, owned by the caller.
  * Both metrics saturate at 65535, so with no occupied voxel every distance is 65535. */
+MF_API
 mf_status mf_distance_build(const mf_volume *volume, mf_distance_metric metric,
                             mf_distance_field **out_field, mf_error *err);
 
 /* Frees a distance field. field: may be NULL. */
+MF_API
 void mf_distance_free(mf_distance_field *field);
 
 /* L1 distance transform of a raw occupancy grid into a caller buffer.
  * occupancy: dims[0]*dims[1]*dims[2] bytes, non-zero = occupied. out: same count. */
+MF_API
 void mf_distance_compute_l1(const uint8_t *occupancy, const int32_t dims[3], uint16_t *out);
 
 /* Exact Euclidean distance transform (Felzenszwalb-Huttenlocher) into a caller buffer
  * (squared distances are kept in float: exact below 4096 voxels).
  * occupancy: as above. out: same count, distances in voxels. Fails only for memory. */
+MF_API
 mf_status mf_distance_compute_euclidean(const uint8_t *occupancy, const int32_t dims[3],
                                         float *out, mf_error *err);
 
@@ -333,14 +353,9 @@ mf_status mf_distance_compute_euclidean(const uint8_t *occupancy, const int32_t 
  * outside the half-open box [-0.5, dims - 0.5) per axis (the far face
  * belongs to the voxel beyond the grid), or NaN: outside_value. The
  * tracker's own rule (volume/sample.h). */
+MF_API
 double mf_distance_sample_nearest(const mf_distance_field *field, const double voxel[3],
                                   double outside_value);
-
-/* Trilinear value between the 8 voxel centres around a voxel-space point;
- * outside the box of the voxel centres, [0, dims - 1] per axis, or NaN:
- * outside_value. The tracker's own rule (volume/sample.h). */
-double mf_distance_sample_trilinear(const mf_distance_field *field, const double voxel[3],
-                                    double outside_value);
 
 /* ======================================================================
  * The human model (body.c)
@@ -387,19 +402,19 @@ enum {
 };
 
 /* Names as used in the JSON files ("left_upper_arm", "torso_center", "head_top"). */
+MF_API
 const char *mf_segment_name(int segment);
+MF_API
 const char *mf_joint_name(int joint);
+MF_API
 const char *mf_end_name(int end);
 
-/* Index for a name, or -1 when the name is unknown. name: not NULL. */
-int mf_segment_from_name(const char *name);
-int mf_joint_from_name(const char *name);
-int mf_end_from_name(const char *name);
-
 /* Parent segment of a segment (-1 for the torso). */
+MF_API
 int mf_segment_parent(int segment);
 
 /* Segment that carries an end (head_top -> head, left_hand -> left_forearm, ...). */
+MF_API
 int mf_end_segment(int end);
 
 /* Joint and end positions of the body in one frame (mesh units). */
@@ -418,21 +433,17 @@ typedef struct mf_pose {
 } mf_pose;
 
 /* Sets every rotation to identity and the translation to zero. */
+MF_API
 void mf_pose_set_identity(mf_pose *pose);
-
-/* Forward kinematics (the paper's Eq. 1): moves a rest-pose point that belongs
- * to a segment. The torso turns about torso_center and translates; each other
- * segment turns about its joint, which its parent carries.
- * rest: the frame-0 rig. pose: not NULL. point/out_point may alias. */
-void mf_pose_transform_point(const mf_rig *rest, const mf_pose *pose, int segment,
-                             const double point[3], double out_point[3]);
 
 /* The rigid transform of one segment: moved = rotation * point + translation.
  * out_rotation: row-major 3x3. */
+MF_API
 void mf_pose_segment_transform(const mf_rig *rest, const mf_pose *pose, int segment,
                                double out_rotation[9], double out_translation[3]);
 
 /* Joints and ends of the posed body (ends only where rest->has_end). */
+MF_API
 void mf_pose_apply_rig(const mf_rig *rest, const mf_pose *pose, mf_rig *out_posed);
 
 /* ======================================================================
@@ -441,27 +452,33 @@ void mf_pose_apply_rig(const mf_rig *rest, const mf_pose *pose, mf_rig *out_pose
 
 /* Reads a midframe-rig/1 file. Every joint is required; ends are optional.
  * path: not NULL. out_rig: filled on success. */
+MF_API
 mf_status mf_rig_read(const char *path, mf_rig *out_rig, mf_error *err);
 
 /* Reads a midframe-rig/1 text from memory, as mf_rig_read does from a file.
  * data: size bytes (not NUL-terminated necessarily). name: used in messages
  * only; NULL gives "(memory)". */
+MF_API
 mf_status mf_rig_read_memory(const void *data, size_t size, const char *name, mf_rig *out_rig,
                              mf_error *err);
 
 /* Writes a midframe-rig/1 file (atomically). */
+MF_API
 mf_status mf_rig_write(const char *path, const mf_rig *rig, mf_error *err);
 
 /* Reads a labels file: one segment index (0..9) per line, one line per vertex.
  * out_labels: receives out_count bytes, owned by the caller (free()). */
+MF_API
 mf_status mf_labels_read(const char *path, uint8_t **out_labels, size_t *out_count, mf_error *err);
 
 /* Reads a labels text from memory, as mf_labels_read does from a file.
  * data, size, name: as for mf_rig_read_memory. */
+MF_API
 mf_status mf_labels_read_memory(const void *data, size_t size, const char *name, uint8_t **out_labels,
                                 size_t *out_count, mf_error *err);
 
 /* Writes a labels file (atomically). labels: count values in 0..9. */
+MF_API
 mf_status mf_labels_write(const char *path, const uint8_t *labels, size_t count, mf_error *err);
 
 /* Per-frame record of a motion (tracked) or joints (ground truth) file. */
@@ -494,9 +511,11 @@ typedef struct mf_motion {
 
 /* Allocates a motion of frame_count frames, all identity poses.
  * out_motion: owned by the caller (mf_motion_free). */
+MF_API
 mf_status mf_motion_create(size_t frame_count, mf_motion **out_motion, mf_error *err);
 
 /* Frees a motion. motion: may be NULL. */
+MF_API
 void mf_motion_free(mf_motion *motion);
 
 /* Reads a midframe-joints/1 or midframe-motion/1 file. Rotations are kept as
@@ -504,111 +523,19 @@ void mf_motion_free(mf_motion *motion);
  * reading and writing again gives the same text. Without "translation" a
  * frame's translation is its torso_center minus frame 0's; without "index"
  * it is the frame's position in the list; without "t" it is index / fps. */
+MF_API
 mf_status mf_motion_read(const char *path, mf_motion **out_motion, mf_error *err);
 
 /* Reads a midframe-joints/1 or midframe-motion/1 text from memory, as
  * mf_motion_read does from a file. data, size, name: as for mf_rig_read_memory. */
+MF_API
 mf_status mf_motion_read_memory(const void *data, size_t size, const char *name, mf_motion **out_motion,
                                 mf_error *err);
 
 /* Writes motion->kind's format (atomically): one frame per line, 6 decimals,
  * rotations with w >= 0; cost/inside_share/ms that are NaN are written as null. */
+MF_API
 mf_status mf_motion_write(const char *path, const mf_motion *motion, mf_error *err);
-
-/* ======================================================================
- * Synthetic sequences (synth.c)
- * ==================================================================== */
-
-/* A synthetic time-varying mesh with exact ground truth: an implicit
- * 10-segment body (capsules, tapered capsules and ellipsoids joined by a
- * smooth union), posed by the model's own forward kinematics and extracted
- * frame by frame on its own randomly shifted grid, so frames share no
- * vertices. Coordinates: metres, y up, the subject faces +z, its left is +x;
- * standing straight, the feet would rest on y = 0. */
-
-typedef enum mf_synth_motion {
-    MF_SYNTH_MOTION_ARMS = 0, /* both arms from the sides up by 120 deg and back (default) */
-    MF_SYNTH_MOTION_WALK,     /* one gait cycle: legs +-30 deg, knees, counter arm swing, forward travel */
-    MF_SYNTH_MOTION_TURN,     /* torso yaw of 90 deg with a forward bend and a step */
-    MF_SYNTH_MOTION_DANCE,    /* every segment at once; elbows and knees cross in front of the body */
-    MF_SYNTH_MOTION_COUNT
-} mf_synth_motion;
-
-typedef enum mf_synth_build {
-    MF_SYNTH_BUILD_AVERAGE = 0,
-    MF_SYNTH_BUILD_SLIM,
-    MF_SYNTH_BUILD_BROAD,
-    MF_SYNTH_BUILD_COUNT
-} mf_synth_build;
-
-typedef struct mf_synth_options {
-    mf_synth_motion motion; /* default arms */
-    int frames;             /* frames in the clip; 0 = 60. The motion plays once over the clip */
-    double fps;             /* 0 = 30 */
-    double height;          /* body height in metres; 0 = 1.7 */
-    mf_synth_build build;   /* limb and trunk thickness; default average */
-    double amplitude;       /* scales every angle and the travel; 0 = 1 */
-    int resolution;         /* grid cells along the height; 0 = 160 */
-    uint64_t seed;          /* seeds the per-frame sub-cell grid offsets (0 is a seed like any other) */
-} mf_synth_options;
-
-/* A body and a motion, ready to produce frames. Immutable once created, so
- * frames may be made from several threads at once. */
-typedef struct mf_synth mf_synth;
-
-/* Names as on the command line ("arms", "walk", "turn", "dance"; "slim",
- * "average", "broad"); from_name returns -1 for an unknown name. */
-const char *mf_synth_motion_name(mf_synth_motion motion);
-int mf_synth_motion_from_name(const char *name);
-const char *mf_synth_build_name(mf_synth_build build);
-int mf_synth_build_from_name(const char *name);
-
-/* Builds the body and the motion. options: may be NULL (defaults); invalid
- * values (negative frames, fps, height, resolution < 8 or > 2048) are
- * MF_ERROR_INVALID. out_synth: owned by the caller (mf_synth_free). */
-mf_status mf_synth_create(const mf_synth_options *options, mf_synth **out_synth, mf_error *err);
-
-/* Frees a generator. synth: may be NULL. */
-void mf_synth_free(mf_synth *synth);
-
-/* The options in effect, defaults filled in. */
-void mf_synth_get_options(const mf_synth *synth, mf_synth_options *out_options);
-
-/* Frame 0's joints and all five ends (the rig.json that is written). */
-void mf_synth_rest_rig(const mf_synth *synth, mf_rig *out_rig);
-
-/* The true pose of a frame, relative to frame 0 (frame 0 is the identity).
- * frame: 0 <= frame < frame count. */
-void mf_synth_pose(const mf_synth *synth, int frame, mf_pose *out_pose);
-
-/* The implicit function of a frame at a point (metres): negative inside the
- * body, about the distance to the surface nearby.
- * out_segment: may be NULL; receives the segment that dominates there. */
-double mf_synth_field(const mf_synth *synth, int frame, const double point[3], int *out_segment);
-
-/* Extracts one frame's surface: a closed, consistently oriented (counter-
- * clockwise seen from outside) manifold with per-vertex colours (a checker
- * per segment, fixed to the segment). On coarse grids (below ~64 cells) a
- * thin part, or the blend between two nearly touching limbs, may come out as
- * a separate small closed component.
- * out_mesh: owned by the caller. out_labels: may be NULL; receives one
- * segment index per vertex (malloc'd, the caller frees it). */
-mf_status mf_synth_frame(const mf_synth *synth, int frame, mf_mesh **out_mesh, uint8_t **out_labels,
-                         mf_error *err);
-
-/* The ground truth of every frame as a midframe-joints/1 motion.
- * out_motion: owned by the caller (mf_motion_free). */
-mf_status mf_synth_truth(const mf_synth *synth, mf_motion **out_motion, mf_error *err);
-
-/* Called after each frame written; returning non-zero stops with MF_ERROR_INTERRUPTED. */
-typedef int (*mf_synth_progress_fn)(void *user, size_t done, size_t total);
-
-/* Writes the whole sequence into dir (created when missing): frame_0000.ply ...
- * (binary little-endian PLY), rig.json, labels.txt (frame 0) and joints.json.
- * Frames are made in parallel (OpenMP) and written in order; the files do not
- * depend on the thread count. progress: may be NULL. */
-mf_status mf_synth_write(const mf_synth *synth, const char *dir, mf_synth_progress_fn progress, void *user,
-                         mf_error *err);
 
 /* ======================================================================
  * First-frame segmentation and tracking (segment.c, track.c and the files beside it)
@@ -634,6 +561,7 @@ typedef struct mf_reference_body {
  * rest: frame 0's rig (mesh units), every joint inside the grid.
  * out_body: owned by the caller (mf_reference_free). Fails with
  * MF_ERROR_INVALID naming the segment when a segment gets no voxel. */
+MF_API
 mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh *mesh0,
                                          const uint8_t *labels, size_t label_count,
                                          const mf_rig *rest, mf_reference_body **out_body,
@@ -646,13 +574,16 @@ mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh 
  * extrapolated along the parent bone. Fails with MF_ERROR_INVALID when a
  * rig point lies outside the grid or a segment gets no voxel.
  * frame0, rest: as above. out_body: owned by the caller. */
+MF_API
 mf_status mf_reference_build_from_rig(const mf_volume *frame0, const mf_rig *rest,
                                       mf_reference_body **out_body, mf_error *err);
 
 /* Number of reference voxels of a segment. body: not NULL. */
+MF_API
 size_t mf_reference_segment_count(const mf_reference_body *body, int segment);
 
 /* Frees a reference body. body: may be NULL. */
+MF_API
 void mf_reference_free(mf_reference_body *body);
 
 typedef enum mf_track_cost {
@@ -713,11 +644,13 @@ typedef struct mf_track_options {
 
 /* The default tracking options (what NULL means): midframe's search, the
  * two-sided cost over frame 0's surface voxels with lost-limb recovery. */
+MF_API
 void mf_track_options_default(mf_track_options *out_options);
 
 /* Switches options to the paper's search: the one-sided cost over every
  * reference voxel, one sweep, no lost-limb recovery. The other fields keep
  * their values. */
+MF_API
 void mf_track_options_paper(mf_track_options *options);
 
 /* Tracks a reference body through a sequence, one frame after the other. */
@@ -725,6 +658,7 @@ typedef struct mf_tracker mf_tracker;
 
 /* Creates a tracker. body: must outlive the tracker. options: may be NULL.
  * out_tracker: owned by the caller (mf_tracker_free). */
+MF_API
 mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_options *options,
                             mf_tracker **out_tracker, mf_error *err);
 
@@ -741,11 +675,13 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
  * out_frame: receives pose and posed rig (mesh units, relative to frame 0),
  * per-segment cost per voxel and inside share, evaluations and milliseconds;
  * index and time are left for the caller. */
+MF_API
 mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
                                  const mf_distance_field *field, mf_motion_frame *out_frame,
                                  mf_error *err);
 
 /* Frees a tracker. tracker: may be NULL. */
+MF_API
 void mf_tracker_free(mf_tracker *tracker);
 
 /* Position errors of one tracked frame against the truth, in mesh units. */
@@ -759,6 +695,7 @@ typedef struct mf_joint_error {
  * when every 3rd frame was tracked and indices count the tracked frames).
  * out_errors: tracked->frame_count entries. Fails with MF_ERROR_INVALID when
  * a matched truth frame does not exist. */
+MF_API
 mf_status mf_motion_compare_joints(const mf_motion *tracked, const mf_motion *truth,
                                    size_t truth_step, mf_joint_error *out_errors, mf_error *err);
 
@@ -773,6 +710,7 @@ typedef struct mf_joint_error_summary {
 } mf_joint_error_summary;
 
 /* Summarises per-frame errors (e.g. first = 1 leaves out the reference frame). */
+MF_API
 void mf_joint_error_summarize(const mf_joint_error *errors, size_t count, size_t first,
                               mf_joint_error_summary *out_summary);
 
@@ -791,20 +729,24 @@ typedef struct mf_rate {
 
 /* The rate of K output frames per input frame (K - 1 mid-frames per pair).
  * factor: >= 1. */
+MF_API
 void mf_rate_from_factor(uint32_t factor, mf_rate *out_rate);
 
 /* The rate of any frame-rate ratio (e.g. 25 -> 60), exact to 1e-6 fps.
  * fps_in, fps_out: in (0, 1000]; MF_ERROR_INVALID otherwise. */
+MF_API
 mf_status mf_rate_from_fps(double fps_in, double fps_out, mf_rate *out_rate, mf_error *err);
 
 /* Number of output frames for input_count inputs: the output starts at the
  * first input frame and ends at the last one (0 inputs give 0). */
+MF_API
 uint64_t mf_rate_output_count(const mf_rate *rate, uint64_t input_count);
 
 /* Where output frame k lies: between inputs *out_input and *out_input + 1, at
  * fraction *out_fraction in [0, 1); *out_is_input is non-zero (and the
  * fraction exactly 0) when k falls exactly on input frame *out_input.
  * Any pointer may be NULL. */
+MF_API
 void mf_rate_locate(const mf_rate *rate, uint64_t output_index, uint64_t *out_input,
                     double *out_fraction, int *out_is_input);
 
@@ -826,6 +768,7 @@ typedef struct mf_binding_options {
 } mf_binding_options;
 
 /* The default binding (what NULL means): hard assignment. */
+MF_API
 void mf_binding_options_default(mf_binding_options *out_options);
 
 /* Binds every vertex of mesh (frame t1) to the reference body deformed to t1.
@@ -833,11 +776,13 @@ void mf_binding_options_default(mf_binding_options *out_options);
  * in the mesh's coordinates. labels: point_count segment indices (0..9).
  * point_count: >= 1 (MF_ERROR_INVALID otherwise). options: may be NULL.
  * out_binding: receives the binding, owned by the caller (mf_binding_free). */
+MF_API
 mf_status mf_binding_compute(const mf_mesh *mesh, const double *points, const uint8_t *labels,
                              size_t point_count, const mf_binding_options *options,
                              mf_binding **out_binding, mf_error *err);
 
 /* Frees a binding. binding: may be NULL. */
+MF_API
 void mf_binding_free(mf_binding *binding);
 
 typedef enum mf_interp_mode {
@@ -857,6 +802,7 @@ typedef struct mf_interpolate_options {
 
 /* The default interpolation (what NULL means): rigid, smooth timing, no
  * neighbouring poses. */
+MF_API
 void mf_interpolate_options_default(mf_interpolate_options *out_options);
 
 /* The pose at fraction s on the rigid path from pose a to pose b: the torso's
@@ -866,6 +812,7 @@ void mf_interpolate_options_default(mf_interpolate_options *out_options);
  * directions; forward kinematics (mf_pose_apply_rig) then places every joint
  * from its parent. rest: the frame-0 rig (for the bone directions).
  * a, b, out: not NULL (out may alias either). fraction: in [0, 1]. */
+MF_API
 void mf_pose_interpolate(const mf_rig *rest, const mf_pose *a, const mf_pose *b, double fraction,
                          mf_pose *out);
 
@@ -877,6 +824,7 @@ void mf_pose_interpolate(const mf_rig *rest, const mf_pose *a, const mf_pose *b,
  * before, after: the inputs' poses before a and after b, or NULL (that side
  * keeps the pair's own speed; both NULL: the same path as
  * mf_pose_interpolate). Other arguments as for mf_pose_interpolate. */
+MF_API
 void mf_pose_interpolate_smooth(const mf_rig *rest, const mf_pose *before, const mf_pose *a, const mf_pose *b,
                                 const mf_pose *after, double fraction, mf_pose *out);
 
@@ -891,6 +839,7 @@ void mf_pose_interpolate_smooth(const mf_rig *rest, const mf_pose *before, const
  * keeps the pair's own speed); read by the smooth timing only.
  * fraction: in [0, 1]. options: may be NULL.
  * out_positions: 3 * vertex_count floats, written. */
+MF_API
 void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
                               const mf_pose *pose_before, const mf_pose *pose_t1, const mf_pose *pose_t2,
                               const mf_pose *pose_after, double fraction, const mf_interpolate_options *options,
@@ -904,18 +853,12 @@ void mf_interpolate_positions(const mf_mesh *mesh_t1, const mf_binding *binding,
  * displacements: 3 * vertex_count floats, world offsets at t2 in mesh units,
  * or NULL (none: the same as mf_interpolate_positions). Other arguments as
  * for mf_interpolate_positions. */
+MF_API
 void mf_interpolate_positions_refined(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
                                       const mf_pose *pose_before, const mf_pose *pose_t1, const mf_pose *pose_t2,
                                       const mf_pose *pose_after, double fraction,
                                       const mf_interpolate_options *options, const float *displacements,
                                       float *out_positions);
-
-/* A mid-frame: mesh t1's triangles and colours at the interpolated positions.
- * Arguments as for mf_interpolate_positions. out_mesh: owned by the caller. */
-mf_status mf_interpolate_mesh(const mf_mesh *mesh_t1, const mf_binding *binding, const mf_rig *rest,
-                              const mf_pose *pose_before, const mf_pose *pose_t1, const mf_pose *pose_t2,
-                              const mf_pose *pose_after, double fraction, const mf_interpolate_options *options,
-                              mf_mesh **out_mesh, mf_error *err);
 
 /* ----------------------------------------------------------------------
  * Non-rigid endpoint refinement (refine.c) -- interpolation stage
@@ -949,6 +892,7 @@ typedef struct mf_refine_options {
 } mf_refine_options;
 
 /* The default refinement (what NULL means). */
+MF_API
 void mf_refine_options_default(mf_refine_options *out_options);
 
 /* A correction of mesh t1 moved to t2, one entry per vertex of mesh t1. */
@@ -975,31 +919,27 @@ typedef struct mf_refinement {
  * scale: > 0, the unit of options->max_distance (mesh units per voxel).
  * options: may be NULL. out_refinement: owned by the caller
  * (mf_refinement_free); MF_ERROR_INVALID for indices out of range. */
+MF_API
 mf_status mf_refine_compute(const mf_mesh *mesh_t1, const float *moved, const mf_mesh *mesh_t2,
                             const struct mf_surface_index *index_t2, double scale,
                             const mf_refine_options *options, mf_refinement **out_refinement,
                             mf_error *err);
 
 /* Frees a refinement. refinement: may be NULL. */
+MF_API
 void mf_refinement_free(mf_refinement *refinement);
 
 /* Colours at fraction s: (1 - s) mesh t1's colour + s the target colour,
  * rounded to the nearest integer. mesh_t1: with colours. refinement: from
  * mesh_t1, with target_colors. fraction: in [0, 1].
  * out_colors: 3 * vertex_count bytes, written. */
+MF_API
 void mf_refine_blend_colors(const mf_mesh *mesh_t1, const mf_refinement *refinement, double fraction,
                             uint8_t *out_colors);
 
 /* ======================================================================
  * Surface index and metrics (spatial.c, surface_compare.c)
  * ==================================================================== */
-
-/* Closest point on triangle (a, b, c) to p (Ericson, "Real-Time Collision
- * Detection", 5.1.5); degenerate triangles fall back to their edges.
- * Returns the squared distance. out_point: receives the closest point.
- * out_barycentric: may be NULL; receives weights of a, b, c (sum 1). */
-double mf_triangle_closest_point(const double p[3], const double a[3], const double b[3],
-                                 const double c[3], double out_point[3], double out_barycentric[3]);
 
 /* A bounding-volume hierarchy over a mesh's triangles answering exact
  * nearest-surface queries. It copies the geometry (the mesh may be freed
@@ -1018,19 +958,19 @@ typedef struct mf_surface_hit {
  * mesh: not NULL; MF_ERROR_INVALID for indices out of range, coordinates
  * that are not finite, or no triangle of non-zero area.
  * out_index: owned by the caller (mf_surface_index_free). */
+MF_API
 mf_status mf_surface_index_build(const mf_mesh *mesh, mf_surface_index **out_index, mf_error *err);
 
 /* Frees an index. index: may be NULL. */
+MF_API
 void mf_surface_index_free(mf_surface_index *index);
-
-/* Total surface area of the indexed mesh (mesh units squared). */
-double mf_surface_index_area(const mf_surface_index *index);
 
 /* Finds the exact nearest point of the surface to point, the same as a
  * brute-force search over every triangle with mf_triangle_closest_point.
  * max_distance: only points closer than this count (INFINITY: no limit).
  * Returns 1 and fills out_hit when found, 0 when nothing lies within
  * max_distance (or point is not finite). */
+MF_API
 int mf_surface_index_nearest(const mf_surface_index *index, const double point[3], double max_distance,
                              mf_surface_hit *out_hit);
 
@@ -1038,6 +978,7 @@ int mf_surface_index_nearest(const mf_surface_index *index, const double point[3
  * same as mf_triangle_closest_point on its corners (out_hit->triangle is
  * triangle), from the index's copy, so without the mesh.
  * triangle: below the mesh's triangle count. */
+MF_API
 void mf_surface_index_project(const mf_surface_index *index, uint32_t triangle, const double point[3],
                               mf_surface_hit *out_hit);
 
@@ -1045,18 +986,20 @@ void mf_surface_index_project(const mf_surface_index *index, uint32_t triangle, 
  * normalised. Returns 1, or 0 with out_normal zero for a sliver (an angle
  * so small that the direction is not reliable: sin^2 below 1e-10).
  * triangle: below the mesh's triangle count. */
+MF_API
 int mf_surface_index_triangle_normal(const mf_surface_index *index, uint32_t triangle, double out_normal[3]);
 
-/* Draws count area-weighted uniform points on the indexed surface with a
- * splitmix64 generator seeded by seed; the same index, count and seed give
- * the same points. out_points: 3 * count doubles. */
-void mf_surface_index_sample(const mf_surface_index *index, uint32_t count, uint64_t seed,
-                             double *out_points);
-
+/* Options of the surface comparison. Start from mf_metrics_options_default:
+ * every field is read as given, so a zero-initialised struct (0 samples) is
+ * rejected with MF_ERROR_INVALID. A NULL options pointer means the defaults. */
 typedef struct mf_metrics_options {
-    uint32_t samples; /* points drawn on each surface; 0 = 20000 */
-    uint64_t seed;    /* sampling seed (0 is a seed like any other) */
+    uint32_t samples; /* points drawn on each surface, >= 1; default 20000 */
+    uint64_t seed;    /* sampling seed (0 is a seed like any other); default 0 */
 } mf_metrics_options;
+
+/* Fills options with the defaults (the values above). options: not NULL. */
+MF_API
+void mf_metrics_options_default(mf_metrics_options *options);
 
 /* Distances from the samples on one surface to the other surface. */
 typedef struct mf_directed_distance {
@@ -1077,6 +1020,7 @@ typedef struct mf_surface_distance {
 /* Compares two indexed surfaces (see mf_surface_compare). The per-sample
  * queries run in parallel; sums are taken in sample order afterwards, so
  * the result does not depend on the thread count. a, b: not NULL. */
+MF_API
 mf_status mf_surface_compare_indexed(const mf_surface_index *a, const mf_surface_index *b,
                                      const mf_metrics_options *options, mf_surface_distance *out,
                                      mf_error *err);
@@ -1087,6 +1031,7 @@ mf_status mf_surface_compare_indexed(const mf_surface_index *a, const mf_surface
  * so identical surfaces score 0). a, b: not NULL, with non-zero area.
  * options: may be NULL. Samples on a use options->seed, samples on b a
  * seed derived from it. */
+MF_API
 mf_status mf_surface_compare(const mf_mesh *a, const mf_mesh *b, const mf_metrics_options *options,
                              mf_surface_distance *out, mf_error *err);
 
@@ -1094,148 +1039,8 @@ mf_status mf_surface_compare(const mf_mesh *a, const mf_mesh *b, const mf_metric
  * ascending in place and returns the one of rank ceil(fraction * count)
  * (1-based; the smallest when that is 0), as the figures of midframe eval
  * use it (fraction 0.95). values: count >= 1 finite numbers. fraction: in [0, 1]. */
+MF_API
 double mf_percentile(double *values, size_t count, double fraction);
-
-/* ======================================================================
- * Rendering (render.c, render_image.c)
- * ==================================================================== */
-
-/* An RGB image, 8 bits a channel, rows top to bottom. Owns its pixels. */
-typedef struct mf_image {
-    int32_t width;
-    int32_t height;
-    uint8_t *pixels; /* 3 * width * height bytes: r g b */
-} mf_image;
-
-/* Allocates an image filled with one colour.
- * width, height: >= 1 (MF_ERROR_LIMIT above 32768 or 2^28 pixels).
- * fill: r g b, or NULL for black. out_image: owned by the caller (mf_image_free). */
-mf_status mf_image_create(int32_t width, int32_t height, const uint8_t fill[3], mf_image **out_image,
-                          mf_error *err);
-
-/* Frees an image. image: may be NULL. */
-void mf_image_free(mf_image *image);
-
-/* Writes an image as PNG (stb_image_write) to a temporary file beside path
- * and renames it into place. image: not NULL. */
-mf_status mf_image_write_png(const char *path, const mf_image *image, mf_error *err);
-
-/* Writes an animated, endlessly looping GIF (NETSCAPE2.0) of equally sized
- * images, with one deterministic median-cut palette for all frames, atomically.
- * images: count >= 1 pointers, all of the same size.
- * fps: > 0; the delays (centiseconds) add up to the exact frame times. */
-mf_status mf_image_write_gif(const char *path, const mf_image *const *images, size_t count, double fps,
-                             mf_error *err);
-
-typedef enum mf_render_view {
-    MF_RENDER_VIEW_FRONT = 0,     /* camera on +Z looking along -Z, Y up (the subject's front) */
-    MF_RENDER_VIEW_SIDE,          /* camera on +X (the subject's left), Y up */
-    MF_RENDER_VIEW_BACK,          /* camera on -Z, Y up */
-    MF_RENDER_VIEW_TOP,           /* camera on +Y looking down, +Z (the front) at the bottom */
-    MF_RENDER_VIEW_THREE_QUARTER  /* front-left: 45 degrees towards +X, 20 degrees above */
-} mf_render_view;
-
-/* Name of a view ("front", "side", "back", "top", "three-quarter"). */
-const char *mf_render_view_name(mf_render_view view);
-
-/* View for a name, or -1 when the name is unknown. name: not NULL. */
-int mf_render_view_from_name(const char *name);
-
-typedef enum mf_render_color {
-    MF_RENDER_COLOR_MESH = 0,  /* the mesh's vertex colours; flat grey without them */
-    MF_RENDER_COLOR_SEGMENTS   /* one hue per segment label (mf_render_frame.labels) */
-} mf_render_color;
-
-/* Whether a frame is one of the inputs or a synthesised mid-frame: decides
- * the caption's wording and colour. */
-typedef enum mf_frame_kind {
-    MF_FRAME_KIND_NONE = 0, /* caption "frame 12" */
-    MF_FRAME_KIND_INPUT,    /* caption "frame 12 · input", blue */
-    MF_FRAME_KIND_MID       /* caption "frame 13 · mid", orange */
-} mf_frame_kind;
-
-/* One frame to draw. Nothing is owned. */
-typedef struct mf_render_frame {
-    const mf_mesh *mesh;     /* not NULL; triangles with an index out of range are skipped */
-    const uint8_t *labels;   /* MF_RENDER_COLOR_SEGMENTS: mesh->vertex_count segment indices
-                                (values over 9 draw grey); otherwise ignored, may be NULL */
-    const mf_rig *skeleton;  /* NULL, or the posed joints and ends drawn over the mesh */
-    int32_t number;          /* frame number shown in the caption */
-    mf_frame_kind kind;
-    const char *caption;     /* NULL: "frame N", "frame N · input" or "frame N · mid" */
-} mf_render_frame;
-
-typedef struct mf_render_options {
-    mf_render_view view;
-    mf_render_color color;
-    int32_t width, height;   /* one cell (one frame) in pixels; 0 = 256 */
-    int32_t margin;          /* free pixels around the framed box; 0 = 6 % of the smaller side, < 0 none */
-    int32_t columns;         /* contact sheet columns; 0 = min(frame count, 8) */
-    int32_t supersample;     /* anti-aliasing samples per pixel side, 1..4; 0 = 2 */
-    int no_captions;         /* non-zero: no caption strip under the cells of sheets and GIFs */
-    int custom_background;   /* non-zero: use background; otherwise white */
-    uint8_t background[3];
-    double fps;              /* GIF frame rate; 0 = 24 */
-} mf_render_options;
-
-/* An orthographic camera for one cell: pixel (x, y) of a width x height
- * cell shows world points p with
- *   x + 0.5 = width / 2 + pixels_per_unit * dot(p - center, right),
- *   y + 0.5 = height / 2 - pixels_per_unit * dot(p - center, up);
- * larger dot(p - center, toward) is nearer. */
-typedef struct mf_render_camera {
-    double right[3], up[3], toward[3];
-    double center[3];
-    double pixels_per_unit;
-    int32_t width, height;
-} mf_render_camera;
-
-/* Colour of a segment (0..9) in MF_RENDER_COLOR_SEGMENTS; grey for other values. */
-void mf_render_segment_color(int segment, uint8_t out_rgb[3]);
-
-/* Grows a bounding box to hold a frame's finite vertices and its skeleton.
- * Start from min = +HUGE_VAL, max = -HUGE_VAL. frame: not NULL. */
-void mf_render_extend_bounds(const mf_render_frame *frame, double bounds_min[3], double bounds_max[3]);
-
-/* Fits the camera of options->view so the box, seen from that view, fills
- * the cell less the margin, centred. An empty box (min > max) frames the unit
- * cube. options: may be NULL. */
-mf_status mf_render_fit_camera(const double bounds_min[3], const double bounds_max[3],
-                               const mf_render_options *options, mf_render_camera *out_camera,
-                               mf_error *err);
-
-/* Renders one frame into a camera->width x camera->height image, no caption:
- * z-buffer, colours interpolated across triangles, Lambert shading
- * (|n.l|, so either orientation is lit) from a light near the camera plus
- * ambient, supersampled; skeleton bones and joints on top.
- * out_image: owned by the caller. */
-mf_status mf_render_image(const mf_render_frame *frame, const mf_render_camera *camera,
-                          const mf_render_options *options, mf_image **out_image, mf_error *err);
-
-/* Renders a contact sheet: frames left to right in rows of options->columns
- * cells, all with one camera fitted to the union of their bounds (so they line
- * up and share one scale), each with a caption strip below unless
- * options->no_captions. Frames are rendered in parallel (OpenMP).
- * frames: count >= 1. out_sheet: owned by the caller. */
-mf_status mf_render_sheet(const mf_render_frame *frames, size_t count, const mf_render_options *options,
-                          mf_image **out_sheet, mf_error *err);
-
-/* mf_render_sheet, then mf_image_write_png to path. This is the call for
- * `midframe run --preview`: pass the first input pairs and their mid-frames
- * in time order, kind = MF_FRAME_KIND_INPUT or MF_FRAME_KIND_MID and number =
- * the frame number in the output sequence; set columns to a pair's length
- * (e.g. 4 for input, mid, mid, input at 3x) so each row shows one pair. */
-mf_status mf_render_write_sheet(const char *path, const mf_render_frame *frames, size_t count,
-                                const mf_render_options *options, mf_error *err);
-
-/* Writes an animated GIF of frames at options->fps (mf_image_write_gif),
- * one cell per frame plus its caption strip. With originals (original_count
- * >= 1, e.g. the input sequence), each GIF frame k shows frames[k] on the left
- * and originals[floor(k * original_count / count)] on the right, with one
- * camera for both; originals may be NULL when original_count is 0. */
-mf_status mf_render_write_gif(const char *path, const mf_render_frame *frames, size_t count,
-                              const mf_render_frame *originals, size_t original_count,
-                              const mf_render_options *options, mf_error *err);
 
 /* ======================================================================
  * The streaming driver (sequence.c)
@@ -1255,6 +1060,7 @@ typedef enum mf_sequence_stage {
 } mf_sequence_stage;
 
 /* Name of a stage ("read", "voxelize", ...). */
+MF_API
 const char *mf_sequence_stage_name(mf_sequence_stage stage);
 
 /* What the driver reports after each input frame. Nothing is owned. */
@@ -1318,11 +1124,13 @@ typedef struct mf_sequence_options {
 
 /* The default run (what NULL means): every stage's defaults, 3 output
  * frames per input frame, binary PLY, no callbacks. */
+MF_API
 void mf_sequence_options_default(mf_sequence_options *out_options);
 
 /* Switches options to the paper's method: mf_track_options_paper, linear
  * interpolation at constant speed, hard assignment, no refinement, mesh t1's
  * colours. The other fields keep their values. */
+MF_API
 void mf_sequence_options_paper(mf_sequence_options *options);
 
 /* What a run did. */
@@ -1341,12 +1149,14 @@ typedef struct mf_sequence_summary {
 
 /* Name of output frame `index` in format (AUTO = PLY): "frame_000012.ply".
  * Returns the length snprintf would write; out: size bytes. */
+MF_API
 int mf_sequence_frame_name(uint64_t index, mf_mesh_format format, char *out, size_t size);
 
 /* Checks that a run may write into output_dir: MF_ERROR_INVALID when the
  * folder holds one of the inputs (or is not a folder), MF_ERROR_IO when it
  * already holds output frames or motion.json and force is 0. A missing
  * folder passes. inputs: input_count paths. */
+MF_API
 mf_status mf_sequence_check_output(const char *output_dir, const char *const *inputs, size_t input_count,
                                    int force, mf_error *err);
 
@@ -1373,6 +1183,7 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
  * must exist); MF_ERROR_INVALID when it holds one of the inputs, and
  * MF_ERROR_IO when it already holds output files unless options->force.
  * options: may be NULL. out_summary: may be NULL. */
+MF_API
 mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const mf_rig *rest,
                           const uint8_t *labels, size_t label_count, const char *output_dir,
                           const mf_sequence_options *options, mf_sequence_summary *out_summary,

@@ -16,6 +16,9 @@
 #include "../bench/track_fixture.h"
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "model/model_internal.h"
+#include "tools/synth_internal.h"
+#include "volume/volume_internal.h"
 
 static void fixture_synth(mf_synth_motion motion, size_t step, int resolution, fixture *f)
 {
@@ -146,7 +149,7 @@ static void test_whole_voxel_shift_is_found_exactly(void **state)
 {
     (void)state;
     mf_synth_options o;
-    memset(&o, 0, sizeof o);
+    mf_synth_options_default(&o);
     o.frames = 2;
     o.resolution = 96;
     mf_synth *synth = NULL;

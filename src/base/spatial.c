@@ -33,6 +33,7 @@
 #include "base/radix_sort.h"
 #include "base/mathx.h"
 #include "base/rng.h"
+#include "base/spatial_internal.h"
 
 #define LEAF_SIZE 2
 #define BRANCHES 4 /* children per node */

@@ -41,6 +41,7 @@
 
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "interp/interp_internal.h"
 
 /* A rigid motion as a unit dual quaternion: real part the rotation q, dual
  * part (1/2) t q, so blending and normalising gives Kavan's DQS. */

@@ -27,4 +27,21 @@ void mf__distance_compute_l1_threads(const uint8_t *occupancy, const int32_t dim
 mf_status mf__distance_compute_euclidean_threads(const uint8_t *occupancy, const int32_t dims[3], float *out,
                                                  int threads, mf_error *err);
 
+/* Not in the public API: used only by the tests and benches (which link
+ * the static library). Not stable. */
+
+/* Fits a grid around a bounding box (e.g. the union of a sequence's boxes),
+ * centred on it. MF_ERROR_LIMIT, before anything is allocated, when a side would
+ * exceed 65536 voxels, the voxel count 2^32 - 1, or a frame's volumes
+ * (occupancy, lists and distance field, worst case) options->max_memory.
+ * bounds_min/max: finite, min <= max. options: may be NULL. */
+mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
+                      const mf_grid_options *options, mf_grid *out_grid, mf_error *err);
+
+/* Trilinear value between the 8 voxel centres around a voxel-space point;
+ * outside the box of the voxel centres, [0, dims - 1] per axis, or NaN:
+ * outside_value. The tracker's own rule (volume/sample.h). */
+double mf_distance_sample_trilinear(const mf_distance_field *field, const double voxel[3],
+                                    double outside_value);
+
 #endif
