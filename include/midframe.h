@@ -1035,8 +1035,8 @@ MF_API
 mf_status mf_surface_compare(const mf_mesh *a, const mf_mesh *b, const mf_metrics_options *options,
                              mf_surface_distance *out, mf_error *err);
 
-/* The nearest-rank percentile of count values (base/stats.c): sorts values
- * ascending in place and returns the one of rank ceil(fraction * count)
+/* The nearest-rank percentile of count values (base/stats.c): reorders
+ * values in place (a selection) and returns the one of rank ceil(fraction * count)
  * (1-based; the smallest when that is 0), as the figures of midframe eval
  * use it (fraction 0.95). values: count >= 1 finite numbers. fraction: in [0, 1]. */
 MF_API

@@ -22,35 +22,6 @@
 
 static double max_of(double x, double y) { return y > x ? y : x; }
 
-/* The k-th smallest of values (0-based), reordering them: Wirth's
- * selection ("Algorithms + Data Structures = Programs", 1976). No NaNs. */
-static double select_kth(double *values, size_t count, size_t kth)
-{
-    ptrdiff_t lo = 0, hi = (ptrdiff_t)count - 1, k = (ptrdiff_t)kth;
-    while (lo < hi) {
-        double pivot = values[k];
-        ptrdiff_t i = lo, j = hi;
-        do {
-            while (values[i] < pivot)
-                i++;
-            while (pivot < values[j])
-                j--;
-            if (i <= j) {
-                double t = values[i];
-                values[i] = values[j];
-                values[j] = t;
-                i++;
-                j--;
-            }
-        } while (i <= j);
-        if (j < k)
-            lo = i;
-        if (k < i)
-            hi = j;
-    }
-    return values[k];
-}
-
 /* Distances from count samples of from (seeded) to the surface of to; then
  * their mean (summed in sample order), nearest-rank 95th percentile and max. */
 static mf_status directed_distance(const mf_surface_index *from, const mf_surface_index *to, uint32_t count,
@@ -71,9 +42,8 @@ static mf_status directed_distance(const mf_surface_index *from, const mf_surfac
         sum += distances[i];
         max = max_of(max, distances[i]);
     }
-    size_t rank = (size_t)ceil(0.95 * (double)n);
     out->mean = sum / (double)n;
-    out->p95 = select_kth(distances, (size_t)n, rank > 0 ? rank - 1 : 0);
+    out->p95 = mf_percentile(distances, (size_t)n, 0.95);
     out->max = max;
     return MF_OK;
 }

@@ -567,7 +567,7 @@ static mf_status start_tracking(run_state *run, const mf_volume *volume, mf_erro
 }
 
 /* Reads, voxelizes and tracks frame i into run->incoming and its motion record. */
-static mf_status track_frame(run_state *run, size_t i, mf_error *err)
+static mf_status track_input(run_state *run, size_t i, mf_error *err)
 {
     const char *path = run->inputs[i];
     mf_volume *volume = NULL;
@@ -668,7 +668,7 @@ static mf_status promote_current(run_state *run, size_t i, mf_error *err)
 static mf_status run_frames(run_state *run, mf_error *err)
 {
     for (size_t i = 0; i < run->input_count; i++) {
-        mf_status status = track_frame(run, i, err);
+        mf_status status = track_input(run, i, err);
         if (status != MF_OK && status != MF_ERROR_INTERRUPTED && run->current) {
             /* Input i is unusable: the pending pair still gets its mid-frames
              * (without the pose after it), so every input before i is covered. */

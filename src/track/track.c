@@ -577,8 +577,8 @@ static mf_status track_segment(mf_tracker *t, int segment, const mf_volume *volu
     return status;
 }
 
-static mf_status track_frame(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
-                             mf_motion_frame *out_frame, mf_error *err)
+static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                               mf_motion_frame *out_frame, mf_error *err)
 {
     if (!same_grid(&volume->grid, &t->body->grid) || !same_grid(&field->grid, &t->body->grid))
         return mf__error_set(err, MF_ERROR_INVALID,
@@ -639,5 +639,5 @@ mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume, c
                                  mf_motion_frame *out_frame, mf_error *err)
 {
     assert(tracker && volume && field && out_frame);
-    return track_frame(tracker, volume, field, out_frame, err);
+    return estimate_pose(tracker, volume, field, out_frame, err);
 }

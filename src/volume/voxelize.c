@@ -336,9 +336,10 @@ static int all_marked(const voxelizer *vx, const int64_t lo[3], const int64_t hi
 /* Marks the voxels a triangle overlaps (closed voxel boxes [c - 0.5, c + 0.5]),
  * Schwarz-Seidel. Walks the voxel columns along the axis where the normal is
  * largest, and in each column only the voxels the triangle's plane crosses. */
-static void mark_surface_triangle(voxelizer *vx, const double t[3][3])
+/* The voxels whose boxes the triangle's bounding box touches, clipped to the
+ * grid: [lo, hi] per axis; 0 when nothing is left. */
+static int triangle_voxel_box(const voxelizer *vx, const double t[3][3], int64_t lo[3], int64_t hi[3])
 {
-    int64_t lo[3], hi[3];
     for (int a = 0; a < 3; a++) {
         double mn = t[0][a], mx = t[0][a];
         for (int c = 1; c < 3; c++) {
@@ -351,10 +352,64 @@ static void mark_surface_triangle(voxelizer *vx, const double t[3][3])
         if (h > vx->dims[a] - 1)
             h = vx->dims[a] - 1;
         if (l > h)
-            return;
+            return 0;
         lo[a] = l;
         hi[a] = h;
     }
+    return 1;
+}
+
+/* A degenerate (segment or point) triangle: no plane, the three
+ * projections alone decide. */
+static void mark_degenerate_triangle(voxelizer *vx, const projection_tests *pt, const int64_t lo[3],
+                                     const int64_t hi[3])
+{
+    int64_t idx[3];
+    for (idx[2] = lo[2]; idx[2] <= hi[2]; idx[2]++)
+        for (idx[1] = lo[1]; idx[1] <= hi[1]; idx[1]++)
+            for (idx[0] = lo[0]; idx[0] <= hi[0]; idx[0]++) {
+                int ok = 1;
+                for (int q = 0; q < 3 && ok; q++)
+                    ok = projection_overlaps(pt, q, (double)idx[q] - 0.5, (double)idx[(q + 1) % 3] - 0.5);
+                if (ok)
+                    mark_voxel(vx, idx[0], idx[1], idx[2]);
+            }
+}
+
+/* A triangle with normal n, dominant axis a: along each column (b, c) only
+ * the voxels near the plane are tested. */
+static void mark_planar_triangle(voxelizer *vx, const double t[3][3], const double n[3], int a,
+                                 const projection_tests *pt, const int64_t lo[3], const int64_t hi[3])
+{
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    /* Along a column (b, c) the plane n.x = plane_d spans centre +- half over
+     * the column's square; a tiny slack keeps rounding conservative. */
+    const double plane_d = n[0] * t[0][0] + n[1] * t[0][1] + n[2] * t[0][2];
+    const double half = 0.5 * (fabs(n[b]) + fabs(n[c])) / fabs(n[a]) + 1e-9;
+    int64_t idx[3];
+    for (idx[c] = lo[c]; idx[c] <= hi[c]; idx[c]++) {
+        for (idx[b] = lo[b]; idx[b] <= hi[b]; idx[b]++) {
+            const double pb = (double)idx[b] - 0.5, pc = (double)idx[c] - 0.5;
+            if (!projection_overlaps(pt, b, pb, pc))
+                continue;
+            double centre = (plane_d - n[b] * (double)idx[b] - n[c] * (double)idx[c]) / n[a];
+            int64_t first = ceil_to_int(centre - half - 0.5), last = floor_to_int(centre + half + 0.5);
+            int64_t i0 = first > lo[a] ? first : lo[a];
+            int64_t i1 = last < hi[a] ? last : hi[a];
+            for (idx[a] = i0; idx[a] <= i1; idx[a]++) {
+                const double pa = (double)idx[a] - 0.5;
+                if (projection_overlaps(pt, c, pc, pa) && projection_overlaps(pt, a, pa, pb))
+                    mark_voxel(vx, idx[0], idx[1], idx[2]);
+            }
+        }
+    }
+}
+
+static void mark_surface_triangle(voxelizer *vx, const double t[3][3])
+{
+    int64_t lo[3], hi[3];
+    if (!triangle_voxel_box(vx, t, lo, hi))
+        return;
     if (lo[0] == hi[0] && lo[1] == hi[1] && lo[2] == hi[2]) {
         mark_voxel(vx, lo[0], lo[1], lo[2]);
         return;
@@ -383,43 +438,10 @@ static void mark_surface_triangle(voxelizer *vx, const double t[3][3])
     for (int k = 1; k < 3; k++)
         if (fabs(n[k]) > fabs(n[a]))
             a = k;
-    const int b = (a + 1) % 3, c = (a + 2) % 3;
-    if (n[a] == 0) {
-        /* A degenerate (segment or point) triangle: no plane, the three
-         * projections alone decide. */
-        int64_t idx[3];
-        for (idx[2] = lo[2]; idx[2] <= hi[2]; idx[2]++)
-            for (idx[1] = lo[1]; idx[1] <= hi[1]; idx[1]++)
-                for (idx[0] = lo[0]; idx[0] <= hi[0]; idx[0]++) {
-                    int ok = 1;
-                    for (int q = 0; q < 3 && ok; q++)
-                        ok = projection_overlaps(&pt, q, (double)idx[q] - 0.5, (double)idx[(q + 1) % 3] - 0.5);
-                    if (ok)
-                        mark_voxel(vx, idx[0], idx[1], idx[2]);
-                }
-        return;
-    }
-    /* Along a column (b, c) the plane n.x = plane_d spans centre +- half over
-     * the column's square; a tiny slack keeps rounding conservative. */
-    const double plane_d = n[0] * t[0][0] + n[1] * t[0][1] + n[2] * t[0][2];
-    const double half = 0.5 * (fabs(n[b]) + fabs(n[c])) / fabs(n[a]) + 1e-9;
-    int64_t idx[3];
-    for (idx[c] = lo[c]; idx[c] <= hi[c]; idx[c]++) {
-        for (idx[b] = lo[b]; idx[b] <= hi[b]; idx[b]++) {
-            const double pb = (double)idx[b] - 0.5, pc = (double)idx[c] - 0.5;
-            if (!projection_overlaps(&pt, b, pb, pc))
-                continue;
-            double centre = (plane_d - n[b] * (double)idx[b] - n[c] * (double)idx[c]) / n[a];
-            int64_t first = ceil_to_int(centre - half - 0.5), last = floor_to_int(centre + half + 0.5);
-            int64_t i0 = first > lo[a] ? first : lo[a];
-            int64_t i1 = last < hi[a] ? last : hi[a];
-            for (idx[a] = i0; idx[a] <= i1; idx[a]++) {
-                const double pa = (double)idx[a] - 0.5;
-                if (projection_overlaps(&pt, c, pc, pa) && projection_overlaps(&pt, a, pa, pb))
-                    mark_voxel(vx, idx[0], idx[1], idx[2]);
-            }
-        }
-    }
+    if (n[a] == 0)
+        mark_degenerate_triangle(vx, &pt, lo, hi);
+    else
+        mark_planar_triangle(vx, t, n, a, &pt, lo, hi);
 }
 
 /* One pass over the triangles: the crossings for every direction, and the
