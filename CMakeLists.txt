@@ -12,6 +12,10 @@ option(MF_WERROR "Treat warnings as errors" ON)
 option(MF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MF_TESTS "Build the tests" ON)
 option(MF_BENCH "Build the benchmarks" ON)
+# assert() is the library's check of programmer errors: keep it on in the test
+# build, even optimised (-UNDEBUG after the build type's -DNDEBUG). `make bench`
+# builds its own tree with MF_ASSERTS=OFF: the figures of the shipped build.
+option(MF_ASSERTS "Keep assert() on in optimised builds (the test build)" ON)
 option(MF_FUZZ "Build the libFuzzer targets fuzz/fuzz_*.c (needs CC=clang; see scripts/fuzz.sh)" OFF)
 
 set(MF_WARNINGS -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
@@ -30,6 +34,9 @@ if(MF_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(MF_ASSERTS)
+  add_compile_options(-UNDEBUG)
 endif()
 # POSIX interfaces (mkstemp, fsync, opendir, isatty) under -std=c11.
 add_compile_definitions(_POSIX_C_SOURCE=200809L _DEFAULT_SOURCE)
@@ -77,6 +84,23 @@ if(MF_TESTS)
     MF_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
     MF_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     MF_CLI_PATH="$<TARGET_FILE:midframe_cli>")
+  # Every test has a time limit (a hang fails within it instead of stalling CI):
+  # MF_TEST_TIMEOUT seconds, 3x for the two slow ones (test_track and cli_run,
+  # 25 s and 10 s on an idle 2-core box), 5x more under the sanitizers.
+  # A test that cannot run (no ../shared/data) exits 77 and shows as "Skipped".
+  set(MF_TEST_TIMEOUT 120 CACHE STRING "Seconds one test may take before CTest fails it")
+  set(mf_timeout_scale 1)
+  if(MF_SANITIZE)
+    set(mf_timeout_scale 5)
+  endif()
+  function(mf_test_limits name)
+    set(limit ${MF_TEST_TIMEOUT})
+    if(name STREQUAL "test_track" OR name STREQUAL "cli_run")
+      math(EXPR limit "${limit} * 3")
+    endif()
+    math(EXPR limit "${limit} * ${mf_timeout_scale}")
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${limit} SKIP_RETURN_CODE 77)
+  endfunction()
   foreach(src ${MF_TEST_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
@@ -88,6 +112,7 @@ if(MF_TESTS)
     # spinning idle workers starve the busy ones (up to 7x slower).
     set_tests_properties(${name} PROPERTIES ENVIRONMENT
                          "MF_TEST_TMP=${CMAKE_BINARY_DIR}/test-tmp;OMP_WAIT_POLICY=passive")
+    mf_test_limits(${name})
   endforeach()
   # End-to-end command tests: tests/cli/*.sh, each run with the midframe binary as $1.
   file(GLOB MF_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)
@@ -95,6 +120,7 @@ if(MF_TESTS)
     get_filename_component(name ${script} NAME_WE)
     add_test(NAME cli_${name} COMMAND bash ${script} $<TARGET_FILE:midframe_cli> ${CMAKE_SOURCE_DIR})
     set_tests_properties(cli_${name} PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
+    mf_test_limits(cli_${name})
   endforeach()
 endif()
 

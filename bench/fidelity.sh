@@ -24,12 +24,15 @@
 #             paper, --timing constant and --recover off settings, 5,000
 #             samples (a few minutes on 2 cores); the full run takes about
 #             half an hour.
-#   --build   build folder with midframe, bench_oracle, bench_pop (default build)
+#   --build   build folder with midframe, bench_oracle, bench_pop (default
+#             build-release, the `make bench-build` tree: asserts off, so the
+#             seconds are the shipped build's; the figures are the same in the
+#             test tree, --build build)
 #   --data    CesiumMan folder (default ../shared/data/cesiumman-walk beside the repo)
 #   --work    scratch folder (default: a fresh one under $TMPDIR, removed afterwards)
 set -eu
 repo="$(cd "$(dirname "$0")/.." && pwd)"
-build="$repo/build"
+build="$repo/build-release"
 data="$repo/../shared/data/cesiumman-walk"
 work=""
 quick=0
@@ -46,7 +49,7 @@ while [ $# -gt 0 ]; do
 done
 midframe="$build/midframe"
 for tool in "$midframe" "$build/bench_oracle" "$build/bench_pop"; do
-    [ -x "$tool" ] || { echo "fidelity.sh: $tool not built (cmake --build $build)" >&2; exit 1; }
+    [ -x "$tool" ] || { echo "fidelity.sh: $tool not built (make bench-build, or --build DIR)" >&2; exit 1; }
 done
 command -v jq >/dev/null || { echo "fidelity.sh: needs jq" >&2; exit 1; }
 if [ -z "$work" ]; then

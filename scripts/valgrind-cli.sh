@@ -91,39 +91,37 @@ vg 0 render -q --size 48 "$tmp/seq/frame_0000.ply" "$tmp/seq/frame_0002.ply" -o 
 # Inputs every 2nd frame, one mid-frame between each pair.
 inputs=("$tmp/seq/frame_0000.ply" "$tmp/seq/frame_0002.ply")
 rig=(--rig "$tmp/seq/rig.json" --labels "$tmp/seq/labels.txt")
-if "$cli" track --help >/dev/null 2>&1; then
-    vg 0 track -q "${rig[@]}" --resolution 32 --threads 1 "${inputs[@]}" -o "$tmp/motion.json"
-fi
-if "$cli" run --help >/dev/null 2>&1; then
-    vg 0 run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "${inputs[@]}" -o "$tmp/run"
-    vg 2 run -q --rig "$tmp/seq/rig.json" "$tmp/seq/frame_0000.ply" "$tmp/nan.obj" -o "$tmp/run-bad"
-    # A frame in millimetres among metres: refused by the bounds pass.
-    awk '/^[0-9.-]+ [0-9.-]+ [0-9.-]+$/ { $1 *= 1000; $2 *= 1000; $3 *= 1000 } { print }' "$tmp/tetra.ply" >"$tmp/tetra-mm.ply"
-    vg 2 run -q --rig "$tmp/seq/rig.json" "$tmp/seq/frame_0000.ply" "$tmp/tetra-mm.ply" "$tmp/seq/frame_0002.ply" \
-        -o "$tmp/run-mm"
-    grep -qF "tetra-mm.ply: its bounding box" "$tmp/err" || { echo "FAIL: the frame in millimetres is not named" >&2; failures=$((failures + 1)); }
-    # Six frames back and forth (copies); stopped by SIGINT after the first
-    # output, and, in another run, by a frame broken while the run goes.
-    mkdir "$tmp/long"
-    for i in 0 1 2 3 4 5; do
-        cp "$tmp/seq/frame_000$((i < 4 ? i : 6 - i)).ply" "$tmp/long/f$i.ply"
-    done
-    vg_start run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "$tmp/long" -o "$tmp/run-int"
-    await_output "$tmp/run-int/frame_000000.ply"
-    kill -INT "$vg_pid" 2>/dev/null
-    vg_finish 130
-    vg_start run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "$tmp/long" -o "$tmp/run-broken"
-    await_output "$tmp/run-broken/frame_000000.ply"
-    kill -STOP "$vg_pid" 2>/dev/null
-    cp "$tmp/nan.obj" "$tmp/long/f4.ply.new" && mv "$tmp/long/f4.ply.new" "$tmp/long/f4.ply"
-    kill -CONT "$vg_pid" 2>/dev/null
-    vg_finish 2
-    grep -qF "long/f4.ply: line 1" "$tmp/err" || { echo "FAIL: the broken frame is not named" >&2; failures=$((failures + 1)); }
-    if "$cli" eval --help >/dev/null 2>&1 && [ -d "$tmp/run" ]; then
-        vg 0 eval -q --step 2 --result "$tmp/run" --samples 2000 "$tmp/seq/frame_0000.ply" "$tmp/seq/frame_0001.ply" \
-            "$tmp/seq/frame_0002.ply" -o "$tmp/eval.json"
-    fi
-fi
+# Every command must be there: a missing one fails here, it is not skipped.
+for command in track run eval; do
+    "$cli" "$command" --help >/dev/null 2>&1 || { echo "FAIL: midframe $command --help" >&2; failures=$((failures + 1)); }
+done
+vg 0 track -q "${rig[@]}" --resolution 32 --threads 1 "${inputs[@]}" -o "$tmp/motion.json"
+vg 0 run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "${inputs[@]}" -o "$tmp/run"
+vg 2 run -q --rig "$tmp/seq/rig.json" "$tmp/seq/frame_0000.ply" "$tmp/nan.obj" -o "$tmp/run-bad"
+# A frame in millimetres among metres: refused by the bounds pass.
+awk '/^[0-9.-]+ [0-9.-]+ [0-9.-]+$/ { $1 *= 1000; $2 *= 1000; $3 *= 1000 } { print }' "$tmp/tetra.ply" >"$tmp/tetra-mm.ply"
+vg 2 run -q --rig "$tmp/seq/rig.json" "$tmp/seq/frame_0000.ply" "$tmp/tetra-mm.ply" "$tmp/seq/frame_0002.ply" \
+    -o "$tmp/run-mm"
+grep -qF "tetra-mm.ply: its bounding box" "$tmp/err" || { echo "FAIL: the frame in millimetres is not named" >&2; failures=$((failures + 1)); }
+# Six frames back and forth (copies); stopped by SIGINT after the first
+# output, and, in another run, by a frame broken while the run goes.
+mkdir "$tmp/long"
+for i in 0 1 2 3 4 5; do
+    cp "$tmp/seq/frame_000$((i < 4 ? i : 6 - i)).ply" "$tmp/long/f$i.ply"
+done
+vg_start run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "$tmp/long" -o "$tmp/run-int"
+await_output "$tmp/run-int/frame_000000.ply"
+kill -INT "$vg_pid" 2>/dev/null
+vg_finish 130
+vg_start run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "$tmp/long" -o "$tmp/run-broken"
+await_output "$tmp/run-broken/frame_000000.ply"
+kill -STOP "$vg_pid" 2>/dev/null
+cp "$tmp/nan.obj" "$tmp/long/f4.ply.new" && mv "$tmp/long/f4.ply.new" "$tmp/long/f4.ply"
+kill -CONT "$vg_pid" 2>/dev/null
+vg_finish 2
+grep -qF "long/f4.ply: line 1" "$tmp/err" || { echo "FAIL: the broken frame is not named" >&2; failures=$((failures + 1)); }
+vg 0 eval -q --step 2 --result "$tmp/run" --samples 2000 "$tmp/seq/frame_0000.ply" "$tmp/seq/frame_0001.ply" \
+    "$tmp/seq/frame_0002.ply" -o "$tmp/eval.json"
 
 echo "valgrind-cli: $runs command(s), $failures failure(s), $(($(date +%s) - start)) s"
 [ "$failures" -eq 0 ]

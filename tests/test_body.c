@@ -261,5 +261,5 @@ int main(void)
         cmocka_unit_test(test_ends_only_where_the_rest_rig_has_them),
         cmocka_unit_test(test_forward_kinematics_reproduces_cesiumman),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

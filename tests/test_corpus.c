@@ -243,5 +243,5 @@ int main(void)
         cmocka_unit_test(test_corpus_off),    cmocka_unit_test(test_corpus_rig),
         cmocka_unit_test(test_corpus_labels), cmocka_unit_test(test_corpus_motion),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

@@ -202,5 +202,5 @@ int main(void)
         cmocka_unit_test(test_empty_volume_saturates),
         cmocka_unit_test(test_fields_do_not_depend_on_thread_count),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

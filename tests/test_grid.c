@@ -132,5 +132,5 @@ int main(void)
         cmocka_unit_test(test_rejects_bad_bounds_and_options),
         cmocka_unit_test(test_refuses_absurd_sizes_before_allocating),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

@@ -451,5 +451,5 @@ int main(void)
         cmocka_unit_test(test_motion_frame_missing_a_joint_is_named),
         cmocka_unit_test(test_motion_derived_values_stay_finite),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

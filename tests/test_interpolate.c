@@ -853,5 +853,5 @@ int main(void)
         cmocka_unit_test(test_results_do_not_depend_on_thread_count),
         cmocka_unit_test(test_synthetic_arm_keeps_its_length_with_rigid),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

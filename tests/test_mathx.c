@@ -79,5 +79,5 @@ int main(void)
         cmocka_unit_test(test_slerp_halfway_keeps_length_and_halves_angle),
         cmocka_unit_test(test_box_helper_is_closed_and_bounded),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

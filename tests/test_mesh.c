@@ -248,5 +248,5 @@ int main(void)
         cmocka_unit_test(test_random_mesh_matches_a_reference_count),
         cmocka_unit_test(test_copy_is_deep),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

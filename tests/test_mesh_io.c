@@ -465,5 +465,5 @@ int main(void)
         cmocka_unit_test(test_info_figures),
         cmocka_unit_test(test_convert_command),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

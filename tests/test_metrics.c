@@ -695,5 +695,5 @@ int main(void)
         cmocka_unit_test(test_cesiumman_frames),
         cmocka_unit_test(test_bad_meshes_are_refused),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

@@ -197,5 +197,5 @@ int main(void)
         cmocka_unit_test(test_corruptions_never_crash),
         cmocka_unit_test(test_writer_round_trip_with_colours),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

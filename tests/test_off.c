@@ -181,5 +181,5 @@ int main(void)
         cmocka_unit_test(test_corruptions_never_crash),
         cmocka_unit_test(test_writer_round_trip),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

@@ -665,5 +665,5 @@ int main(void)
         cmocka_unit_test(test_malformed_binary_bodies),
         cmocka_unit_test(test_truncations_and_corruptions_never_crash),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

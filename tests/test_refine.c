@@ -771,5 +771,5 @@ int main(void)
         cmocka_unit_test(test_result_does_not_depend_on_threads),
         cmocka_unit_test(test_bad_meshes_are_refused),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

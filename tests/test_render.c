@@ -829,5 +829,5 @@ int main(void)
         cmocka_unit_test(test_command_writes_sheet_frames_and_gif),
         cmocka_unit_test(test_command_on_the_walking_figure),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

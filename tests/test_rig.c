@@ -314,5 +314,5 @@ int main(void)
         cmocka_unit_test(test_motion_errors_name_the_frame),
         cmocka_unit_test(test_shared_cesiumman_files_read),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

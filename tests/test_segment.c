@@ -362,5 +362,5 @@ int main(void)
         cmocka_unit_test(test_point_grid_finds_the_nearest_point),
         cmocka_unit_test(test_cesiumman_labels_and_bones),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

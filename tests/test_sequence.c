@@ -603,5 +603,5 @@ int main(void)
         cmocka_unit_test(test_run_cancel_poll_stops_between_steps),
         cmocka_unit_test(test_run_refuses_a_frame_in_other_units),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

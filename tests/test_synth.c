@@ -532,5 +532,5 @@ int main(void)
         cmocka_unit_test(test_options_defaults_and_errors),
         cmocka_unit_test(test_builds_and_heights_scale_the_body),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

@@ -830,5 +830,5 @@ int main(void)
         cmocka_unit_test(test_command_tracks_and_reports_against_truth),
         cmocka_unit_test(test_command_refuses_bad_usage_and_inputs),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

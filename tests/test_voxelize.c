@@ -680,5 +680,5 @@ int main(void)
         cmocka_unit_test(test_cesiumman_frames_are_solid_and_stable),
         cmocka_unit_test(test_command_writes_point_clouds),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

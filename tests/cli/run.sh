@@ -114,7 +114,7 @@ read -r articulated refined <<<"$endpoints"
 at_most "$refined" "$articulated" || fail "the refinement moved the s = 1 mesh away from the next input: $endpoints"
 
 # --- CesiumMan, every 3rd frame (8 -> 24 fps) --------------------------------
-data="$repo/../shared/data/cesiumman-walk"
+data="${MF_SHARED_DATA_DIR:-$repo/../shared/data}/cesiumman-walk"
 if [ -d "$data/frames" ]; then
     cesium=()
     for ((i = 0; i <= 45; i += 3)); do cesium+=("$(printf '%s/frames/frame_%03d.ply' "$data" "$i")"); done
@@ -125,12 +125,19 @@ if [ -d "$data/frames" ]; then
     ratio=$(ratio_of "$tmp/cesium/eval.json")
     echo "cesiumman, every 3rd frame: rigid chamfer ratio $ratio"
     at_most "$ratio" 0.60 || fail "cesiumman: chamfer ratio $ratio > 0.60"
+elif [ "${MF_REQUIRE_SHARED_DATA:-0}" = 1 ]; then
+    fail "MF_REQUIRE_SHARED_DATA=1 but $data/frames is missing"
 else
-    echo "skipped: no $data"
+    echo "skipped: cesiumman (no $data)"
+    skipped=1
 fi
 
 if [ "$failures" -ne 0 ]; then
     echo "$failures failure(s)" >&2
     exit 1
+fi
+if [ "${skipped:-0}" = 1 ]; then
+    echo "run tests passed, the CesiumMan block skipped"
+    exit 77 # CTest's SKIP_RETURN_CODE: shows as "Skipped", not "Passed"
 fi
 echo "all run tests passed"

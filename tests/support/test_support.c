@@ -65,12 +65,37 @@ const char *mf_test_cli(void)
     return MF_CLI_PATH;
 }
 
+const char *mf_test_shared_dir(void)
+{
+    const char *dir = getenv("MF_SHARED_DATA_DIR");
+    return dir && *dir ? dir : MF_SHARED_DATA_DIR;
+}
+
 const char *mf_test_shared(const char *relative)
 {
     static char path[2048];
-    snprintf(path, sizeof path, "%s/%s", MF_SHARED_DATA_DIR, relative);
+    snprintf(path, sizeof path, "%s/%s", mf_test_shared_dir(), relative);
     struct stat info;
     return stat(path, &info) == 0 ? path : NULL;
+}
+
+/* Tests run one after another in one process: a plain counter is enough. */
+static int skipped_tests = 0;
+
+void mf_test_note_skip(const char *what)
+{
+    const char *required = getenv("MF_REQUIRE_SHARED_DATA");
+    if (required && strcmp(required, "1") == 0)
+        fail_msg("MF_REQUIRE_SHARED_DATA=1 but %s does not hold (is %s there?)", what, mf_test_shared_dir());
+    print_message("skipped: %s\n", what);
+    skipped_tests++;
+}
+
+int mf_test_exit_status(int failed)
+{
+    if (failed)
+        return 1; /* not the count: 77 failures must not read as a skip */
+    return skipped_tests ? MF_TEST_SKIP_CODE : 0;
 }
 
 mf_mesh *mf_test_make_box(const float min[3], const float max[3])

@@ -28,18 +28,36 @@ int mf_test_system(const char *format, ...);
 /* Path of the midframe program under test. */
 const char *mf_test_cli(void);
 
-/* Path of a file under ../shared/data, or NULL when that file or folder is absent. */
+/* The shared data folder: $MF_SHARED_DATA_DIR when set, else ../shared/data beside the checkout. */
+const char *mf_test_shared_dir(void);
+
+/* Path of a file under the shared data folder, or NULL when that file or folder is absent. */
 const char *mf_test_shared(const char *relative);
 
 /* An axis-aligned closed box: 8 vertices, 12 outward-facing triangles. Caller frees. */
 mf_mesh *mf_test_make_box(const float min[3], const float max[3]);
 
+/* The exit code CTest reads as "skipped" (SKIP_RETURN_CODE in CMakeLists.txt). */
+#define MF_TEST_SKIP_CODE 77
+
+/* Records one skipped test; when MF_REQUIRE_SHARED_DATA=1 (CI, which has the
+ * shared data) fails it instead, naming what was missing. */
+void mf_test_note_skip(const char *what);
+
+/* Skips the current test unless cond holds (e.g. ../shared/data is there). */
 #define MF_TEST_SKIP_UNLESS(cond)                                                                    \
     do {                                                                                            \
         if (!(cond)) {                                                                              \
-            print_message("skipped: %s\n", #cond);                                                  \
+            mf_test_note_skip(#cond);                                                               \
             skip();                                                                                 \
         }                                                                                           \
     } while (0)
+
+/* The program's exit status from cmocka's count of failed tests: the failures
+ * when there are any, else MF_TEST_SKIP_CODE when a test was skipped, else 0. */
+int mf_test_exit_status(int failed);
+
+/* Runs the program's cmocka group; its skips show in CTest as "Skipped". */
+#define MF_TEST_RUN(tests) mf_test_exit_status(cmocka_run_group_tests(tests, NULL, NULL))
 
 #endif
