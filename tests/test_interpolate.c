@@ -301,6 +301,51 @@ static void test_rigid_swings_the_bone_along_the_great_circle_whatever_the_twist
     mf_mesh_free(mesh);
 }
 
+/* q and -q are one rotation: a torso turned by 10 deg but given as -q, and a
+ * forearm likewise, turn by 5 deg at s = 1/2, as the same poses given as +q
+ * do (the long way round would be 175 deg). */
+static void test_pose_interpolate_turns_a_negated_rotation_the_short_way(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    const double y_axis[3] = {0, 1, 0}, z_axis[3] = {0, 0, 1};
+    mf_pose start, positive, negative;
+    mf_pose_set_identity(&start);
+    mf_pose_set_identity(&positive);
+    mf_quat_from_axis_angle(positive.rotations[MF_SEGMENT_TORSO], y_axis, 10 * MF_PI / 180);
+    mf_quat_from_axis_angle(positive.rotations[MF_SEGMENT_LEFT_FOREARM], z_axis, 10 * MF_PI / 180);
+    negative = positive;
+    for (int i = 0; i < 4; i++) {
+        negative.rotations[MF_SEGMENT_TORSO][i] = -positive.rotations[MF_SEGMENT_TORSO][i];
+        negative.rotations[MF_SEGMENT_LEFT_FOREARM][i] = -positive.rotations[MF_SEGMENT_LEFT_FOREARM][i];
+    }
+    mf_pose half_positive, half_negative;
+    mf_pose_interpolate(&rig, &start, &positive, 0.5, &half_positive);
+    mf_pose_interpolate(&rig, &start, &negative, 0.5, &half_negative);
+    const int segments[2] = {MF_SEGMENT_TORSO, MF_SEGMENT_LEFT_FOREARM};
+    for (int k = 0; k < 2; k++) {
+        const double *q = half_negative.rotations[segments[k]], *p = half_positive.rotations[segments[k]];
+        double angle = 2 * acos(fmin(1.0, fabs(q[0]))) * 180 / MF_PI; /* of q or -q: the short way */
+        double turned = 2 * atan2(sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]), q[0]) * 180 / MF_PI;
+        print_message("%s at s = 1/2: %.6f deg (as -q), quaternion angle %.6f deg\n",
+                      mf_segment_name(segments[k]), angle, turned);
+        assert_true(fabs(angle - 5) < 1e-9);
+        assert_true(fabs(fabs(turned) - 5) < 1e-9 || fabs(fabs(turned) - 355) < 1e-9);
+        double dot = 0;
+        for (int i = 0; i < 4; i++)
+            dot += p[i] * q[i];
+        assert_true(fabs(fabs(dot) - 1) < 1e-12);
+    }
+    /* The posed joints agree to rounding. */
+    mf_rig posed_positive, posed_negative;
+    mf_pose_apply_rig(&rig, &half_positive, &posed_positive);
+    mf_pose_apply_rig(&rig, &half_negative, &posed_negative);
+    for (int j = 0; j < MF_JOINT_COUNT; j++)
+        assert_true(mf_v3_distance(posed_positive.joints[j], posed_negative.joints[j]) < 1e-12);
+    assert_true(mf_v3_distance(posed_positive.ends[MF_END_LEFT_HAND], posed_negative.ends[MF_END_LEFT_HAND]) < 1e-12);
+}
+
 /* The end-point correction: none at s = 0, all of it at s = 1 (x2 + d),
  * and in between the fraction s of it, turned with the limb on the arc
  * (s R(s) R(1)^-1 d) and straight on the chord (s d). */
@@ -591,6 +636,53 @@ static void test_joint_blend_closes_the_tear_and_keeps_the_ring_round(void **sta
     mf_mesh_free(mesh);
 }
 
+/* The dual-quaternion blend's sign fix, probed: a forearm bent 90 deg at the
+ * elbow, its rotation given once as q and once as -q, in the chord mode
+ * (MF_INTERP_LINEAR, where a segment's motion keeps the sign the pose gave
+ * it). The blended vertices at the elbow must land on the same points: DQS
+ * blends the upper arm's identity with q or -q along the short way. */
+static void test_joint_blend_is_the_same_for_q_and_minus_q(void **state)
+{
+    (void)state;
+    mf_rig rig;
+    make_rig(&rig);
+    mf_mesh *mesh = make_arm_mesh();
+    mf_binding *blended = bind_arm(mesh, 0.04);
+    mf_pose start, positive, negative;
+    mf_pose_set_identity(&start);
+    mf_pose_set_identity(&positive);
+    const double z_axis[3] = {0, 0, 1};
+    mf_quat_from_axis_angle(positive.rotations[MF_SEGMENT_LEFT_FOREARM], z_axis, MF_PI / 2);
+    negative = positive;
+    for (int i = 0; i < 4; i++)
+        negative.rotations[MF_SEGMENT_LEFT_FOREARM][i] = -positive.rotations[MF_SEGMENT_LEFT_FOREARM][i];
+    mf_interpolate_options options;
+    memset(&options, 0, sizeof options);
+    options.mode = MF_INTERP_LINEAR;
+    float *out_positive = malloc(3 * mesh->vertex_count * sizeof(float));
+    float *out_negative = malloc(3 * mesh->vertex_count * sizeof(float));
+    const double fractions[2] = {0.5, 1.0};
+    for (int f = 0; f < 2; f++) {
+        mf_interpolate_positions(mesh, blended, &rig, &start, &positive, fractions[f], &options, out_positive);
+        mf_interpolate_positions(mesh, blended, &rig, &start, &negative, fractions[f], &options, out_negative);
+        double worst = 0;
+        size_t blended_count = 0;
+        for (uint32_t v = 0; v < mesh->vertex_count; v++) {
+            blended_count += blended->partner_weights[v] > 0;
+            for (int a = 0; a < 3; a++)
+                worst = fmax(worst, fabs((double)out_positive[3 * v + a] - (double)out_negative[3 * v + a]));
+        }
+        print_message("s = %.1f: %zu blended vertices, largest difference between q and -q %.3g\n", fractions[f],
+                      blended_count, worst);
+        assert_true(blended_count > 0);
+        assert_true(worst < 1e-6);
+    }
+    free(out_positive);
+    free(out_negative);
+    mf_binding_free(blended);
+    mf_mesh_free(mesh);
+}
+
 /* xorshift: a fixed pseudo-random stream for the brute-force comparison. */
 static double next_random(uint64_t *state)
 {
@@ -842,12 +934,14 @@ int main(void)
         cmocka_unit_test(test_timing_does_not_overflow_on_long_sequences),
         cmocka_unit_test(test_rigid_keeps_a_turning_limb_long_and_linear_shortens_it),
         cmocka_unit_test(test_rigid_swings_the_bone_along_the_great_circle_whatever_the_twist),
+        cmocka_unit_test(test_pose_interpolate_turns_a_negated_rotation_the_short_way),
         cmocka_unit_test(test_correction_grows_with_s_and_turns_with_the_limb),
         cmocka_unit_test(test_midframe_keeps_triangles_colours_and_endpoints),
         cmocka_unit_test(test_smooth_timing_follows_an_accelerating_motion),
         cmocka_unit_test(test_smooth_timing_without_neighbours_is_the_constant_path),
         cmocka_unit_test(test_smooth_timing_in_midframe_positions),
         cmocka_unit_test(test_joint_blend_closes_the_tear_and_keeps_the_ring_round),
+        cmocka_unit_test(test_joint_blend_is_the_same_for_q_and_minus_q),
         cmocka_unit_test(test_binding_matches_brute_force),
         cmocka_unit_test(test_binding_rejects_bad_reference),
         cmocka_unit_test(test_results_do_not_depend_on_thread_count),

@@ -46,6 +46,52 @@ static void test_slerp_halfway_keeps_length_and_halves_angle(void **state)
     assert_true(fabs(mf_v3_length(out) - 1) < 1e-12);
 }
 
+/* q and -q are one rotation: slerp towards -q(10 deg) turns the short way,
+ * 5 deg at s = 1/2 (the long way round would be 175 deg). */
+static void test_slerp_takes_the_short_way_to_a_negated_quaternion(void **state)
+{
+    (void)state;
+    const double axis[3] = {0.3, 1, -0.2};
+    double identity[4], q[4], negated[4], half[4], expected[4];
+    mf_quat_identity(identity);
+    mf_quat_from_axis_angle(q, axis, 10 * MF_PI / 180);
+    for (int i = 0; i < 4; i++)
+        negated[i] = -q[i];
+    mf_quat_slerp(half, identity, negated, 0.5);
+    mf_quat_from_axis_angle(expected, axis, 5 * MF_PI / 180);
+    double v[3] = {1, 0.5, -2}, got[3], want[3];
+    mf_quat_rotate(half, v, got);
+    mf_quat_rotate(expected, v, want);
+    for (int i = 0; i < 3; i++)
+        assert_true(fabs(got[i] - want[i]) < 1e-12);
+    /* And near the end: 9 of the 10 degrees at s = 0.9. */
+    mf_quat_slerp(half, identity, negated, 0.9);
+    mf_quat_from_axis_angle(expected, axis, 9 * MF_PI / 180);
+    mf_quat_rotate(half, v, got);
+    mf_quat_rotate(expected, v, want);
+    for (int i = 0; i < 3; i++)
+        assert_true(fabs(got[i] - want[i]) < 1e-12);
+}
+
+/* Slerp at 1/3 of a 120 deg turn is a 40 deg turn, not a blend of the ends
+ * (the linear fallback is only for nearly equal rotations). */
+static void test_slerp_is_exact_at_a_third_of_a_wide_turn(void **state)
+{
+    (void)state;
+    const double axis[3] = {0, 0, 1};
+    double identity[4], q[4], third[4], expected[4];
+    mf_quat_identity(identity);
+    mf_quat_from_axis_angle(q, axis, 2 * MF_PI / 3);
+    mf_quat_slerp(third, identity, q, 1.0 / 3);
+    mf_quat_from_axis_angle(expected, axis, 2 * MF_PI / 9);
+    for (int i = 0; i < 4; i++)
+        assert_true(fabs(third[i] - expected[i]) < 1e-12);
+    /* Two rotations 20 deg apart: still the exact angle at s = 1/4, to 1e-9. */
+    mf_quat_from_axis_angle(q, axis, MF_PI / 9);
+    mf_quat_slerp(third, identity, q, 0.25);
+    assert_true(fabs(mf_quat_angle(third) - MF_PI / 36) < 1e-9);
+}
+
 static void test_box_helper_is_closed_and_bounded(void **state)
 {
     (void)state;
@@ -77,6 +123,8 @@ int main(void)
         cmocka_unit_test(test_quaternion_matches_matrix),
         cmocka_unit_test(test_euler_order_is_x_then_y_then_z),
         cmocka_unit_test(test_slerp_halfway_keeps_length_and_halves_angle),
+        cmocka_unit_test(test_slerp_takes_the_short_way_to_a_negated_quaternion),
+        cmocka_unit_test(test_slerp_is_exact_at_a_third_of_a_wide_turn),
         cmocka_unit_test(test_box_helper_is_closed_and_bounded),
     };
     return MF_TEST_RUN(tests);

@@ -350,6 +350,66 @@ static void test_hole_is_voted_solid(void **state)
     mf_mesh_free(holed);
 }
 
+/* A ball inside a sphere with a hole facing +x, on the axis of the tunnel:
+ * a ray along x through the hole crosses the far wall once and the ball
+ * twice, 3 crossings. An odd count says the ray leaked, so it votes nothing;
+ * pairing its first two crossings instead would fill the tunnel between the
+ * far wall and the ball. With 3 directions the other two keep the tunnel
+ * solid and the ball a cavity (nested shells of one orientation). */
+static void test_ray_with_three_crossings_votes_nothing(void **state)
+{
+    (void)state;
+    const double centre[3] = {0, 0, 0};
+    mf_mesh *sphere = mf_shape_ico_sphere(centre, 1.0, 2);
+    uint32_t facing_x = 0;
+    double best = -1;
+    for (uint32_t t = 0; t < sphere->triangle_count; t++) {
+        double x = 0;
+        for (int c = 0; c < 3; c++)
+            x += sphere->positions[3 * sphere->triangles[3 * t + c]];
+        if (x > best) {
+            best = x;
+            facing_x = t;
+        }
+    }
+    double axis[3] = {0, 0, 0}; /* (0, y, z) of the hole's centre */
+    for (int c = 0; c < 3; c++)
+        for (int a = 1; a < 3; a++)
+            axis[a] += sphere->positions[3 * sphere->triangles[3 * facing_x + c] + a] / 3.0;
+    mf_mesh *holed = mf_shape_remove_triangle(sphere, facing_x);
+    mf_mesh *ball = mf_shape_ico_sphere(axis, 0.3, 2);
+    mf_mesh *nested = mf_shape_merge(holed, ball);
+    mf_grid grid = fitted_grid(sphere, 64);
+    mf_volume *x_only = voxelize(nested, &grid, 1, 1);
+    mf_volume *voted = voxelize(nested, &grid, 0, 1);
+    mf_volume *holed_x_only = voxelize(holed, &grid, 1, 1);
+    print_message("holed sphere and ball: x rays only %zu inside, 3 directions %zu; holed sphere alone, x rays %zu\n",
+                  x_only->inside_count, voted->inside_count, holed_x_only->inside_count);
+    /* Between the far wall (x = -1) and the ball (x = -0.3), on the axis. */
+    const double probes[3][3] = {{-0.6, axis[1], axis[2]}, {-0.8, axis[1], axis[2]}, {-0.45, axis[1], axis[2]}};
+    for (int p = 0; p < 3; p++) {
+        double voxel[3];
+        mf_grid_world_to_voxel(&grid, probes[p], voxel);
+        int ci = (int)lround(voxel[0]), cj = (int)lround(voxel[1]), ck = (int)lround(voxel[2]);
+        assert_int_equal(occupied_at(x_only, ci, cj, ck), 0);
+        assert_int_equal(occupied_at(holed_x_only, ci, cj, ck), 0);
+        assert_int_equal(occupied_at(voted, ci, cj, ck), 1);
+    }
+    /* The ball's inside is a cavity along every direction. */
+    double voxel[3];
+    mf_grid_world_to_voxel(&grid, axis, voxel);
+    assert_int_equal(occupied_at(voted, (int)lround(voxel[0]), (int)lround(voxel[1]), (int)lround(voxel[2])), 0);
+    /* With x rays only, the ball's cavity is all that the ball changes off the tunnel. */
+    assert_true(x_only->inside_count < holed_x_only->inside_count);
+    mf_volume_free(x_only);
+    mf_volume_free(voted);
+    mf_volume_free(holed_x_only);
+    mf_mesh_free(sphere);
+    mf_mesh_free(holed);
+    mf_mesh_free(ball);
+    mf_mesh_free(nested);
+}
+
 /* Every triangle twice (own vertex copies, rotated corners): coincident
  * crossings of one orientation count once, so the solid is unchanged. */
 static void test_duplicated_shell_is_solid(void **state)
@@ -673,6 +733,7 @@ int main(void)
         cmocka_unit_test(test_analytic_solids_have_their_volume),
         cmocka_unit_test(test_rotated_cube_keeps_its_volume),
         cmocka_unit_test(test_hole_is_voted_solid),
+        cmocka_unit_test(test_ray_with_three_crossings_votes_nothing),
         cmocka_unit_test(test_duplicated_shell_is_solid),
         cmocka_unit_test(test_open_sheet_gives_surface_voxels_only),
         cmocka_unit_test(test_thin_parts_are_kept),

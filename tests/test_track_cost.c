@@ -1,0 +1,126 @@
+/* Tests for the tracker's cost of one candidate motion (track_cost.c): the
+ * mirror term's cap in every sampling mode (nearest / trilinear, L1 /
+ * Euclidean), and the trilinear samples between voxels, on hand-made
+ * one-row fields whose values are known exactly. */
+#include "test_support.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "track/track_internal.h"
+
+#define ROW 16
+
+/* A row of ROW voxels along x: the frame's field is 0 everywhere (the
+ * segment's one reference voxel, at the joint, costs nothing), the segment
+ * box's field is the distance x to the segment at x = 0. */
+typedef struct cost_fixture {
+    uint16_t frame_l1[ROW], box_l1[ROW];
+    float frame_euclidean[ROW], box_euclidean[ROW];
+    double reference[3], surface[3];
+    mf__segment_problem problem;
+} cost_fixture;
+
+static void fixture_init(cost_fixture *f, int euclidean, int trilinear, double surface_x, double cap)
+{
+    memset(f, 0, sizeof *f);
+    for (int i = 0; i < ROW; i++) {
+        f->frame_l1[i] = 0;
+        f->frame_euclidean[i] = 0;
+        f->box_l1[i] = (uint16_t)i;
+        f->box_euclidean[i] = (float)i;
+    }
+    const int32_t dims[3] = {ROW, 1, 1};
+    mf__segment_problem *p = &f->problem;
+    p->point_count = 1;
+    p->relative_points = f->reference;
+    p->outside_cost = 100;
+    p->trilinear = trilinear;
+    memcpy(p->frame.dims, dims, sizeof dims);
+    memcpy(p->box.dims, dims, sizeof dims);
+    if (euclidean) {
+        p->frame.euclidean = f->frame_euclidean;
+        p->box.euclidean = f->box_euclidean;
+    } else {
+        p->frame.l1 = f->frame_l1;
+        p->box.l1 = f->box_l1;
+    }
+    f->surface[0] = surface_x;
+    p->surface_count = 1;
+    p->relative_surface = f->surface;
+    p->reverse_weight = 0.5;
+    p->cap = cap;
+}
+
+static const double IDENTITY[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+static const double NO_TRANSLATION[3] = {0, 0, 0};
+
+/* A frame surface voxel 10 voxels from the segment costs the cap (3), not
+ * 10: far-away parts cannot dominate. In all four sampling modes. */
+static void test_mirror_term_is_capped_in_every_mode(void **state)
+{
+    (void)state;
+    for (int euclidean = 0; euclidean < 2; euclidean++) {
+        for (int trilinear = 0; trilinear < 2; trilinear++) {
+            cost_fixture f;
+            fixture_init(&f, euclidean, trilinear, 10.0, 3.0);
+            double cost = mf__segment_cost(&f.problem, IDENTITY, NO_TRANSLATION, INFINITY);
+            print_message("%s %s: cost %.9g (0 + 0.5 x min(10, cap 3))\n", euclidean ? "euclidean" : "l1",
+                          trilinear ? "trilinear" : "nearest", cost);
+            assert_true(fabs(cost - 0.5 * 3.0) < 1e-12);
+            /* Below the cap the distance itself counts. */
+            fixture_init(&f, euclidean, trilinear, 2.0, 3.0);
+            cost = mf__segment_cost(&f.problem, IDENTITY, NO_TRANSLATION, INFINITY);
+            assert_true(fabs(cost - 0.5 * 2.0) < 1e-12);
+        }
+    }
+}
+
+/* Trilinear sampling reads between voxels (2.25 at x = 2.25); nearest takes
+ * the voxel the point rounds to (2). A bound below the cost gives INFINITY. */
+static void test_trilinear_samples_between_voxels(void **state)
+{
+    (void)state;
+    for (int euclidean = 0; euclidean < 2; euclidean++) {
+        cost_fixture f;
+        fixture_init(&f, euclidean, 1, 2.25, 3.0);
+        double cost = mf__segment_cost(&f.problem, IDENTITY, NO_TRANSLATION, INFINITY);
+        assert_true(fabs(cost - 0.5 * 2.25) < 1e-12);
+        fixture_init(&f, euclidean, 0, 2.25, 3.0);
+        cost = mf__segment_cost(&f.problem, IDENTITY, NO_TRANSLATION, INFINITY);
+        assert_true(fabs(cost - 0.5 * 2.0) < 1e-12);
+        /* At the row's last voxel (15) the sample blends with itself: capped at 20. */
+        fixture_init(&f, euclidean, 1, 15.0, 20.0);
+        cost = mf__segment_cost(&f.problem, IDENTITY, NO_TRANSLATION, INFINITY);
+        assert_true(fabs(cost - 0.5 * 15.0) < 1e-12);
+        fixture_init(&f, euclidean, 1, 10.0, 3.0);
+        assert_true(isinf(mf__segment_cost(&f.problem, IDENTITY, NO_TRANSLATION, 1.0)));
+    }
+}
+
+/* The reference voxel moved off the frame's row is charged outside_cost;
+ * the surface voxel moved by the inverse motion reads the box there. */
+static void test_translation_moves_both_terms(void **state)
+{
+    (void)state;
+    cost_fixture f;
+    fixture_init(&f, 0, 1, 6.0, 8.0);
+    const double up[3] = {0, 5, 0}, along[3] = {2, 0, 0};
+    /* Off the row in y: the reference voxel is outside (100), the surface
+     * voxel maps back to y = -5, outside the box too (charged the cap). */
+    double cost = mf__segment_cost(&f.problem, IDENTITY, up, INFINITY);
+    assert_true(fabs(cost - (100 + 0.5 * 8.0)) < 1e-12);
+    /* Along x by 2: the frame reads 0 at x = 2, the surface voxel maps back to 4. */
+    cost = mf__segment_cost(&f.problem, IDENTITY, along, INFINITY);
+    assert_true(fabs(cost - 0.5 * 4.0) < 1e-12);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_mirror_term_is_capped_in_every_mode),
+        cmocka_unit_test(test_trilinear_samples_between_voxels),
+        cmocka_unit_test(test_translation_moves_both_terms),
+    };
+    return MF_TEST_RUN(tests);
+}
