@@ -642,7 +642,13 @@ static void test_cesiumman_frames(void **state)
     assert_int_equal(mf_surface_compare(a, b, &options, &next, &err), MF_OK);
     assert_true(self.chamfer < 1e-9);
     /* The figure is about 1.45 units tall; frames 1/24 s apart differ by a few thousandths. */
-    assert_true(next.chamfer > 1e-4 && next.chamfer < 0.05);
+    print_message("frames 0 and 1: chamfer %.6f, hausdorff95 %.6f, means %.6f / %.6f\n", next.chamfer,
+                  next.hausdorff95, next.a_to_b.mean, next.b_to_a.mean);
+    /* Seeded samples: the figures are exact for a method; 2% leaves room for
+     * summation order, not for another estimator (measured 0.002711, 0.009307). */
+    assert_true(fabs(next.chamfer / 0.002711 - 1) < 0.02);
+    assert_true(fabs(next.hausdorff95 / 0.009307 - 1) < 0.02);
+    assert_true(fabs(next.chamfer - 0.5 * (next.a_to_b.mean + next.b_to_a.mean)) < 1e-15);
     assert_true(next.hausdorff95 >= next.a_to_b.mean && next.hausdorff95 >= next.b_to_a.mean);
     mf_mesh_free(a);
     mf_mesh_free(b);

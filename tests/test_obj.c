@@ -133,6 +133,7 @@ static void test_corruptions_never_crash(void **state)
                         "f 1//2 3//2 4//2 2//2\n";
     size_t size = strlen(valid);
     uint32_t seed = 4242;
+    int accepted = 0, refused = 0;
     for (int round = 0; round < 4000; round++) {
         char *copy = malloc(size);
         memcpy(copy, valid, size);
@@ -148,13 +149,30 @@ static void test_corruptions_never_crash(void **state)
             }
         }
         mf_mesh *mesh = NULL;
-        if (mf_mesh_read_memory(copy, n, MF_MESH_FORMAT_OBJ, "x.obj", &mesh, NULL, NULL) == MF_OK) {
+        mf_error err;
+        memset(&err, 0, sizeof err);
+        mf_status status = mf_mesh_read_memory(copy, n, MF_MESH_FORMAT_OBJ, "x.obj", &mesh, NULL, &err);
+        if (status == MF_OK) {
+            accepted++;
+            assert_true(mesh->triangle_count > 0);
             for (size_t i = 0; i < 3 * (size_t)mesh->triangle_count; i++)
                 assert_true(mesh->triangles[i] < mesh->vertex_count);
+        } else {
+            /* A refusal: no mesh, a parse (or size) error, a message naming the file. */
+            refused++;
+            assert_null(mesh);
+            if (status != MF_ERROR_PARSE && status != MF_ERROR_LIMIT && status != MF_ERROR_INVALID)
+                fail_msg("round %d: status %d (%s)", round, (int)status, err.message);
+            if (strncmp(err.message, "x.obj: ", 7) != 0)
+                fail_msg("round %d: the message does not name the file: \"%s\"", round, err.message);
+            assert_true(strlen(err.message) > 12);
         }
         mf_mesh_free(mesh);
         free(copy);
     }
+    print_message("%d corruptions read, %d refused\n", accepted, refused);
+    /* Every truncation below the last face and most byte changes are refused. */
+    assert_true(refused > 2000 && accepted > 100);
 }
 
 static void test_writer_round_trip_with_colours(void **state)

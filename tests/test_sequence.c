@@ -154,6 +154,12 @@ static size_t count_entries(const char *dir, const char *prefix)
     return count;
 }
 
+/* The small run below, scored against the true frames (2,000 samples):
+ * every mid-frame's Chamfer (worst 0.00358 measured, output 1) and their sum
+ * over the repeated inputs' (0.220 measured), limits about 1.5x those. */
+#define MIDFRAME_CHAMFER_LIMIT 0.0054
+#define MIDFRAME_RATIO_LIMIT 0.33
+
 static void test_run_writes_inputs_and_midframes(void **state)
 {
     (void)state;
@@ -182,6 +188,7 @@ static void test_run_writes_inputs_and_midframes(void **state)
     assert_int_equal(count_entries(out, "frame_"), summary.output_count);
     assert_int_equal(count_entries(out, "."), 2); /* "." and "..": no temporary file left */
 
+    double midframe_sum = 0, repeat_sum = 0;
     for (uint64_t k = 0; k < summary.output_count; k++) {
         mf_mesh *frame = read_output(out, k);
         mf_mesh *source = NULL;
@@ -193,15 +200,28 @@ static void test_run_writes_inputs_and_midframes(void **state)
         if (k % 3 == 0) {
             assert_memory_equal(frame->positions, source->positions, 3 * sizeof(float) * source->vertex_count);
         } else {
-            /* A mid-frame moved: it is not the earlier input. */
-            double moved = 0;
-            for (uint32_t i = 0; i < 3 * source->vertex_count; i++)
-                moved = fmax(moved, fabs(frame->positions[i] - source->positions[i]));
-            assert_true(moved > 1e-3);
+            /* A mid-frame is close to the true frame at its time (CesiumMan's
+             * frame k: inputs every 3rd), far closer than the earlier input. */
+            char name[64];
+            snprintf(name, sizeof name, "cesiumman-walk/frames/frame_%03d.ply", (int)k);
+            mf_mesh *truth = NULL;
+            assert_int_equal(mf_mesh_read(mf_test_shared(name), &truth, NULL, NULL), MF_OK);
+            mf_metrics_options metrics = {2000, 1};
+            mf_surface_distance mid, repeat;
+            assert_int_equal(mf_surface_compare(frame, truth, &metrics, &mid, NULL), MF_OK);
+            assert_int_equal(mf_surface_compare(source, truth, &metrics, &repeat, NULL), MF_OK);
+            print_message("output %d: chamfer to the truth %.5f, the repeated input's %.5f\n", (int)k, mid.chamfer,
+                          repeat.chamfer);
+            assert_true(mid.chamfer <= MIDFRAME_CHAMFER_LIMIT);
+            midframe_sum += mid.chamfer;
+            repeat_sum += repeat.chamfer;
+            mf_mesh_free(truth);
         }
         mf_mesh_free(frame);
         mf_mesh_free(source);
     }
+    print_message("mid-frames over repeated inputs: chamfer ratio %.3f\n", midframe_sum / repeat_sum);
+    assert_true(midframe_sum <= MIDFRAME_RATIO_LIMIT * repeat_sum);
     mf_motion *motion = NULL;
     assert_int_equal(mf_motion_read(mf_test_join(out, "motion.json"), &motion, &err), MF_OK);
     assert_int_equal(motion->frame_count, CESIUM_INPUTS);

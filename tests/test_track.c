@@ -235,7 +235,10 @@ static void test_whole_voxel_shift_is_found_exactly(void **state)
  * Accuracy targets (errors in voxels of the 128 grid).
  * ------------------------------------------------------------------- */
 
-static void check_synthetic(mf_synth_motion motion, size_t step)
+/* Accepts a joint error up to about 1.5x the one measured (the figures in
+ * the callers' comments): enough for a change of rounding, not for a change
+ * of method (dropping the mirror term doubles the error on arms). */
+static void check_synthetic(mf_synth_motion motion, size_t step, double mean_limit, double max_limit)
 {
     fixture f;
     fixture_synth(motion, step, 128, &f);
@@ -245,8 +248,8 @@ static void check_synthetic(mf_synth_motion motion, size_t step)
     snprintf(what, sizeof what, "%s, every %zu%s frame, 30 fps", mf_synth_motion_name(motion), step,
              step == 1 ? "st" : "rd");
     print_score(what, &score);
-    assert_true(score.summary.mean <= 1.0);
-    assert_true(score.summary.max <= 3.0);
+    assert_true(score.summary.mean <= mean_limit);
+    assert_true(score.summary.max <= max_limit);
     /* No drift: the error does not build up over the sequence. */
     assert_true(score.last_frame_mean <= 2 * score.first_frame_mean);
     fixture_free(&f);
@@ -255,25 +258,25 @@ static void check_synthetic(mf_synth_motion motion, size_t step)
 static void test_synthetic_arms_every_frame(void **state)
 {
     (void)state;
-    check_synthetic(MF_SYNTH_MOTION_ARMS, 1);
+    check_synthetic(MF_SYNTH_MOTION_ARMS, 1, 0.09, 0.90); /* measured mean 0.059, max 0.594 */
 }
 
 static void test_synthetic_arms_every_third_frame(void **state)
 {
     (void)state;
-    check_synthetic(MF_SYNTH_MOTION_ARMS, 3);
+    check_synthetic(MF_SYNTH_MOTION_ARMS, 3, 0.075, 0.66); /* measured mean 0.048, max 0.438 */
 }
 
 static void test_synthetic_walk_every_frame(void **state)
 {
     (void)state;
-    check_synthetic(MF_SYNTH_MOTION_WALK, 1);
+    check_synthetic(MF_SYNTH_MOTION_WALK, 1, 0.91, 2.6); /* measured mean 0.607, max 1.747 */
 }
 
 static void test_synthetic_walk_every_third_frame(void **state)
 {
     (void)state;
-    check_synthetic(MF_SYNTH_MOTION_WALK, 3);
+    check_synthetic(MF_SYNTH_MOTION_WALK, 3, 0.77, 1.6); /* measured mean 0.510, max 1.055 */
 }
 
 static int load_cesiumman(size_t step, int resolution, fixture *f)
@@ -289,7 +292,8 @@ static int load_cesiumman(size_t step, int resolution, fixture *f)
     return 1;
 }
 
-static void check_cesiumman(size_t step)
+/* Limits about 1.5x the measured joint error (mean, max) and end error (mean). */
+static void check_cesiumman(size_t step, double mean_limit, double max_limit, double end_mean_limit)
 {
     fixture f;
     MF_TEST_SKIP_UNLESS(load_cesiumman(step, 128, &f));
@@ -305,9 +309,9 @@ static void check_cesiumman(size_t step)
     print_joints(&two);
     snprintf(what, sizeof what, "CesiumMan every %zu, one-sided", step);
     print_score(what, &one);
-    assert_true(two.summary.mean <= 1.2);
-    assert_true(two.summary.max <= 4.0);
-    assert_true(two.summary.end_mean_all <= 2.0);
+    assert_true(two.summary.mean <= mean_limit);
+    assert_true(two.summary.max <= max_limit);
+    assert_true(two.summary.end_mean_all <= end_mean_limit);
     /* The paper's one-sided cost loses limbs; the two-sided one must not be worse. */
     assert_true(two.summary.mean <= one.summary.mean);
     assert_true(two.summary.end_mean_all <= one.summary.end_mean_all);
@@ -317,13 +321,13 @@ static void check_cesiumman(size_t step)
 static void test_cesiumman_every_frame(void **state)
 {
     (void)state;
-    check_cesiumman(1);
+    check_cesiumman(1, 1.15, 3.4, 1.9); /* measured 0.775, 2.254, 1.265 (was <= 1.2, 4.0, 2.0) */
 }
 
 static void test_cesiumman_every_third_frame(void **state)
 {
     (void)state;
-    check_cesiumman(3);
+    check_cesiumman(3, 1.25, 3.3, 2.0); /* measured 0.834, 2.186, 1.361 (was <= 1.2, 4.0, 2.0) */
 }
 
 /* Without the manual labels, the nearest-bone segmentation of the rig. */
@@ -340,9 +344,9 @@ static void test_cesiumman_every_third_frame_from_the_rig_alone(void **state)
     fixture_score score;
     assert_int_equal(fixture_score_motion(&f, motion, errors, &score, &err), MF_OK);
     print_score("CesiumMan every 3, nearest bone", &score);
-    assert_true(score.summary.mean <= 1.2);
-    assert_true(score.summary.max <= 4.0);
-    assert_true(score.summary.end_mean_all <= 2.0);
+    assert_true(score.summary.mean <= 1.3);         /* measured 0.870 (was 1.2) */
+    assert_true(score.summary.max <= 4.0);          /* measured 2.964; 1.5x would be looser than before */
+    assert_true(score.summary.end_mean_all <= 1.8); /* measured 1.178 (was 2.0) */
     free(errors);
     mf_motion_free(motion);
     fixture_free(&f);
@@ -378,9 +382,9 @@ static void test_lost_limbs_are_recovered_at_large_steps(void **state)
     fixture_score recovered, plain;
     score_with_and_without_recovery(&f, "dance every 6th", &recovered, &plain);
     assert_true(plain.summary.max > 10.0); /* the case needs recovering */
-    assert_true(recovered.summary.mean <= 1.2);
-    assert_true(recovered.summary.max <= 3.5);
-    assert_true(recovered.summary.end_max_all <= 6.0);
+    assert_true(recovered.summary.mean <= 1.2);        /* measured 0.801 */
+    assert_true(recovered.summary.max <= 3.3);         /* measured 2.203 (was 3.5) */
+    assert_true(recovered.summary.end_max_all <= 3.3); /* measured 2.203 (was 6.0) */
     fixture_free(&f);
 }
 

@@ -2,9 +2,10 @@
 # End-to-end test of `midframe run`: usage errors, the output folder rules
 # (never into an input's folder, never over an earlier run unless --force),
 # -q, --preview, --fps-in/--fps-out, and the acceptance figures scored by
-# `midframe eval`: synthetic arms every 3rd frame (rigid mid-frames <= 30%
-# of the repeat baseline's Chamfer) and, when ../shared/data is there,
-# CesiumMan every 3rd frame (<= 60%).
+# `midframe eval`: synthetic arms every 3rd frame (rigid mid-frames <= 10.5%
+# of the repeat baseline's Chamfer, 7.0% measured) and, when ../shared/data
+# is there, CesiumMan every 3rd frame (<= 36%, 24.1% measured). The limits are
+# about 1.5x the measured ratios: dropping the mirror term doubles the arms'.
 # Usage: run.sh /path/to/midframe /path/to/repo
 set -eu
 midframe="$1"
@@ -84,11 +85,12 @@ expect 3 "$midframe" run "${rig[@]}" --interp linear "${inputs[@]}" -o "$tmp/out
 grep -q -- "--force" "$tmp/stderr" || fail "refusal to overwrite does not mention --force"
 [ "$(cksum <"$tmp/out/frame_000001.ply")" = "$before" ] || fail "a refused run changed an output"
 
-# Acceptance: rigid mid-frames at most 30% of the repeat baseline's Chamfer.
+# Acceptance: rigid mid-frames at most 10.5% of the repeat baseline's Chamfer
+# (0.0700 measured; the issue's first target was 30%).
 expect 0 "$midframe" eval -q --samples 5000 --step 3 --result "$tmp/out" "${truth[@]}"
 rigid=$(ratio_of "$tmp/out/eval.json")
 echo "synthetic arms, every 3rd frame: rigid chamfer ratio $rigid"
-at_most "$rigid" 0.30 || fail "synthetic arms: rigid chamfer ratio $rigid > 0.30"
+at_most "$rigid" 0.105 || fail "synthetic arms: rigid chamfer ratio $rigid > 0.105 (0.0700 measured)"
 at_most "$(jq -r '.summary.input_chamfer_max' "$tmp/out/eval.json")" 1e-9 ||
     fail "output frames at input times differ from the inputs"
 
@@ -124,7 +126,7 @@ if [ -d "$data/frames" ]; then
     expect 0 "$midframe" eval -q --samples 5000 --step 3 --result "$tmp/cesium" "${truth[@]}"
     ratio=$(ratio_of "$tmp/cesium/eval.json")
     echo "cesiumman, every 3rd frame: rigid chamfer ratio $ratio"
-    at_most "$ratio" 0.60 || fail "cesiumman: chamfer ratio $ratio > 0.60"
+    at_most "$ratio" 0.36 || fail "cesiumman: chamfer ratio $ratio > 0.36 (0.241 measured)"
 elif [ "${MF_REQUIRE_SHARED_DATA:-0}" = 1 ]; then
     fail "MF_REQUIRE_SHARED_DATA=1 but $data/frames is missing"
 else
