@@ -13,7 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../bench/track_fixture.h"
+#include "track_fixture.h"
 #include "base/internal.h"
 #include "base/mathx.h"
 

@@ -1,7 +1,9 @@
 /* Sequences with ground truth for the tracker's accuracy tests
  * (tests/test_track.c) and benchmark (bench/bench_track.c): the shared
  * CesiumMan walk or a synthetic motion, voxelized once on the sequence grid
- * and then tracked with any options. Only the public API is used. */
+ * and then tracked with any options. Only the public API is used, and no
+ * cmocka: the benchmarks include it too (benches may use tests/support/,
+ * tests never use bench/). */
 #ifndef MF_TRACK_FIXTURE_H
 #define MF_TRACK_FIXTURE_H
 
