@@ -4,7 +4,8 @@
  * with all threads; the index build; nearest points within a radius from
  * the smooth sphere's vertices onto the bumpy one (what the refinement of
  * refine.c asks, vertex after vertex); and, for scale, what a brute-force
- * nearest-triangle search would cost. Times are the best of a few runs.
+ * nearest-triangle search costs against the index on the same query
+ * points. Times are the best of a few runs, on both sides of every ratio.
  * Usage: bench_metrics [SUBDIVISIONS] (default 5: 20 * 4^5 = 20480 triangles). */
 #include <math.h>
 #include <omp.h>
@@ -94,25 +95,47 @@ static double time_vertex_queries(const mf_mesh *from, const mf_surface_index *t
     return best;
 }
 
-/* Seconds per nearest-point query by looping over every triangle. */
-static double brute_force_query_seconds(const mf_mesh *mesh, int queries)
+/* Query point q of a fixed set, inside the spheres' box. */
+static void fixed_query_point(int q, double out[3])
 {
-    double start = now_seconds(), sink = 0;
-    for (int q = 0; q < queries; q++) {
-        double p[3] = {sin(q * 1.3), cos(q * 0.7), sin(q * 2.1)}, best = INFINITY, closest[3];
-        for (uint32_t t = 0; t < mesh->triangle_count; t++) {
-            double c[3][3];
-            for (int v = 0; v < 3; v++)
-                for (int k = 0; k < 3; k++)
-                    c[v][k] = mesh->positions[3 * mesh->triangles[3 * t + (uint32_t)v] + (uint32_t)k];
-            best = fmin(best, mf_triangle_closest_point(p, c[0], c[1], c[2], closest, NULL));
+    out[0] = sin(q * 1.3);
+    out[1] = cos(q * 0.7);
+    out[2] = sin(q * 2.1);
+}
+
+/* Best of `repeats` runs (one thread) of nearest-point queries at the same
+ * `count` fixed points, seconds per query: by looping over every triangle
+ * of mesh (index NULL) or through the index. The same work and the same
+ * statistic on both sides, so their ratio is the index's gain. */
+static double time_fixed_queries(const mf_mesh *mesh, const mf_surface_index *index, int count, int repeats)
+{
+    omp_set_num_threads(1);
+    double best_run = INFINITY, sink = 0;
+    for (int r = 0; r < repeats; r++) {
+        double start = now_seconds();
+        for (int q = 0; q < count; q++) {
+            double p[3], closest[3], nearest = INFINITY;
+            fixed_query_point(q, p);
+            if (index) {
+                mf_surface_hit hit;
+                if (mf_surface_index_nearest(index, p, INFINITY, &hit))
+                    nearest = hit.distance;
+            } else {
+                for (uint32_t t = 0; t < mesh->triangle_count; t++) {
+                    double c[3][3];
+                    for (int v = 0; v < 3; v++)
+                        for (int k = 0; k < 3; k++)
+                            c[v][k] = mesh->positions[3 * mesh->triangles[3 * t + (uint32_t)v] + (uint32_t)k];
+                    nearest = fmin(nearest, mf_triangle_closest_point(p, c[0], c[1], c[2], closest, NULL));
+                }
+            }
+            sink += nearest;
         }
-        sink += best;
+        best_run = fmin(best_run, now_seconds() - start);
     }
-    double seconds = (now_seconds() - start) / queries;
     if (sink < 0)
         printf("impossible\n");
-    return seconds;
+    return best_run / count;
 }
 
 int main(int argc, char **argv)
@@ -151,7 +174,9 @@ int main(int argc, char **argv)
     const double radius = 0.1; /* twice the bump: every vertex finds its nearest point */
     uint32_t near_found = 0;
     double near = time_vertex_queries(a, index, radius, 5, &near_found);
-    double brute = brute_force_query_seconds(b, 50);
+    const int fixed_queries = 50;
+    double brute = time_fixed_queries(b, NULL, fixed_queries, 5);
+    double indexed = time_fixed_queries(b, index, fixed_queries, 5);
     uint32_t queries = 2 * one.samples;
 
     printf("surface metrics: %u vs %u triangles, %u samples per surface (%u nearest-point queries)\n",
@@ -167,8 +192,10 @@ int main(int argc, char **argv)
     printf("%-34s %8d %12.2f %14.0f\n", "vertex queries within 0.1 (one each)", 1, 1e3 * near,
            a->vertex_count / near);
     printf("%-34s %8d %12.2f %14.0f\n", "brute force (estimated)", 1, 1e3 * brute * queries, 1.0 / brute);
-    printf("\nspeed-up of %d threads over one: %.2fx (compare), %.2fx (queries); index over brute force: %.0fx\n",
-           all, t1 / tn, q1 / qn, brute * queries / q1);
+    printf("\nspeed-up of %d threads over one: %.2fx (compare), %.2fx (queries)\n", all, t1 / tn, q1 / qn);
+    printf("index over brute force: %.0fx (the same %d query points, best of 5 runs each, one thread: %.2f us "
+           "against %.0f us a query)\n",
+           brute / indexed, fixed_queries, 1e6 * indexed, 1e6 * brute);
     printf("vertex queries: %u vertices, %u found within %.1f, %.3f us each\n", a->vertex_count, near_found, radius,
            1e6 * near / a->vertex_count);
     mf_surface_index_free(index_a);

@@ -10,7 +10,9 @@
  *   MESH defaults to ../shared/data/cesiumman-walk/frames/frame_000.ply (beside
  *   the repository); without it a generated ellipsoid of ~50k triangles is used.
  *   A small mesh is also refined (x4, x12, x16 triangles) to show the scaling;
- *   the scipy comparison uses the 256 grid and the x12 (~56k triangle) mesh. */
+ *   the scipy comparison uses the 256 grid and the x12 (~56k triangle) mesh,
+ *   the same statistic (median CPU time of 7 runs, one thread) of the same
+ *   work (the output allocated in each run) on both sides. */
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -128,8 +130,30 @@ static int write_raw(const char *path, const void *data, size_t size)
     return (fclose(f) == 0 && written == size) ? 0 : -1;
 }
 
-/* Dumps the occupancy and our field, and lets the script time scipy on them. */
-static void compare_with_scipy(const char *dir, const mf_volume *vol, const uint16_t *l1, double ours_ms)
+/* The work scipy's distance_transform_cdt does, timed the way the script
+ * times it: the output allocated (and freed) in each run, median CPU time of
+ * REPEATS runs on one thread. */
+static double l1_with_allocation_ms(const mf_volume *vol)
+{
+    size_t n = mf_grid_voxel_count(&vol->grid);
+    double runs[REPEATS];
+    for (int r = 0; r < REPEATS; r++) {
+        double start = now_ms();
+        uint16_t *field = malloc(n * sizeof *field);
+        if (!field) {
+            fprintf(stderr, "bench_volume: out of memory\n");
+            exit(1);
+        }
+        mf_distance_compute_l1(vol->occupancy, vol->grid.dims, field);
+        free(field);
+        runs[r] = now_ms() - start;
+    }
+    return median(runs, REPEATS);
+}
+
+/* Dumps the occupancy and our field, and lets the script time scipy on them
+ * (the same statistic of the same work on both sides). */
+static void compare_with_scipy(const char *dir, const mf_volume *vol, const uint16_t *l1)
 {
     if (access("/usr/bin/python3", X_OK) != 0 ||
         system("/usr/bin/python3 -c 'import scipy.ndimage' 2>/dev/null") != 0) {
@@ -147,9 +171,10 @@ static void compare_with_scipy(const char *dir, const mf_volume *vol, const uint
     size_t n = mf_grid_voxel_count(&vol->grid);
     /* uint16 in the machine's order: the script reads little-endian (x86, arm). */
     if (write_raw(occ_path, vol->occupancy, n) == 0 && write_raw(l1_path, l1, n * sizeof *l1) == 0) {
-        snprintf(command, sizeof command, "OMP_NUM_THREADS=1 /usr/bin/python3 '%s/scipy_distance.py' %s %s %d %d %d %.3f 3",
+        double ours_ms = l1_with_allocation_ms(vol);
+        snprintf(command, sizeof command, "OMP_NUM_THREADS=1 /usr/bin/python3 '%s/scipy_distance.py' %s %s %d %d %d %.3f %d",
                  dir, occ_path, l1_path, (int)vol->grid.dims[0], (int)vol->grid.dims[1], (int)vol->grid.dims[2],
-                 ours_ms);
+                 ours_ms, REPEATS);
         fflush(stdout);
         if (system(command) != 0)
             printf("scipy comparison: the script failed or the values differ\n");
@@ -226,7 +251,6 @@ int main(int argc, char **argv)
 
     mf_volume *keep_volume = NULL;
     uint16_t *keep_l1 = NULL;
-    double keep_l1_ms = 0;
     static const int resolutions[] = {64, 128, 256, 512};
     for (size_t r = 0; r < sizeof resolutions / sizeof resolutions[0]; r++) {
         mf_grid_options opt = {0};
@@ -240,8 +264,6 @@ int main(int argc, char **argv)
                 continue; /* the largest grid once, to keep the run short */
             int keep = resolutions[r] == 256 && m == headline;
             timing t = measure(meshes[m], &grid, keep ? &keep_volume : NULL, keep ? &keep_l1 : NULL);
-            if (keep)
-                keep_l1_ms = t.l1;
             char dims[48];
             snprintf(dims, sizeof dims, "%dx%dx%d", (int)grid.dims[0], (int)grid.dims[1], (int)grid.dims[2]);
             printf("%10d %9u %15s %9zu %12.2f %8.2f %13.2f\n", resolutions[r], meshes[m]->triangle_count, dims,
@@ -274,7 +296,7 @@ int main(int argc, char **argv)
     }
     printf("\n");
     if (scipy && keep_volume)
-        compare_with_scipy(dir, keep_volume, keep_l1, keep_l1_ms);
+        compare_with_scipy(dir, keep_volume, keep_l1);
     mf_volume_free(keep_volume);
     free(keep_l1);
     for (int m = 0; m < 4; m++)
