@@ -1,6 +1,6 @@
 /* Tests for mesh file dispatch (mesh_io.c): round trips between every pair of
- * formats, format detection, atomic writes, the shared CesiumMan frames, and
- * the `info` and `convert` commands on known meshes. */
+ * formats, format detection, atomic writes and the shared CesiumMan frames
+ * (the `info` and `convert` commands: tests/cli/info_convert.sh). */
 #include "test_support.h"
 
 #include <dirent.h>
@@ -296,161 +296,7 @@ static void test_number_scanning_is_exact(void **state)
     assert_true(n == INT64_MIN);
 }
 
-/* ---------------------------------------------------------------------
- * The info and convert commands
- * ------------------------------------------------------------------- */
-
-static char *read_whole(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
-    static char text[65536];
-    size_t n = fread(text, 1, sizeof text - 1, f);
-    text[n] = '\0';
-    fclose(f);
-    return text;
-}
-
-/* The value printed after a label in the block of `midframe info` for file. */
-static const char *info_value(const char *output, const char *file, const char *label)
-{
-    static char value[256];
-    const char *block = strstr(output, file);
-    if (!block)
-        fail_msg("no block for %s in:\n%s", file, output);
-    char key[64];
-    snprintf(key, sizeof key, "\n  %s ", label);
-    const char *at = strstr(block, key);
-    if (!at)
-        fail_msg("no '%s' for %s", label, file);
-    at += strlen(key);
-    while (*at == ' ')
-        at++;
-    size_t n = strcspn(at, "\n");
-    snprintf(value, sizeof value, "%.*s", (int)n, at);
-    return value;
-}
-
-static void write_mesh(const char *path, const mf_mesh *mesh)
-{
-    mf_error err = {0};
-    if (mf_mesh_write(path, mesh, NULL, &err) != MF_OK)
-        fail_msg("%s", err.message);
-}
-
-static void test_info_figures(void **state)
-{
-    (void)state;
-    const char *dir = mf_test_make_tmpdir("io_info");
-    const float lo[3] = {0, 0, 0}, hi[3] = {1, 2, 3};
-    mf_mesh *cube = mf_test_make_box(lo, hi);
-    char cube_path[1024], open_path[1024], fin_path[1024], out_path[1024];
-    snprintf(cube_path, sizeof cube_path, "%s", mf_test_join(dir, "cube.ply"));
-    snprintf(open_path, sizeof open_path, "%s", mf_test_join(dir, "open.obj"));
-    snprintf(fin_path, sizeof fin_path, "%s", mf_test_join(dir, "fin.off"));
-    snprintf(out_path, sizeof out_path, "%s", mf_test_join(dir, "info.txt"));
-    write_mesh(cube_path, cube);
-
-    /* Open box: the two z = max triangles removed. */
-    mf_mesh *open = NULL;
-    assert_int_equal(mf_mesh_create(8, 10, 0, &open, NULL), MF_OK);
-    memcpy(open->positions, cube->positions, 24 * sizeof(float));
-    memcpy(open->triangles, cube->triangles, 6 * sizeof(uint32_t));
-    memcpy(open->triangles + 6, cube->triangles + 12, 24 * sizeof(uint32_t));
-    write_mesh(open_path, open);
-
-    /* Non-manifold: a fin triangle on the cube edge 0-1, with colours. */
-    mf_mesh *fin = NULL;
-    assert_int_equal(mf_mesh_create(9, 13, 1, &fin, NULL), MF_OK);
-    memcpy(fin->positions, cube->positions, 24 * sizeof(float));
-    fin->positions[24] = 0.5f;
-    fin->positions[25] = -1.0f;
-    fin->positions[26] = -1.0f;
-    memset(fin->colors, 200, 27);
-    memcpy(fin->triangles, cube->triangles, 36 * sizeof(uint32_t));
-    fin->triangles[36] = 0;
-    fin->triangles[37] = 1;
-    fin->triangles[38] = 8;
-    write_mesh(fin_path, fin);
-
-    int code = mf_test_system("'%s' info '%s' '%s' '%s' > '%s'", mf_test_cli(), cube_path, open_path, fin_path,
-                              out_path);
-    assert_int_equal(code, 0);
-    const char *out = read_whole(out_path);
-    assert_string_equal(info_value(out, "cube.ply", "format"), "ply binary_little_endian");
-    assert_string_equal(info_value(out, "cube.ply", "vertices"), "8");
-    assert_string_equal(info_value(out, "cube.ply", "triangles"), "12");
-    assert_string_equal(info_value(out, "cube.ply", "colours"), "no");
-    assert_string_equal(info_value(out, "cube.ply", "bounding box"), "[0, 0, 0] .. [1, 2, 3]");
-    assert_string_equal(info_value(out, "cube.ply", "boundary edges"), "0");
-    assert_string_equal(info_value(out, "cube.ply", "non-manifold"), "0 edges");
-    assert_string_equal(info_value(out, "cube.ply", "components"), "1");
-    assert_string_equal(info_value(out, "cube.ply", "closed"), "yes");
-
-    assert_string_equal(info_value(out, "open.obj", "format"), "obj");
-    assert_string_equal(info_value(out, "open.obj", "triangles"), "10");
-    assert_string_equal(info_value(out, "open.obj", "boundary edges"), "4");
-    assert_string_equal(info_value(out, "open.obj", "closed"), "no");
-
-    assert_string_equal(info_value(out, "fin.off", "format"), "off");
-    assert_string_equal(info_value(out, "fin.off", "colours"), "yes");
-    assert_string_equal(info_value(out, "fin.off", "boundary edges"), "2");
-    assert_string_equal(info_value(out, "fin.off", "non-manifold"), "1 edges");
-    assert_string_equal(info_value(out, "fin.off", "closed"), "no");
-    assert_string_equal(info_value(out, "fin.off", "bounding box"), "[0, -1, -1] .. [1, 2, 3]");
-
-    /* A bad file among good ones: the others are still shown, exit code 2. */
-    char bad_path[1024];
-    snprintf(bad_path, sizeof bad_path, "%s", mf_test_join(dir, "bad.ply"));
-    mf_test_write_text(bad_path, "ply\nformat ascii 9.9\nend_header\n");
-    code = mf_test_system("'%s' info '%s' '%s' > '%s' 2>&1", mf_test_cli(), bad_path, cube_path, out_path);
-    assert_int_equal(code, 2);
-    out = read_whole(out_path);
-    assert_non_null(strstr(out, "midframe: error: "));
-    assert_non_null(strstr(out, "bad.ply: line 2: unsupported PLY version 9.9"));
-    assert_string_equal(info_value(out, "cube.ply", "closed"), "yes");
-
-    mf_mesh_free(cube);
-    mf_mesh_free(open);
-    mf_mesh_free(fin);
-}
-
-static void test_convert_command(void **state)
-{
-    (void)state;
-    const char *dir = mf_test_make_tmpdir("io_convert");
-    mf_mesh *mesh = make_test_mesh(1, 21);
-    char in[1024], out[1024], text_out[1024];
-    snprintf(in, sizeof in, "%s", mf_test_join(dir, "in.ply"));
-    snprintf(out, sizeof out, "%s", mf_test_join(dir, "out.obj"));
-    snprintf(text_out, sizeof text_out, "%s", mf_test_join(dir, "out.txt"));
-    write_mesh(in, mesh);
-    const char *cli = mf_test_cli();
-    assert_int_equal(mf_test_system("'%s' convert '%s' '%s'", cli, in, out), 0);
-    mf_mesh *back = NULL;
-    mf_mesh_format found;
-    assert_int_equal(mf_mesh_read(out, &back, &found, NULL), MF_OK);
-    assert_int_equal(found, MF_MESH_FORMAT_OBJ);
-    assert_same_mesh(mesh, back, "convert ply -> obj");
-    mf_mesh_free(back);
-
-    assert_int_equal(mf_test_system("'%s' convert --format ply-be '%s' '%s'", cli, out, text_out), 0);
-    assert_int_equal(mf_mesh_read(text_out, &back, &found, NULL), MF_OK);
-    assert_int_equal(found, MF_MESH_FORMAT_PLY_BIG_ENDIAN);
-    assert_same_mesh(mesh, back, "convert obj -> ply-be");
-    mf_mesh_free(back);
-
-    /* Refusals: the same file (also by another name), bad inputs, bad outputs. */
-    assert_int_equal(mf_test_system("'%s' convert -q '%s' '%s' 2>/dev/null", cli, in, in), 1);
-    assert_int_equal(mf_test_system("cd '%s' && '%s' convert -q in.ply ./in.ply 2>/dev/null", dir, cli), 1);
-    assert_int_equal(mf_test_system("'%s' convert -q '%s/none.ply' '%s' 2>/dev/null", cli, dir, out), 2);
-    assert_int_equal(mf_test_system("'%s' convert -q '%s' '%s/no/dir/x.ply' 2>/dev/null", cli, in, dir), 3);
-    assert_int_equal(mf_test_system("'%s' convert -q '%s' '%s/x.unknown' 2>/dev/null", cli, in, dir), 1);
-    assert_int_equal(mf_test_system("'%s' convert --format stl '%s' '%s' 2>/dev/null", cli, in, out), 1);
-    assert_int_equal(mf_test_system("'%s' convert '%s' 2>/dev/null", cli, in), 1);
-    assert_int_equal(mf_test_system("'%s' convert --help > /dev/null", cli), 0);
-    mf_mesh_free(mesh);
-}
+/* The info and convert commands are tested in tests/cli/info_convert.sh. */
 
 int main(void)
 {
@@ -462,8 +308,6 @@ int main(void)
         cmocka_unit_test(test_missing_and_empty_files),
         cmocka_unit_test(test_writes_are_atomic_and_checked),
         cmocka_unit_test(test_cesiumman_frames),
-        cmocka_unit_test(test_info_figures),
-        cmocka_unit_test(test_convert_command),
     };
     return MF_TEST_RUN(tests);
 }

@@ -699,109 +699,59 @@ static void test_output_is_deterministic(void **state)
     mf_mesh_free(b);
 }
 
-/* ---- the command ---- */
+/* ---- the walking figure (the command's own behaviour is in tests/cli/render.sh) ---- */
 
-static void write_box_file(const char *path, float size)
-{
-    mf_mesh *box = make_box(-size, 0, -size, size, 2 * size, size);
-    mf_error err;
-    if (mf_mesh_write(path, box, NULL, &err) != MF_OK)
-        fail_msg("mf_mesh_write %s: %s", path, err.message);
-    mf_mesh_free(box);
-}
-
-static void assert_png_size(const char *path, int width, int height)
-{
-    int w = 0, h = 0, channels = 0;
-    uint8_t *decoded = stbi_load(path, &w, &h, &channels, 3);
-    if (!decoded)
-        fail_msg("%s: not a decodable PNG", path);
-    assert_int_equal(w, width);
-    assert_int_equal(h, height);
-    stbi_image_free(decoded);
-}
-
-static void test_command_writes_sheet_frames_and_gif(void **state)
-{
-    (void)state;
-    const char *dir = mf_test_make_tmpdir("render-cli");
-    char a[1024], b[1024], c[1024];
-    snprintf(a, sizeof a, "%s/frame_000.ply", dir);
-    snprintf(b, sizeof b, "%s/frame_001.ply", dir);
-    snprintf(c, sizeof c, "%s/frame_002.ply", dir);
-    write_box_file(a, 0.5f);
-    write_box_file(b, 0.75f);
-    write_box_file(c, 1.0f);
-    const char *cli = mf_test_cli();
-
-    /* A sheet: 3 cells of 64x48 in 2 columns; the caption strip of a 64-pixel cell is 18 pixels. */
-    assert_int_equal(mf_test_system("%s render -q --size 64x48 --columns 2 --input-every 2 %s %s %s -o %s/sheet.png",
-                                    cli, a, b, c, dir), 0);
-    assert_png_size(mf_test_join(dir, "sheet.png"), 128, 2 * (48 + 18));
-
-    /* One PNG a frame, exactly the requested size. */
-    assert_int_equal(mf_test_system("%s render -q --size 40 --view side %s %s %s -o %s/out/", cli, a, b, c, dir), 0);
-    for (int i = 0; i < 3; i++) {
-        char name[64];
-        snprintf(name, sizeof name, "out/frame_%06d.png", i);
-        assert_png_size(mf_test_join(dir, name), 40, 40);
-    }
-    assert_int_equal(count_entries(mf_test_join(dir, "out")), 3);
-
-    /* A GIF with the originals (frames 0 and 2) beside the three frames. */
-    assert_int_equal(mf_test_system("%s render -q --size 32 --fps 12.5 --no-captions --gif %s/anim.gif %s %s %s "
-                                    "--compare %s --compare %s", cli, dir, a, b, c, a, c), 0);
-    GifFileType *gif = open_gif(mf_test_join(dir, "anim.gif"));
-    assert_int_equal(gif->ImageCount, 3);
-    assert_int_equal(gif->SWidth, 64);
-    assert_int_equal(gif->SHeight, 32);
-    GraphicsControlBlock control;
-    assert_int_equal(DGifSavedExtensionToGCB(gif, 0, &control), GIF_OK);
-    assert_int_equal(control.DelayTime, 8);
-    DGifCloseFile(gif, NULL);
-
-    /* Usage errors (1), bad inputs (2), unwritable outputs (3). */
-    assert_int_equal(mf_test_system("%s render -q %s 2>/dev/null", cli, a), 1);
-    assert_int_equal(mf_test_system("%s render -q --color segments %s -o %s/x.png 2>/dev/null", cli, a, dir), 1);
-    assert_int_equal(mf_test_system("%s render -q --size 0x10 %s -o %s/x.png 2>/dev/null", cli, a, dir), 1);
-    assert_int_equal(mf_test_system("%s render -q --view diagonal %s -o %s/x.png 2>/dev/null", cli, a, dir), 1);
-    assert_int_equal(mf_test_system("%s render -q %s/none.ply -o %s/x.png 2>/dev/null", cli, dir, dir), 2);
-    assert_int_equal(mf_test_system("%s render -q %s -o %s/no/such/x.png 2>/dev/null", cli, a, dir), 3);
-    assert_int_equal(mf_test_system("%s render -q %s -o %s 2>/dev/null", cli, a, a), 1); /* not over an input */
-    assert_int_equal(mf_test_system("%s render --help >/dev/null", cli), 0);
-}
-
-static void test_command_on_the_walking_figure(void **state)
+/* CesiumMan frames 0..3 in segment colours with their skeletons, as
+ * `midframe render --color segments --labels --skeleton --input-every 3` draws
+ * them: every segment's hue shows, shaded, in the first cell. */
+static void test_walking_figure_shows_every_segment(void **state)
 {
     (void)state;
     const char *shared = mf_test_shared("cesiumman-walk/frames");
     MF_TEST_SKIP_UNLESS(shared != NULL);
-    char frames[2048], labels[2048], joints[2048];
-    snprintf(frames, sizeof frames, "%s", shared);
+    char frames_dir[2048], labels_path[2048];
+    snprintf(frames_dir, sizeof frames_dir, "%s", shared);
     shared = mf_test_shared("cesiumman-walk/labels.txt");
     MF_TEST_SKIP_UNLESS(shared != NULL);
-    snprintf(labels, sizeof labels, "%s", shared);
+    snprintf(labels_path, sizeof labels_path, "%s", shared);
     shared = mf_test_shared("cesiumman-walk/joints.json");
     MF_TEST_SKIP_UNLESS(shared != NULL);
-    snprintf(joints, sizeof joints, "%s", shared);
-    const char *dir = mf_test_make_tmpdir("render-cesiumman");
-    assert_int_equal(mf_test_system("%s render -q --size 100x120 --color segments --labels %s --skeleton %s "
-                                    "--input-every 3 %s/frame_000.ply %s/frame_001.ply %s/frame_002.ply "
-                                    "%s/frame_003.ply -o %s/sheet.png",
-                                    mf_test_cli(), labels, joints, frames, frames, frames, frames, dir), 0);
-    int w, h, channels;
-    uint8_t *sheet = stbi_load(mf_test_join(dir, "sheet.png"), &w, &h, &channels, 3);
-    assert_non_null(sheet);
+    mf_motion *joints = NULL;
+    assert_int_equal(mf_motion_read(shared, &joints, NULL), MF_OK);
+    uint8_t *labels = NULL;
+    size_t label_count = 0;
+    assert_int_equal(mf_labels_read(labels_path, &labels, &label_count, NULL), MF_OK);
+    mf_mesh *meshes[4];
+    mf_render_frame frames[4];
+    memset(frames, 0, sizeof frames);
+    for (int i = 0; i < 4; i++) {
+        char path[2100];
+        snprintf(path, sizeof path, "%s/frame_%03d.ply", frames_dir, i);
+        assert_int_equal(mf_mesh_read(path, &meshes[i], NULL, NULL), MF_OK);
+        assert_int_equal(label_count, meshes[i]->vertex_count);
+        frames[i].mesh = meshes[i];
+        frames[i].labels = labels;
+        frames[i].skeleton = &joints->frames[i].posed;
+        frames[i].number = i;
+        frames[i].kind = i % 3 == 0 ? MF_FRAME_KIND_INPUT : MF_FRAME_KIND_MID;
+    }
+    mf_render_options options;
+    memset(&options, 0, sizeof options);
+    options.color = MF_RENDER_COLOR_SEGMENTS;
+    options.width = 100;
+    options.height = 120;
+    mf_image *sheet = NULL;
+    assert_int_equal(mf_render_sheet(frames, 4, &options, &sheet, NULL), MF_OK);
+    int w = sheet->width;
     assert_int_equal(w, 400);
-    assert_true(h > 120);
-    /* Every segment's hue shows in the first cell. */
+    assert_true(sheet->height > 120);
     for (int segment = 0; segment < MF_SEGMENT_COUNT; segment++) {
         uint8_t hue[3];
         mf_render_segment_color(segment, hue);
         int found = 0;
         for (int y = 0; y < 120 && !found; y++)
             for (int x = 0; x < 100 && !found; x++) {
-                const uint8_t *p = pixel_at(sheet, w, x, y);
+                const uint8_t *p = pixel_at(sheet->pixels, w, x, y);
                 /* Shaded: a common factor on all three channels. */
                 double f = (double)p[0] / hue[0];
                 found = f > 0.3 && fabs(p[1] - f * hue[1]) < 4 && fabs(p[2] - f * hue[2]) < 4;
@@ -809,7 +759,11 @@ static void test_command_on_the_walking_figure(void **state)
         if (!found)
             fail_msg("segment %d's colour is not in the first cell", segment);
     }
-    stbi_image_free(sheet);
+    mf_image_free(sheet);
+    for (int i = 0; i < 4; i++)
+        mf_mesh_free(meshes[i]);
+    free(labels);
+    mf_motion_free(joints);
 }
 
 int main(void)
@@ -826,8 +780,7 @@ int main(void)
         cmocka_unit_test(test_gif_has_frames_delays_and_loops),
         cmocka_unit_test(test_gif_compare_repeats_originals),
         cmocka_unit_test(test_output_is_deterministic),
-        cmocka_unit_test(test_command_writes_sheet_frames_and_gif),
-        cmocka_unit_test(test_command_on_the_walking_figure),
+        cmocka_unit_test(test_walking_figure_shows_every_segment),
     };
     return MF_TEST_RUN(tests);
 }

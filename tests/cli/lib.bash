@@ -26,3 +26,45 @@ says() {
         sed "s/^/  $1: /" "$tmp/$1" >&2
     fi
 }
+
+# info_value FILE LABEL: the value after LABEL in the block of `midframe info`
+# (in $tmp/out) for the input whose path ends in FILE.
+info_value() {
+    awk -v file="$1" -v label="$2" '
+        /^[^ ]/ { inside = ($0 == file || substr($0, length($0) - length(file)) == "/" file) }
+        inside && index($0, "  " label " ") == 1 { sub("^  " label " +", ""); print; exit }' "$tmp/out"
+}
+
+# has_value FILE LABEL VALUE: `midframe info` said VALUE for LABEL of FILE.
+has_value() {
+    local got
+    got="$(info_value "$1" "$2")"
+    [ "$got" = "$3" ] || fail "info $1: $2 is '$got', expected '$3'"
+}
+
+# box_obj PATH [open] [X0 Y0 Z0 X1 Y1 Z1]: a box (default [0,1]x[0,2]x[0,3]) as
+# OBJ, the vertices and triangles of tests/support's mf_test_make_box (12
+# outward triangles). "open" (or "closed") first: with "open" the two z = max
+# triangles are left out.
+box_obj() {
+    local path="$1" kind="${2:-closed}"
+    local x0="${3:-0}" y0="${4:-0}" z0="${5:-0}" x1="${6:-1}" y1="${7:-2}" z1="${8:-3}"
+    {
+        printf 'v %s %s %s\n' "$x0" "$y0" "$z0" "$x1" "$y0" "$z0" "$x1" "$y1" "$z0" "$x0" "$y1" "$z0" \
+            "$x0" "$y0" "$z1" "$x1" "$y0" "$z1" "$x1" "$y1" "$z1" "$x0" "$y1" "$z1"
+        printf 'f 1 3 2\nf 1 4 3\n'
+        [ "$kind" = open ] || printf 'f 5 6 7\nf 5 7 8\n'
+        printf 'f 1 2 6\nf 1 6 5\nf 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n'
+    } >"$path"
+}
+
+# image_size FILE: "WIDTH HEIGHT" of a PNG (its IHDR) or a GIF (its screen).
+image_size() {
+    local magic
+    magic="$(head -c 4 "$1" | od -An -c | tr -d ' ')"
+    case "$magic" in
+    *PNG*) od -An -tu1 -j16 -N8 "$1" | awk '{ print $1 * 16777216 + $2 * 65536 + $3 * 256 + $4, $5 * 16777216 + $6 * 65536 + $7 * 256 + $8 }' ;;
+    GIF8) od -An -tu1 -j6 -N4 "$1" | awk '{ print $1 + 256 * $2, $3 + 256 * $4 }' ;;
+    *) echo "not an image" ;;
+    esac
+}
