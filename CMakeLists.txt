@@ -82,8 +82,7 @@ if(MF_TESTS)
   target_link_libraries(mf_test_support PUBLIC midframe ${CMOCKA_LIBRARY})
   target_compile_definitions(mf_test_support PUBLIC
     MF_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
-    MF_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    MF_CLI_PATH="$<TARGET_FILE:midframe_cli>")
+    MF_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   # Every test has a time limit (a hang fails within it instead of stalling CI):
   # MF_TEST_TIMEOUT seconds, 3x for the two slow ones (test_track and cli_run,
   # 25 s and 10 s on an idle 2-core box), 5x more under the sanitizers.
@@ -106,7 +105,6 @@ if(MF_TESTS)
     add_executable(${name} ${src})
     target_compile_options(${name} PRIVATE ${MF_WARNINGS} -Wno-missing-prototypes)
     target_link_libraries(${name} PRIVATE mf_test_support)
-    add_dependencies(${name} midframe_cli)
     add_test(NAME ${name} COMMAND ${name})
     # Passive OpenMP waiting: tests run side by side on few cores, where
     # spinning idle workers starve the busy ones (up to 7x slower).

@@ -155,18 +155,6 @@ static void test_missing_and_empty_files(void **state)
     assert_int_equal(mf_mesh_read(dir, &mesh, NULL, &err), MF_ERROR_IO);
 }
 
-static int count_entries(const char *dir)
-{
-    DIR *d = opendir(dir);
-    assert_non_null(d);
-    int n = 0;
-    struct dirent *entry;
-    while ((entry = readdir(d)) != NULL)
-        n += strcmp(entry->d_name, ".") != 0 && strcmp(entry->d_name, "..") != 0;
-    closedir(d);
-    return n;
-}
-
 static void test_writes_are_atomic_and_checked(void **state)
 {
     (void)state;
@@ -176,7 +164,7 @@ static void test_writes_are_atomic_and_checked(void **state)
     const char *path = mf_test_join(dir, "out.ply");
     mf_test_write_text(path, "old content");
     assert_int_equal(mf_mesh_write(path, mesh, NULL, &err), MF_OK);
-    assert_int_equal(count_entries(dir), 1); /* no temporary file left behind */
+    assert_int_equal((int)mf_test_count_entries(dir), 1); /* no temporary file left behind */
 
     /* A bad mesh is refused and the old file stays as it was. */
     mesh->triangles[5] = 99;
@@ -186,14 +174,14 @@ static void test_writes_are_atomic_and_checked(void **state)
     mf_mesh *back = NULL;
     assert_int_equal(mf_mesh_read(path, &back, NULL, &err), MF_OK);
     mf_mesh_free(back);
-    assert_int_equal(count_entries(dir), 1);
+    assert_int_equal((int)mf_test_count_entries(dir), 1);
 
     assert_int_equal(mf_mesh_write(mf_test_join(dir, "out.xyz"), mesh, NULL, &err), MF_ERROR_INVALID);
     assert_non_null(strstr(err.message, "cannot tell the mesh format"));
     mf_mesh_write_options ascii = {MF_MESH_FORMAT_PLY_ASCII};
     assert_int_equal(mf_mesh_write(mf_test_join(dir, "out.xyz"), mesh, &ascii, &err), MF_OK);
     assert_int_equal(mf_mesh_write(mf_test_join(dir, "no/such/dir.ply"), mesh, NULL, &err), MF_ERROR_IO);
-    assert_int_equal(count_entries(dir), 2);
+    assert_int_equal((int)mf_test_count_entries(dir), 2);
     mf_mesh_free(mesh);
 }
 

@@ -473,18 +473,6 @@ static void test_captions_appear_and_differ_by_kind(void **state)
 
 /* ---- files ---- */
 
-static int count_entries(const char *dir)
-{
-    DIR *d = opendir(dir);
-    assert_non_null(d);
-    int n = 0;
-    struct dirent *e;
-    while ((e = readdir(d)) != NULL)
-        n += strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0;
-    closedir(d);
-    return n;
-}
-
 static void test_png_written_is_decodable_and_sized(void **state)
 {
     (void)state;
@@ -508,7 +496,7 @@ static void test_png_written_is_decodable_and_sized(void **state)
     assert_memory_equal(decoded, image->pixels, 3u * 37 * 23);
     stbi_image_free(decoded);
     mf_image_free(image);
-    assert_int_equal(count_entries(dir), 1); /* no temporary file left behind */
+    assert_int_equal((int)mf_test_count_entries(dir), 1); /* no temporary file left behind */
 
     /* A sheet: 3 cells of 90x70 in 2 columns, with caption strips. */
     mf_mesh *box = make_box(0, 0, 0, 1, 2, 1);
@@ -526,7 +514,7 @@ static void test_png_written_is_decodable_and_sized(void **state)
     snprintf(path, sizeof path, "%s/missing/sheet.png", dir);
     assert_int_equal(mf_render_write_sheet(path, frames, 1, &options, &err), MF_ERROR_IO);
     assert_non_null(strstr(err.message, "missing/sheet.png"));
-    assert_int_equal(count_entries(dir), 2);
+    assert_int_equal((int)mf_test_count_entries(dir), 2);
     mf_mesh_free(box);
 
     /* Invalid options are reported, not clamped. */
@@ -634,7 +622,7 @@ static void test_gif_has_frames_delays_and_loops(void **state)
     DGifCloseFile(gif, NULL);
     for (int i = 0; i < 5; i++)
         mf_mesh_free(boxes[i]);
-    assert_int_equal(count_entries(dir), 1);
+    assert_int_equal((int)mf_test_count_entries(dir), 1);
 }
 
 static void test_gif_compare_repeats_originals(void **state)

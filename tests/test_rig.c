@@ -16,20 +16,6 @@ static const char *const rig_text =
     "\"right_hip\":[-0.1,0.9,0],\"right_knee\":[-0.1,0.5,0]},"
     "\"ends\":{\"head_top\":[0,1.7,0],\"left_hand\":[0.7,1.4,0.125]}}";
 
-static int count_entries(const char *dir)
-{
-    DIR *d = opendir(dir);
-    assert_non_null(d);
-    int count = 0;
-    struct dirent *entry;
-    while ((entry = readdir(d)) != NULL) {
-        if (strcmp(entry->d_name, ".") != 0 && strcmp(entry->d_name, "..") != 0)
-            count++;
-    }
-    closedir(d);
-    return count;
-}
-
 static void test_rig_reads_joints_and_optional_ends(void **state)
 {
     (void)state;
@@ -56,7 +42,7 @@ static void test_rig_reads_joints_and_optional_ends(void **state)
         for (int a = 0; a < 3; a++)
             assert_true(fabs(back.joints[j][a] - rig.joints[j][a]) <= 5e-7);
     assert_memory_equal(back.has_end, rig.has_end, sizeof rig.has_end);
-    assert_int_equal(count_entries(dir), 2); /* no temporary file left behind */
+    assert_int_equal((int)mf_test_count_entries(dir), 2); /* no temporary file left behind */
 }
 
 static void expect_rig_error(const char *text, mf_status status, const char *fragment)
@@ -219,7 +205,7 @@ static void test_motion_round_trips_in_both_formats(void **state)
         mf_motion_free(motion);
     }
     mf_motion_free(NULL);
-    assert_int_equal(count_entries(dir), 2);
+    assert_int_equal((int)mf_test_count_entries(dir), 2);
 }
 
 static void test_motion_errors_name_the_frame(void **state)
@@ -297,10 +283,10 @@ static void test_shared_cesiumman_files_read(void **state)
     const char *dir = mf_test_make_tmpdir("cesium");
     const char *copy = mf_test_join(dir, "joints.json");
     assert_int_equal(mf_motion_write(copy, motion, &err), MF_OK);
-    assert_int_equal(mf_test_system("cmp -s '%s' '%s'", joints_path, copy), 0);
+    assert_true(mf_test_same_file(joints_path, copy));
     const char *rig_copy = mf_test_join(dir, "rig.json");
     assert_int_equal(mf_rig_write(rig_copy, &rig, &err), MF_OK);
-    assert_int_equal(mf_test_system("cmp -s '%s' '%s'", rig_path, rig_copy), 0);
+    assert_true(mf_test_same_file(rig_path, rig_copy));
     mf_motion_free(motion);
 }
 

@@ -248,24 +248,6 @@ static void test_run_writes_inputs_and_midframes(void **state)
     free(f.labels);
 }
 
-/* Byte-for-byte equality of two files. */
-static int same_bytes(const char *a, const char *b)
-{
-    FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
-    int same = fa && fb;
-    while (same) {
-        int ca = fgetc(fa), cb = fgetc(fb);
-        same = ca == cb;
-        if (ca == EOF || cb == EOF)
-            break;
-    }
-    if (fa)
-        fclose(fa);
-    if (fb)
-        fclose(fb);
-    return same;
-}
-
 static void test_refined_run_is_thread_independent_and_blends_colours(void **state)
 {
     (void)state;
@@ -294,7 +276,7 @@ static void test_refined_run_is_thread_independent_and_blends_colours(void **sta
         mf_sequence_frame_name(k, MF_MESH_FORMAT_PLY, name, sizeof name);
         snprintf(a, sizeof a, "%s/%s", out[0], name);
         snprintf(b, sizeof b, "%s/%s", out[1], name);
-        assert_true(same_bytes(a, b));
+        assert_true(mf_test_same_file(a, b));
     }
     /* motion.json also holds each frame's tracking time: compare the poses. */
     mf_motion *motions[2];
@@ -418,9 +400,18 @@ static void make_synth(synth_fixture *f, const char *tag)
 {
     memset(f, 0, sizeof *f);
     snprintf(f->dir, sizeof f->dir, "%s", mf_test_make_tmpdir(tag));
-    assert_int_equal(mf_test_system("'%s' synth -q --motion walk --frames %d --resolution 40 --threads 1 -o '%s/seq'",
-                                    mf_test_cli(), SYNTH_FRAMES, f->dir),
-                     0);
+    /* What `midframe synth --motion walk --frames 6 --resolution 40` writes. */
+    mf_synth_options synth_options;
+    memset(&synth_options, 0, sizeof synth_options);
+    synth_options.motion = MF_SYNTH_MOTION_WALK;
+    synth_options.frames = SYNTH_FRAMES;
+    synth_options.resolution = 40;
+    mf_synth *synth = NULL;
+    assert_int_equal(mf_synth_create(&synth_options, &synth, NULL), MF_OK);
+    char seq[1100];
+    snprintf(seq, sizeof seq, "%s/seq", f->dir);
+    assert_int_equal(mf_synth_write(synth, seq, NULL, NULL, NULL), MF_OK);
+    mf_synth_free(synth);
     for (int i = 0; i < SYNTH_FRAMES; i++) {
         snprintf(f->paths[i], sizeof f->paths[i], "%s/seq/frame_%04d.ply", f->dir, i);
         f->inputs[i] = f->paths[i];
@@ -477,7 +468,7 @@ static void test_run_frame_unreadable_mid_run_leaves_complete_outputs(void **sta
     char out[1100], pristine[1100];
     snprintf(out, sizeof out, "%s/out", f.dir);
     snprintf(pristine, sizeof pristine, "%s/pristine.ply", f.dir);
-    assert_int_equal(mf_test_system("cp '%s' '%s'", f.inputs[4], pristine), 0);
+    mf_test_copy_file(f.inputs[4], pristine);
     mf_sequence_options options;
     synth_options(&options);
     /* The bounds pass has read frame 4; it breaks once two frames are tracked. */
@@ -498,7 +489,7 @@ static void test_run_frame_unreadable_mid_run_leaves_complete_outputs(void **sta
 
     /* A complete forced run, then a forced run that fails: the earlier run's
      * motion.json and its frames beyond the new run's go. */
-    assert_int_equal(mf_test_system("cp '%s' '%s'", pristine, f.inputs[4]), 0);
+    mf_test_copy_file(pristine, f.inputs[4]);
     options.force = 1;
     options.progress = NULL;
     status = mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options, &summary,
@@ -576,7 +567,7 @@ static void test_run_cancel_poll_stops_between_steps(void **state)
         mf_sequence_frame_name(k, MF_MESH_FORMAT_PLY, name, sizeof name);
         snprintf(a, sizeof a, "%s/%s", out, name);
         snprintf(b, sizeof b, "%s/%s", full, name);
-        assert_true(same_bytes(a, b));
+        assert_true(mf_test_same_file(a, b));
     }
     free(f.labels);
 }

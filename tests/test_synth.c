@@ -349,11 +349,13 @@ static void test_same_options_give_identical_files(void **state)
     omp_set_num_threads(2);
     assert_int_equal(mf_synth_write(b, dir_two, NULL, NULL, &err), MF_OK);
     omp_set_num_threads(threads);
-    assert_int_equal(mf_test_system("diff -r '%s' '%s' >/dev/null", dir_one, dir_two), 0);
-    assert_int_equal(mf_test_system("test -f '%s/frame_0004.ply' -a -f '%s/rig.json' -a -f '%s/labels.txt' "
-                                    "-a -f '%s/joints.json'", dir_one, dir_one, dir_one, dir_one), 0);
+    assert_true(mf_test_same_tree(dir_one, dir_two));
+    const char *expected[] = {"frame_0004.ply", "rig.json", "labels.txt", "joints.json"};
+    for (int i = 0; i < 4; i++)
+        if (!mf_test_is_file(mf_test_join(dir_one, expected[i])))
+            fail_msg("%s/%s is missing", dir_one, expected[i]);
     /* No temporary file is left behind. */
-    assert_int_equal(mf_test_system("test $(ls -A '%s' | wc -l) -eq 8", dir_one), 0);
+    assert_int_equal(mf_test_count_entries(dir_one), 8);
     mf_synth_free(a);
     mf_synth_free(b);
     mf_synth_free(other_seed);

@@ -1,9 +1,9 @@
 /* Tests for the motion estimation (track.c, track_cost.c, track_error.c)
- * and `midframe track`: exact cases (a frame tracked against itself, a
+ * (`midframe track` in tests/cli/track.sh): exact cases (a frame tracked against itself, a
  * whole-voxel shift), the accuracy targets on synthetic and CesiumMan
  * sequences, gradient versus full search, one- versus two-sided cost,
  * thread-count independence, a segment missing from a frame (held, its
- * cost NaN) and the command line. The full sweeps with
+ * cost NaN). The full sweeps with
  * timings live in bench/bench_track.c. */
 #include "test_support.h"
 
@@ -722,89 +722,7 @@ static void test_joint_errors_and_their_summary(void **state)
  * The command.
  * ------------------------------------------------------------------- */
 
-static void test_command_tracks_and_reports_against_truth(void **state)
-{
-    (void)state;
-    const char *data = mf_test_shared("cesiumman-walk/joints.json");
-    MF_TEST_SKIP_UNLESS(data != NULL);
-    char dir[2048];
-    snprintf(dir, sizeof dir, "%s", mf_test_shared("cesiumman-walk"));
-    const char *tmp = mf_test_make_tmpdir("track");
-    char out[2048], report[2048], log[2048];
-    snprintf(out, sizeof out, "%s/motion.json", tmp);
-    snprintf(report, sizeof report, "%s/report.txt", tmp);
-    snprintf(log, sizeof log, "%s/log.txt", tmp);
-    const char *cli = mf_test_cli();
-    int rc = mf_test_system("'%s' track --rig '%s/rig.json' --labels '%s/labels.txt' --truth '%s/joints.json' --fps 8 "
-                            "--resolution 64 '%s/frames/frame_000.ply' '%s/frames/frame_003.ply' "
-                            "'%s/frames/frame_006.ply' -o '%s' >'%s' 2>'%s'",
-                            cli, dir, dir, dir, dir, dir, dir, out, report, log);
-    assert_int_equal(rc, 0);
-    mf_motion *motion = NULL;
-    mf_error err;
-    assert_int_equal(mf_motion_read(out, &motion, &err), MF_OK);
-    assert_int_equal(motion->kind, MF_MOTION_TRACKED);
-    assert_int_equal(motion->frame_count, 3);
-    assert_true(fabs(motion->fps - 8) < 1e-12);
-    assert_true(motion->frames[2].evaluations > 0);
-    mf_motion_free(motion);
-    char *text = NULL;
-    size_t size = 0;
-    assert_int_equal(mf__file_read_all(report, &text, &size, &err), MF_OK);
-    assert_non_null(strstr(text, "truth step 3"));
-    assert_non_null(strstr(text, "all joints"));
-    assert_non_null(strstr(text, "left_knee"));
-    free(text);
-    /* Nearest-bone segmentation (no labels) reports its voxel counts. */
-    rc = mf_test_system("'%s' track --rig '%s/rig.json' --resolution 48 '%s/frames/frame_000.ply' "
-                        "'%s/frames/frame_001.ply' -o '%s' >/dev/null 2>'%s'",
-                        cli, dir, dir, dir, out, log);
-    assert_int_equal(rc, 0);
-    assert_int_equal(mf__file_read_all(log, &text, &size, &err), MF_OK);
-    assert_non_null(strstr(text, "nearest bone"));
-    assert_non_null(strstr(text, "right_shin"));
-    free(text);
-}
-
-static void test_command_refuses_bad_usage_and_inputs(void **state)
-{
-    (void)state;
-    const char *cli = mf_test_cli();
-    const char *tmp = mf_test_make_tmpdir("track-usage");
-    char rig[2048], mesh[2048], out[2048];
-    snprintf(rig, sizeof rig, "%s/rig.json", tmp);
-    snprintf(mesh, sizeof mesh, "%s/box.ply", tmp);
-    snprintf(out, sizeof out, "%s/out.json", tmp);
-    const float lo[3] = {0, 0, 0}, hi[3] = {1, 2, 1};
-    mf_mesh *box = mf_test_make_box(lo, hi);
-    mf_error err;
-    assert_int_equal(mf_mesh_write(mesh, box, NULL, &err), MF_OK);
-    mf_mesh_free(box);
-    mf_rig r;
-    memset(&r, 0, sizeof r);
-    for (int j = 0; j < MF_JOINT_COUNT; j++)
-        mf_v3_set(r.joints[j], 0.5, 1.0, 0.5);
-    r.joints[MF_JOINT_LEFT_KNEE][0] = 40.0; /* far outside the grid */
-    assert_int_equal(mf_rig_write(rig, &r, &err), MF_OK);
-    assert_int_equal(mf_test_system("'%s' track --help >/dev/null", cli), 0);
-    assert_int_equal(mf_test_system("'%s' track '%s' -o '%s' 2>/dev/null", cli, mesh, out), 1);       /* no --rig */
-    assert_int_equal(mf_test_system("'%s' track --rig '%s' '%s' 2>/dev/null", cli, rig, mesh), 1);   /* no -o */
-    assert_int_equal(mf_test_system("'%s' track --rig '%s' --cost both '%s' -o '%s' 2>/dev/null", cli, rig, mesh, out),
-                     1);
-    assert_int_equal(mf_test_system("'%s' track --rig '%s' '%s' -o '%s' 2>/dev/null", cli, rig, mesh, mesh), 1);
-    assert_int_equal(mf_test_system("'%s' track --rig '%s' '%s/missing.ply' -o '%s' 2>/dev/null", cli, rig, tmp, out),
-                     2);
-    assert_int_equal(mf_test_system("'%s' track --rig '%s' --resolution 32 '%s' -o '%s' 2>'%s/log'", cli, rig, mesh,
-                                    out, tmp),
-                     2);
-    char *text = NULL;
-    size_t size = 0;
-    char log[2048];
-    snprintf(log, sizeof log, "%s/log", tmp);
-    assert_int_equal(mf__file_read_all(log, &text, &size, &err), MF_OK);
-    assert_non_null(strstr(text, "left_knee"));
-    free(text);
-}
+/* The track command is tested in tests/cli/track.sh. */
 
 int main(void)
 {
@@ -831,8 +749,6 @@ int main(void)
         cmocka_unit_test(test_inside_share_reveals_a_limb_hidden_in_the_body),
         cmocka_unit_test(test_segment_missing_from_a_frame_is_held_and_flagged),
         cmocka_unit_test(test_joint_errors_and_their_summary),
-        cmocka_unit_test(test_command_tracks_and_reports_against_truth),
-        cmocka_unit_test(test_command_refuses_bad_usage_and_inputs),
     };
     return MF_TEST_RUN(tests);
 }

@@ -648,81 +648,7 @@ static void test_cesiumman_frames_are_solid_and_stable(void **state)
     assert_true(mean > 0.0506 * 0.97 && mean < 0.0518 * 1.03);
 }
 
-static void write_mesh(const char *path, const mf_mesh *mesh)
-{
-    mf_error err;
-    if (mf_mesh_write(path, mesh, NULL, &err) != MF_OK)
-        fail_msg("%s", err.message);
-}
-
-/* midframe voxelize end to end: one grid for both frames, point clouds of the
- * occupied voxel centres, refusals. */
-static void test_command_writes_point_clouds(void **state)
-{
-    (void)state;
-    const char *tmp = mf_test_make_tmpdir("voxelize");
-    char dir[1100], a_path[1200], b_path[1200], out[1200], cloud_path[1300];
-    snprintf(dir, sizeof dir, "%s", tmp);
-    snprintf(a_path, sizeof a_path, "%s/a.ply", dir);
-    snprintf(b_path, sizeof b_path, "%s/b.obj", dir);
-    snprintf(out, sizeof out, "%s/out", dir);
-    const double centre[3] = {0.5, 0.5, 0.5}, lo[3] = {1, 0, 0}, hi[3] = {2, 1, 3};
-    mf_mesh *a = mf_shape_ico_sphere(centre, 0.5, 3), *b = mf_shape_box(lo, hi, 2);
-    write_mesh(a_path, a);
-    write_mesh(b_path, b);
-    const char *cli = mf_test_cli();
-    assert_int_equal(mf_test_system("%s voxelize -q -r 40 %s %s -o %s", cli, a_path, b_path, out), 0);
-
-    /* The same grid as the command's: around both frames. */
-    float alo[3], ahi[3], blo[3], bhi[3], ulo[3], uhi[3];
-    mf_mesh_compute_bounds(a, alo, ahi);
-    mf_mesh_compute_bounds(b, blo, bhi);
-    for (int k = 0; k < 3; k++) {
-        ulo[k] = fminf(alo[k], blo[k]);
-        uhi[k] = fmaxf(ahi[k], bhi[k]);
-    }
-    mf_grid_options opt = {0};
-    opt.resolution = 40;
-    mf_grid grid;
-    assert_int_equal(mf_grid_fit(ulo, uhi, &opt, &grid, NULL), MF_OK);
-    const char *names[2] = {"a_voxels.ply", "b_voxels.ply"};
-    mf_mesh *inputs[2] = {a, b};
-    for (int f = 0; f < 2; f++) {
-        snprintf(cloud_path, sizeof cloud_path, "%s/%s", out, names[f]);
-        mf_mesh *cloud = NULL;
-        mf_error err;
-        assert_int_equal(mf_mesh_read(cloud_path, &cloud, NULL, &err), MF_OK);
-        mf_volume *vol = voxelize(inputs[f], &grid, 0, 0);
-        assert_int_equal(cloud->triangle_count, 0);
-        assert_int_equal(cloud->vertex_count, vol->occupied_count);
-        for (size_t n = 0; n < vol->occupied_count; n += 97) {
-            uint32_t v = vol->occupied[n];
-            double voxel[3] = {v % (uint32_t)grid.dims[0], v / (uint32_t)grid.dims[0] % (uint32_t)grid.dims[1],
-                               v / ((uint32_t)grid.dims[0] * (uint32_t)grid.dims[1])},
-                   world[3];
-            mf_grid_voxel_to_world(&grid, voxel, world);
-            for (int k = 0; k < 3; k++)
-                assert_true(fabs(cloud->positions[3 * n + k] - world[k]) < 1e-6);
-        }
-        mf_volume_free(vol);
-        mf_mesh_free(cloud);
-    }
-    /* Euclidean works too; an output that is (a link to) an input is refused,
-     * as are two inputs of one name, bad options and missing files. */
-    assert_int_equal(mf_test_system("%s voxelize -q -d euclidean --voxel-size 0.05 %s -o %s", cli, a_path, out), 0);
-    snprintf(cloud_path, sizeof cloud_path, "%s/a_voxels.ply", out);
-    assert_int_equal(mf_test_system("rm %s && ln -s %s %s", cloud_path, a_path, cloud_path), 0);
-    assert_int_equal(mf_test_system("%s voxelize -q %s -o %s 2>/dev/null", cli, a_path, out), 1);
-    assert_int_equal(mf_test_system("mkdir %s/sub && cp %s %s/sub/a.ply", dir, a_path, dir), 0);
-    assert_int_equal(mf_test_system("%s voxelize -q %s %s/sub/a.ply -o %s 2>/dev/null", cli, a_path, dir, out), 1);
-    assert_int_equal(mf_test_system("%s voxelize -q -d chebyshev %s -o %s 2>/dev/null", cli, a_path, out), 1);
-    assert_int_equal(mf_test_system("%s voxelize -q -r 40 -s 0.1 %s -o %s 2>/dev/null", cli, a_path, out), 1);
-    assert_int_equal(mf_test_system("%s voxelize -q %s 2>/dev/null", cli, a_path), 1);
-    assert_int_equal(mf_test_system("%s voxelize -q %s/missing.ply -o %s 2>/dev/null", cli, dir, out), 2);
-    assert_int_equal(mf_test_system("%s voxelize --help > /dev/null", cli), 0);
-    mf_mesh_free(a);
-    mf_mesh_free(b);
-}
+/* The voxelize command is tested in tests/cli/voxelize.sh. */
 
 int main(void)
 {
@@ -739,7 +665,6 @@ int main(void)
         cmocka_unit_test(test_thin_parts_are_kept),
         cmocka_unit_test(test_rejects_bad_input),
         cmocka_unit_test(test_cesiumman_frames_are_solid_and_stable),
-        cmocka_unit_test(test_command_writes_point_clouds),
     };
     return MF_TEST_RUN(tests);
 }

@@ -1,10 +1,10 @@
-/* Shared helpers for the test programs: temporary folders, files, the CLI, shared data. */
+/* Shared helpers for the test programs: temporary folders, files, shared data. */
+#include <dirent.h>
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "test_support.h"
@@ -47,22 +47,89 @@ void mf_test_write_text(const char *path, const char *text)
     mf_test_write_file(path, text, strlen(text));
 }
 
-int mf_test_system(const char *format, ...)
+void mf_test_copy_file(const char *from, const char *to)
 {
-    char command[8192];
-    va_list args;
-    va_start(args, format);
-    vsnprintf(command, sizeof command, format, args);
-    va_end(args);
-    int status = system(command);
-    if (status == -1 || !WIFEXITED(status))
-        return -1;
-    return WEXITSTATUS(status);
+    FILE *in = fopen(from, "rb");
+    if (!in)
+        fail_msg("cannot read %s: %s", from, strerror(errno));
+    FILE *out = fopen(to, "wb");
+    if (!out)
+        fail_msg("cannot write %s: %s", to, strerror(errno));
+    char buffer[65536];
+    size_t n;
+    while ((n = fread(buffer, 1, sizeof buffer, in)) > 0)
+        if (fwrite(buffer, 1, n, out) != n)
+            fail_msg("short write to %s", to);
+    fclose(in);
+    if (fclose(out) != 0)
+        fail_msg("cannot close %s", to);
 }
 
-const char *mf_test_cli(void)
+int mf_test_same_file(const char *a, const char *b)
 {
-    return MF_CLI_PATH;
+    FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
+    int same = fa && fb;
+    while (same) {
+        int ca = fgetc(fa), cb = fgetc(fb);
+        same = ca == cb;
+        if (ca == EOF || cb == EOF)
+            break;
+    }
+    if (fa)
+        fclose(fa);
+    if (fb)
+        fclose(fb);
+    return same;
+}
+
+int mf_test_is_file(const char *path)
+{
+    struct stat info;
+    return stat(path, &info) == 0 && S_ISREG(info.st_mode);
+}
+
+size_t mf_test_count_entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d)
+        fail_msg("cannot read the folder %s: %s", dir, strerror(errno));
+    size_t count = 0;
+    struct dirent *entry;
+    while ((entry = readdir(d)) != NULL)
+        count += strcmp(entry->d_name, ".") != 0 && strcmp(entry->d_name, "..") != 0;
+    closedir(d);
+    return count;
+}
+
+/* Every entry of a is in b with the same content (one direction). */
+static int tree_contained(const char *a, const char *b)
+{
+    DIR *d = opendir(a);
+    if (!d)
+        return 0;
+    int same = 1;
+    struct dirent *entry;
+    while (same && (entry = readdir(d)) != NULL) {
+        if (strcmp(entry->d_name, ".") == 0 || strcmp(entry->d_name, "..") == 0)
+            continue;
+        char pa[2048], pb[2048];
+        snprintf(pa, sizeof pa, "%s/%s", a, entry->d_name);
+        snprintf(pb, sizeof pb, "%s/%s", b, entry->d_name);
+        struct stat sa, sb;
+        if (stat(pa, &sa) != 0 || stat(pb, &sb) != 0 || S_ISDIR(sa.st_mode) != S_ISDIR(sb.st_mode))
+            same = 0;
+        else if (S_ISDIR(sa.st_mode))
+            same = mf_test_same_tree(pa, pb);
+        else
+            same = mf_test_same_file(pa, pb);
+    }
+    closedir(d);
+    return same;
+}
+
+int mf_test_same_tree(const char *a, const char *b)
+{
+    return tree_contained(a, b) && mf_test_count_entries(a) == mf_test_count_entries(b);
 }
 
 const char *mf_test_shared_dir(void)

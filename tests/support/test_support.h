@@ -1,4 +1,6 @@
-/* Helpers for the cmocka test programs. Include after <cmocka.h>'s prerequisites. */
+/* Helpers for the cmocka test programs. Include after <cmocka.h>'s prerequisites.
+ * The C tests test the library; the midframe program is tested by the scripts
+ * in tests/cli/. */
 #ifndef MF_TEST_SUPPORT_H
 #define MF_TEST_SUPPORT_H
 
@@ -22,11 +24,21 @@ void mf_test_write_file(const char *path, const void *data, size_t size);
 /* Writes a NUL-terminated string to path. */
 void mf_test_write_text(const char *path, const char *text);
 
-/* Runs a shell command (printf-style) and returns its exit status (-1 if it did not exit). */
-int mf_test_system(const char *format, ...);
+/* Copies a file byte for byte; fails the test on error. */
+void mf_test_copy_file(const char *from, const char *to);
 
-/* Path of the midframe program under test. */
-const char *mf_test_cli(void);
+/* 1 when the two files exist and hold the same bytes, else 0. */
+int mf_test_same_file(const char *a, const char *b);
+
+/* 1 when the two folders hold the same names, and files of the same bytes
+ * (sub-folders compared likewise), else 0. */
+int mf_test_same_tree(const char *a, const char *b);
+
+/* 1 when path is a regular file. */
+int mf_test_is_file(const char *path);
+
+/* Entries of a folder, "." and ".." not counted; fails the test if it cannot be read. */
+size_t mf_test_count_entries(const char *dir);
 
 /* The shared data folder: $MF_SHARED_DATA_DIR when set, else ../shared/data beside the checkout. */
 const char *mf_test_shared_dir(void);
