@@ -237,6 +237,32 @@ static void test_label_count_must_match_the_vertices(void **state)
     frame0_free(&f);
 }
 
+/* Two points at the same distance from the query, in cells the search
+ * visits in either order: the lower index wins both times (the documented
+ * tie rule that keeps the segmentation independent of the visiting order). */
+static void test_point_grid_breaks_ties_by_the_lower_index(void **state)
+{
+    (void)state;
+    const int32_t dims[3] = {16, 10, 10};
+    const double query[3] = {7.5, 5.25, 5.5};
+    for (int order = 0; order < 2; order++) {
+        double points[6] = {4.5, 5.25, 5.5, 10.5, 5.25, 5.5}; /* 3 voxels left and right of the query */
+        if (order) {
+            points[0] = 10.5;
+            points[3] = 4.5;
+        }
+        for (double cell = 1; cell <= 2; cell++) {
+            mf__point_grid grid;
+            memset(&grid, 0, sizeof grid);
+            assert_int_equal(mf__point_grid_build(&grid, dims, cell, points, 2, NULL), MF_OK);
+            double d2 = -1;
+            assert_int_equal(mf__point_grid_nearest(&grid, query, &d2), 0);
+            assert_true(fabs(d2 - 9.0) < 1e-12);
+            mf__point_grid_free(&grid);
+        }
+    }
+}
+
 static void test_point_grid_finds_the_nearest_point(void **state)
 {
     (void)state;
@@ -360,6 +386,7 @@ int main(void)
         cmocka_unit_test(test_a_segment_without_voxels_is_refused),
         cmocka_unit_test(test_label_count_must_match_the_vertices),
         cmocka_unit_test(test_point_grid_finds_the_nearest_point),
+        cmocka_unit_test(test_point_grid_breaks_ties_by_the_lower_index),
         cmocka_unit_test(test_cesiumman_labels_and_bones),
     };
     return MF_TEST_RUN(tests);

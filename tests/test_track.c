@@ -1,10 +1,10 @@
-/* Tests for the motion estimation (track.c, track_cost.c, track_error.c)
- * (`midframe track` in tests/cli/track.sh): exact cases (a frame tracked against itself, a
- * whole-voxel shift), the accuracy targets on synthetic and CesiumMan
- * sequences, gradient versus full search, one- versus two-sided cost,
- * thread-count independence, a segment missing from a frame (held, its
- * cost NaN). The full sweeps with
- * timings live in bench/bench_track.c. */
+/* Tests for the motion estimation (track.c, track_cost.c, track_error.c):
+ * exact cases (a frame tracked against itself, a whole-voxel shift), the
+ * accuracy targets on synthetic and CesiumMan sequences, gradient versus
+ * full search, one- versus two-sided cost, thread-count independence, a
+ * segment missing from a frame (held, its cost NaN). `midframe track` is
+ * tested in tests/cli/track.sh; the full sweeps with timings live in
+ * bench/bench_track.c. */
 #include "test_support.h"
 
 #include <math.h>
