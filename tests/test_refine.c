@@ -341,7 +341,9 @@ static void test_smoothing_keeps_the_field_smooth(void **state)
         mean_radial += (p[0] * d[0] + p[1] * d[1] + p[2] * d[2]) / 1.0;
     }
     mean_radial /= t1->vertex_count;
-    assert_true(mean_radial > 0.035 && mean_radial < 0.065);
+    print_message("mean radial displacement %.6f\n", mean_radial);
+    /* 0.05 apart, less the faceting of the two spheres: 0.0440 measured (was 0.035 .. 0.065). */
+    assert_true(mean_radial > 0.040 && mean_radial < 0.048);
     mf_refinement_free(rough);
     mf_refinement_free(smoothed);
     mf_surface_index_free(index);

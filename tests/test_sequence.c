@@ -557,7 +557,8 @@ static void test_run_cancel_poll_stops_between_steps(void **state)
                                      &summary, &err),
                      MF_ERROR_INTERRUPTED);
     assert_int_equal(counter.polls, total / 2);
-    assert_true(summary.output_count > 0 && summary.output_count < 16);
+    /* The polls come in a fixed order: 3 outputs before poll total / 2 (was: 1 to 15). */
+    assert_int_equal(summary.output_count, 3);
     assert_complete_prefix(out, summary.output_count);
     /* ... and equal to the complete run's. */
     char full[1100];
