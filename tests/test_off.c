@@ -153,14 +153,8 @@ static void test_corruptions_never_crash(void **state)
             for (size_t i = 0; i < 3 * (size_t)mesh->triangle_count; i++)
                 assert_true(mesh->triangles[i] < mesh->vertex_count);
         } else {
-            /* A refusal: no mesh, a parse (or size) error, a message naming the file. */
             refused++;
-            assert_null(mesh);
-            if (status != MF_ERROR_PARSE && status != MF_ERROR_LIMIT && status != MF_ERROR_INVALID)
-                fail_msg("round %d: status %d (%s)", round, (int)status, err.message);
-            if (strncmp(err.message, "x.off: ", 7) != 0)
-                fail_msg("round %d: the message does not name the file: \"%s\"", round, err.message);
-            assert_true(strlen(err.message) > 12);
+            mf_test_check_refusal(status, mesh, &err, "x.off", round);
         }
         mf_mesh_free(mesh);
         free(copy);

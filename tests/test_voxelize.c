@@ -306,13 +306,9 @@ static void test_rotated_cube_keeps_its_volume(void **state)
     mf_mesh_free(cube);
 }
 
-/* One triangle missing: the rays through the hole see an odd count and vote
- * nothing, the other two directions keep the voxels inside. */
-static void test_hole_is_voted_solid(void **state)
+/* The triangle of a sphere around the origin that lies farthest along +x. */
+static uint32_t triangle_facing_x(const mf_mesh *sphere)
 {
-    (void)state;
-    const double centre[3] = {0, 0, 0};
-    mf_mesh *sphere = mf_shape_ico_sphere(centre, 1.0, 2); /* 320 triangles: a big hole */
     uint32_t facing_x = 0;
     double best = -1;
     for (uint32_t t = 0; t < sphere->triangle_count; t++) {
@@ -324,6 +320,17 @@ static void test_hole_is_voted_solid(void **state)
             facing_x = t;
         }
     }
+    return facing_x;
+}
+
+/* One triangle missing: the rays through the hole see an odd count and vote
+ * nothing, the other two directions keep the voxels inside. */
+static void test_hole_is_voted_solid(void **state)
+{
+    (void)state;
+    const double centre[3] = {0, 0, 0};
+    mf_mesh *sphere = mf_shape_ico_sphere(centre, 1.0, 2); /* 320 triangles: a big hole */
+    uint32_t facing_x = triangle_facing_x(sphere);
     mf_mesh *holed = mf_shape_remove_triangle(sphere, facing_x);
     mf_grid grid = fitted_grid(sphere, 64);
     mf_volume *closed = voxelize(sphere, &grid, 0, 1);
@@ -361,17 +368,7 @@ static void test_ray_with_three_crossings_votes_nothing(void **state)
     (void)state;
     const double centre[3] = {0, 0, 0};
     mf_mesh *sphere = mf_shape_ico_sphere(centre, 1.0, 2);
-    uint32_t facing_x = 0;
-    double best = -1;
-    for (uint32_t t = 0; t < sphere->triangle_count; t++) {
-        double x = 0;
-        for (int c = 0; c < 3; c++)
-            x += sphere->positions[3 * sphere->triangles[3 * t + c]];
-        if (x > best) {
-            best = x;
-            facing_x = t;
-        }
-    }
+    uint32_t facing_x = triangle_facing_x(sphere);
     double axis[3] = {0, 0, 0}; /* (0, y, z) of the hole's centre */
     for (int c = 0; c < 3; c++)
         for (int a = 1; a < 3; a++)

@@ -90,8 +90,4 @@ expect 1 "convert --format stl" "$cli" convert --format stl "$tmp/in.ply" "$tmp/
 expect 1 "convert without an output" "$cli" convert "$tmp/in.ply"
 expect 0 "convert --help" "$cli" convert --help
 
-if [ "$failures" -ne 0 ]; then
-    echo "$failures check(s) failed" >&2
-    exit 1
-fi
-echo "info_convert.sh: all checks passed"
+finish info_convert.sh

@@ -68,3 +68,29 @@ image_size() {
     *) echo "not an image" ;;
     esac
 }
+
+# shared_cesiumman REPO WHAT: true when the CesiumMan folder ($MF_SHARED_DATA_DIR,
+# else ../shared/data beside REPO) is there, its path in $data. Otherwise
+# records a skip of WHAT ($skipped=1), or a failure when MF_REQUIRE_SHARED_DATA=1.
+shared_cesiumman() {
+    data="${MF_SHARED_DATA_DIR:-$1/../shared/data}/cesiumman-walk"
+    [ -d "$data/frames" ] && return 0
+    if [ "${MF_REQUIRE_SHARED_DATA:-0}" = 1 ]; then
+        fail "MF_REQUIRE_SHARED_DATA=1 but $data/frames is missing"
+    else
+        echo "skipped: $2 (no $data)"
+        skipped=1
+    fi
+    return 1
+}
+
+# finish NAME: exits 1 after failures, 77 (CTest's "Skipped") after a skip, else 0.
+finish() {
+    if [ "$failures" -ne 0 ]; then
+        echo "$failures check(s) failed" >&2
+        exit 1
+    fi
+    [ "${skipped:-0}" = 0 ] || { echo "$1: passed, some checks skipped"; exit 77; }
+    echo "$1: all checks passed"
+    exit 0
+}

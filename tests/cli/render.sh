@@ -86,23 +86,11 @@ expect 1 "over an input" "$cli" render -q "$a" -o "$a"
 expect 0 "render --help" "$cli" render --help
 
 # The walking figure in segment colours with its skeleton: 4 cells of 100x120 in one row.
-data="${MF_SHARED_DATA_DIR:-$repo/../shared/data}/cesiumman-walk"
-skipped=0
-if [ -d "$data/frames" ]; then
+if shared_cesiumman "$repo" "cesiumman sheet"; then
     expect 0 "CesiumMan sheet" "$cli" render -q --size 100x120 --color segments --labels "$data/labels.txt" \
         --skeleton "$data/joints.json" --input-every 3 "$data"/frames/frame_00{0,1,2,3}.ply -o "$tmp/cesium.png"
     read -r width height <<<"$(image_size "$tmp/cesium.png")"
     [ "$width" = 400 ] && [ "$height" -gt 120 ] || fail "the CesiumMan sheet is ${width}x$height, not 400 x (> 120)"
-elif [ "${MF_REQUIRE_SHARED_DATA:-0}" = 1 ]; then
-    fail "MF_REQUIRE_SHARED_DATA=1 but $data/frames is missing"
-else
-    echo "skipped: cesiumman sheet (no $data)"
-    skipped=1
 fi
 
-if [ "$failures" -ne 0 ]; then
-    echo "$failures check(s) failed" >&2
-    exit 1
-fi
-[ "$skipped" = 0 ] || { echo "render.sh: passed, the CesiumMan sheet skipped"; exit 77; }
-echo "render.sh: all checks passed"
+finish render.sh

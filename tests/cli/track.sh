@@ -44,9 +44,7 @@ expect 2 "a joint off the grid" "$cli" track --rig "$rig" --resolution 32 "$mesh
 says err "left_knee" "the joint off the grid is named"
 
 # --- CesiumMan -----------------------------------------------------------------------
-data="${MF_SHARED_DATA_DIR:-$repo/../shared/data}/cesiumman-walk"
-skipped=0
-if [ -d "$data/frames" ]; then
+if shared_cesiumman "$repo" "cesiumman tracking"; then
     expect 0 "track CesiumMan 0, 3, 6 against the truth" "$cli" track --rig "$data/rig.json" \
         --labels "$data/labels.txt" --truth "$data/joints.json" --fps 8 --resolution 64 \
         "$data/frames/frame_000.ply" "$data/frames/frame_003.ply" "$data/frames/frame_006.ply" -o "$out"
@@ -79,16 +77,6 @@ if [ -d "$data/frames" ]; then
     total=$(sed -n 's/^frame 0: \([0-9]*\) reference voxels (nearest bone):$/\1/p' "$tmp/err")
     sum=$(awk '/^  [a-z_]+ +[0-9]+ voxels$/ { s += $2; n++ } END { if (n == 10) print s }' "$tmp/err")
     [ -n "$total" ] && [ "$total" = "$sum" ] || fail "the segments' voxels ($sum) do not add up to $total"
-elif [ "${MF_REQUIRE_SHARED_DATA:-0}" = 1 ]; then
-    fail "MF_REQUIRE_SHARED_DATA=1 but $data/frames is missing"
-else
-    echo "skipped: cesiumman tracking (no $data)"
-    skipped=1
 fi
 
-if [ "$failures" -ne 0 ]; then
-    echo "$failures check(s) failed" >&2
-    exit 1
-fi
-[ "$skipped" = 0 ] || { echo "track.sh: passed, the CesiumMan block skipped"; exit 77; }
-echo "track.sh: all checks passed"
+finish track.sh

@@ -56,8 +56,4 @@ expect 1 "no -o" "$cli" voxelize -q "$a"
 expect 2 "a missing file" "$cli" voxelize -q "$tmp/missing.ply" -o "$tmp/x"
 expect 0 "voxelize --help" "$cli" voxelize --help
 
-if [ "$failures" -ne 0 ]; then
-    echo "$failures check(s) failed" >&2
-    exit 1
-fi
-echo "voxelize.sh: all checks passed"
+finish voxelize.sh

@@ -165,6 +165,19 @@ int mf_test_exit_status(int failed)
     return skipped_tests ? MF_TEST_SKIP_CODE : 0;
 }
 
+void mf_test_check_refusal(mf_status status, const mf_mesh *mesh, const mf_error *err, const char *name, int round)
+{
+    if (mesh)
+        fail_msg("round %d: a refused read returned a mesh", round);
+    if (status != MF_ERROR_PARSE && status != MF_ERROR_LIMIT && status != MF_ERROR_INVALID)
+        fail_msg("round %d: status %d (%s)", round, (int)status, err->message);
+    size_t length = strlen(name);
+    if (strncmp(err->message, name, length) != 0 || strncmp(err->message + length, ": ", 2) != 0)
+        fail_msg("round %d: the message does not name the file: \"%s\"", round, err->message);
+    if (strlen(err->message) <= length + 4)
+        fail_msg("round %d: the message says nothing: \"%s\"", round, err->message);
+}
+
 mf_mesh *mf_test_make_box(const float min[3], const float max[3])
 {
     static const uint32_t faces[12][3] = {

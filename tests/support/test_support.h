@@ -46,6 +46,11 @@ const char *mf_test_shared_dir(void);
 /* Path of a file under the shared data folder, or NULL when that file or folder is absent. */
 const char *mf_test_shared(const char *relative);
 
+/* A reader's refusal of a corrupted file (attempt number `round`): no mesh,
+ * a parse, size or validity error, and a message that starts with the file's
+ * name and says more. */
+void mf_test_check_refusal(mf_status status, const mf_mesh *mesh, const mf_error *err, const char *name, int round);
+
 /* An axis-aligned closed box: 8 vertices, 12 outward-facing triangles. Caller frees. */
 mf_mesh *mf_test_make_box(const float min[3], const float max[3]);
 
