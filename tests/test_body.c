@@ -178,6 +178,32 @@ static void test_global_rotations_match_the_relative_chain(void **state)
     assert_near3(via_matrix, p, 1e-12);
 }
 
+/* A motion file's 6-decimal quaternion is only nearly unit (the reader
+ * allows 1e-3): the pose must turn by the rotation it stands for, not scale
+ * the limbs by its length. */
+static void test_nearly_unit_quaternions_only_rotate(void **state)
+{
+    (void)state;
+    mf_rig rest = make_rig(), unit_posed, long_posed;
+    mf_pose unit, lengthened;
+    mf_pose_set_identity(&unit);
+    const double z_axis[3] = {0, 0, 1}, x_axis[3] = {1, 0, 0};
+    mf_quat_from_axis_angle(unit.rotations[MF_SEGMENT_TORSO], z_axis, 0.5);
+    mf_quat_from_axis_angle(unit.rotations[MF_SEGMENT_LEFT_UPPER_ARM], x_axis, -0.7);
+    mf_quat_from_axis_angle(unit.rotations[MF_SEGMENT_LEFT_FOREARM], z_axis, 1.1);
+    lengthened = unit;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        for (int i = 0; i < 4; i++)
+            lengthened.rotations[s][i] *= 1.0009;
+    mf_pose_apply_rig(&rest, &unit, &unit_posed);
+    mf_pose_apply_rig(&rest, &lengthened, &long_posed);
+    for (int j = 0; j < MF_JOINT_COUNT; j++)
+        assert_true(mf_v3_distance(unit_posed.joints[j], long_posed.joints[j]) < 1e-12);
+    for (int e = 0; e < MF_END_COUNT; e++)
+        if (rest.has_end[e])
+            assert_true(mf_v3_distance(unit_posed.ends[e], long_posed.ends[e]) < 1e-12);
+}
+
 static void test_ends_only_where_the_rest_rig_has_them(void **state)
 {
     (void)state;
@@ -258,6 +284,7 @@ int main(void)
         cmocka_unit_test(test_torso_turns_about_its_centre_and_translates),
         cmocka_unit_test(test_child_joint_is_carried_by_parent),
         cmocka_unit_test(test_global_rotations_match_the_relative_chain),
+        cmocka_unit_test(test_nearly_unit_quaternions_only_rotate),
         cmocka_unit_test(test_ends_only_where_the_rest_rig_has_them),
         cmocka_unit_test(test_forward_kinematics_reproduces_cesiumman),
     };
