@@ -410,6 +410,43 @@ static void test_motion_frame_missing_a_joint_is_named(void **state)
     assert_null(motion);
 }
 
+/* A rotation read from a file must be a unit quaternion to 1e-3 (a file
+ * holds 6 decimals): length 1.0005 is read, 1.005 is refused by name. */
+static void test_motion_rotation_must_be_nearly_unit(void **state)
+{
+    (void)state;
+    const double lengths[2] = {1.0005, 1.005};
+    for (int k = 0; k < 2; k++) {
+        char rotations[1024] = "";
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+            size_t used = strlen(rotations);
+            if (s == MF_SEGMENT_LEFT_FOREARM)
+                snprintf(rotations + used, sizeof rotations - used, ",\"%s\":[%.6f,0,0,0]", mf_segment_name(s),
+                         lengths[k]);
+            else
+                snprintf(rotations + used, sizeof rotations - used, "%s\"%s\":[1,0,0,0]", s ? "," : "",
+                         mf_segment_name(s));
+        }
+        char text[8192];
+        snprintf(text, sizeof text,
+                 "{\"format\":\"midframe-joints/1\",\"fps\":24,\"frames\":[\n"
+                 "{\"joints\":{%s},\"rotations\":{%s}}]}\n",
+                 rig_joints, rotations);
+        mf_motion *motion = NULL;
+        mf_error err;
+        mf_status status = mf_motion_read_memory(text, strlen(text), "joints.json", &motion, &err);
+        if (k == 0) {
+            if (status != MF_OK)
+                fail_msg("length %.4f refused: %s", lengths[k], err.message);
+            mf_motion_free(motion);
+        } else {
+            assert_int_equal(status, MF_ERROR_INVALID);
+            expect_message(&err, "rotation \"left_forearm\" is not a unit quaternion (length 1.005000)");
+            assert_null(motion);
+        }
+    }
+}
+
 /* Found with the fuzz_motion target's checks: values the reader derives must
  * be finite too, not only the ones it reads. */
 static void test_motion_derived_values_stay_finite(void **state)
@@ -449,6 +486,7 @@ int main(void)
         cmocka_unit_test(test_rig_joint_outside_the_body_is_read_as_written),
         cmocka_unit_test(test_labels_unknown_segment_and_count),
         cmocka_unit_test(test_motion_frame_missing_a_joint_is_named),
+        cmocka_unit_test(test_motion_rotation_must_be_nearly_unit),
         cmocka_unit_test(test_motion_derived_values_stay_finite),
     };
     return MF_TEST_RUN(tests);
