@@ -350,6 +350,14 @@ static void test_hole_is_voted_solid(void **state)
     int ci = (int)lround(voxel[0]), cj = (int)lround(voxel[1]), ck = (int)lround(voxel[2]);
     assert_int_equal(occupied_at(voted, ci, cj, ck), 1);
     assert_int_equal(occupied_at(x_only, ci, cj, ck), 0);
+    /* With x and y rays, there only y says inside: a tie is not a majority. */
+    mf_volume *two = voxelize(holed, &grid, 2, 1);
+    mf_volume *closed_two = voxelize(sphere, &grid, 2, 1);
+    assert_int_equal(occupied_at(two, ci, cj, ck), 0);
+    assert_int_equal(occupied_at(closed_two, ci, cj, ck), 1);
+    assert_true(two->inside_count < closed_two->inside_count);
+    mf_volume_free(two);
+    mf_volume_free(closed_two);
     mf_volume_free(closed);
     mf_volume_free(x_only);
     mf_volume_free(voted);
