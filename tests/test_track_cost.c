@@ -115,12 +115,63 @@ static void test_translation_moves_both_terms(void **state)
     assert_true(fabs(cost - 0.5 * 4.0) < 1e-12);
 }
 
+/* The segment's own distance field is built in a box padded by more than
+ * the cap: a one-voxel segment at (10, 10, 10) of a 24^3 grid, frame surface
+ * voxels 4 and 5 (L1) away read 4 and 5 under a cap of 6, not the cap. */
+static void test_segment_box_reaches_the_cap(void **state)
+{
+    (void)state;
+    enum { N = 24 };
+    static uint16_t frame_l1[N * N * N];
+    static uint8_t rest_labels[N * N * N];
+    memset(frame_l1, 0, sizeof frame_l1);
+    memset(rest_labels, 255, sizeof rest_labels);
+    const size_t centre = 10 + (size_t)N * (10 + (size_t)N * 10);
+    rest_labels[centre] = MF_SEGMENT_TORSO;
+    double reference[3] = {0, 0, 0};
+    mf__segment_problem p;
+    memset(&p, 0, sizeof p);
+    p.point_count = 1;
+    p.relative_points = reference;
+    p.joint[0] = p.joint[1] = p.joint[2] = 10;
+    p.frame.l1 = frame_l1;
+    p.frame.dims[0] = p.frame.dims[1] = p.frame.dims[2] = N;
+    p.outside_cost = 100;
+    p.reverse_weight = 1;
+    p.cap = 6;
+    mf__segment_shape shape;
+    memset(&shape, 0, sizeof shape);
+    shape.rest_labels = rest_labels;
+    shape.dims[0] = shape.dims[1] = shape.dims[2] = N;
+    shape.member_count = 1;
+    shape.segments[0] = MF_SEGMENT_TORSO;
+    memcpy(shape.rotations[0], IDENTITY, sizeof IDENTITY);
+    mf__segment_box box;
+    memset(&box, 0, sizeof box);
+    assert_int_equal(mf__segment_box_build(&box, &p, MF_DISTANCE_L1, &shape, NULL), MF_OK);
+    const double surfaces[3][3] = {{4, 0, 0}, {0, -3, 2}, {0, 0, 9}};
+    const double expected[3] = {4, 5, 6};
+    for (int k = 0; k < 3; k++) {
+        p.surface_count = 1;
+        p.relative_surface = surfaces[k];
+        for (int trilinear = 0; trilinear < 2; trilinear++) {
+            p.trilinear = trilinear;
+            double cost = mf__segment_cost(&p, IDENTITY, NO_TRANSLATION, INFINITY);
+            if (fabs(cost - expected[k]) > 1e-12)
+                fail_msg("surface voxel %d (%s): cost %g, expected %g", k, trilinear ? "trilinear" : "nearest", cost,
+                         expected[k]);
+        }
+    }
+    mf__segment_box_free(&box);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mirror_term_is_capped_in_every_mode),
         cmocka_unit_test(test_trilinear_samples_between_voxels),
         cmocka_unit_test(test_translation_moves_both_terms),
+        cmocka_unit_test(test_segment_box_reaches_the_cap),
     };
     return MF_TEST_RUN(tests);
 }
