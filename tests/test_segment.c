@@ -170,6 +170,52 @@ static void test_labels_and_bones_recover_the_true_segmentation(void **state)
     }
 }
 
+/* A voxel on a joint is as near the parent's bone (which ends there) as the
+ * child's (which starts there): the tie goes to the parent. On a unit grid
+ * with the joints on voxel centres, so the distances are exactly 0. */
+static void test_nearest_bone_tie_goes_to_the_parent(void **state)
+{
+    (void)state;
+    const float lo[3] = {-0.5f, -0.5f, -0.5f}, hi[3] = {20.5f, 30.5f, 10.5f};
+    mf_mesh *block = mf_test_make_box(lo, hi);
+    mf_grid grid = {{-0.5, -0.5, -0.5}, 1.0, {21, 31, 11}};
+    mf_volume *volume = NULL;
+    assert_int_equal(mf_volume_build(block, &grid, NULL, &volume, NULL), MF_OK);
+    mf_rig rig;
+    memset(&rig, 0, sizeof rig);
+    const double joints[MF_JOINT_COUNT][3] = {{10, 10, 5}, {10, 20, 5}, {13, 20, 5}, {16, 20, 5}, {7, 20, 5},
+                                              {4, 20, 5},  {12, 10, 5}, {12, 5, 5},  {8, 10, 5},  {8, 5, 5}};
+    const double ends[MF_END_COUNT][3] = {{10, 28, 5}, {19, 20, 5}, {1, 20, 5}, {12, 1, 5}, {8, 1, 5}};
+    memcpy(rig.joints, joints, sizeof joints);
+    memcpy(rig.ends, ends, sizeof ends);
+    for (int e = 0; e < MF_END_COUNT; e++)
+        rig.has_end[e] = 1;
+    mf_reference_body *body = NULL;
+    mf_error err;
+    if (mf_reference_build_from_rig(volume, &rig, &body, &err) != MF_OK)
+        fail_msg("%s", err.message);
+    const struct {
+        int joint, parent;
+    } cases[4] = {{MF_JOINT_LEFT_ELBOW, MF_SEGMENT_LEFT_UPPER_ARM},
+                  {MF_JOINT_RIGHT_ELBOW, MF_SEGMENT_RIGHT_UPPER_ARM},
+                  {MF_JOINT_LEFT_KNEE, MF_SEGMENT_LEFT_THIGH},
+                  {MF_JOINT_RIGHT_KNEE, MF_SEGMENT_RIGHT_THIGH}};
+    for (int c = 0; c < 4; c++) {
+        const double *j = joints[cases[c].joint];
+        int label = -1;
+        for (size_t i = 0; i < body->point_count; i++)
+            if (body->points[3 * i] == (float)j[0] && body->points[3 * i + 1] == (float)j[1] &&
+                body->points[3 * i + 2] == (float)j[2])
+                label = body->labels[i];
+        if (label != cases[c].parent)
+            fail_msg("the voxel on %s is labelled %d, not %s", mf_joint_name(cases[c].joint), label,
+                     mf_segment_name(cases[c].parent));
+    }
+    mf_reference_free(body);
+    mf_volume_free(volume);
+    mf_mesh_free(block);
+}
+
 static void test_rig_outside_the_grid_is_refused(void **state)
 {
     (void)state;
@@ -387,6 +433,7 @@ int main(void)
         cmocka_unit_test(test_label_count_must_match_the_vertices),
         cmocka_unit_test(test_point_grid_finds_the_nearest_point),
         cmocka_unit_test(test_point_grid_breaks_ties_by_the_lower_index),
+        cmocka_unit_test(test_nearest_bone_tie_goes_to_the_parent),
         cmocka_unit_test(test_cesiumman_labels_and_bones),
     };
     return MF_TEST_RUN(tests);
