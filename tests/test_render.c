@@ -471,6 +471,25 @@ static void test_captions_appear_and_differ_by_kind(void **state)
     mf_mesh_free(box);
 }
 
+/* A caption's control characters and non-ASCII letters are drawn as '?'
+ * (the font has printable ASCII only), the middle dot as itself. */
+static void test_caption_draws_unprintable_characters_as_question_marks(void **state)
+{
+    (void)state;
+    mf_mesh *box = make_box(-1, -1, -1, 1, 1, 1);
+    mf_render_frame frames[2] = {{.mesh = box, .caption = "a\x01" "b\x7f" "\xc3\xa9"}, {.mesh = box, .caption = "a?b??"}};
+    mf_render_options options = {.width = 100, .height = 100};
+    mf_image *odd = NULL, *plain = NULL;
+    assert_int_equal(mf_render_sheet(&frames[0], 1, &options, &odd, NULL), MF_OK);
+    assert_int_equal(mf_render_sheet(&frames[1], 1, &options, &plain, NULL), MF_OK);
+    assert_int_equal(odd->width, plain->width);
+    assert_int_equal(odd->height, plain->height);
+    assert_memory_equal(odd->pixels, plain->pixels, 3 * (size_t)odd->width * (size_t)odd->height);
+    mf_image_free(odd);
+    mf_image_free(plain);
+    mf_mesh_free(box);
+}
+
 /* ---- files ---- */
 
 static void test_png_written_is_decodable_and_sized(void **state)
@@ -764,6 +783,7 @@ int main(void)
         cmocka_unit_test(test_segments_and_skeleton_colours),
         cmocka_unit_test(test_sheet_frames_share_one_scale),
         cmocka_unit_test(test_captions_appear_and_differ_by_kind),
+        cmocka_unit_test(test_caption_draws_unprintable_characters_as_question_marks),
         cmocka_unit_test(test_png_written_is_decodable_and_sized),
         cmocka_unit_test(test_gif_has_frames_delays_and_loops),
         cmocka_unit_test(test_gif_compare_repeats_originals),
