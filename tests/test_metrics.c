@@ -526,6 +526,58 @@ static void test_parallel_squares_are_their_offset_apart(void **state)
     mf_mesh_free(high);
 }
 
+static int compare_doubles(const void *x, const void *y)
+{
+    double a = *(const double *)x, b = *(const double *)y;
+    return (a > b) - (a < b);
+}
+
+/* The directed figures are those of the seeded samples: the mean of their
+ * distances, their nearest-rank 95th percentile (the ceil(0.95 n)-th
+ * smallest) and their max, computed here from the same samples by sorting.
+ * A tilted square over a flat one: every sample at its own distance. */
+static void test_directed_figures_are_the_samples_mean_p95_and_max(void **state)
+{
+    (void)state;
+    mf_mesh *flat = make_square(0.0, 2.0), *tilted = make_square(0.1, 2.0);
+    for (int v = 0; v < 4; v++)
+        tilted->positions[3 * v + 2] += 0.2f * tilted->positions[3 * v]; /* z = 0.1 + 0.2 x */
+    const uint32_t samples[3] = {20, 101, 4000};
+    for (int k = 0; k < 3; k++) {
+        mf_metrics_options options = {samples[k], 11};
+        mf_surface_distance d;
+        assert_int_equal(mf_surface_compare(flat, tilted, &options, &d, NULL), MF_OK);
+        mf_surface_index *from = NULL, *to = NULL;
+        assert_int_equal(mf_surface_index_build(flat, &from, NULL), MF_OK);
+        assert_int_equal(mf_surface_index_build(tilted, &to, NULL), MF_OK);
+        double *points = malloc(3 * samples[k] * sizeof *points), *distances = malloc(samples[k] * sizeof *distances);
+        assert_non_null(points);
+        assert_non_null(distances);
+        mf_surface_index_sample(from, samples[k], 11, points);
+        double sum = 0;
+        for (uint32_t i = 0; i < samples[k]; i++) {
+            mf_surface_hit hit;
+            assert_true(mf_surface_index_nearest(to, points + 3 * i, INFINITY, &hit));
+            distances[i] = hit.distance;
+            sum += hit.distance;
+        }
+        qsort(distances, samples[k], sizeof *distances, compare_doubles);
+        size_t rank = (size_t)ceil(0.95 * samples[k]);
+        print_message("%u samples: mean %.9f p95 %.9f max %.9f\n", samples[k], d.a_to_b.mean, d.a_to_b.p95,
+                      d.a_to_b.max);
+        assert_true(fabs(d.a_to_b.mean - sum / samples[k]) < 1e-12);
+        assert_true(d.a_to_b.p95 == distances[rank - 1]);
+        assert_true(d.a_to_b.max == distances[samples[k] - 1]);
+        assert_true(d.a_to_b.p95 != distances[rank] || distances[rank] == distances[rank - 1]);
+        free(points);
+        free(distances);
+        mf_surface_index_free(from);
+        mf_surface_index_free(to);
+    }
+    mf_mesh_free(flat);
+    mf_mesh_free(tilted);
+}
+
 static void test_concentric_spheres_are_the_radius_difference_apart(void **state)
 {
     (void)state;
@@ -695,6 +747,7 @@ int main(void)
         cmocka_unit_test(test_samples_lie_on_the_surface_and_follow_area),
         cmocka_unit_test(test_chamfer_of_a_mesh_with_itself_is_zero),
         cmocka_unit_test(test_parallel_squares_are_their_offset_apart),
+        cmocka_unit_test(test_directed_figures_are_the_samples_mean_p95_and_max),
         cmocka_unit_test(test_concentric_spheres_are_the_radius_difference_apart),
         cmocka_unit_test(test_concentric_boxes_match_the_analytic_means),
         cmocka_unit_test(test_results_do_not_depend_on_the_thread_count),
