@@ -573,6 +573,7 @@ static void test_run_cancel_poll_stops_between_steps(void **state)
     free(f.labels);
 }
 
+/* A frame in other units, and a frame without triangles, are refused by name. */
 static void test_run_refuses_a_frame_in_other_units(void **state)
 {
     (void)state;
@@ -598,6 +599,19 @@ static void test_run_refuses_a_frame_in_other_units(void **state)
                      MF_ERROR_INVALID);
     assert_non_null(strstr(err.message, millimetres));
     assert_non_null(strstr(err.message, "different units"));
+    assert_false(file_exists(out));
+    /* A frame of points without triangles is refused by name before anything runs. */
+    char points_only[1100];
+    snprintf(points_only, sizeof points_only, "%s/seq/points.off", f.dir);
+    mf_test_write_text(points_only, "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n");
+    f.inputs[3] = points_only;
+    assert_int_equal(mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options,
+                                     &summary, &err),
+                     MF_ERROR_INVALID);
+    char expected[1200];
+    snprintf(expected, sizeof expected, "%s: the frame has no triangles", points_only);
+    if (!strstr(err.message, expected))
+        fail_msg("message: %s", err.message);
     assert_false(file_exists(out));
     free(f.labels);
 }
