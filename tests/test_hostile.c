@@ -55,6 +55,31 @@ static void test_sequence_grid_is_the_union_of_agreeing_frames(void **state)
     assert_int_equal(mf_grid_fit_frames(lo, hi, 1, NULL, &options, &frames_grid, &err), MF_OK);
 }
 
+/* The median of an even number of frames is the mean of the middle two:
+ * cubes of edge 1, 1, 9 and 19 about one centre have the median diagonal of
+ * edge 5, so the small ones stray 5x, within a ratio of 6, beyond one of 4. */
+static void test_median_of_an_even_count_is_the_middle_mean(void **state)
+{
+    (void)state;
+    const float edges[4] = {1, 1, 9, 19};
+    float lo[12], hi[12];
+    for (int i = 0; i < 4; i++)
+        for (int a = 0; a < 3; a++) {
+            lo[3 * i + a] = -0.5f * edges[i];
+            hi[3 * i + a] = 0.5f * edges[i];
+        }
+    mf_grid_options options = {0};
+    options.resolution = 64;
+    options.outlier_ratio = 6;
+    mf_grid grid;
+    mf_error err;
+    if (mf_grid_fit_frames(lo, hi, 4, frame_names, &options, &grid, &err) != MF_OK)
+        fail_msg("ratio 6: %s", err.message);
+    options.outlier_ratio = 4;
+    assert_int_equal(mf_grid_fit_frames(lo, hi, 4, frame_names, &options, &grid, &err), MF_ERROR_INVALID);
+    expect_message(&err, "f0.ply: its bounding box (diagonal 1.73205) is 1/5 of the size of the median frame's");
+}
+
 static void test_frame_in_millimetres_is_named(void **state)
 {
     (void)state;
@@ -473,6 +498,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sequence_grid_is_the_union_of_agreeing_frames),
+        cmocka_unit_test(test_median_of_an_even_count_is_the_middle_mean),
         cmocka_unit_test(test_frame_in_millimetres_is_named),
         cmocka_unit_test(test_tiny_frame_and_far_frame_are_named),
         cmocka_unit_test(test_empty_frame_in_a_sequence_is_named),
