@@ -13,10 +13,12 @@
 
 /* A row of ROW voxels along x: the frame's field is 0 everywhere (the
  * segment's one reference voxel, at the joint, costs nothing), the segment
- * box's field is the distance x to the segment at x = 0. */
+ * box's field is the distance x to the segment at x = 0. The float fields
+ * are followed by NaNs: a sample that reads past the row's end, even with
+ * weight 0, turns the cost into NaN. */
 typedef struct cost_fixture {
     uint16_t frame_l1[ROW], box_l1[ROW];
-    float frame_euclidean[ROW], box_euclidean[ROW];
+    float frame_euclidean[4 * ROW], box_euclidean[4 * ROW];
     double reference[3], surface[3];
     mf__segment_problem problem;
 } cost_fixture;
@@ -26,9 +28,11 @@ static void fixture_init(cost_fixture *f, int euclidean, int trilinear, double s
     memset(f, 0, sizeof *f);
     for (int i = 0; i < ROW; i++) {
         f->frame_l1[i] = 0;
-        f->frame_euclidean[i] = 0;
         f->box_l1[i] = (uint16_t)i;
-        f->box_euclidean[i] = (float)i;
+    }
+    for (int i = 0; i < 4 * ROW; i++) {
+        f->frame_euclidean[i] = i < ROW ? 0.0f : NAN;
+        f->box_euclidean[i] = i < ROW ? (float)i : NAN;
     }
     const int32_t dims[3] = {ROW, 1, 1};
     mf__segment_problem *p = &f->problem;
