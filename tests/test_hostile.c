@@ -57,6 +57,31 @@ static void test_sequence_grid_is_the_union_of_agreeing_frames(void **state)
     assert_int_equal(mf_grid_fit_frames(lo, hi, 1, NULL, &options, &frames_grid, &err), MF_OK);
 }
 
+/* The median of an even number of frames is the mean of the middle two:
+ * cubes of edge 1, 1, 9 and 19 about one centre have the median diagonal of
+ * edge 5, so the small ones stray 5x, within a ratio of 6, beyond one of 4. */
+static void test_median_of_an_even_count_is_the_middle_mean(void **state)
+{
+    (void)state;
+    const float edges[4] = {1, 1, 9, 19};
+    float lo[12], hi[12];
+    for (int i = 0; i < 4; i++)
+        for (int a = 0; a < 3; a++) {
+            lo[3 * i + a] = -0.5f * edges[i];
+            hi[3 * i + a] = 0.5f * edges[i];
+        }
+    mf_grid_options options = {0};
+    options.resolution = 64;
+    options.outlier_ratio = 6;
+    mf_grid grid;
+    mf_error err;
+    if (mf_grid_fit_frames(lo, hi, 4, frame_names, &options, &grid, &err) != MF_OK)
+        fail_msg("ratio 6: %s", err.message);
+    options.outlier_ratio = 4;
+    assert_int_equal(mf_grid_fit_frames(lo, hi, 4, frame_names, &options, &grid, &err), MF_ERROR_INVALID);
+    expect_message(&err, "f0.ply: its bounding box (diagonal 1.73205) is 1/5 of the size of the median frame's");
+}
+
 static void test_frame_in_millimetres_is_named(void **state)
 {
     (void)state;
@@ -420,6 +445,43 @@ static void test_motion_frame_missing_a_joint_is_named(void **state)
     assert_null(motion);
 }
 
+/* A rotation read from a file must be a unit quaternion to 1e-3 (a file
+ * holds 6 decimals): length 1.0005 is read, 1.005 is refused by name. */
+static void test_motion_rotation_must_be_nearly_unit(void **state)
+{
+    (void)state;
+    const double lengths[2] = {1.0005, 1.005};
+    for (int k = 0; k < 2; k++) {
+        char rotations[1024] = "";
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+            size_t used = strlen(rotations);
+            if (s == MF_SEGMENT_LEFT_FOREARM)
+                snprintf(rotations + used, sizeof rotations - used, ",\"%s\":[%.6f,0,0,0]", mf_segment_name(s),
+                         lengths[k]);
+            else
+                snprintf(rotations + used, sizeof rotations - used, "%s\"%s\":[1,0,0,0]", s ? "," : "",
+                         mf_segment_name(s));
+        }
+        char text[8192];
+        snprintf(text, sizeof text,
+                 "{\"format\":\"midframe-joints/1\",\"fps\":24,\"frames\":[\n"
+                 "{\"joints\":{%s},\"rotations\":{%s}}]}\n",
+                 rig_joints, rotations);
+        mf_motion *motion = NULL;
+        mf_error err;
+        mf_status status = mf_motion_read_memory(text, strlen(text), "joints.json", &motion, &err);
+        if (k == 0) {
+            if (status != MF_OK)
+                fail_msg("length %.4f refused: %s", lengths[k], err.message);
+            mf_motion_free(motion);
+        } else {
+            assert_int_equal(status, MF_ERROR_INVALID);
+            expect_message(&err, "rotation \"left_forearm\" is not a unit quaternion (length 1.005000)");
+            assert_null(motion);
+        }
+    }
+}
+
 /* Found with the fuzz_motion target's checks: values the reader derives must
  * be finite too, not only the ones it reads. */
 static void test_motion_derived_values_stay_finite(void **state)
@@ -446,6 +508,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sequence_grid_is_the_union_of_agreeing_frames),
+        cmocka_unit_test(test_median_of_an_even_count_is_the_middle_mean),
         cmocka_unit_test(test_frame_in_millimetres_is_named),
         cmocka_unit_test(test_tiny_frame_and_far_frame_are_named),
         cmocka_unit_test(test_empty_frame_in_a_sequence_is_named),
@@ -459,7 +522,8 @@ int main(void)
         cmocka_unit_test(test_rig_joint_outside_the_body_is_read_as_written),
         cmocka_unit_test(test_labels_unknown_segment_and_count),
         cmocka_unit_test(test_motion_frame_missing_a_joint_is_named),
+        cmocka_unit_test(test_motion_rotation_must_be_nearly_unit),
         cmocka_unit_test(test_motion_derived_values_stay_finite),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

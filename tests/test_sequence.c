@@ -164,6 +164,12 @@ static size_t count_entries(const char *dir, const char *prefix)
     return count;
 }
 
+/* The small run below, scored against the true frames (2,000 samples):
+ * every mid-frame's Chamfer (worst 0.00358 measured, output 1) and their sum
+ * over the repeated inputs' (0.220 measured), limits about 1.5x those. */
+#define MIDFRAME_CHAMFER_LIMIT 0.0054
+#define MIDFRAME_RATIO_LIMIT 0.33
+
 static void test_run_writes_inputs_and_midframes(void **state)
 {
     (void)state;
@@ -192,6 +198,7 @@ static void test_run_writes_inputs_and_midframes(void **state)
     assert_int_equal(count_entries(out, "frame_"), summary.output_count);
     assert_int_equal(count_entries(out, "."), 2); /* "." and "..": no temporary file left */
 
+    double midframe_sum = 0, repeat_sum = 0;
     for (uint64_t k = 0; k < summary.output_count; k++) {
         mf_mesh *frame = read_output(out, k);
         mf_mesh *source = NULL;
@@ -203,15 +210,28 @@ static void test_run_writes_inputs_and_midframes(void **state)
         if (k % 3 == 0) {
             assert_memory_equal(frame->positions, source->positions, 3 * sizeof(float) * source->vertex_count);
         } else {
-            /* A mid-frame moved: it is not the earlier input. */
-            double moved = 0;
-            for (uint32_t i = 0; i < 3 * source->vertex_count; i++)
-                moved = fmax(moved, fabs(frame->positions[i] - source->positions[i]));
-            assert_true(moved > 1e-3);
+            /* A mid-frame is close to the true frame at its time (CesiumMan's
+             * frame k: inputs every 3rd), far closer than the earlier input. */
+            char name[64];
+            snprintf(name, sizeof name, "cesiumman-walk/frames/frame_%03d.ply", (int)k);
+            mf_mesh *truth = NULL;
+            assert_int_equal(mf_mesh_read(mf_test_shared(name), &truth, NULL, NULL), MF_OK);
+            mf_metrics_options metrics = {2000, 1};
+            mf_surface_distance mid, repeat;
+            assert_int_equal(mf_surface_compare(frame, truth, &metrics, &mid, NULL), MF_OK);
+            assert_int_equal(mf_surface_compare(source, truth, &metrics, &repeat, NULL), MF_OK);
+            print_message("output %d: chamfer to the truth %.5f, the repeated input's %.5f\n", (int)k, mid.chamfer,
+                          repeat.chamfer);
+            assert_true(mid.chamfer <= MIDFRAME_CHAMFER_LIMIT);
+            midframe_sum += mid.chamfer;
+            repeat_sum += repeat.chamfer;
+            mf_mesh_free(truth);
         }
         mf_mesh_free(frame);
         mf_mesh_free(source);
     }
+    print_message("mid-frames over repeated inputs: chamfer ratio %.3f\n", midframe_sum / repeat_sum);
+    assert_true(midframe_sum <= MIDFRAME_RATIO_LIMIT * repeat_sum);
     mf_motion *motion = NULL;
     assert_int_equal(mf_motion_read(mf_test_join(out, "motion.json"), &motion, &err), MF_OK);
     assert_int_equal(motion->frame_count, CESIUM_INPUTS);
@@ -236,24 +256,6 @@ static void test_run_writes_inputs_and_midframes(void **state)
     assert_int_equal(summary.output_count, 4);
     assert_int_equal(count_entries(out, "frame_"), 4);
     free(f.labels);
-}
-
-/* Byte-for-byte equality of two files. */
-static int same_bytes(const char *a, const char *b)
-{
-    FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
-    int same = fa && fb;
-    while (same) {
-        int ca = fgetc(fa), cb = fgetc(fb);
-        same = ca == cb;
-        if (ca == EOF || cb == EOF)
-            break;
-    }
-    if (fa)
-        fclose(fa);
-    if (fb)
-        fclose(fb);
-    return same;
 }
 
 static void test_refined_run_is_thread_independent_and_blends_colours(void **state)
@@ -284,7 +286,7 @@ static void test_refined_run_is_thread_independent_and_blends_colours(void **sta
         mf_sequence_frame_name(k, MF_MESH_FORMAT_PLY, name, sizeof name);
         snprintf(a, sizeof a, "%s/%s", out[0], name);
         snprintf(b, sizeof b, "%s/%s", out[1], name);
-        assert_true(same_bytes(a, b));
+        assert_true(mf_test_same_file(a, b));
     }
     /* motion.json also holds each frame's tracking time: compare the poses. */
     mf_motion *motions[2];
@@ -408,9 +410,18 @@ static void make_synth(synth_fixture *f, const char *tag)
 {
     memset(f, 0, sizeof *f);
     snprintf(f->dir, sizeof f->dir, "%s", mf_test_make_tmpdir(tag));
-    assert_int_equal(mf_test_system("'%s' synth -q --motion walk --frames %d --resolution 40 --threads 1 -o '%s/seq'",
-                                    mf_test_cli(), SYNTH_FRAMES, f->dir),
-                     0);
+    /* What `midframe synth --motion walk --frames 6 --resolution 40` writes. */
+    mf_synth_options synth_options;
+    mf_synth_options_default(&synth_options);
+    synth_options.motion = MF_SYNTH_MOTION_WALK;
+    synth_options.frames = SYNTH_FRAMES;
+    synth_options.resolution = 40;
+    mf_synth *synth = NULL;
+    assert_int_equal(mf_synth_create(&synth_options, &synth, NULL), MF_OK);
+    char seq[1100];
+    snprintf(seq, sizeof seq, "%s/seq", f->dir);
+    assert_int_equal(mf_synth_write(synth, seq, NULL, NULL, NULL), MF_OK);
+    mf_synth_free(synth);
     for (int i = 0; i < SYNTH_FRAMES; i++) {
         snprintf(f->paths[i], sizeof f->paths[i], "%s/seq/frame_%04d.ply", f->dir, i);
         f->inputs[i] = f->paths[i];
@@ -467,7 +478,7 @@ static void test_run_frame_unreadable_mid_run_leaves_complete_outputs(void **sta
     char out[1100], pristine[1100];
     snprintf(out, sizeof out, "%s/out", f.dir);
     snprintf(pristine, sizeof pristine, "%s/pristine.ply", f.dir);
-    assert_int_equal(mf_test_system("cp '%s' '%s'", f.inputs[4], pristine), 0);
+    mf_test_copy_file(f.inputs[4], pristine);
     mf_sequence_options options;
     synth_options(&options);
     /* The bounds pass has read frame 4; it breaks once two frames are tracked. */
@@ -488,7 +499,7 @@ static void test_run_frame_unreadable_mid_run_leaves_complete_outputs(void **sta
 
     /* A complete forced run, then a forced run that fails: the earlier run's
      * motion.json and its frames beyond the new run's go. */
-    assert_int_equal(mf_test_system("cp '%s' '%s'", pristine, f.inputs[4]), 0);
+    mf_test_copy_file(pristine, f.inputs[4]);
     options.force = 1;
     options.progress = NULL;
     status = mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options, &summary,
@@ -556,7 +567,8 @@ static void test_run_cancel_poll_stops_between_steps(void **state)
                                      &summary, &err),
                      MF_ERROR_INTERRUPTED);
     assert_int_equal(counter.polls, total / 2);
-    assert_true(summary.output_count > 0 && summary.output_count < 16);
+    /* The polls come in a fixed order: 3 outputs before poll total / 2 (was: 1 to 15). */
+    assert_int_equal(summary.output_count, 3);
     assert_complete_prefix(out, summary.output_count);
     /* ... and equal to the complete run's. */
     char full[1100];
@@ -566,11 +578,12 @@ static void test_run_cancel_poll_stops_between_steps(void **state)
         mf_sequence_frame_name(k, MF_MESH_FORMAT_PLY, name, sizeof name);
         snprintf(a, sizeof a, "%s/%s", out, name);
         snprintf(b, sizeof b, "%s/%s", full, name);
-        assert_true(same_bytes(a, b));
+        assert_true(mf_test_same_file(a, b));
     }
     free(f.labels);
 }
 
+/* A frame in other units, and a frame without triangles, are refused by name. */
 static void test_run_refuses_a_frame_in_other_units(void **state)
 {
     (void)state;
@@ -597,6 +610,19 @@ static void test_run_refuses_a_frame_in_other_units(void **state)
     assert_non_null(strstr(err.message, millimetres));
     assert_non_null(strstr(err.message, "different units"));
     assert_false(file_exists(out));
+    /* A frame of points without triangles is refused by name before anything runs. */
+    char points_only[1100];
+    snprintf(points_only, sizeof points_only, "%s/seq/points.off", f.dir);
+    mf_test_write_text(points_only, "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n");
+    f.inputs[3] = points_only;
+    assert_int_equal(mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, out, &options,
+                                     &summary, &err),
+                     MF_ERROR_INVALID);
+    char expected[1200];
+    snprintf(expected, sizeof expected, "%s: the frame has no triangles", points_only);
+    if (!strstr(err.message, expected))
+        fail_msg("message: %s", err.message);
+    assert_false(file_exists(out));
     free(f.labels);
 }
 
@@ -613,5 +639,5 @@ int main(void)
         cmocka_unit_test(test_run_cancel_poll_stops_between_steps),
         cmocka_unit_test(test_run_refuses_a_frame_in_other_units),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

@@ -1,10 +1,10 @@
-/* Tests for the motion estimation (track.c, track_cost.c, track_error.c)
- * and `midframe track`: exact cases (a frame tracked against itself, a
- * whole-voxel shift), the accuracy targets on synthetic and CesiumMan
- * sequences, gradient versus full search, one- versus two-sided cost,
- * thread-count independence, a segment missing from a frame (held, its
- * cost NaN) and the command line. The full sweeps with
- * timings live in bench/bench_track.c. */
+/* Tests for the motion estimation (track.c, track_cost.c, track_error.c):
+ * exact cases (a frame tracked against itself, a whole-voxel shift), the
+ * accuracy targets on synthetic and CesiumMan sequences, gradient versus
+ * full search, one- versus two-sided cost, thread-count independence, a
+ * segment missing from a frame (held, its cost NaN). `midframe track` is
+ * tested in tests/cli/track.sh; the full sweeps with timings live in
+ * bench/bench_track.c. */
 #include "test_support.h"
 
 #include <math.h>
@@ -13,7 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../bench/track_fixture.h"
+#include "track_fixture.h"
 #include "base/internal.h"
 #include "base/mathx.h"
 #include "model/model_internal.h"
@@ -238,7 +238,10 @@ static void test_whole_voxel_shift_is_found_exactly(void **state)
  * Accuracy targets (errors in voxels of the 128 grid).
  * ------------------------------------------------------------------- */
 
-static void check_synthetic(mf_synth_motion motion, size_t step)
+/* Accepts a joint error up to about 1.5x the one measured (the figures in
+ * the callers' comments): enough for a change of rounding, not for a change
+ * of method (dropping the mirror term doubles the error on arms). */
+static void check_synthetic(mf_synth_motion motion, size_t step, double mean_limit, double max_limit)
 {
     fixture f;
     fixture_synth(motion, step, 128, &f);
@@ -248,8 +251,8 @@ static void check_synthetic(mf_synth_motion motion, size_t step)
     snprintf(what, sizeof what, "%s, every %zu%s frame, 30 fps", mf_synth_motion_name(motion), step,
              step == 1 ? "st" : "rd");
     print_score(what, &score);
-    assert_true(score.summary.mean <= 1.0);
-    assert_true(score.summary.max <= 3.0);
+    assert_true(score.summary.mean <= mean_limit);
+    assert_true(score.summary.max <= max_limit);
     /* No drift: the error does not build up over the sequence. */
     assert_true(score.last_frame_mean <= 2 * score.first_frame_mean);
     fixture_free(&f);
@@ -258,25 +261,25 @@ static void check_synthetic(mf_synth_motion motion, size_t step)
 static void test_synthetic_arms_every_frame(void **state)
 {
     (void)state;
-    check_synthetic(MF_SYNTH_MOTION_ARMS, 1);
+    check_synthetic(MF_SYNTH_MOTION_ARMS, 1, 0.09, 0.90); /* measured mean 0.059, max 0.594 */
 }
 
 static void test_synthetic_arms_every_third_frame(void **state)
 {
     (void)state;
-    check_synthetic(MF_SYNTH_MOTION_ARMS, 3);
+    check_synthetic(MF_SYNTH_MOTION_ARMS, 3, 0.075, 0.66); /* measured mean 0.048, max 0.438 */
 }
 
 static void test_synthetic_walk_every_frame(void **state)
 {
     (void)state;
-    check_synthetic(MF_SYNTH_MOTION_WALK, 1);
+    check_synthetic(MF_SYNTH_MOTION_WALK, 1, 0.91, 2.6); /* measured mean 0.607, max 1.747 */
 }
 
 static void test_synthetic_walk_every_third_frame(void **state)
 {
     (void)state;
-    check_synthetic(MF_SYNTH_MOTION_WALK, 3);
+    check_synthetic(MF_SYNTH_MOTION_WALK, 3, 0.77, 1.6); /* measured mean 0.510, max 1.055 */
 }
 
 static int load_cesiumman(size_t step, int resolution, fixture *f)
@@ -292,7 +295,8 @@ static int load_cesiumman(size_t step, int resolution, fixture *f)
     return 1;
 }
 
-static void check_cesiumman(size_t step)
+/* Limits about 1.5x the measured joint error (mean, max) and end error (mean). */
+static void check_cesiumman(size_t step, double mean_limit, double max_limit, double end_mean_limit)
 {
     fixture f;
     MF_TEST_SKIP_UNLESS(load_cesiumman(step, 128, &f));
@@ -308,9 +312,9 @@ static void check_cesiumman(size_t step)
     print_joints(&two);
     snprintf(what, sizeof what, "CesiumMan every %zu, one-sided", step);
     print_score(what, &one);
-    assert_true(two.summary.mean <= 1.2);
-    assert_true(two.summary.max <= 4.0);
-    assert_true(two.summary.end_mean_all <= 2.0);
+    assert_true(two.summary.mean <= mean_limit);
+    assert_true(two.summary.max <= max_limit);
+    assert_true(two.summary.end_mean_all <= end_mean_limit);
     /* The paper's one-sided cost loses limbs; the two-sided one must not be worse. */
     assert_true(two.summary.mean <= one.summary.mean);
     assert_true(two.summary.end_mean_all <= one.summary.end_mean_all);
@@ -320,13 +324,13 @@ static void check_cesiumman(size_t step)
 static void test_cesiumman_every_frame(void **state)
 {
     (void)state;
-    check_cesiumman(1);
+    check_cesiumman(1, 1.15, 3.4, 1.9); /* measured 0.775, 2.254, 1.265 (was <= 1.2, 4.0, 2.0) */
 }
 
 static void test_cesiumman_every_third_frame(void **state)
 {
     (void)state;
-    check_cesiumman(3);
+    check_cesiumman(3, 1.25, 3.3, 2.0); /* measured 0.834, 2.186, 1.361 (was <= 1.2, 4.0, 2.0) */
 }
 
 /* Without the manual labels, the nearest-bone segmentation of the rig. */
@@ -343,9 +347,9 @@ static void test_cesiumman_every_third_frame_from_the_rig_alone(void **state)
     fixture_score score;
     assert_int_equal(fixture_score_motion(&f, motion, errors, &score, &err), MF_OK);
     print_score("CesiumMan every 3, nearest bone", &score);
-    assert_true(score.summary.mean <= 1.2);
-    assert_true(score.summary.max <= 4.0);
-    assert_true(score.summary.end_mean_all <= 2.0);
+    assert_true(score.summary.mean <= 1.3);         /* measured 0.870 (was 1.2) */
+    assert_true(score.summary.max <= 4.0);          /* measured 2.964; 1.5x would be looser than before */
+    assert_true(score.summary.end_mean_all <= 1.8); /* measured 1.178 (was 2.0) */
     free(errors);
     mf_motion_free(motion);
     fixture_free(&f);
@@ -381,9 +385,9 @@ static void test_lost_limbs_are_recovered_at_large_steps(void **state)
     fixture_score recovered, plain;
     score_with_and_without_recovery(&f, "dance every 6th", &recovered, &plain);
     assert_true(plain.summary.max > 10.0); /* the case needs recovering */
-    assert_true(recovered.summary.mean <= 1.2);
-    assert_true(recovered.summary.max <= 3.5);
-    assert_true(recovered.summary.end_max_all <= 6.0);
+    assert_true(recovered.summary.mean <= 1.2);        /* measured 0.801 */
+    assert_true(recovered.summary.max <= 3.3);         /* measured 2.203 (was 3.5) */
+    assert_true(recovered.summary.end_max_all <= 3.3); /* measured 2.203 (was 6.0) */
     fixture_free(&f);
 }
 
@@ -727,89 +731,7 @@ static void test_joint_errors_and_their_summary(void **state)
  * The command.
  * ------------------------------------------------------------------- */
 
-static void test_command_tracks_and_reports_against_truth(void **state)
-{
-    (void)state;
-    const char *data = mf_test_shared("cesiumman-walk/joints.json");
-    MF_TEST_SKIP_UNLESS(data != NULL);
-    char dir[2048];
-    snprintf(dir, sizeof dir, "%s", mf_test_shared("cesiumman-walk"));
-    const char *tmp = mf_test_make_tmpdir("track");
-    char out[2048], report[2048], log[2048];
-    snprintf(out, sizeof out, "%s/motion.json", tmp);
-    snprintf(report, sizeof report, "%s/report.txt", tmp);
-    snprintf(log, sizeof log, "%s/log.txt", tmp);
-    const char *cli = mf_test_cli();
-    int rc = mf_test_system("'%s' track --rig '%s/rig.json' --labels '%s/labels.txt' --truth '%s/joints.json' --fps 8 "
-                            "--resolution 64 '%s/frames/frame_000.ply' '%s/frames/frame_003.ply' "
-                            "'%s/frames/frame_006.ply' -o '%s' >'%s' 2>'%s'",
-                            cli, dir, dir, dir, dir, dir, dir, out, report, log);
-    assert_int_equal(rc, 0);
-    mf_motion *motion = NULL;
-    mf_error err;
-    assert_int_equal(mf_motion_read(out, &motion, &err), MF_OK);
-    assert_int_equal(motion->kind, MF_MOTION_TRACKED);
-    assert_int_equal(motion->frame_count, 3);
-    assert_true(fabs(motion->fps - 8) < 1e-12);
-    assert_true(motion->frames[2].evaluations > 0);
-    mf_motion_free(motion);
-    char *text = NULL;
-    size_t size = 0;
-    assert_int_equal(mf__file_read_all(report, &text, &size, &err), MF_OK);
-    assert_non_null(strstr(text, "truth step 3"));
-    assert_non_null(strstr(text, "all joints"));
-    assert_non_null(strstr(text, "left_knee"));
-    free(text);
-    /* Nearest-bone segmentation (no labels) reports its voxel counts. */
-    rc = mf_test_system("'%s' track --rig '%s/rig.json' --resolution 48 '%s/frames/frame_000.ply' "
-                        "'%s/frames/frame_001.ply' -o '%s' >/dev/null 2>'%s'",
-                        cli, dir, dir, dir, out, log);
-    assert_int_equal(rc, 0);
-    assert_int_equal(mf__file_read_all(log, &text, &size, &err), MF_OK);
-    assert_non_null(strstr(text, "nearest bone"));
-    assert_non_null(strstr(text, "right_shin"));
-    free(text);
-}
-
-static void test_command_refuses_bad_usage_and_inputs(void **state)
-{
-    (void)state;
-    const char *cli = mf_test_cli();
-    const char *tmp = mf_test_make_tmpdir("track-usage");
-    char rig[2048], mesh[2048], out[2048];
-    snprintf(rig, sizeof rig, "%s/rig.json", tmp);
-    snprintf(mesh, sizeof mesh, "%s/box.ply", tmp);
-    snprintf(out, sizeof out, "%s/out.json", tmp);
-    const float lo[3] = {0, 0, 0}, hi[3] = {1, 2, 1};
-    mf_mesh *box = mf_test_make_box(lo, hi);
-    mf_error err;
-    assert_int_equal(mf_mesh_write(mesh, box, NULL, &err), MF_OK);
-    mf_mesh_free(box);
-    mf_rig r;
-    memset(&r, 0, sizeof r);
-    for (int j = 0; j < MF_JOINT_COUNT; j++)
-        mf_v3_set(r.joints[j], 0.5, 1.0, 0.5);
-    r.joints[MF_JOINT_LEFT_KNEE][0] = 40.0; /* far outside the grid */
-    assert_int_equal(mf_rig_write(rig, &r, &err), MF_OK);
-    assert_int_equal(mf_test_system("'%s' track --help >/dev/null", cli), 0);
-    assert_int_equal(mf_test_system("'%s' track '%s' -o '%s' 2>/dev/null", cli, mesh, out), 1);       /* no --rig */
-    assert_int_equal(mf_test_system("'%s' track --rig '%s' '%s' 2>/dev/null", cli, rig, mesh), 1);   /* no -o */
-    assert_int_equal(mf_test_system("'%s' track --rig '%s' --cost both '%s' -o '%s' 2>/dev/null", cli, rig, mesh, out),
-                     1);
-    assert_int_equal(mf_test_system("'%s' track --rig '%s' '%s' -o '%s' 2>/dev/null", cli, rig, mesh, mesh), 1);
-    assert_int_equal(mf_test_system("'%s' track --rig '%s' '%s/missing.ply' -o '%s' 2>/dev/null", cli, rig, tmp, out),
-                     2);
-    assert_int_equal(mf_test_system("'%s' track --rig '%s' --resolution 32 '%s' -o '%s' 2>'%s/log'", cli, rig, mesh,
-                                    out, tmp),
-                     2);
-    char *text = NULL;
-    size_t size = 0;
-    char log[2048];
-    snprintf(log, sizeof log, "%s/log", tmp);
-    assert_int_equal(mf__file_read_all(log, &text, &size, &err), MF_OK);
-    assert_non_null(strstr(text, "left_knee"));
-    free(text);
-}
+/* The track command is tested in tests/cli/track.sh. */
 
 int main(void)
 {
@@ -836,8 +758,6 @@ int main(void)
         cmocka_unit_test(test_inside_share_reveals_a_limb_hidden_in_the_body),
         cmocka_unit_test(test_segment_missing_from_a_frame_is_held_and_flagged),
         cmocka_unit_test(test_joint_errors_and_their_summary),
-        cmocka_unit_test(test_command_tracks_and_reports_against_truth),
-        cmocka_unit_test(test_command_refuses_bad_usage_and_inputs),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }

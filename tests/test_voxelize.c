@@ -310,13 +310,9 @@ static void test_rotated_cube_keeps_its_volume(void **state)
     mf_mesh_free(cube);
 }
 
-/* One triangle missing: the rays through the hole see an odd count and vote
- * nothing, the other two directions keep the voxels inside. */
-static void test_hole_is_voted_solid(void **state)
+/* The triangle of a sphere around the origin that lies farthest along +x. */
+static uint32_t triangle_facing_x(const mf_mesh *sphere)
 {
-    (void)state;
-    const double centre[3] = {0, 0, 0};
-    mf_mesh *sphere = mf_shape_ico_sphere(centre, 1.0, 2); /* 320 triangles: a big hole */
     uint32_t facing_x = 0;
     double best = -1;
     for (uint32_t t = 0; t < sphere->triangle_count; t++) {
@@ -328,6 +324,17 @@ static void test_hole_is_voted_solid(void **state)
             facing_x = t;
         }
     }
+    return facing_x;
+}
+
+/* One triangle missing: the rays through the hole see an odd count and vote
+ * nothing, the other two directions keep the voxels inside. */
+static void test_hole_is_voted_solid(void **state)
+{
+    (void)state;
+    const double centre[3] = {0, 0, 0};
+    mf_mesh *sphere = mf_shape_ico_sphere(centre, 1.0, 2); /* 320 triangles: a big hole */
+    uint32_t facing_x = triangle_facing_x(sphere);
     mf_mesh *holed = mf_shape_remove_triangle(sphere, facing_x);
     mf_grid grid = fitted_grid(sphere, 64);
     mf_volume *closed = voxelize(sphere, &grid, 0, 1);
@@ -347,11 +354,69 @@ static void test_hole_is_voted_solid(void **state)
     int ci = (int)lround(voxel[0]), cj = (int)lround(voxel[1]), ck = (int)lround(voxel[2]);
     assert_int_equal(occupied_at(voted, ci, cj, ck), 1);
     assert_int_equal(occupied_at(x_only, ci, cj, ck), 0);
+    /* With x and y rays, there only y says inside: a tie is not a majority. */
+    mf_volume *two = voxelize(holed, &grid, 2, 1);
+    mf_volume *closed_two = voxelize(sphere, &grid, 2, 1);
+    assert_int_equal(occupied_at(two, ci, cj, ck), 0);
+    assert_int_equal(occupied_at(closed_two, ci, cj, ck), 1);
+    assert_true(two->inside_count < closed_two->inside_count);
+    mf_volume_free(two);
+    mf_volume_free(closed_two);
     mf_volume_free(closed);
     mf_volume_free(x_only);
     mf_volume_free(voted);
     mf_mesh_free(sphere);
     mf_mesh_free(holed);
+}
+
+/* A ball inside a sphere with a hole facing +x, on the axis of the tunnel:
+ * a ray along x through the hole crosses the far wall once and the ball
+ * twice, 3 crossings. An odd count says the ray leaked, so it votes nothing;
+ * pairing its first two crossings instead would fill the tunnel between the
+ * far wall and the ball. With 3 directions the other two keep the tunnel
+ * solid and the ball a cavity (nested shells of one orientation). */
+static void test_ray_with_three_crossings_votes_nothing(void **state)
+{
+    (void)state;
+    const double centre[3] = {0, 0, 0};
+    mf_mesh *sphere = mf_shape_ico_sphere(centre, 1.0, 2);
+    uint32_t facing_x = triangle_facing_x(sphere);
+    double axis[3] = {0, 0, 0}; /* (0, y, z) of the hole's centre */
+    for (int c = 0; c < 3; c++)
+        for (int a = 1; a < 3; a++)
+            axis[a] += sphere->positions[3 * sphere->triangles[3 * facing_x + c] + a] / 3.0;
+    mf_mesh *holed = mf_shape_remove_triangle(sphere, facing_x);
+    mf_mesh *ball = mf_shape_ico_sphere(axis, 0.3, 2);
+    mf_mesh *nested = mf_shape_merge(holed, ball);
+    mf_grid grid = fitted_grid(sphere, 64);
+    mf_volume *x_only = voxelize(nested, &grid, 1, 1);
+    mf_volume *voted = voxelize(nested, &grid, 0, 1);
+    mf_volume *holed_x_only = voxelize(holed, &grid, 1, 1);
+    print_message("holed sphere and ball: x rays only %zu inside, 3 directions %zu; holed sphere alone, x rays %zu\n",
+                  x_only->inside_count, voted->inside_count, holed_x_only->inside_count);
+    /* Between the far wall (x = -1) and the ball (x = -0.3), on the axis. */
+    const double probes[3][3] = {{-0.6, axis[1], axis[2]}, {-0.8, axis[1], axis[2]}, {-0.45, axis[1], axis[2]}};
+    for (int p = 0; p < 3; p++) {
+        double voxel[3];
+        mf_grid_world_to_voxel(&grid, probes[p], voxel);
+        int ci = (int)lround(voxel[0]), cj = (int)lround(voxel[1]), ck = (int)lround(voxel[2]);
+        assert_int_equal(occupied_at(x_only, ci, cj, ck), 0);
+        assert_int_equal(occupied_at(holed_x_only, ci, cj, ck), 0);
+        assert_int_equal(occupied_at(voted, ci, cj, ck), 1);
+    }
+    /* The ball's inside is a cavity along every direction. */
+    double voxel[3];
+    mf_grid_world_to_voxel(&grid, axis, voxel);
+    assert_int_equal(occupied_at(voted, (int)lround(voxel[0]), (int)lround(voxel[1]), (int)lround(voxel[2])), 0);
+    /* With x rays only, the ball's cavity is all that the ball changes off the tunnel. */
+    assert_true(x_only->inside_count < holed_x_only->inside_count);
+    mf_volume_free(x_only);
+    mf_volume_free(voted);
+    mf_volume_free(holed_x_only);
+    mf_mesh_free(sphere);
+    mf_mesh_free(holed);
+    mf_mesh_free(ball);
+    mf_mesh_free(nested);
 }
 
 /* Every triangle twice (own vertex copies, rotated corners): coincident
@@ -593,82 +658,7 @@ static void test_cesiumman_frames_are_solid_and_stable(void **state)
     assert_true(mean > 0.0506 * 0.97 && mean < 0.0518 * 1.03);
 }
 
-static void write_mesh(const char *path, const mf_mesh *mesh)
-{
-    mf_error err;
-    if (mf_mesh_write(path, mesh, NULL, &err) != MF_OK)
-        fail_msg("%s", err.message);
-}
-
-/* midframe voxelize end to end: one grid for both frames, point clouds of the
- * occupied voxel centres, refusals. */
-static void test_command_writes_point_clouds(void **state)
-{
-    (void)state;
-    const char *tmp = mf_test_make_tmpdir("voxelize");
-    char dir[1100], a_path[1200], b_path[1200], out[1200], cloud_path[1300];
-    snprintf(dir, sizeof dir, "%s", tmp);
-    snprintf(a_path, sizeof a_path, "%s/a.ply", dir);
-    snprintf(b_path, sizeof b_path, "%s/b.obj", dir);
-    snprintf(out, sizeof out, "%s/out", dir);
-    const double centre[3] = {0.5, 0.5, 0.5}, lo[3] = {1, 0, 0}, hi[3] = {2, 1, 3};
-    mf_mesh *a = mf_shape_ico_sphere(centre, 0.5, 3), *b = mf_shape_box(lo, hi, 2);
-    write_mesh(a_path, a);
-    write_mesh(b_path, b);
-    const char *cli = mf_test_cli();
-    assert_int_equal(mf_test_system("%s voxelize -q -r 40 %s %s -o %s", cli, a_path, b_path, out), 0);
-
-    /* The same grid as the command's: around both frames. */
-    float alo[3], ahi[3], blo[3], bhi[3], ulo[3], uhi[3];
-    mf_mesh_compute_bounds(a, alo, ahi);
-    mf_mesh_compute_bounds(b, blo, bhi);
-    for (int k = 0; k < 3; k++) {
-        ulo[k] = fminf(alo[k], blo[k]);
-        uhi[k] = fmaxf(ahi[k], bhi[k]);
-    }
-    mf_grid_options opt;
-    mf_grid_options_default(&opt);
-    opt.resolution = 40;
-    mf_grid grid;
-    assert_int_equal(mf_grid_fit(ulo, uhi, &opt, &grid, NULL), MF_OK);
-    const char *names[2] = {"a_voxels.ply", "b_voxels.ply"};
-    mf_mesh *inputs[2] = {a, b};
-    for (int f = 0; f < 2; f++) {
-        snprintf(cloud_path, sizeof cloud_path, "%s/%s", out, names[f]);
-        mf_mesh *cloud = NULL;
-        mf_error err;
-        assert_int_equal(mf_mesh_read(cloud_path, &cloud, NULL, &err), MF_OK);
-        mf_volume *vol = voxelize(inputs[f], &grid, 0, 0);
-        assert_int_equal(cloud->triangle_count, 0);
-        assert_int_equal(cloud->vertex_count, vol->occupied_count);
-        for (size_t n = 0; n < vol->occupied_count; n += 97) {
-            uint32_t v = vol->occupied[n];
-            double voxel[3] = {v % (uint32_t)grid.dims[0], v / (uint32_t)grid.dims[0] % (uint32_t)grid.dims[1],
-                               v / ((uint32_t)grid.dims[0] * (uint32_t)grid.dims[1])},
-                   world[3];
-            mf_grid_voxel_to_world(&grid, voxel, world);
-            for (int k = 0; k < 3; k++)
-                assert_true(fabs(cloud->positions[3 * n + k] - world[k]) < 1e-6);
-        }
-        mf_volume_free(vol);
-        mf_mesh_free(cloud);
-    }
-    /* Euclidean works too; an output that is (a link to) an input is refused,
-     * as are two inputs of one name, bad options and missing files. */
-    assert_int_equal(mf_test_system("%s voxelize -q -d euclidean --voxel-size 0.05 %s -o %s", cli, a_path, out), 0);
-    snprintf(cloud_path, sizeof cloud_path, "%s/a_voxels.ply", out);
-    assert_int_equal(mf_test_system("rm %s && ln -s %s %s", cloud_path, a_path, cloud_path), 0);
-    assert_int_equal(mf_test_system("%s voxelize -q %s -o %s 2>/dev/null", cli, a_path, out), 1);
-    assert_int_equal(mf_test_system("mkdir %s/sub && cp %s %s/sub/a.ply", dir, a_path, dir), 0);
-    assert_int_equal(mf_test_system("%s voxelize -q %s %s/sub/a.ply -o %s 2>/dev/null", cli, a_path, dir, out), 1);
-    assert_int_equal(mf_test_system("%s voxelize -q -d chebyshev %s -o %s 2>/dev/null", cli, a_path, out), 1);
-    assert_int_equal(mf_test_system("%s voxelize -q -r 40 -s 0.1 %s -o %s 2>/dev/null", cli, a_path, out), 1);
-    assert_int_equal(mf_test_system("%s voxelize -q %s 2>/dev/null", cli, a_path), 1);
-    assert_int_equal(mf_test_system("%s voxelize -q %s/missing.ply -o %s 2>/dev/null", cli, dir, out), 2);
-    assert_int_equal(mf_test_system("%s voxelize --help > /dev/null", cli), 0);
-    mf_mesh_free(a);
-    mf_mesh_free(b);
-}
+/* The voxelize command is tested in tests/cli/voxelize.sh. */
 
 int main(void)
 {
@@ -679,12 +669,12 @@ int main(void)
         cmocka_unit_test(test_analytic_solids_have_their_volume),
         cmocka_unit_test(test_rotated_cube_keeps_its_volume),
         cmocka_unit_test(test_hole_is_voted_solid),
+        cmocka_unit_test(test_ray_with_three_crossings_votes_nothing),
         cmocka_unit_test(test_duplicated_shell_is_solid),
         cmocka_unit_test(test_open_sheet_gives_surface_voxels_only),
         cmocka_unit_test(test_thin_parts_are_kept),
         cmocka_unit_test(test_rejects_bad_input),
         cmocka_unit_test(test_cesiumman_frames_are_solid_and_stable),
-        cmocka_unit_test(test_command_writes_point_clouds),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return MF_TEST_RUN(tests);
 }
