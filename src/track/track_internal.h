@@ -1,7 +1,7 @@
 /* The tracker's internals, shared by its files: the cost function
- * (track_cost.c), the searches (search.c), the frame loop (track.c),
- * recovery (recover.c), re-anchoring (reanchor.c) and the diagnostics
- * (diagnostics.c). Internal to the library. */
+ * (track_cost.c), the searches (search.c), the frame loop (track.c), the
+ * moved reference (reference.c), recovery (recover.c), re-anchoring
+ * (reanchor.c) and the diagnostics (diagnostics.c). Internal to the library. */
 #ifndef MF_TRACK_INTERNAL_H
 #define MF_TRACK_INTERNAL_H
 
@@ -164,7 +164,7 @@ mf_status mf__search_full(mf__search *s, int range_steps, int stride, mf__candid
 /* Searches one segment around its current pose (t->search.problem set). */
 mf_status mf__search_segment(mf_tracker *t, int segment, mf__candidate *out_best, double *out_cost, mf_error *err);
 
-/* track.c */
+/* reference.c */
 
 /* Paints the reference voxels into t->rest_labels (the last one wins a voxel). */
 void mf__tracker_paint_rest_labels(mf_tracker *t);
