@@ -26,14 +26,14 @@ build: deps
 # Every test (asserts on, see MF_ASSERTS), then the names and count of the skipped ones.
 test: build
 	@cd $(BUILD_DIR) && status=0 && ctest --output-on-failure -j $(JOBS) || status=$$?; \
-	    sh ../scripts/skipped-tests.sh .; exit $$status
+	    sh $(CURDIR)/scripts/skipped-tests.sh .; exit $$status
 
 # The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer.
 sanitize: deps
 	@cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=Debug -DMF_SANITIZE=ON -DMF_BENCH=OFF >/dev/null
 	@cmake --build $(ASAN_DIR) -j $(JOBS)
 	@cd $(ASAN_DIR) && status=0 && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	    ctest --output-on-failure -j $(JOBS) || status=$$?; sh ../scripts/skipped-tests.sh .; exit $$status
+	    ctest --output-on-failure -j $(JOBS) || status=$$?; sh $(CURDIR)/scripts/skipped-tests.sh .; exit $$status
 
 # Every libFuzzer target (fuzz/fuzz_*.c, clang with ASan+UBSan) for FUZZ_SECONDS
 # each, seeded from tests/corpus/; FUZZ_JOBS of them at a time.

@@ -102,9 +102,11 @@ static int compare_by_code(const void *a, const void *b)
     return x[1] < y[1] ? -1 : (x[1] > y[1]);
 }
 
-static void test_radix_sort_is_stable(void **state)
+/* Sorts COUNT generated codes and checks them against a stable qsort.
+ * skewed: most codes share each byte's value, but not all, so every pass
+ * must still run (a pass may be skipped only when every code shares it). */
+static void check_radix_sort(int skewed)
 {
-    (void)state;
     enum { COUNT = 5000 };
     uint64_t rng = 99;
     uint64_t *codes = malloc(COUNT * sizeof *codes), *scratch_codes = malloc(COUNT * sizeof *scratch_codes);
@@ -114,6 +116,8 @@ static void test_radix_sort_is_stable(void **state)
     for (size_t i = 0; i < COUNT; i++) {
         /* Few distinct codes spread over every byte: many ties, every pass used. */
         codes[i] = mf__splitmix64_next(&rng) & 0xFF000000FF00FF07ull;
+        if (skewed && mf__rng_unit(&rng) < 0.8)
+            codes[i] &= 0xFF00000000000000ull; /* bytes 0 and 3 are 0 for most codes */
         ids[i] = (uint32_t)i;
         reference[2 * i] = codes[i];
         reference[2 * i + 1] = i;
@@ -130,6 +134,13 @@ static void test_radix_sort_is_stable(void **state)
     free(ids);
     free(scratch_ids);
     free(reference);
+}
+
+static void test_radix_sort_is_stable(void **state)
+{
+    (void)state;
+    check_radix_sort(0);
+    check_radix_sort(1);
 }
 
 static void test_triangle_list_grows_and_gives_its_triangles(void **state)

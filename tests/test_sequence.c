@@ -626,6 +626,46 @@ static void test_run_refuses_a_frame_in_other_units(void **state)
     free(f.labels);
 }
 
+/* The run's defaults (the README's option table) and the paper's preset:
+ * the tracking preset plus Eq. 3 (linear, constant speed), no joint blend,
+ * no refinement, mesh t1's colours; every other field kept. */
+static void test_defaults_and_the_paper_preset(void **state)
+{
+    (void)state;
+    mf_sequence_options d;
+    mf_sequence_options_default(&d);
+    mf_rate three;
+    mf_rate_from_factor(3, &three);
+    assert_memory_equal(&d.rate, &three, sizeof three);
+    assert_true(d.fps_in == 8.0);
+    assert_int_equal(d.metric, MF_DISTANCE_L1);
+    assert_int_equal(d.interpolate.mode, MF_INTERP_RIGID);
+    assert_int_equal(d.interpolate.timing, MF_INTERP_TIMING_SMOOTH);
+    assert_true(d.blend_voxels == 1.5);
+    assert_int_equal(d.refine_mode, MF_REFINE_ON);
+    assert_int_equal(d.color, MF_COLOR_BLEND);
+    assert_int_equal(d.grid.resolution, 128);
+    mf_track_options track;
+    mf_track_options_default(&track);
+    assert_memory_equal(&d.track, &track, sizeof track);
+    mf_sequence_options paper = d;
+    mf_sequence_options_paper(&paper);
+    mf_track_options_paper(&track);
+    assert_memory_equal(&paper.track, &track, sizeof track);
+    assert_int_equal(paper.interpolate.mode, MF_INTERP_LINEAR);
+    assert_int_equal(paper.interpolate.timing, MF_INTERP_TIMING_CONSTANT);
+    assert_true(paper.blend_voxels == 0);
+    assert_int_equal(paper.refine_mode, MF_REFINE_OFF);
+    assert_int_equal(paper.color, MF_COLOR_KEEP);
+    mf_sequence_options rest = paper;
+    rest.track = d.track;
+    rest.interpolate = d.interpolate;
+    rest.blend_voxels = d.blend_voxels;
+    rest.refine_mode = d.refine_mode;
+    rest.color = d.color;
+    assert_memory_equal(&rest, &d, sizeof d);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -638,6 +678,7 @@ int main(void)
         cmocka_unit_test(test_run_frame_unreadable_mid_run_leaves_complete_outputs),
         cmocka_unit_test(test_run_cancel_poll_stops_between_steps),
         cmocka_unit_test(test_run_refuses_a_frame_in_other_units),
+        cmocka_unit_test(test_defaults_and_the_paper_preset),
     };
     return MF_TEST_RUN(tests);
 }

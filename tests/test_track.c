@@ -733,6 +733,44 @@ static void test_joint_errors_and_their_summary(void **state)
 
 /* The track command is tested in tests/cli/track.sh. */
 
+/* The defaults are a contract (the README's option table and `run --help`
+ * print them), and the paper's preset changes exactly the paper's fields
+ * (section 3: the one-sided cost over every reference voxel, one sweep, no
+ * recovery) and keeps the rest, so that later options still apply. */
+static void test_defaults_and_the_paper_preset(void **state)
+{
+    (void)state;
+    mf_track_options d;
+    mf_track_options_default(&d);
+    assert_int_equal(d.cost, MF_TRACK_COST_TWO_SIDED);
+    assert_int_equal(d.sample, MF_TRACK_SAMPLE_NEAREST);
+    assert_int_equal(d.search, MF_TRACK_SEARCH_GRADIENT);
+    assert_int_equal(d.voxels, MF_TRACK_VOXELS_SURFACE);
+    assert_true(d.step_degrees == 2.0 && d.range_degrees == 30.0);
+    assert_true(d.reverse_weight == 2.0 && d.cap == 8.0);
+    assert_int_equal(d.passes, 3);
+    assert_int_equal(d.max_iterations, 50);
+    assert_true(d.recover_threshold == 2.0 && d.recover_range_degrees == 90.0 && d.recover_step_degrees == 16.0);
+    assert_int_equal(d.predict, 0);
+    assert_int_equal(d.reanchor, 0);
+    assert_int_equal(d.threads, 0);
+    mf_track_options paper = d;
+    paper.step_degrees = 3.0; /* set before the preset: kept */
+    mf_track_options_paper(&paper);
+    assert_int_equal(paper.cost, MF_TRACK_COST_ONE_SIDED);
+    assert_int_equal(paper.voxels, MF_TRACK_VOXELS_ALL);
+    assert_int_equal(paper.passes, 1);
+    assert_true(paper.recover_threshold < 0);
+    assert_true(paper.step_degrees == 3.0);
+    mf_track_options rest = paper;
+    rest.cost = d.cost;
+    rest.voxels = d.voxels;
+    rest.passes = d.passes;
+    rest.recover_threshold = d.recover_threshold;
+    rest.step_degrees = d.step_degrees;
+    assert_memory_equal(&rest, &d, sizeof d);
+}
+
 int main(void)
 {
     /* One thread: CI machines are small and shared; the thread-count test
@@ -758,6 +796,7 @@ int main(void)
         cmocka_unit_test(test_inside_share_reveals_a_limb_hidden_in_the_body),
         cmocka_unit_test(test_segment_missing_from_a_frame_is_held_and_flagged),
         cmocka_unit_test(test_joint_errors_and_their_summary),
+        cmocka_unit_test(test_defaults_and_the_paper_preset),
     };
     return MF_TEST_RUN(tests);
 }
