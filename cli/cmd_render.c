@@ -2,6 +2,7 @@
  * of mesh sequences, drawn by the library's software renderer. */
 #include <ctype.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <math.h>
 #include <stddef.h>
@@ -10,6 +11,7 @@
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "options.h"
@@ -490,9 +492,16 @@ typedef struct skeleton_source {
 
 static int file_mentions(const char *path, const char *needle)
 {
-    FILE *file = fopen(path, "rb");
-    if (!file)
+    /* Non-blocking open and a type check: a named pipe is not waited on. */
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    struct stat info;
+    if (fd < 0)
         return 0;
+    FILE *file = fstat(fd, &info) == 0 && S_ISREG(info.st_mode) ? fdopen(fd, "rb") : NULL;
+    if (!file) {
+        close(fd);
+        return 0;
+    }
     char buffer[4097];
     size_t got = fread(buffer, 1, sizeof buffer - 1, file);
     fclose(file);

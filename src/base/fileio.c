@@ -1,5 +1,6 @@
 /* File helpers: whole-file reads and atomic (temporary name + rename) writes. */
 #include <errno.h>
+#include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -11,16 +12,23 @@ mf_status mf__file_read_all(const char *path, char **out_data, size_t *out_size,
 {
     *out_data = NULL;
     *out_size = 0;
-    FILE *file = fopen(path, "rb");
-    if (!file)
+    /* Opened without blocking, so that a named pipe (or a device) is refused
+     * by the type check below instead of waiting forever for a writer. */
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0)
         return mf__error_set(err, MF_ERROR_IO, "%s: cannot open: %s", path, strerror(errno));
+    struct stat info;
+    if (fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+        close(fd);
+        return mf__error_set(err, MF_ERROR_IO, "%s: not a regular file", path);
+    }
+    FILE *file = fdopen(fd, "rb");
+    if (!file) {
+        close(fd);
+        return mf__error_set(err, MF_ERROR_IO, "%s: cannot open: %s", path, strerror(errno));
+    }
     mf_status status = MF_OK;
     char *data = NULL;
-    struct stat info;
-    if (fstat(fileno(file), &info) != 0 || !S_ISREG(info.st_mode)) {
-        status = mf__error_set(err, MF_ERROR_IO, "%s: not a regular file", path);
-        goto cleanup;
-    }
     size_t size = (size_t)info.st_size;
     data = malloc(size + 1);
     if (!data) {
