@@ -162,18 +162,7 @@ static int parse_background_option(const char *command, const cli_option *option
 {
     (void)command, (void)option;
     mf_render_options *o = field;
-    if (parse_background(text, o->background))
-        return 1;
-    return 0;
-}
-
-static int parse_margin(const char *command, const cli_option *option, const char *text, void *field)
-{
-    int value = 0;
-    if (cli_parse_int(command, "--margin", text, (long)option->min, (long)option->max, &value))
-        return 1;
-    *(int32_t *)field = value;
-    return 0;
+    return parse_background(text, o->background);
 }
 
 static int parse_label_file(const char *command, const cli_option *option, const char *text, void *field)
@@ -209,7 +198,7 @@ static const cli_option render_options[] = {
     {"input-every", 0, "K", CLI_INT, REQ(input_every), 1, INT_MAX, NULL, NULL, NULL, NULL},
     {"no-captions", 0, NULL, CLI_FLAG, RENDER(no_captions), 0, 0, NULL, NULL, NULL, NULL},
     {"background", 0, "RRGGBB", CLI_CUSTOM, REQ(options), 0, 0, NULL, NULL, parse_background_option, NULL},
-    {"margin", 0, "PX", CLI_CUSTOM, RENDER(margin), 0, 4096, NULL, NULL, parse_margin, NULL},
+    {"margin", 0, "PX", CLI_INT, RENDER(margin), 0, 4096, NULL, NULL, NULL, NULL},
     {"supersample", 0, "N", CLI_INT, RENDER(supersample), 1, 4, NULL, NULL, NULL, NULL},
     {"fps", 0, "F", CLI_DOUBLE, RENDER(fps), 1e-3, 100, NULL, NULL, NULL, NULL},
     {"gif", 0, "FILE", CLI_STRING, REQ(gif), 0, 0, NULL, NULL, NULL, NULL},
