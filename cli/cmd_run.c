@@ -90,7 +90,15 @@ static const cli_option run_outputs[] = {
     {"format", 'f', "FORMAT", CLI_CHOICE, SEQ(format), 0, 0, cli_format_names, NULL, NULL,
      "ply (binary), obj or off; default %s"},
     {"force", 0, NULL, CLI_FLAG, SEQ(force), 0, 0, NULL, NULL, NULL,
-     "overwrite the files of an earlier run in DIR"},
+     "replace an earlier run in DIR (its files go before the\n"
+     "first new frame is written)"},
+    {"resume", 0, NULL, CLI_FLAG, SEQ(resume), 0, 0, NULL, NULL, NULL,
+     "continue the interrupted run in DIR from its last\n"
+     "checkpoint (same inputs and options; the output equals an\n"
+     "uninterrupted run's byte for byte)"},
+    {"checkpoint-every", 0, "N", CLI_INT, SEQ(checkpoint_every), 0, 1000000, NULL, NULL, NULL,
+     "write the resume checkpoint every N inputs (0 = never:\n"
+     "a resume starts over); default %s"},
     {"preview", 0, "FILE", CLI_STRING, ARG(preview_path), 0, 0, NULL, NULL, NULL,
      "also write a PNG contact sheet of the first two pairs"},
     {"quiet", 'q', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_quiet,
@@ -141,8 +149,11 @@ static void print_usage(FILE *out)
     }
     fprintf(out,
             "\n"
-            "A run that stops early (a bad frame, a failed write, Ctrl-C) leaves its output\n"
-            "frames so far, each complete, and no motion.json: motion.json is written last.\n"
+            "A run that stops early (a bad frame, a failed write, Ctrl-C, even SIGKILL) leaves\n"
+            "its output frames so far, each complete, and no motion.json: motion.json is\n"
+            "written last. OUTDIR/.midframe-run.json records the run (inputs, options, state)\n"
+            "and OUTDIR/.midframe-checkpoint its state every few inputs: --resume continues\n"
+            "it, --force replaces it; a folder never holds frames of two runs.\n"
             "SIGINT or SIGTERM stops the run after the step in progress (a second one at once).\n"
             "\n"
             "exit codes: 0 ok, 1 usage, 2 bad input, 3 output failure, 4 internal error,\n"
@@ -173,6 +184,11 @@ static int finish_options(run_args *args, const cli_parsed *parsed)
         return cli_usage_error("run", "--rig is required");
     if (!args->output_dir)
         return cli_usage_error("run", "-o OUTDIR is required");
+    if (o->resume && o->force)
+        return cli_usage_error("run", "give either --resume or --force, not both");
+    if (o->resume && o->track.reanchor)
+        return cli_usage_error("run", "--resume cannot continue a --reanchor run (its reference body is not "
+                               "checkpointed); run it again with --force");
     return 0;
 }
 
@@ -279,13 +295,16 @@ static void report_partial_run(const run_args *args, const mf_sequence_summary *
     char last[64];
     mf_sequence_frame_name(summary->output_count - 1, args->options.format, last, sizeof last);
     cli_log(1, "midframe: %s/ holds the %llu complete output frames up to %s; no motion.json (the run did not "
-            "finish)", args->output_dir, (unsigned long long)summary->output_count, last);
+            "finish; --resume continues it)", args->output_dir, (unsigned long long)summary->output_count, last);
 }
 
 /* What a finished run did. */
 static void report_run(const run_args *args, const mf_sequence_summary *summary, size_t crowded_frames)
 {
     size_t input_count = summary->input_count;
+    if (args->options.resume)
+        cli_log(1, "resumed: %zu of %zu inputs from the checkpoint in %s", summary->resumed_inputs, input_count,
+                args->output_dir);
     if (crowded_frames)
         cli_warning("%zu of %zu frames have a segment with over %.0f%% of its voxels inside another one "
                     "(a limb captured by the torso?); see inside_share in %s/motion.json",
@@ -416,8 +435,8 @@ int cmd_run(int argc, char **argv)
         goto cleanup;
     }
     /* Refuse a bad output folder before any work. */
-    if (mf_sequence_check_output(args.output_dir, (const char *const *)inputs, input_count, args.options.force,
-                                 &err) != MF_OK) {
+    if (mf_sequence_check_output(args.output_dir, (const char *const *)inputs, input_count,
+                                 args.options.force || args.options.resume, &err) != MF_OK) {
         code = cli_fail_output(&err);
         goto cleanup;
     }

@@ -684,6 +684,26 @@ mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume,
 MF_API
 void mf_tracker_free(mf_tracker *tracker);
 
+/* What a tracker carries from one frame to the next (without re-anchoring):
+ * enough to continue a sequence in a new tracker on the same body, as
+ * `midframe run --resume` does. Translations are in voxels of the body's grid. */
+typedef struct mf_tracker_state {
+    mf_pose pose;         /* the latest frame's pose, where the next search starts */
+    mf_pose previous;     /* the frame before it (the constant-velocity guess) */
+    uint64_t frames_done; /* frames tracked so far */
+} mf_tracker_state;
+
+/* Copies the tracker's cross-frame state into out_state. */
+MF_API
+void mf_tracker_get_state(const mf_tracker *tracker, mf_tracker_state *out_state);
+
+/* Sets the cross-frame state of a tracker created on the same body with the
+ * same options as the one state came from: the next mf_tracker_track_frame
+ * then gives what that tracker's next call gave. MF_ERROR_INVALID with
+ * re-anchoring (its reference body is not part of the state). */
+MF_API
+mf_status mf_tracker_set_state(mf_tracker *tracker, const mf_tracker_state *state, mf_error *err);
+
 /* Position errors of one tracked frame against the truth, in mesh units. */
 typedef struct mf_joint_error {
     double joints[MF_JOINT_COUNT];
@@ -1115,7 +1135,11 @@ typedef struct mf_sequence_options {
     mf_color_mode color;
     int measure_endpoints;           /* non-zero: score every pair's s = 1 mesh against t2 (slower) */
     mf_mesh_format format;           /* output frames; AUTO = binary PLY */
-    int force;                       /* non-zero: overwrite an earlier run's files in output_dir */
+    int force;                       /* non-zero: replace an earlier run in output_dir */
+    int resume;                      /* non-zero: continue the interrupted run in output_dir (same
+                                      * inputs and options) from its checkpoint; excludes force */
+    int checkpoint_every;            /* write the resume checkpoint after every this many inputs;
+                                      * 0 = never (a resume then starts over), >= 0 */
     mf_sequence_progress_fn progress; /* may be NULL */
     void *progress_user;
     mf_sequence_cancel_fn cancel;    /* may be NULL */
@@ -1142,6 +1166,8 @@ typedef struct mf_sequence_summary {
     double stage_ms[MF_STAGE_COUNT]; /* totals over the run */
     double total_ms;                 /* wall clock, including the bounds pass */
     int failed_writing;              /* non-zero when the run failed writing an output */
+    size_t resumed_inputs;           /* a resumed run: the inputs its checkpoint covered (0: none,
+                                      * the run started from the first input) */
     /* Means over the pairs of mf_sequence_progress's figures (NaN unless measured). */
     double endpoint_chamfer_before;
     double endpoint_chamfer_after;

@@ -164,6 +164,13 @@ static size_t count_entries(const char *dir, const char *prefix)
     return count;
 }
 
+/* Hidden entries other than ".", "..", the run marker and the checkpoint: temporaries. */
+static size_t count_temporaries(const char *dir)
+{
+    return count_entries(dir, ".") - 2 - count_entries(dir, ".midframe-run.json") -
+           count_entries(dir, ".midframe-checkpoint");
+}
+
 /* The small run below, scored against the true frames (2,000 samples):
  * every mid-frame's Chamfer (worst 0.00358 measured, output 1) and their sum
  * over the repeated inputs' (0.220 measured), limits about 1.5x those. */
@@ -196,7 +203,7 @@ static void test_run_writes_inputs_and_midframes(void **state)
     assert_int_equal(log.last_written, summary.output_count);
     assert_true(summary.reference_points > 1000);
     assert_int_equal(count_entries(out, "frame_"), summary.output_count);
-    assert_int_equal(count_entries(out, "."), 2); /* "." and "..": no temporary file left */
+    assert_int_equal(count_temporaries(out), 0);
 
     double midframe_sum = 0, repeat_sum = 0;
     for (uint64_t k = 0; k < summary.output_count; k++) {
@@ -374,7 +381,7 @@ static void test_run_stops_when_asked_and_refuses_bad_input(void **state)
     assert_int_equal(status, MF_ERROR_INTERRUPTED);
     assert_int_equal(log.calls, 2);
     assert_int_equal(count_entries(out, "frame_"), summary.output_count);
-    assert_int_equal(count_entries(out, "."), 2);
+    assert_int_equal(count_temporaries(out), 0);
 
     /* Labels for another mesh. */
     options.progress = NULL;
@@ -451,7 +458,7 @@ static int file_exists(const char *path)
 static void assert_complete_prefix(const char *dir, uint64_t count)
 {
     assert_int_equal(count_entries(dir, "frame_"), count);
-    assert_int_equal(count_entries(dir, "."), 2);
+    assert_int_equal(count_temporaries(dir), 0);
     assert_false(file_exists(mf_test_join(dir, "motion.json")));
     for (uint64_t k = 0; k < count; k++)
         mf_mesh_free(read_output(dir, k));

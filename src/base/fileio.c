@@ -1,6 +1,11 @@
-/* File helpers: whole-file reads and atomic (temporary name + rename) writes. */
+/* File helpers: whole-file reads and atomic (temporary name + rename)
+ * writes. A temporary's name carries its writer (pid and a tag of the host),
+ * so a later run can prove that a leftover temporary belongs to a process
+ * that is gone, and remove it, without ever touching a live writer's. */
 #include <errno.h>
 #include <fcntl.h>
+#include <signal.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -50,12 +55,76 @@ cleanup:
     return status;
 }
 
+uint64_t mf__hash_bytes(const void *data, size_t size)
+{
+    const uint8_t *bytes = data;
+    uint64_t hash = 14695981039346656037ull;
+    for (size_t i = 0; i < size; i++)
+        hash = (hash ^ bytes[i]) * 1099511628211ull;
+    return hash;
+}
+
+/* The host name's hash: a fixed-length tag for temporary names. */
+static uint64_t host_tag(void)
+{
+    char host[256] = "";
+    if (gethostname(host, sizeof host - 1) != 0)
+        host[0] = '\0';
+    return mf__hash_bytes(host, strlen(host));
+}
+
+int mf__process_tag(char *out, size_t size)
+{
+    return snprintf(out, size, "%ld-%016llx", (long)getpid(), (unsigned long long)host_tag());
+}
+
+int mf__process_alive(long pid)
+{
+    return pid > 0 && (kill((pid_t)pid, 0) == 0 || errno != ESRCH);
+}
+
+int mf__writer_state(const char *tag, size_t length)
+{
+    /* "<pid>-<16 hex>" */
+    size_t digits = strspn(tag, "0123456789");
+    if (digits == 0 || digits > 18 || length != digits + 1 + 16 || tag[digits] != '-')
+        return MF__WRITER_UNKNOWN;
+    char hex[17];
+    memcpy(hex, tag + digits + 1, 16);
+    hex[16] = '\0';
+    char *end;
+    unsigned long long owner_host = strtoull(hex, &end, 16);
+    if (*end != '\0' || strspn(hex, "0123456789abcdef") != 16)
+        return MF__WRITER_UNKNOWN;
+    if (owner_host != host_tag())
+        return MF__WRITER_ELSEWHERE; /* its liveness cannot be checked from here */
+    return mf__process_alive(strtol(tag, NULL, 10)) ? MF__WRITER_ALIVE : MF__WRITER_GONE;
+}
+
+int mf__temp_owner_gone(const char *name)
+{
+    /* ".<final name>.<pid>-<16 hex>.<6 mkstemp characters>" */
+    size_t length = strlen(name);
+    if (name[0] != '.' || length < 1 + 1 + 1 + 1 + 1 + 16 + 1 + 6 || name[length - 7] != '.')
+        return 0;
+    const char *tag_end = name + length - 7;
+    const char *tag = tag_end - 17;
+    while (tag > name + 1 && tag[-1] != '.')
+        tag--;
+    if (tag <= name + 2 || tag[-1] != '.')
+        return 0;
+    return mf__writer_state(tag, (size_t)(tag_end - tag)) == MF__WRITER_GONE;
+}
+
 mf_status mf__atomic_open(mf__atomic_file *af, const char *path, mf_error *err)
 {
     memset(af, 0, sizeof *af);
     size_t length = strlen(path);
+    char owner[64];
+    mf__process_tag(owner, sizeof owner);
+    size_t temp_size = length + strlen(owner) + 16;
     af->final_path = malloc(length + 1);
-    af->temp_path = malloc(length + 16);
+    af->temp_path = malloc(temp_size);
     if (!af->final_path || !af->temp_path) {
         mf__atomic_abort(af);
         return mf__error_set(err, MF_ERROR_NOMEM, "%s: out of memory", path);
@@ -65,7 +134,7 @@ mf_status mf__atomic_open(mf__atomic_file *af, const char *path, mf_error *err)
     const char *slash = strrchr(path, '/');
     size_t dir_length = slash ? (size_t)(slash - path) + 1 : 0;
     memcpy(af->temp_path, path, dir_length);
-    snprintf(af->temp_path + dir_length, length + 16 - dir_length, ".%s.XXXXXX", path + dir_length);
+    snprintf(af->temp_path + dir_length, temp_size - dir_length, ".%s.%s.XXXXXX", path + dir_length, owner);
     int fd = mkstemp(af->temp_path);
     if (fd < 0) {
         mf_status status = mf__error_set(err, MF_ERROR_IO, "%s: cannot create: %s", path, strerror(errno));

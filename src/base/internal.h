@@ -44,6 +44,29 @@ mf_status mf__atomic_commit(mf__atomic_file *af, mf_error *err);
 /* Closes and removes the temporary file; safe on a zeroed or released af. */
 void mf__atomic_abort(mf__atomic_file *af);
 
+/* 64-bit FNV-1a of size bytes: a fingerprint (host names, run identities),
+ * not a defence against a chosen collision. */
+uint64_t mf__hash_bytes(const void *data, size_t size);
+
+/* This process's writer tag, "<pid>-<16 hex digits of the host name's hash>",
+ * as the temporaries of mf__atomic_open carry it. Returns snprintf's length. */
+int mf__process_tag(char *out, size_t size);
+
+/* Non-zero unless no process with this pid exists on this host (a process
+ * of another user counts as alive). */
+int mf__process_alive(long pid);
+
+/* A writer tag (length bytes, as mf__process_tag writes it): its process
+ * ran on this host and is gone, runs on this host, ran on another host (whose
+ * processes cannot be seen from here), or the text is no tag. */
+enum { MF__WRITER_GONE = 0, MF__WRITER_ALIVE, MF__WRITER_ELSEWHERE, MF__WRITER_UNKNOWN };
+int mf__writer_state(const char *tag, size_t length);
+
+/* Non-zero when name is a temporary of mf__atomic_open whose writer ran on
+ * this host and is gone; 0 for any other name, another host's temporary or
+ * a live writer's. */
+int mf__temp_owner_gone(const char *name);
+
 /* The linear index of voxel (x, y, z) in a grid of dims[0] x dims[1] x
  * dims[2] voxels (or cells), x fastest: the one layout of every per-voxel
  * array. */

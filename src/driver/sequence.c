@@ -10,7 +10,6 @@
  * the sequence is; the tracked motion (about 1 kB a frame) is kept for
  * motion.json. Progress goes to a callback: the library never prints. */
 #include <assert.h>
-#include <dirent.h>
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -20,8 +19,9 @@
 
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "driver/run_folder.h"
 
-#define MOTION_FILE_NAME "motion.json"
+#define MOTION_FILE_NAME MF__MOTION_FILE_NAME
 
 static const char *const stage_names[MF_STAGE_COUNT] = {
     "read", "voxelize", "distance", "track", "bind", "refine", "interpolate", "write",
@@ -55,31 +55,6 @@ int mf_sequence_frame_name(uint64_t index, mf_mesh_format format, char *out, siz
 }
 
 /* ------------------------------------------------------ the output folder */
-
-/* Is name one of ours: "motion.json" or frame_<digits>.<ply|obj|off>? */
-static int is_output_name(const char *name, uint64_t *out_index)
-{
-    *out_index = UINT64_MAX;
-    if (strcmp(name, MOTION_FILE_NAME) == 0)
-        return 1;
-    if (strncmp(name, "frame_", 6) != 0)
-        return 0;
-    const char *p = name + 6;
-    uint64_t index = 0;
-    int digits = 0;
-    while (*p >= '0' && *p <= '9' && digits < 18) {
-        index = index * 10 + (uint64_t)(*p - '0');
-        p++;
-        digits++;
-    }
-    if (digits == 0 || *p != '.')
-        return 0;
-    p++;
-    if (strcmp(p, "ply") && strcmp(p, "obj") && strcmp(p, "off"))
-        return 0;
-    *out_index = index;
-    return 1;
-}
 
 /* The folder a path lies in, by device and inode. */
 static int stat_parent(const char *path, struct stat *out)
@@ -121,52 +96,24 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
                                  "%s: the output folder holds the input %s; choose another folder", output_dir,
                                  inputs[i]);
     }
-    if (force)
+    mf__run_folder folder;
+    mf_status status = mf__run_folder_inspect(output_dir, &folder, err);
+    if (status != MF_OK)
+        return status;
+    if (folder.writer_alive)
+        return mf__error_set(err, MF_ERROR_IO, "%s: a run (process %ld, state %s) is writing into this folder now",
+                             output_dir, folder.writer_pid, folder.state);
+    if (force || (!folder.has_marker && !folder.first_output[0]))
         return MF_OK;
-    DIR *dir = opendir(output_dir);
-    if (!dir)
-        return mf__error_set(err, MF_ERROR_IO, "%s: cannot list the output folder: %s", output_dir,
-                             strerror(errno));
-    mf_status status = MF_OK;
-    struct dirent *entry;
-    while ((entry = readdir(dir)) != NULL) {
-        uint64_t index;
-        if (is_output_name(entry->d_name, &index)) {
-            status = mf__error_set(err, MF_ERROR_IO,
-                                   "%s: already holds %s from an earlier run (--force overwrites)", output_dir,
-                                   entry->d_name);
-            break;
-        }
-    }
-    closedir(dir);
-    return status;
-}
-
-/* After a forced run: frames of an earlier, longer run or in another
- * format would mix with this run's, so they go. */
-static void remove_stale_frames(const char *output_dir, uint64_t output_count, mf_mesh_format format)
-{
-    DIR *dir = opendir(output_dir);
-    if (!dir)
-        return;
-    const char *keep_extension = format_extension(format);
-    struct dirent *entry;
-    while ((entry = readdir(dir)) != NULL) {
-        uint64_t index;
-        if (!is_output_name(entry->d_name, &index) || index == UINT64_MAX)
-            continue;
-        const char *extension = strrchr(entry->d_name, '.') + 1;
-        if (index < output_count && strcmp(extension, keep_extension) == 0)
-            continue;
-        size_t length = strlen(output_dir) + strlen(entry->d_name) + 2;
-        char *path = malloc(length);
-        if (!path)
-            break;
-        snprintf(path, length, "%s/%s", output_dir, entry->d_name);
-        remove(path);
-        free(path);
-    }
-    closedir(dir);
+    if (folder.has_motion)
+        return mf__error_set(err, MF_ERROR_IO, "%s: already holds a complete earlier run (motion.json; --force "
+                             "replaces it)", output_dir);
+    if (folder.has_marker)
+        return mf__error_set(err, MF_ERROR_IO, "%s: already holds an interrupted earlier run (%llu frames, no "
+                             "motion.json; --resume continues it, --force replaces it)", output_dir,
+                             (unsigned long long)folder.frames);
+    return mf__error_set(err, MF_ERROR_IO, "%s: already holds %s from an earlier run of unknown origin (no run "
+                         "marker; --force replaces it)", output_dir, folder.first_output);
 }
 
 static mf_status make_output_dir(const char *output_dir, mf_error *err)
@@ -174,16 +121,6 @@ static mf_status make_output_dir(const char *output_dir, mf_error *err)
     if (mkdir(output_dir, 0755) == 0 || errno == EEXIST)
         return MF_OK;
     return mf__error_set(err, MF_ERROR_IO, "%s: cannot create the output folder: %s", output_dir,
-                         strerror(errno));
-}
-
-/* A forced run's first write: an earlier run's motion.json would claim a
- * complete run over frames that this run is replacing. */
-static mf_status remove_earlier_motion(const char *motion_path, mf_error *err)
-{
-    if (remove(motion_path) == 0 || errno == ENOENT)
-        return MF_OK;
-    return mf__error_set(err, MF_ERROR_IO, "%s: cannot remove the earlier run's motion file: %s", motion_path,
                          strerror(errno));
 }
 
@@ -226,6 +163,9 @@ typedef struct run_state {
     size_t endpoint_pairs;
 
     size_t inputs_done;        /* input frames tracked and reported */
+    size_t first_input;        /* where run_frames starts: 0, or after a checkpoint */
+    char *identity;            /* the run's identity (run_folder.c), in its marker */
+    uint64_t identity_hash;
     mf_sequence_summary summary;
     double stage_ms[MF_STAGE_COUNT]; /* this input frame */
 } run_state;
@@ -243,6 +183,7 @@ static void run_release(run_state *run)
     mf_refinement_free(run->refinement);
     free(run->posed_points);
     free(run->path_buffer);
+    free(run->identity);
 }
 
 /* Puts "path: " before a message that does not name the file yet. */
@@ -270,6 +211,7 @@ void mf_sequence_options_default(mf_sequence_options *out_options)
     mf_refine_options_default(&out_options->refine_options);
     out_options->color = MF_COLOR_BLEND;
     out_options->format = MF_MESH_FORMAT_PLY;
+    out_options->checkpoint_every = 8;
 }
 
 void mf_sequence_options_paper(mf_sequence_options *options)
@@ -299,6 +241,14 @@ static mf_status resolve_options(const mf_sequence_options *given, mf_sequence_o
         return mf__error_set(err, MF_ERROR_INVALID, "an input frame rate of %g (it must be > 0)", out->fps_in);
     if (!(out->blend_voxels >= 0 && isfinite(out->blend_voxels)))
         return mf__error_set(err, MF_ERROR_INVALID, "blend width must be a number of voxels >= 0");
+    if (out->checkpoint_every < 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "a checkpoint every %d inputs (it must be >= 0)",
+                             out->checkpoint_every);
+    if (out->resume && out->force)
+        return mf__error_set(err, MF_ERROR_INVALID, "resume and force exclude each other");
+    if (out->resume && out->track.reanchor)
+        return mf__error_set(err, MF_ERROR_INVALID, "a re-anchoring run cannot be resumed (its reference body, "
+                             "rebuilt from every frame so far, is not checkpointed): run it again with force");
     return MF_OK;
 }
 
@@ -665,9 +615,65 @@ static mf_status promote_current(run_state *run, size_t i, mf_error *err)
     return MF_OK;
 }
 
+/* After input i (pair (i - 1, i) pending, mesh i - 1 bound): every
+ * checkpoint_every inputs, what the run carries that the input files cannot
+ * give back. Not after input 0 (a resume there is a fresh start) nor the last. */
+static mf_status maybe_checkpoint(run_state *run, size_t i, mf_error *err)
+{
+    int every = run->options.checkpoint_every;
+    if (every == 0 || i == 0 || i + 1 >= run->input_count || (i + 1) % (size_t)every != 0)
+        return MF_OK;
+    mf__checkpoint checkpoint;
+    memset(&checkpoint, 0, sizeof checkpoint);
+    checkpoint.identity_hash = run->identity_hash;
+    checkpoint.inputs_done = i + 1;
+    checkpoint.next_output = run->next_output;
+    checkpoint.endpoint_sum_before = run->endpoint_sum_before;
+    checkpoint.endpoint_sum_after = run->endpoint_sum_after;
+    checkpoint.endpoint_pairs = run->endpoint_pairs;
+    mf_tracker_get_state(run->tracker, &checkpoint.tracker);
+    checkpoint.frames = run->motion->frames;
+    mf_status status = mf__checkpoint_write(run->output_dir, &checkpoint, err);
+    if (status != MF_OK)
+        run->summary.failed_writing = 1;
+    return status;
+}
+
+/* Brings the run to the checkpoint's state: frame 0 gives the reference
+ * body and the tracker again, the checkpoint the tracker's state and the
+ * motion so far; inputs i - 1 (bound at its pose) and i are read again. */
+static mf_status resume_frames(run_state *run, const mf__checkpoint *checkpoint, mf_error *err)
+{
+    mf_motion_frame frame0 = run->motion->frames[0];
+    mf_status status = track_input(run, 0, err);
+    mf_mesh_free(run->incoming);
+    run->incoming = NULL;
+    run->motion->frames[0] = frame0; /* as checkpointed */
+    if (status == MF_OK)
+        status = mf_tracker_set_state(run->tracker, &checkpoint->tracker, err);
+    if (status != MF_OK)
+        return status;
+    size_t i = (size_t)checkpoint->inputs_done - 1;
+    run->next_output = checkpoint->next_output;
+    run->summary.output_count = run->next_output;
+    run->endpoint_sum_before = checkpoint->endpoint_sum_before;
+    run->endpoint_sum_after = checkpoint->endpoint_sum_after;
+    run->endpoint_pairs = (size_t)checkpoint->endpoint_pairs;
+    status = mf_mesh_read(run->inputs[i - 1], &run->current, NULL, err);
+    if (status == MF_OK)
+        status = promote_current(run, i - 1, err);
+    if (status == MF_OK)
+        status = mf_mesh_read(run->inputs[i], &run->current, NULL, err);
+    run->inputs_done = i + 1;
+    run->first_input = i + 1;
+    run->summary.resumed_inputs = i + 1;
+    memset(run->stage_ms, 0, sizeof run->stage_ms);
+    return status;
+}
+
 static mf_status run_frames(run_state *run, mf_error *err)
 {
-    for (size_t i = 0; i < run->input_count; i++) {
+    for (size_t i = run->first_input; i < run->input_count; i++) {
         mf_status status = track_input(run, i, err);
         if (status != MF_OK && status != MF_ERROR_INTERRUPTED && run->current) {
             /* Input i is unusable: the pending pair still gets its mid-frames
@@ -689,6 +695,8 @@ static mf_status run_frames(run_state *run, mf_error *err)
             status = promote_current(run, i, err); /* input 0 */
         if (status == MF_OK && i + 1 < run->input_count)
             status = report_progress(run, i + 1, err); /* the last one once its outputs are written */
+        if (status == MF_OK)
+            status = maybe_checkpoint(run, i, err);
         if (status != MF_OK)
             return status;
     }
@@ -702,6 +710,69 @@ static mf_status run_frames(run_state *run, mf_error *err)
         status = write_pair_outputs(run, last, &run->motion->frames[last].pose, NULL, err);
     if (status == MF_OK)
         status = report_progress(run, run->input_count, err);
+    return status;
+}
+
+/* A resume needs an interrupted run of the same inputs and options in the folder. */
+static mf_status check_resumable(const run_state *run, mf_error *err)
+{
+    struct stat info;
+    if (stat(run->output_dir, &info) != 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "%s: nothing to resume: the folder does not exist",
+                             run->output_dir);
+    mf__run_folder folder;
+    mf_status status = mf__run_folder_inspect(run->output_dir, &folder, err);
+    if (status != MF_OK)
+        return status;
+    if (folder.has_motion)
+        return mf__error_set(err, MF_ERROR_INVALID, "%s: nothing to resume: the run there is complete (motion.json)",
+                             run->output_dir);
+    if (!folder.has_marker)
+        return mf__error_set(err, MF_ERROR_INVALID, "%s: nothing to resume: no run marker (%s) there",
+                             run->output_dir, MF__MARKER_FILE_NAME);
+    return mf__run_marker_match(run->output_dir, run->identity, err);
+}
+
+/* Before the first frame: the folder is made this run's. A fresh run drops
+ * the earlier run's checkpoint and motion.json, marks the folder, then
+ * removes every earlier frame: whenever it is killed, the folder holds one
+ * run (an unfinished one has a marker and no motion.json). A resume with a
+ * usable checkpoint keeps the frames before the checkpoint's next output.
+ * Temporaries of writers that are gone go too. */
+static mf_status prepare_folder(run_state *run, mf__checkpoint *checkpoint, int *out_resumed, mf_error *err)
+{
+    const char *dir = run->output_dir;
+    *out_resumed = 0;
+    memset(checkpoint, 0, sizeof *checkpoint);
+    mf_status status = make_output_dir(dir, err);
+    if (status == MF_OK && run->options.resume)
+        status = mf__checkpoint_read(dir, run->identity_hash, run->motion, checkpoint, out_resumed, err);
+    if (status == MF_OK && !*out_resumed)
+        status = mf__run_folder_remove(dir, MF__CHECKPOINT_FILE_NAME, err);
+    if (status == MF_OK && !*out_resumed)
+        status = mf__run_folder_remove(dir, MOTION_FILE_NAME, err);
+    if (status == MF_OK)
+        status = mf__run_marker_write(dir, run->identity, "running", err);
+    if (status == MF_OK)
+        status = mf__run_folder_clear(dir, checkpoint->next_output, run->options.format, err);
+    return status;
+}
+
+/* motion.json (last: it marks a complete run), then the marker says so and
+ * the checkpoint goes. The records carry no wall-clock times, so that the
+ * output is a function of the inputs and options alone (a resumed run writes
+ * the bytes of an uninterrupted one). */
+static mf_status finish_folder(run_state *run, mf_error *err)
+{
+    for (size_t i = 0; i < run->motion->frame_count; i++)
+        run->motion->frames[i].milliseconds = NAN;
+    mf_status status = mf_motion_write(output_path(run, MOTION_FILE_NAME), run->motion, err);
+    if (status == MF_OK)
+        status = mf__run_folder_remove(run->output_dir, MF__CHECKPOINT_FILE_NAME, err);
+    if (status == MF_OK)
+        status = mf__run_marker_write(run->output_dir, run->identity, "complete", err);
+    if (status != MF_OK)
+        run->summary.failed_writing = 1;
     return status;
 }
 
@@ -737,10 +808,19 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
         status = mf__error_set(err, MF_ERROR_NOMEM, "out of memory");
         goto cleanup;
     }
-    status = mf_sequence_check_output(output_dir, inputs, input_count, run.options.force, err);
+    status = mf_sequence_check_output(output_dir, inputs, input_count, run.options.force || run.options.resume, err);
     if (status != MF_OK) {
         run.summary.failed_writing = 1;
         goto cleanup;
+    }
+    status = mf__run_identity_build(inputs, input_count, &run.options, &run.identity, err);
+    if (status != MF_OK)
+        goto cleanup;
+    run.identity_hash = mf__hash_bytes(run.identity, strlen(run.identity));
+    if (run.options.resume) {
+        status = check_resumable(&run, err);
+        if (status != MF_OK)
+            goto cleanup;
     }
     status = fit_grid(&run, err);
     if (status != MF_OK)
@@ -752,24 +832,21 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
         goto cleanup;
     run.motion->kind = MF_MOTION_TRACKED;
     run.motion->fps = run.options.fps_in;
-    status = make_output_dir(output_dir, err);
-    if (status == MF_OK && run.options.force)
-        status = remove_earlier_motion(output_path(&run, MOTION_FILE_NAME), err);
+    mf__checkpoint checkpoint;
+    int resumed = 0;
+    status = prepare_folder(&run, &checkpoint, &resumed, err);
     if (status != MF_OK) {
         run.summary.failed_writing = 1;
         goto cleanup;
     }
-    status = run_frames(&run, err);
-    /* Also after a failure: the folder then holds this run's complete frames only. */
-    if (run.options.force)
-        remove_stale_frames(output_dir, run.next_output, run.options.format);
-    if (status != MF_OK)
-        goto cleanup;
-    status = mf_motion_write(output_path(&run, MOTION_FILE_NAME), run.motion, err);
-    if (status != MF_OK) {
-        run.summary.failed_writing = 1;
-        goto cleanup;
-    }
+    if (resumed)
+        status = blame_file(resume_frames(&run, &checkpoint, err), output_path(&run, MF__CHECKPOINT_FILE_NAME), err);
+    if (status == MF_OK)
+        status = run_frames(&run, err);
+    if (status == MF_OK)
+        status = finish_folder(&run, err);
+    else
+        mf__run_marker_write(output_dir, run.identity, "stopped", NULL); /* the frames so far stay, all complete */
 cleanup:
     run.summary.total_ms = now_ms() - start;
     run.summary.endpoint_chamfer_before = run.endpoint_pairs ? run.endpoint_sum_before / (double)run.endpoint_pairs : NAN;

@@ -325,3 +325,25 @@ mf_status mf_tracker_track_frame(mf_tracker *tracker, const mf_volume *volume, c
     assert(tracker && volume && field && out_frame);
     return estimate_pose(tracker, volume, field, out_frame, err);
 }
+
+void mf_tracker_get_state(const mf_tracker *tracker, mf_tracker_state *out_state)
+{
+    assert(tracker && out_state);
+    memset(out_state, 0, sizeof *out_state);
+    out_state->pose = tracker->pose;
+    out_state->previous = tracker->previous;
+    out_state->frames_done = tracker->frames_done;
+}
+
+mf_status mf_tracker_set_state(mf_tracker *tracker, const mf_tracker_state *state, mf_error *err)
+{
+    assert(tracker && state);
+    /* A re-anchored reference is rebuilt from every frame so far: not worth a
+     * checkpoint of its voxels. */
+    if (tracker->options.reanchor)
+        return mf__error_set(err, MF_ERROR_INVALID, "tracking: the state of a re-anchoring tracker cannot be set");
+    tracker->pose = state->pose;
+    tracker->previous = state->previous;
+    tracker->frames_done = (size_t)state->frames_done;
+    return MF_OK;
+}

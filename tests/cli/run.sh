@@ -77,7 +77,9 @@ outputs=("$tmp"/out/frame_*.ply)
 [ "$(jq '.frames | length' "$tmp/out/motion.json")" -eq 11 ] || fail "motion.json does not hold 11 frames"
 [ -s "$tmp/sheet.png" ] || fail "no preview sheet"
 head -c 8 "$tmp/sheet.png" | od -An -c | grep -q "P   N   G" || fail "the preview is not a PNG"
-find "$tmp/out" -mindepth 1 -maxdepth 1 -name '.*' | grep -q . && fail "temporary files left in the output folder"
+find "$tmp/out" -mindepth 1 -maxdepth 1 -name '.*' ! -name .midframe-run.json | grep -q . &&
+    fail "temporary files left in the output folder"
+[ -e "$tmp/out/.midframe-checkpoint" ] && fail "a complete run left its checkpoint"
 
 # Never over an earlier run without --force; the files stay as they were.
 before=$(cksum <"$tmp/out/frame_000001.ply")

@@ -5,7 +5,7 @@
 # cannot be read (refused by the bounds pass before anything is written, or
 # broken while the run is going: named, exit 2, the frames before it whole),
 # one frame in millimetres among metres; and every output byte-identical
-# (motion.json but for its timings) with 1 and 2 threads.
+# (motion.json included: it records no timings) with 1 and 2 threads.
 # usage: run_reliability.sh /path/to/midframe /path/to/repo
 set -u
 cli="$(cd "$(dirname "$1")" && pwd)/$(basename "$1")"
@@ -44,7 +44,7 @@ check_partial() {
     partial=0
     [ -e "$dir/motion.json" ] && fail "$what: motion.json written by a run that did not finish"
     local hidden
-    hidden="$(find "$dir" -mindepth 1 -maxdepth 1 -name '.*')"
+    hidden="$(find "$dir" -mindepth 1 -maxdepth 1 -name '.*' ! -name .midframe-run.json ! -name .midframe-checkpoint)"
     [ -z "$hidden" ] || fail "$what: temporary files left: $hidden"
     for name in "$dir"/frame_*; do
         [ -e "$name" ] || break
@@ -166,10 +166,9 @@ written=(one/frame_*)
 for name in "${written[@]}"; do
     cmp -s "$name" "two/${name#one/}" || fail "determinism: ${name#one/} differs between 1 and 2 threads"
 done
-sed 's/"ms":[0-9.]*/"ms":_/g' one/motion.json >one_untimed.json
-sed 's/"ms":[0-9.]*/"ms":_/g' two/motion.json >two_untimed.json
-grep -qF '"ms":_' one_untimed.json || fail "determinism: no timings found to mask"
-cmp -s one_untimed.json two_untimed.json || fail "determinism: motion.json differs between 1 and 2 threads"
+# motion.json carries no wall-clock times ("ms":null), so it is byte-identical too.
+grep -qF '"ms":null' one/motion.json || fail "determinism: motion.json records timings"
+cmp -s one/motion.json two/motion.json || fail "determinism: motion.json differs between 1 and 2 threads"
 
 if [ "$failures" -ne 0 ]; then
     echo "$failures failure(s)" >&2
