@@ -70,14 +70,15 @@ static int parse_seed(const char *text, uint64_t *out)
     return 0;
 }
 
-/* A frame file numbered past the new sequence would look like part of it. */
-static void warn_about_stale_frames(const char *dir, int frames)
+/* An earlier sequence in the folder is replaced (mf_synth_write removes its
+ * frames first): said, since its files go. */
+static void warn_about_earlier_sequence(const char *dir)
 {
     char path[4096];
     struct stat info;
-    snprintf(path, sizeof path, "%s/frame_%04d.ply", dir, frames);
+    snprintf(path, sizeof path, "%s/frame_0000.ply", dir);
     if (stat(path, &info) == 0)
-        cli_warning("%s is left from an earlier, longer sequence", path);
+        cli_warning("%s: the earlier sequence there is replaced (its frames are removed first)", dir);
 }
 
 int cmd_synth(int argc, char **argv); /* called from main.c */
@@ -164,7 +165,7 @@ int cmd_synth(int argc, char **argv)
                                               : cli_fail_output(&err);
     }
     mf_synth_get_options(synth, &so);
-    warn_about_stale_frames(dir, so.frames);
+    warn_about_earlier_sequence(dir);
     progress_state state = {.dir = dir};
     cli_progress_begin(&state.bar, "synth");
     double start = cli_now_seconds();

@@ -30,6 +30,7 @@
 #include "base/internal.h"
 #include "base/mathx.h"
 #include "base/rng.h"
+#include "driver/run_folder.h"
 #include "tools/marching_cubes.h"
 #include "tools/synth_internal.h"
 
@@ -806,6 +807,13 @@ mf_status mf_synth_write(const mf_synth *synth, const char *dir, mf_synth_progre
     mf_motion *truth = NULL;
     made_frame *batch = NULL;
     mf_status status = make_directory(dir, err);
+    /* An earlier sequence here goes before the first new frame: its
+     * joints.json (written last, it marks a complete set), then its frames,
+     * so the folder never mixes two (a shorter one would leave frames). */
+    if (status == MF_OK)
+        status = mf__run_folder_remove(dir, "joints.json", err);
+    if (status == MF_OK)
+        status = mf__run_folder_clear(dir, 0, MF_MESH_FORMAT_PLY, err);
     if (status != MF_OK)
         return status;
     int batch_size = omp_get_max_threads();

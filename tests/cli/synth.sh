@@ -36,8 +36,12 @@ diff -r "$tmp/a" "$tmp/b" >/dev/null || fail "output depends on the thread count
 expect 0 "another seed" "$cli" synth -q --motion arms --frames 4 --resolution 48 --seed 9 -o "$tmp/c"
 cmp -s "$tmp/a/frame_0002.ply" "$tmp/c/frame_0002.ply" && fail "the seed changes the frames"
 
-expect 0 "shorter sequence into the same folder warns" "$cli" synth --frames 2 --resolution 32 -o "$tmp/a"
-grep -q "left from an earlier" "$tmp/err" || fail "stale frame warning"
+# A shorter sequence into the same folder replaces the earlier one: no frame of it stays.
+expect 0 "shorter sequence into the same folder" "$cli" synth --frames 2 --resolution 32 -o "$tmp/a"
+grep -q "the earlier sequence there is replaced" "$tmp/err" || fail "no word that the earlier sequence is replaced"
+[ "$(cd "$tmp/a" && echo frame_*.ply)" = "frame_0000.ply frame_0001.ply" ] ||
+    fail "a shorter sequence left the earlier one's frames: $(cd "$tmp/a" && echo frame_*.ply)"
+[ "$(jq '.frames | length' "$tmp/a/joints.json")" -eq 2 ] || fail "joints.json is not the new sequence's"
 
 expect 1 "unknown motion" "$cli" synth --motion jump -o "$tmp/x"
 grep -q "midframe: error: unknown motion 'jump'" "$tmp/err" || fail "unknown motion message"
