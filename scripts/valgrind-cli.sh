@@ -109,10 +109,23 @@ mkdir "$tmp/long"
 for i in 0 1 2 3 4 5; do
     cp "$tmp/seq/frame_000$((i < 4 ? i : 6 - i)).ply" "$tmp/long/f$i.ply"
 done
-vg_start run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "$tmp/long" -o "$tmp/run-int"
+vg_start run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 --checkpoint-every 2 "$tmp/long" -o "$tmp/run-int"
 await_output "$tmp/run-int/frame_000000.ply"
 kill -INT "$vg_pid" 2>/dev/null
 vg_finish 130
+# Resumed from its checkpoint; then a --force rerun with other options killed
+# (SIGKILL) after its first checkpoint, and resumed in turn.
+vg 0 run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 --checkpoint-every 2 --resume "$tmp/long" \
+    -o "$tmp/run-int"
+vg_start run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 --checkpoint-every 2 --force --interp linear \
+    "$tmp/long" -o "$tmp/run-int"
+await_output "$tmp/run-int/.midframe-checkpoint"
+kill -KILL "$vg_pid" 2>/dev/null
+vg_finish 137
+[ -e "$tmp/run-int/motion.json" ] && { echo "FAIL: a killed --force rerun left the earlier motion.json" >&2; failures=$((failures + 1)); }
+vg 0 run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 --checkpoint-every 2 --interp linear --resume \
+    "$tmp/long" -o "$tmp/run-int"
+[ -e "$tmp/run-int/motion.json" ] || { echo "FAIL: the resumed run wrote no motion.json" >&2; failures=$((failures + 1)); }
 vg_start run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "$tmp/long" -o "$tmp/run-broken"
 await_output "$tmp/run-broken/frame_000000.ply"
 kill -STOP "$vg_pid" 2>/dev/null
