@@ -1179,9 +1179,12 @@ MF_API
 int mf_sequence_frame_name(uint64_t index, mf_mesh_format format, char *out, size_t size);
 
 /* Checks that a run may write into output_dir: MF_ERROR_INVALID when the
- * folder holds one of the inputs (or is not a folder), MF_ERROR_IO when it
- * already holds output frames or motion.json and force is 0. A missing
- * folder passes. inputs: input_count paths. */
+ * folder holds one of the inputs (or is not a folder); MF_ERROR_IO when a
+ * run's writer is alive there (on this host), or, with force 0, when it
+ * already holds a run marker, output frames or motion.json (the message says
+ * whether that run is complete or interrupted). A missing folder passes.
+ * force: non-zero for a run that replaces or resumes the folder's run.
+ * inputs: input_count paths. */
 MF_API
 mf_status mf_sequence_check_output(const char *output_dir, const char *const *inputs, size_t input_count,
                                    int force, mf_error *err);
@@ -1200,14 +1203,23 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
  * that strays from the others (mf_grid_fit_frames) stops the run, named,
  * before anything is written. A run that fails or is stopped later leaves
  * output frames 0 .. out_summary->output_count - 1, each complete, and no
- * motion.json: motion.json is written last and marks a complete run (a
- * forced run removes an earlier run's motion.json before its first frame and,
- * when it fails, the earlier run's frames beyond its own).
+ * motion.json: motion.json is written last and marks a complete run, and its
+ * records carry no wall-clock times (ms null), so equal inputs and options
+ * give equal bytes. Before the first frame the run marker
+ * output_dir/.midframe-run.json (identity, writer, state) is written and an
+ * earlier run's files (motion.json, frames, checkpoint; the temporaries of
+ * writers that are gone) are removed: the folder never mixes two runs, even
+ * when the process is killed. Every options->checkpoint_every inputs the
+ * state to resume from goes to output_dir/.midframe-checkpoint; with
+ * options->resume the run continues the folder's interrupted run from it
+ * (MF_ERROR_INVALID, naming what differs, when the inputs or options differ
+ * from the marker's; when the run there is complete or there is no marker),
+ * and writes what an uninterrupted run writes, byte for byte.
  * inputs: input_count >= 1 mesh paths in time order. rest: frame 0's rig.
  * labels: label_count = frame 0's vertex count segment indices, or NULL to
  * segment frame 0 from the rig. output_dir: created when missing (its parent
  * must exist); MF_ERROR_INVALID when it holds one of the inputs, and
- * MF_ERROR_IO when it already holds output files unless options->force.
+ * MF_ERROR_IO when it already holds a run unless options->force or resume.
  * options: may be NULL. out_summary: may be NULL. */
 MF_API
 mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const mf_rig *rest,
