@@ -518,6 +518,62 @@ static void test_results_do_not_depend_on_the_thread_count(void **state)
     fixture_free(&f);
 }
 
+/* A second tracker on the same body, given the first one's state after frame
+ * 2 (as `run --resume` does after tracking frame 0 again), tracks frames 3
+ * and 4 exactly as the first one does: the state is everything it carries.
+ * With the constant-velocity guess, so that the frame before counts too. */
+static void test_tracker_state_continues_a_sequence_exactly(void **state)
+{
+    (void)state;
+    fixture f;
+    fixture_synth(MF_SYNTH_MOTION_WALK, 3, 48, &f);
+    assert_true(f.count >= 5);
+    mf_track_options options;
+    mf_track_options_default(&options);
+    options.predict = 1;
+    options.threads = 1;
+    mf_error err;
+    mf_reference_body *body = NULL;
+    mf_tracker *first = NULL, *second = NULL;
+    assert_int_equal(mf_reference_build_from_labels(f.volumes[0], f.mesh0, f.labels, f.label_count, &f.rest, &body,
+                                                    &err), MF_OK);
+    assert_int_equal(mf_tracker_create(body, &options, &first, &err), MF_OK);
+    assert_int_equal(mf_tracker_create(body, &options, &second, &err), MF_OK);
+    mf_motion_frame frames[5], again;
+    mf_tracker_state saved;
+    for (size_t i = 0; i < 5; i++) {
+        assert_int_equal(mf_tracker_track_frame(first, f.volumes[i], f.fields[i], &frames[i], &err), MF_OK);
+        if (i == 2)
+            mf_tracker_get_state(first, &saved);
+    }
+    assert_int_equal(saved.frames_done, 3);
+    assert_int_equal(mf_tracker_track_frame(second, f.volumes[0], f.fields[0], &again, &err), MF_OK);
+    assert_int_equal(mf_tracker_set_state(second, &saved, &err), MF_OK);
+    for (size_t i = 3; i < 5; i++) {
+        assert_int_equal(mf_tracker_track_frame(second, f.volumes[i], f.fields[i], &again, &err), MF_OK);
+        assert_memory_equal(&again.pose, &frames[i].pose, sizeof again.pose);
+        assert_memory_equal(again.cost, frames[i].cost, sizeof again.cost);
+        assert_int_equal(again.evaluations, frames[i].evaluations);
+    }
+    /* Without the state, the second tracker's frame 3 starts from frame 0's pose: not the same. */
+    mf_tracker_free(second);
+    second = NULL;
+    assert_int_equal(mf_tracker_create(body, &options, &second, &err), MF_OK);
+    assert_int_equal(mf_tracker_track_frame(second, f.volumes[0], f.fields[0], &again, &err), MF_OK);
+    assert_int_equal(mf_tracker_track_frame(second, f.volumes[3], f.fields[3], &again, &err), MF_OK);
+    assert_true(memcmp(&again.pose, &frames[3].pose, sizeof again.pose) != 0);
+    mf_tracker_free(second);
+    /* A re-anchoring tracker refuses: its reference body is not in the state. */
+    options.reanchor = 1;
+    assert_int_equal(mf_tracker_create(body, &options, &second, &err), MF_OK);
+    assert_int_equal(mf_tracker_set_state(second, &saved, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "re-anchoring"));
+    mf_tracker_free(second);
+    mf_tracker_free(first);
+    mf_reference_free(body);
+    fixture_free(&f);
+}
+
 /* A frame without its left arm: the paper's one-sided cost lets the arm
  * hide inside the torso, where it costs nothing; the inside share shows it. */
 static void test_inside_share_reveals_a_limb_hidden_in_the_body(void **state)
@@ -793,6 +849,7 @@ int main(void)
         cmocka_unit_test(test_two_sided_is_not_worse_on_synthetic_walk),
         cmocka_unit_test(test_gradient_matches_full_search_with_far_fewer_evaluations),
         cmocka_unit_test(test_results_do_not_depend_on_the_thread_count),
+        cmocka_unit_test(test_tracker_state_continues_a_sequence_exactly),
         cmocka_unit_test(test_inside_share_reveals_a_limb_hidden_in_the_body),
         cmocka_unit_test(test_segment_missing_from_a_frame_is_held_and_flagged),
         cmocka_unit_test(test_joint_errors_and_their_summary),
