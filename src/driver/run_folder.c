@@ -229,14 +229,21 @@ static void put_json_line(FILE *file, const char *line, size_t length)
     fputc('"', file);
 }
 
-mf_status mf__run_marker_write(const char *output_dir, const char *identity, const char *state, mf_error *err)
+/* Opens output_dir/name for an atomic write. */
+static mf_status open_in_folder(mf__atomic_file *af, const char *output_dir, const char *name, mf_error *err)
 {
-    char *path = join_path(output_dir, MF__MARKER_FILE_NAME);
+    char *path = join_path(output_dir, name);
     if (!path)
         return mf__error_set(err, MF_ERROR_NOMEM, "out of memory");
-    mf__atomic_file af;
-    mf_status status = mf__atomic_open(&af, path, err);
+    mf_status status = mf__atomic_open(af, path, err);
     free(path);
+    return status;
+}
+
+mf_status mf__run_marker_write(const char *output_dir, const char *identity, const char *state, mf_error *err)
+{
+    mf__atomic_file af;
+    mf_status status = open_in_folder(&af, output_dir, MF__MARKER_FILE_NAME, err);
     if (status != MF_OK)
         return status;
     char writer[64], started[32];
@@ -397,12 +404,8 @@ static void put_frame(FILE *file, const mf_motion_frame *f)
 
 mf_status mf__checkpoint_write(const char *output_dir, const mf__checkpoint *c, mf_error *err)
 {
-    char *path = join_path(output_dir, MF__CHECKPOINT_FILE_NAME);
-    if (!path)
-        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory");
     mf__atomic_file af;
-    mf_status status = mf__atomic_open(&af, path, err);
-    free(path);
+    mf_status status = open_in_folder(&af, output_dir, MF__CHECKPOINT_FILE_NAME, err);
     if (status != MF_OK)
         return status;
     const uint32_t mark = BYTE_ORDER_MARK;

@@ -84,6 +84,23 @@ shared_cesiumman() {
     return 1
 }
 
+# long_input N: long/ holds N frames going back and forth over seq/frame_0000.ply
+# .. seq/frame_0015.ply (a 16-frame synth; copies, so the motion stays smooth),
+# named in time order; frames=N.
+long_input() {
+    local i k source target
+    frames="$1"
+    rm -rf long
+    mkdir long
+    for ((i = 0; i < frames; i++)); do
+        k=$((i % 16))
+        (((i / 16) % 2 == 1)) && k=$((15 - k))
+        printf -v source 'seq/frame_%04d.ply' "$k"
+        printf -v target 'long/f%05d.ply' "$i"
+        cp "$source" "$target"
+    done
+}
+
 # finish NAME: exits 1 after failures, 77 (CTest's "Skipped") after a skip, else 0.
 finish() {
     if [ "$failures" -ne 0 ]; then

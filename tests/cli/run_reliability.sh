@@ -19,21 +19,6 @@ cd "$tmp" || exit 1
 "$cli" synth -q --motion walk --frames 16 --resolution 40 -o seq || { echo "FAIL: synth" >&2; exit 1; }
 rig=(--rig seq/rig.json --labels seq/labels.txt)
 
-# long_input N: long/ holds N frames going back and forth over seq (copies,
-# so the motion stays smooth), named in time order; frames=N.
-long_input() {
-    local i k source target
-    frames="$1"
-    rm -rf long
-    mkdir long
-    for ((i = 0; i < frames; i++)); do
-        k=$((i % 16))
-        (((i / 16) % 2 == 1)) && k=$((15 - k))
-        printf -v source 'seq/frame_%04d.ply' "$k"
-        printf -v target 'long/f%05d.ply' "$i"
-        cp "$source" "$target"
-    done
-}
 long_input 48
 
 # check_partial DIR WHAT: the folder of a run that stopped early holds output
