@@ -151,27 +151,44 @@ static int append(char **buffer, size_t *length, size_t *capacity, const char *t
     return 1;
 }
 
-/* The options that shape the output, one "option.<name>=<value>" line each
- * (%.17g: the exact double). Threads, memory caps, callbacks and the folder
- * options (force, resume, checkpoints) do not change a byte of the output. */
+/* "option.<name>=<value>\n" (%.17g: every int and double exactly). */
+static void put_option(char *out, size_t size, size_t *used, const char *name, double value)
+{
+    if (*used < size)
+        *used += (size_t)snprintf(out + *used, size - *used, "option.%s=%.17g\n", name, value);
+}
+
+/* The options that shape the output, one line each, named as the command
+ * line names them (enums by their number). Threads, memory caps, callbacks
+ * and the folder options (force, resume, checkpoints) change no byte of the
+ * output, so they may differ in a resume. */
 static void describe_options(const mf_sequence_options *o, char *out, size_t size)
 {
     const mf_track_options *t = &o->track;
-    snprintf(out, size,
-             "option.grid=%d %.17g %d %.17g\noption.voxelize=%d %d\noption.metric=%d\n"
-             "option.track=%d %d %d %d %.17g %.17g %.17g %.17g %d %d %d\n"
-             "option.recover=%.17g %.17g %.17g\noption.reanchor=%d\n"
-             "option.rate=%" PRIu64 "/%" PRIu64 "\noption.fps_in=%.17g\noption.interpolate=%d %d\n"
-             "option.blend_voxels=%.17g\noption.refine=%d %.17g %.17g %d %d %d %d\noption.color=%d\n"
-             "option.measure_endpoints=%d\noption.format=%d\n",
-             o->grid.resolution, o->grid.voxel_size, o->grid.margin, o->grid.outlier_ratio, o->voxelize.directions,
-             o->voxelize.no_surface, (int)o->metric, (int)t->cost, (int)t->sample, (int)t->search, (int)t->voxels,
-             t->step_degrees, t->range_degrees, t->reverse_weight, t->cap, t->predict, t->passes, t->max_iterations,
-             t->recover_threshold, t->recover_range_degrees, t->recover_step_degrees, t->reanchor, o->rate.step_num,
-             o->rate.step_den, o->fps_in, (int)o->interpolate.mode, (int)o->interpolate.timing, o->blend_voxels,
-             (int)o->refine_mode, o->refine_options.max_distance, o->refine_options.min_normal_dot,
-             o->refine_options.smoothing_passes, o->refine_options.iterations, o->refine_options.no_displacement,
-             o->refine_options.no_colors, (int)o->color, o->measure_endpoints, (int)o->format);
+    const mf_refine_options *r = &o->refine_options;
+    const struct {
+        const char *name;
+        double value;
+    } options[] = {
+        {"resolution", o->grid.resolution}, {"voxel-size", o->grid.voxel_size}, {"margin", o->grid.margin},
+        {"outlier-ratio", o->grid.outlier_ratio}, {"directions", o->voxelize.directions},
+        {"no-surface", o->voxelize.no_surface}, {"distance", o->metric}, {"cost", t->cost}, {"sample", t->sample},
+        {"search", t->search}, {"voxels", t->voxels}, {"step", t->step_degrees}, {"range", t->range_degrees},
+        {"reverse-weight", t->reverse_weight}, {"cap", t->cap}, {"predict", t->predict}, {"passes", t->passes},
+        {"max-iterations", t->max_iterations}, {"recover", t->recover_threshold},
+        {"recover-range", t->recover_range_degrees}, {"recover-step", t->recover_step_degrees},
+        {"reanchor", t->reanchor}, {"rate-numerator", (double)o->rate.step_num},
+        {"rate-denominator", (double)o->rate.step_den}, {"fps-in", o->fps_in}, {"interp", o->interpolate.mode},
+        {"timing", o->interpolate.timing}, {"blend", o->blend_voxels}, {"refine", o->refine_mode},
+        {"refine-distance", r->max_distance}, {"refine-normal", r->min_normal_dot},
+        {"refine-smooth", r->smoothing_passes}, {"refine-iterations", r->iterations},
+        {"refine-no-displacement", r->no_displacement}, {"refine-no-colors", r->no_colors}, {"color", o->color},
+        {"endpoint-stats", o->measure_endpoints}, {"format", o->format},
+    };
+    size_t used = 0;
+    out[0] = '\0';
+    for (size_t i = 0; i < sizeof options / sizeof options[0]; i++)
+        put_option(out, size, &used, options[i].name, options[i].value);
 }
 
 /* "input.<i>=<real path> <size> <mtime s.ns>" */

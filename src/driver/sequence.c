@@ -776,6 +776,33 @@ static mf_status finish_folder(run_state *run, mf_error *err)
     return status;
 }
 
+/* What comes before any frame is read: the options, the output folder's
+ * check, the run's identity and, for a resume, the folder's run. */
+static mf_status start_run(run_state *run, const mf_sequence_options *options, mf_error *err)
+{
+    if (run->input_count == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "no input frames");
+    mf_status status = resolve_options(options, &run->options, err);
+    if (status != MF_OK)
+        return status;
+    run->output_count = mf_rate_output_count(&run->options.rate, run->input_count);
+    run->path_size = strlen(run->output_dir) + 64;
+    run->path_buffer = malloc(run->path_size);
+    if (!run->path_buffer)
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory");
+    status = mf_sequence_check_output(run->output_dir, run->inputs, run->input_count,
+                                      run->options.force || run->options.resume, err);
+    if (status != MF_OK) {
+        run->summary.failed_writing = 1;
+        return status;
+    }
+    status = mf__run_identity_build(run->inputs, run->input_count, &run->options, &run->identity, err);
+    if (status != MF_OK)
+        return status;
+    run->identity_hash = mf__hash_bytes(run->identity, strlen(run->identity));
+    return run->options.resume ? check_resumable(run, err) : MF_OK;
+}
+
 mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const mf_rig *rest,
                           const uint8_t *labels, size_t label_count, const char *output_dir,
                           const mf_sequence_options *options, mf_sequence_summary *out_summary,
@@ -793,36 +820,9 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
     run.output_dir = output_dir;
     run.summary.input_count = input_count;
     run.endpoint_before = run.endpoint_after = NAN;
-    mf_status status = MF_OK;
-    if (input_count == 0) {
-        status = mf__error_set(err, MF_ERROR_INVALID, "no input frames");
-        goto cleanup;
-    }
-    status = resolve_options(options, &run.options, err);
-    if (status != MF_OK)
-        goto cleanup;
-    run.output_count = mf_rate_output_count(&run.options.rate, input_count);
-    run.path_size = strlen(output_dir) + 64;
-    run.path_buffer = malloc(run.path_size);
-    if (!run.path_buffer) {
-        status = mf__error_set(err, MF_ERROR_NOMEM, "out of memory");
-        goto cleanup;
-    }
-    status = mf_sequence_check_output(output_dir, inputs, input_count, run.options.force || run.options.resume, err);
-    if (status != MF_OK) {
-        run.summary.failed_writing = 1;
-        goto cleanup;
-    }
-    status = mf__run_identity_build(inputs, input_count, &run.options, &run.identity, err);
-    if (status != MF_OK)
-        goto cleanup;
-    run.identity_hash = mf__hash_bytes(run.identity, strlen(run.identity));
-    if (run.options.resume) {
-        status = check_resumable(&run, err);
-        if (status != MF_OK)
-            goto cleanup;
-    }
-    status = fit_grid(&run, err);
+    mf_status status = start_run(&run, options, err);
+    if (status == MF_OK)
+        status = fit_grid(&run, err);
     if (status != MF_OK)
         goto cleanup;
     run.summary.grid = run.grid;
@@ -840,7 +840,7 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
         goto cleanup;
     }
     if (resumed)
-        status = blame_file(resume_frames(&run, &checkpoint, err), output_path(&run, MF__CHECKPOINT_FILE_NAME), err);
+        status = resume_frames(&run, &checkpoint, err);
     if (status == MF_OK)
         status = run_frames(&run, err);
     if (status == MF_OK)

@@ -143,7 +143,7 @@ killed_run other KILL frame_000030.ply ""
 cp -r other other-kept
 expect 2 "resume with other options" "$cli" run -q "${rig[@]}" --interp linear --resume long -o other
 says err "midframe: error: other: cannot resume: the inputs or options differ from the run's" "other options"
-says err "option.interpolate" "other options: which"
+says err "option.interp: the run has '0', now '1'" "other options: which"
 diff -r other other-kept >/dev/null || fail "a refused resume changed the folder"
 expect 2 "resume with fewer inputs" "$cli" run -q "${rig[@]}" --resume long/f0000?.ply -o other
 says err "inputs: the run has '$frames', now '10'" "fewer inputs: which"
