@@ -285,8 +285,9 @@ static void restore_signals(const saved_signals *saved)
     sigaction(SIGTERM, &saved->terminate, NULL);
 }
 
-/* What is left after a run that stopped early. */
-static void report_partial_run(const run_args *args, const mf_sequence_summary *summary)
+/* What is left after a run that stopped early; interrupted: by a signal,
+ * so --resume can continue it (after a bad input it would meet it again). */
+static void report_partial_run(const run_args *args, const mf_sequence_summary *summary, int interrupted)
 {
     if (summary->output_count == 0) {
         cli_log(1, "midframe: no output frame was written");
@@ -295,7 +296,8 @@ static void report_partial_run(const run_args *args, const mf_sequence_summary *
     char last[64];
     mf_sequence_frame_name(summary->output_count - 1, args->options.format, last, sizeof last);
     cli_log(1, "midframe: %s/ holds the %llu complete output frames up to %s; no motion.json (the run did not "
-            "finish; --resume continues it)", args->output_dir, (unsigned long long)summary->output_count, last);
+            "finish%s)", args->output_dir, (unsigned long long)summary->output_count, last,
+            interrupted ? "; --resume continues it" : "");
 }
 
 /* What a finished run did. */
@@ -454,13 +456,13 @@ int cmd_run(int argc, char **argv)
     cli_progress_end(&progress.bar);
     if (status != MF_OK && stop_signal) {
         cli_error("interrupted (%s)", stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
-        report_partial_run(&args, &summary);
+        report_partial_run(&args, &summary, 1);
         code = 128 + stop_signal;
         goto cleanup;
     }
     if (status != MF_OK) {
         code = summary.failed_writing ? cli_fail_output(&err) : cli_fail_input(&err);
-        report_partial_run(&args, &summary);
+        report_partial_run(&args, &summary, 0);
         goto cleanup;
     }
     report_run(&args, &summary, progress.crowded_frames);
