@@ -524,6 +524,82 @@ static void test_run_frame_unreadable_mid_run_leaves_complete_outputs(void **sta
     free(f.labels);
 }
 
+/* Non-zero when the two files hold the same bytes. */
+static int same_bytes(const char *a, const char *b)
+{
+    FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
+    int same = fa && fb;
+    while (same) {
+        int ca = fgetc(fa), cb = fgetc(fb);
+        same = ca == cb;
+        if (ca == EOF)
+            break;
+    }
+    if (fa)
+        fclose(fa);
+    if (fb)
+        fclose(fb);
+    return same;
+}
+
+/* A run stopped after 4 inputs (checkpoints every 2: the last one after
+ * input 1, since the stop comes before input 3's) and resumed writes the
+ * files of an uninterrupted run, byte for byte; a resume with another
+ * option, or of a complete run, is refused. */
+static void test_run_resumes_from_its_checkpoint_byte_for_byte(void **state)
+{
+    (void)state;
+    synth_fixture f;
+    make_synth(&f, "sequence-resume");
+    char full[1100], part[1100];
+    snprintf(full, sizeof full, "%s/full", f.dir);
+    snprintf(part, sizeof part, "%s/part", f.dir);
+    mf_sequence_options options;
+    synth_options(&options);
+    options.checkpoint_every = 2;
+    mf_sequence_summary summary;
+    mf_error err;
+    if (mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, full, &options, &summary, &err) !=
+        MF_OK)
+        fail_msg("%s", err.message);
+    uint64_t outputs = summary.output_count;
+    progress_log log = {0, 0, 0, 4};
+    options.progress = record_progress;
+    options.progress_user = &log;
+    assert_int_equal(mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, part, &options,
+                                     &summary, &err), MF_ERROR_INTERRUPTED);
+    assert_true(file_exists(mf_test_join(part, ".midframe-checkpoint")));
+    options.progress = NULL;
+    options.resume = 1;
+    options.interpolate.mode = MF_INTERP_LINEAR;
+    assert_int_equal(mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, part, &options,
+                                     &summary, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "option.interp"));
+    options.interpolate.mode = MF_INTERP_RIGID;
+    if (mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, part, &options, &summary, &err) !=
+        MF_OK)
+        fail_msg("%s", err.message);
+    assert_int_equal(summary.resumed_inputs, 2);
+    assert_int_equal(summary.output_count, outputs);
+    assert_int_equal(count_entries(part, "frame_"), outputs);
+    for (uint64_t k = 0; k < outputs; k++) {
+        char name[64];
+        mf_sequence_frame_name(k, MF_MESH_FORMAT_PLY, name, sizeof name);
+        char a[1200];
+        snprintf(a, sizeof a, "%s/%s", full, name);
+        assert_true(same_bytes(a, mf_test_join(part, name)));
+    }
+    char a[1200];
+    snprintf(a, sizeof a, "%s/motion.json", full);
+    assert_true(same_bytes(a, mf_test_join(part, "motion.json")));
+    assert_false(file_exists(mf_test_join(part, ".midframe-checkpoint")));
+    assert_int_equal(count_temporaries(part), 0);
+    assert_int_equal(mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, part, &options,
+                                     &summary, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "nothing to resume"));
+    free(f.labels);
+}
+
 typedef struct cancel_counter {
     size_t polls;
     size_t stop_at; /* return non-zero from this poll on; 0: never */
@@ -652,6 +728,9 @@ static void test_defaults_and_the_paper_preset(void **state)
     assert_int_equal(d.refine_mode, MF_REFINE_ON);
     assert_int_equal(d.color, MF_COLOR_BLEND);
     assert_int_equal(d.grid.resolution, 128);
+    assert_int_equal(d.checkpoint_every, 8);
+    assert_false(d.resume);
+    assert_false(d.force);
     mf_track_options track;
     mf_track_options_default(&track);
     assert_memory_equal(&d.track, &track, sizeof track);
@@ -684,6 +763,7 @@ int main(void)
         cmocka_unit_test(test_run_stops_when_asked_and_refuses_bad_input),
         cmocka_unit_test(test_run_frame_unreadable_mid_run_leaves_complete_outputs),
         cmocka_unit_test(test_run_cancel_poll_stops_between_steps),
+        cmocka_unit_test(test_run_resumes_from_its_checkpoint_byte_for_byte),
         cmocka_unit_test(test_run_refuses_a_frame_in_other_units),
         cmocka_unit_test(test_defaults_and_the_paper_preset),
     };
