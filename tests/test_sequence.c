@@ -524,24 +524,6 @@ static void test_run_frame_unreadable_mid_run_leaves_complete_outputs(void **sta
     free(f.labels);
 }
 
-/* Non-zero when the two files hold the same bytes. */
-static int same_bytes(const char *a, const char *b)
-{
-    FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
-    int same = fa && fb;
-    while (same) {
-        int ca = fgetc(fa), cb = fgetc(fb);
-        same = ca == cb;
-        if (ca == EOF)
-            break;
-    }
-    if (fa)
-        fclose(fa);
-    if (fb)
-        fclose(fb);
-    return same;
-}
-
 /* A run stopped after 4 inputs (checkpoints every 2: the last one after
  * input 1, since the stop comes before input 3's) and resumed writes the
  * files of an uninterrupted run, byte for byte; a resume with another
@@ -587,11 +569,11 @@ static void test_run_resumes_from_its_checkpoint_byte_for_byte(void **state)
         mf_sequence_frame_name(k, MF_MESH_FORMAT_PLY, name, sizeof name);
         char a[1200];
         snprintf(a, sizeof a, "%s/%s", full, name);
-        assert_true(same_bytes(a, mf_test_join(part, name)));
+        assert_true(mf_test_same_file(a, mf_test_join(part, name)));
     }
     char a[1200];
     snprintf(a, sizeof a, "%s/motion.json", full);
-    assert_true(same_bytes(a, mf_test_join(part, "motion.json")));
+    assert_true(mf_test_same_file(a, mf_test_join(part, "motion.json")));
     assert_false(file_exists(mf_test_join(part, ".midframe-checkpoint")));
     assert_int_equal(count_temporaries(part), 0);
     assert_int_equal(mf_sequence_run(f.inputs, SYNTH_FRAMES, &f.rest, f.labels, f.label_count, part, &options,
