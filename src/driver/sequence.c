@@ -733,6 +733,19 @@ static mf_status check_resumable(const run_state *run, mf_error *err)
     return mf__run_marker_match(run->output_dir, run->identity, err);
 }
 
+/* Are output frames 0 .. count - 1 all there? */
+static int frames_present(run_state *run, uint64_t count)
+{
+    struct stat info;
+    for (uint64_t k = 0; k < count; k++) {
+        char name[64];
+        mf_sequence_frame_name(k, run->options.format, name, sizeof name);
+        if (stat(output_path(run, name), &info) != 0 || !S_ISREG(info.st_mode))
+            return 0;
+    }
+    return 1;
+}
+
 /* Before the first frame: the folder is made this run's. A fresh run drops
  * the earlier run's checkpoint and motion.json, marks the folder, then
  * removes every earlier frame: whenever it is killed, the folder holds one
@@ -747,6 +760,10 @@ static mf_status prepare_folder(run_state *run, mf__checkpoint *checkpoint, int 
     mf_status status = make_output_dir(dir, err);
     if (status == MF_OK && run->options.resume)
         status = mf__checkpoint_read(dir, run->identity_hash, run->motion, checkpoint, out_resumed, err);
+    if (status == MF_OK && *out_resumed && !frames_present(run, checkpoint->next_output)) {
+        *out_resumed = 0; /* a frame the checkpoint counts on is gone: start over */
+        memset(checkpoint, 0, sizeof *checkpoint);
+    }
     if (status == MF_OK && !*out_resumed)
         status = mf__run_folder_remove(dir, MF__CHECKPOINT_FILE_NAME, err);
     if (status == MF_OK && !*out_resumed)

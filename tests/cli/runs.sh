@@ -132,6 +132,13 @@ else
     same_run ref stopped "resume after SIGINT"
 fi
 
+# --- a frame that the checkpoint counts on is gone: the resume starts over.
+killed_run lost KILL frame_000090.ply ""
+rm -f lost/frame_000005.ply
+expect 0 "resume with a frame gone" "$cli" run "${rig[@]}" --resume long -o lost
+says err "resumed: 0 of $frames inputs" "resume with a frame gone: starts over"
+same_run ref lost "resume with a frame gone"
+
 # --- without checkpoints, a resume starts over: still the same bytes.
 killed_run unchecked KILL frame_000030.ply "" --checkpoint-every 0
 expect 0 "resume without a checkpoint" "$cli" run "${rig[@]}" --checkpoint-every 0 --resume long -o unchecked
