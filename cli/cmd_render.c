@@ -1,6 +1,7 @@
 /* midframe render: contact sheets, per-frame PNGs and animated GIF previews
  * of mesh sequences, drawn by the library's software renderer. */
 #include <ctype.h>
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
@@ -32,7 +33,8 @@ static void print_usage(FILE *out)
             "  -o, --output FILE.png   a contact sheet: frames left to right in rows, each with\n"
             "                          a caption (frame number; input or mid, in two colours)\n"
             "  -o, --output DIR/       one PNG a frame, DIR/frame_000000.png ... (for video);\n"
-            "                          taken when OUT ends in '/' or is a directory; no captions\n"
+            "                          taken when OUT ends in '/' or is a directory; no captions;\n"
+            "                          an earlier render's frame_NNNNNN.png there are removed first\n"
             "      --gif FILE.gif      an animated, looping GIF at --fps\n"
             "      --compare INPUT     with --gif: the original sequence, shown on the right,\n"
             "                          each original repeated to the output rate (with A\n"
@@ -549,6 +551,34 @@ static void assign_skeletons(const char *path, const skeleton_source *source, do
                     "without a skeleton", path, missing, set->count, fps);
 }
 
+/* An earlier render's frame_NNNNNN.png files in dir go before the first new
+ * one is written: a shorter set (or one stopped early) would otherwise sit
+ * beside the frames of the longer one as if they belonged together. */
+static int remove_earlier_frames(const char *dir)
+{
+    DIR *folder = opendir(dir);
+    if (!folder) {
+        cli_error("%s: cannot list the folder: %s", dir, strerror(errno));
+        return CLI_EXIT_OUTPUT;
+    }
+    int code = CLI_EXIT_OK;
+    struct dirent *entry;
+    while (code == CLI_EXIT_OK && (entry = readdir(folder)) != NULL) {
+        const char *name = entry->d_name;
+        if (strlen(name) != strlen("frame_000000.png") || strncmp(name, "frame_", 6) != 0 ||
+            strspn(name + 6, "0123456789") != 6 || strcmp(name + 12, ".png") != 0)
+            continue;
+        char path[PATH_MAX];
+        snprintf(path, sizeof path, "%s/%s", dir, name);
+        if (remove(path) != 0 && errno != ENOENT) {
+            cli_error("%s: cannot remove the earlier render's frame: %s", path, strerror(errno));
+            code = CLI_EXIT_OUTPUT;
+        }
+    }
+    closedir(folder);
+    return code;
+}
+
 /* -o DIR/: one frame at a time (two passes over the files: framing, then
  * drawing), so long sequences need not fit in memory. */
 static int write_frame_files(const render_request *req, loaded_frames *set, const skeleton_source *skeleton)
@@ -584,13 +614,15 @@ static int write_frame_files(const render_request *req, loaded_frames *set, cons
         return cli_fail_input(&err);
     cli_log(2, "framing [%g, %g, %g] .. [%g, %g, %g]: %.4g pixels a unit", lo[0], lo[1], lo[2], hi[0], hi[1],
             hi[2], camera.pixels_per_unit);
+    int code = remove_earlier_frames(dir);
+    if (code != CLI_EXIT_OK)
+        return code;
     size_t length = strlen(dir) + 32;
     char *path = malloc(length);
     if (!path) {
         cli_error("out of memory");
         return CLI_EXIT_INTERNAL;
     }
-    int code = CLI_EXIT_OK;
     cli_progress_begin(&progress, "rendering");
     for (size_t i = 0; i < set->count && code == CLI_EXIT_OK; i++) {
         mf_render_frame frame = set->frames[i];

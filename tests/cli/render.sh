@@ -41,6 +41,10 @@ size_is "$tmp/sheet.png" "128 $((2 * (48 + 18)))"
 expect 0 "one PNG a frame" "$cli" render -q --size 40 --view side "$a" "$b" "$c" -o "$tmp/frames/"
 for i in 0 1 2; do size_is "$tmp/frames/frame_00000$i.png" "40 40"; done
 [ "$(ls -A "$tmp/frames" | wc -l)" -eq 3 ] || fail "render wrote $(ls -A "$tmp/frames" | wc -l) files, not 3"
+# A shorter set into the same folder replaces the earlier one: no frame of it stays.
+expect 0 "fewer frames into the same folder" "$cli" render -q --size 40 --view side "$a" "$b" -o "$tmp/frames/"
+[ "$(cd "$tmp/frames" && echo *)" = "frame_000000.png frame_000001.png" ] ||
+    fail "a shorter render left the earlier one's frames: $(cd "$tmp/frames" && echo *)"
 
 # A GIF with the originals (frames 0 and 2) beside the three frames: 64x32,
 # 3 images, the first delay 8 centiseconds (12.5 fps).
