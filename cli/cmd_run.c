@@ -4,6 +4,7 @@
  * blending of refine.c by default; --refine off --color keep and the paper's
  * search and interpolation options give the paper's method); optionally a
  * contact sheet preview. */
+#include <limits.h>
 #include <math.h>
 #include <signal.h>
 #include <stddef.h>
@@ -91,6 +92,10 @@ static const cli_option run_outputs[] = {
      "ply (binary), obj or off; default %s"},
     {"force", 0, NULL, CLI_FLAG, SEQ(force), 0, 0, NULL, NULL, NULL,
      "overwrite the files of an earlier run in DIR"},
+    {"max-output-frames", 0, "N", CLI_INT, SEQ(max_output_frames), 1, INT_MAX, NULL, NULL, NULL,
+     "refuse a run that plans more output frames; default %s\n"
+     "(a run also refuses outputs that would not fit on\n"
+     "DIR's disk: input 0's written size x the output count)"},
     {"preview", 0, "FILE", CLI_STRING, ARG(preview_path), 0, 0, NULL, NULL, NULL,
      "also write a PNG contact sheet of the first two pairs"},
     {"quiet", 'q', NULL, CLI_CUSTOM, CLI_TARGET_COMMAND, 0, 0, 0, NULL, NULL, cli_parse_quiet,
@@ -165,10 +170,11 @@ static int finish_options(run_args *args, const cli_parsed *parsed)
     } else if (cli_option_given(parsed, run_tables, "factor")) {
         mf_rate_from_factor((uint32_t)args->factor, &o->rate);
     }
-    int code = cli_finish_grid_options("run", parsed, run_tables);
+    int code = cli_finish_grid_options("run", parsed, run_tables, &o->grid);
+    if (!code)
+        code = cli_finish_track_options("run", run_tables, &o->track);
     if (code)
         return code;
-    cli_apply_threads(&o->track);
     if (!args->rig_path)
         return cli_usage_error("run", "--rig is required");
     if (!args->output_dir)
@@ -282,10 +288,35 @@ static void report_partial_run(const run_args *args, const mf_sequence_summary *
             "finish)", args->output_dir, (unsigned long long)summary->output_count, last);
 }
 
+/* One or two inputs: little or nothing is interpolated, which the summary
+ * line alone would not show. */
+static void report_short_run(const run_args *args, const mf_sequence_summary *summary)
+{
+    const mf_sequence_options *o = &args->options;
+    if (summary->input_count == 1) {
+        cli_log(1, "midframe: 1 input frame: nothing to interpolate (no pair); output frame 0 is the input "
+                "itself");
+    } else if (summary->input_count == 2) {
+        int smooth = o->interpolate.timing == MF_INTERP_TIMING_SMOOTH && o->interpolate.mode == MF_INTERP_RIGID;
+        uint64_t mids = 0;
+        for (uint64_t k = 0; k < summary->output_count; k++) {
+            uint64_t input;
+            int is_input;
+            mf_rate_locate(&o->rate, k, &input, NULL, &is_input);
+            mids += !is_input;
+        }
+        cli_log(1, "midframe: 2 input frames: one pair, %llu mid-frames%s", (unsigned long long)mids,
+                smooth ? "; the smooth timing needs the inputs around a pair, so they move at constant speed "
+                         "(as --timing constant)"
+                       : "");
+    }
+}
+
 /* What a finished run did. */
 static void report_run(const run_args *args, const mf_sequence_summary *summary, size_t crowded_frames)
 {
     size_t input_count = summary->input_count;
+    report_short_run(args, summary);
     if (crowded_frames)
         cli_warning("%zu of %zu frames have a segment with over %.0f%% of its voxels inside another one "
                     "(a limb captured by the torso?); see inside_share in %s/motion.json",
@@ -407,6 +438,11 @@ int cmd_run(int argc, char **argv)
     if (code)
         return code;
     mf_error err = {0};
+    /* The plan as a whole (the output count of these inputs), before any file is read. */
+    if (mf_sequence_options_check(&args.options, input_count, &err) != MF_OK) {
+        code = cli_options_refused("run", run_tables, &err);
+        goto cleanup;
+    }
     mf_rig rest;
     uint8_t *labels = NULL;
     size_t label_count = 0;

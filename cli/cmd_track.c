@@ -111,9 +111,9 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
         return cli_usage_error("track", "--rig is required");
     if (!a->output_path && !a->truth_path)
         return cli_usage_error("track", "-o MOTION is required (it may be left out with --truth)");
-    if ((code = cli_finish_grid_options("track", &parsed, track_tables)) != CLI_EXIT_OK)
+    if ((code = cli_finish_grid_options("track", &parsed, track_tables, &a->grid)) != CLI_EXIT_OK ||
+        (code = cli_finish_track_options("track", track_tables, &a->track)) != CLI_EXIT_OK)
         return code;
-    cli_apply_threads(&a->track);
     if (parsed.first_operand >= argc)
         return cli_usage_error("track", "no frames given");
     return cli_collect_inputs(argc - parsed.first_operand, argv + parsed.first_operand, &a->frames,
@@ -413,6 +413,12 @@ int cmd_track(int argc, char **argv)
         }
         cli_log(2, "wrote %s (%zu frames)", a.output_path, motion->frame_count);
     }
+    if (a.frame_count == 1)
+        cli_log(1, "midframe: 1 frame: only the reference pose (frame 0's, the identity); nothing was tracked "
+                "and nothing is interpolated");
+    else if (a.frame_count == 2)
+        cli_log(1, "midframe: 2 frames: one motion tracked (frame 0 to 1); too few for the smooth timing of "
+                "'midframe run', whose mid-frames would move at constant speed");
     if (truth)
         code = print_truth_report(&a, motion, truth, &grid);
 cleanup:

@@ -102,7 +102,7 @@ static int parse_args(int argc, char **argv, voxelize_args *a)
                                  &parsed);
     if (code || parsed.help)
         return code ? code : -1;
-    if ((code = cli_finish_grid_options("voxelize", &parsed, voxelize_tables)) != 0)
+    if ((code = cli_finish_grid_options("voxelize", &parsed, voxelize_tables, &a->grid)) != 0)
         return code;
     if (!a->output_dir)
         return cli_usage_error("voxelize", "no output folder (-o DIR)");

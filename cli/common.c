@@ -168,6 +168,91 @@ static int is_directory(const char *path)
     return stat(path, &info) == 0 && S_ISDIR(info.st_mode);
 }
 
+/* One input for the duplicate checks: its file, its stem, its place. */
+typedef struct input_key {
+    dev_t dev;
+    ino_t ino;
+    int found;            /* stat succeeded */
+    const char *path;
+    size_t stem_length;   /* the path without its extension */
+    size_t index;
+} input_key;
+
+static int compare_files(const void *a, const void *b)
+{
+    const input_key *x = a, *y = b;
+    if (x->found != y->found)
+        return x->found < y->found ? -1 : 1;
+    if (x->dev != y->dev)
+        return x->dev < y->dev ? -1 : 1;
+    if (x->ino != y->ino)
+        return x->ino < y->ino ? -1 : 1;
+    return x->index < y->index ? -1 : x->index > y->index;
+}
+
+static int stem_order(const input_key *x, const input_key *y)
+{
+    size_t n = x->stem_length < y->stem_length ? x->stem_length : y->stem_length;
+    int c = strncmp(x->path, y->path, n);
+    if (c || x->stem_length == y->stem_length)
+        return c;
+    return x->stem_length < y->stem_length ? -1 : 1;
+}
+
+static int compare_stems(const void *a, const void *b)
+{
+    const input_key *x = a, *y = b;
+    int c = stem_order(x, y);
+    return c ? c : x->index < y->index ? -1 : x->index > y->index;
+}
+
+/* Refuses two inputs that are one file (by device and inode: the same name
+ * twice, a hard or symbolic link) and, in a folder (by_stem), one frame in
+ * two formats (frame_000.ply beside frame_000.obj): either would be taken as
+ * an extra frame. Sorted, so a folder of many frames is checked in n log n. */
+static int refuse_duplicates(char **paths, size_t count, int by_stem)
+{
+    input_key *keys = calloc(count + 1, sizeof *keys);
+    if (!keys) {
+        cli_error("out of memory");
+        return CLI_EXIT_INTERNAL;
+    }
+    for (size_t i = 0; i < count; i++) {
+        struct stat info;
+        keys[i].found = stat(paths[i], &info) == 0;
+        keys[i].dev = keys[i].found ? info.st_dev : 0;
+        keys[i].ino = keys[i].found ? info.st_ino : 0;
+        keys[i].path = paths[i];
+        const char *dot = strrchr(paths[i], '.'), *slash = strrchr(paths[i], '/');
+        keys[i].stem_length = dot && (!slash || dot > slash) ? (size_t)(dot - paths[i]) : strlen(paths[i]);
+        keys[i].index = i;
+    }
+    int code = CLI_EXIT_OK;
+    qsort(keys, count, sizeof *keys, compare_files);
+    for (size_t i = 1; i < count && code == CLI_EXIT_OK; i++) {
+        if (keys[i].found && keys[i - 1].found && keys[i].dev == keys[i - 1].dev && keys[i].ino == keys[i - 1].ino) {
+            if (by_stem)
+                cli_error("%s: the same file as %s (a link?); a folder's frames must be distinct files",
+                          keys[i].path, keys[i - 1].path);
+            else
+                cli_error("%s: input given twice (also as %s)", keys[i].path, keys[i - 1].path);
+            code = CLI_EXIT_INPUT;
+        }
+    }
+    if (by_stem && code == CLI_EXIT_OK) {
+        qsort(keys, count, sizeof *keys, compare_stems);
+        for (size_t i = 1; i < count && code == CLI_EXIT_OK; i++) {
+            if (stem_order(&keys[i], &keys[i - 1]) == 0) {
+                cli_error("%s and %s: the same frame in two formats; keep one of them in the folder",
+                          keys[i - 1].path, keys[i].path);
+                code = CLI_EXIT_INPUT;
+            }
+        }
+    }
+    free(keys);
+    return code;
+}
+
 static int list_mesh_directory(const char *dir, char ***out_paths, size_t *out_count)
 {
     DIR *d = opendir(dir);
@@ -212,6 +297,11 @@ static int list_mesh_directory(const char *dir, char ***out_paths, size_t *out_c
         return code;
     }
     qsort(paths, count, sizeof *paths, compare_paths);
+    code = refuse_duplicates(paths, count, 1);
+    if (code != CLI_EXIT_OK) {
+        cli_free_paths(paths, count);
+        return code;
+    }
     *out_paths = paths;
     *out_count = count;
     return CLI_EXIT_OK;
@@ -242,18 +332,10 @@ int cli_collect_inputs(int count, char **args, char ***out_paths, size_t *out_co
         }
     }
     /* The same file twice (by name or through another path) is almost surely a mistake. */
-    for (int i = 0; i < count; i++) {
-        struct stat si;
-        if (stat(paths[i], &si) != 0)
-            continue;
-        for (int j = i + 1; j < count; j++) {
-            struct stat sj;
-            if (stat(paths[j], &sj) == 0 && si.st_dev == sj.st_dev && si.st_ino == sj.st_ino) {
-                cli_error("%s: input given twice (also as %s)", paths[j], paths[i]);
-                cli_free_paths(paths, (size_t)count);
-                return CLI_EXIT_INPUT;
-            }
-        }
+    int code = refuse_duplicates(paths, (size_t)count, 0);
+    if (code != CLI_EXIT_OK) {
+        cli_free_paths(paths, (size_t)count);
+        return code;
     }
     *out_paths = paths;
     *out_count = (size_t)count;

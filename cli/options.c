@@ -1,9 +1,12 @@
 /* The option tables shared by the commands, the enum names, and the one
  * parser and help printer that read every command's tables. */
+#include <ctype.h>
 #include <getopt.h>
+#include <limits.h>
 #include <omp.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "cli.h"
 #include "options.h"
@@ -108,8 +111,9 @@ const cli_option cli_grid_options[] = {
      "frames, margin included; default %s"},
     {"voxel-size", 0, "S", CLI_DOUBLE, GRID(voxel_size), 1e-12, 1e12, NULL, NULL, NULL,
      "voxel edge in mesh units (instead of --resolution)"},
-    {"margin", 0, "M", CLI_INT, GRID(margin), 0, 65536, NULL, NULL, NULL,
-     "empty voxels around the box on every side; default %s"},
+    {"margin", 0, "M", CLI_INT, GRID(margin), 0, 32767, NULL, NULL, NULL,
+     "empty voxels around the box on every side (under half\n"
+     "of --resolution); default %s"},
     {"distance", 0, "METRIC", CLI_CHOICE, CLI_TARGET_METRIC, 0, 0, 0, cli_distance_names, NULL, NULL,
      "l1 (the paper's 6-neighbour path length) or\n"
      "euclidean; default %s"},
@@ -119,7 +123,7 @@ const cli_option cli_grid_options[] = {
     CLI_OPTION_END,
 };
 
-/* --threads N: the tracker's threads, and the program's (cli_apply_threads). */
+/* --threads N: the tracker's threads, and the program's (cli_finish_track_options). */
 const cli_option cli_track_options[] = {
     {"cost", 0, "COST", CLI_CHOICE, TRACK(cost), 0, 0, cli_cost_names, NULL, NULL,
      "two-sided or one-sided (the paper's);\n"
@@ -134,7 +138,7 @@ const cli_option cli_track_options[] = {
     {"search", 0, "MODE", CLI_CHOICE, TRACK(search), 0, 0, cli_search_names, NULL, NULL,
      "gradient (the paper's 5x5x5 window descent) or full;\n"
      "default %s"},
-    {"step", 0, "DEG", CLI_DOUBLE, TRACK(step_degrees), 0.01, 45, NULL, NULL, NULL,
+    {"step", 0, "DEG", CLI_DOUBLE, TRACK(step_degrees), 0.01, 44.9, NULL, NULL, NULL,
      "rotation step of the search in degrees; default %s"},
     {"range", 0, "DEG", CLI_DOUBLE, TRACK(range_degrees), 0.01, 180, NULL, NULL, NULL,
      "half-width of the full search in degrees, and the\n"
@@ -156,8 +160,9 @@ const cli_option cli_track_options[] = {
      "off = never (the paper's); default %s"},
     {"recover-range", 0, "DEG", CLI_DOUBLE, TRACK(recover_range_degrees), 1, 180, NULL, NULL, NULL,
      "half-width of that search per Euler angle; default %s"},
-    {"recover-step", 0, "DEG", CLI_DOUBLE, TRACK(recover_step_degrees), 0.01, 90, NULL, NULL, NULL,
-     "its angle step, a multiple of --step; default %s"},
+    {"recover-step", 0, "DEG", CLI_DOUBLE, TRACK(recover_step_degrees), 0.02, 90, NULL, NULL, NULL,
+     "its angle step, a multiple of --step, at most 50 steps\n"
+     "each side; default %s"},
     {"reanchor", 0, NULL, CLI_FLAG, TRACK(reanchor), 0, 0, NULL, NULL, NULL,
      "after each frame, its own voxels (labelled by the\n"
      "nearest moved reference voxel) become the reference\n"
@@ -165,8 +170,14 @@ const cli_option cli_track_options[] = {
     {"predict", 0, NULL, CLI_FLAG, TRACK(predict), 0, 0, NULL, NULL, NULL,
      "start each frame from a constant-velocity guess\n"
      "(default: from the previous frame's pose)"},
+    {"max-candidates", 0, "N", CLI_INT, TRACK(max_candidates), 1, INT_MAX, NULL, NULL, NULL,
+     "most rotations one full or lost-limb search may list\n"
+     "(about 100 bytes each); more is refused before the\n"
+     "run; default %s"},
     {"threads", 0, "N", CLI_INT, TRACK(threads), 1, 1024, NULL, NULL, NULL,
-     "OpenMP threads; default: the OpenMP default"},
+     "OpenMP threads; default: the cores not busy with other\n"
+     "processes when the program starts (OMP_NUM_THREADS,\n"
+     "when set, instead)"},
     CLI_OPTION_END,
 };
 
@@ -290,6 +301,7 @@ int cli_parse_options(const char *command, int argc, char **argv, const cli_opti
         out->given[i] = 1;
         if (strcmp(option->name, "help") == 0) {
             print_help(stdout);
+            cli_print_repeats_note(stdout);
             out->help = 1;
             return 0;
         }
@@ -298,6 +310,7 @@ int cli_parse_options(const char *command, int argc, char **argv, const cli_opti
             return CLI_EXIT_USAGE;
     }
     out->first_operand = optind;
+    cli_default_threads();
     return 0;
 }
 
@@ -311,17 +324,121 @@ int cli_option_given(const cli_parsed *parsed, const cli_option *const *tables, 
     return 0;
 }
 
-int cli_finish_grid_options(const char *command, const cli_parsed *parsed, const cli_option *const *tables)
+/* The option of the tables that writes the library field `field` (its C
+ * name): the field's name with '-' for '_', without a unit suffix
+ * (step_degrees is --step, recover_threshold --recover, blend_voxels --blend). */
+static const cli_option *option_of_field(const cli_option *const *tables, const char *field, size_t length)
+{
+    static const char *const suffixes[] = {"", "_degrees", "_threshold", "_voxels"};
+    char name[64];
+    if (length >= sizeof name)
+        return NULL;
+    for (size_t k = 0; k < sizeof suffixes / sizeof suffixes[0]; k++) {
+        size_t cut = strlen(suffixes[k]);
+        if (cut > length || strncmp(field + length - cut, suffixes[k], cut) != 0)
+            continue;
+        for (size_t i = 0; i < length - cut; i++)
+            name[i] = field[i] == '_' ? '-' : field[i];
+        name[length - cut] = '\0';
+        for (size_t t = 0; tables[t]; t++)
+            for (const cli_option *o = tables[t]; o->name; o++)
+                if (o->target != CLI_TARGET_COMMAND && strcmp(o->name, name) == 0)
+                    return o;
+    }
+    return NULL;
+}
+
+/* The library's message with each `field` replaced by its option (--step),
+ * or by the field's name where no option sets it. */
+static void name_options(const char *message, const cli_option *const *tables, char *out, size_t size)
+{
+    size_t used = 0;
+    for (const char *p = message; *p && used + 1 < size; p++) {
+        const char *close = *p == '`' ? strchr(p + 1, '`') : NULL;
+        if (!close) {
+            out[used++] = *p;
+            continue;
+        }
+        const cli_option *option = option_of_field(tables, p + 1, (size_t)(close - p - 1));
+        int n = option ? snprintf(out + used, size - used, "--%s", option->name)
+                       : snprintf(out + used, size - used, "%.*s", (int)(close - p - 1), p + 1);
+        used += n > 0 ? (size_t)n : 0;
+        if (used >= size)
+            used = size - 1;
+        p = close;
+    }
+    out[used] = '\0';
+}
+
+int cli_options_refused(const char *command, const cli_option *const *tables, const mf_error *err)
+{
+    char message[2 * MF_ERROR_MESSAGE_SIZE];
+    name_options(err->message, tables, message, sizeof message);
+    return cli_usage_error(command, "%s", message);
+}
+
+int cli_finish_grid_options(const char *command, const cli_parsed *parsed, const cli_option *const *tables,
+                            const mf_grid_options *grid)
 {
     if (cli_option_given(parsed, tables, "resolution") && cli_option_given(parsed, tables, "voxel-size"))
         return cli_usage_error(command, "give --resolution or --voxel-size, not both");
+    mf_error err = {0};
+    if (mf_grid_options_check(grid, &err) != MF_OK)
+        return cli_options_refused(command, tables, &err);
     return 0;
 }
 
-void cli_apply_threads(const mf_track_options *track)
+int cli_finish_track_options(const char *command, const cli_option *const *tables, const mf_track_options *track)
 {
+    mf_error err = {0};
+    if (mf_track_options_check(track, &err) != MF_OK)
+        return cli_options_refused(command, tables, &err);
     if (track->threads > 0)
         omp_set_num_threads(track->threads);
+    return 0;
+}
+
+/* Runnable tasks right now, from /proc/loadavg's "running/total" field (it
+ * counts the reader itself); -1 when it cannot be read. */
+static int running_tasks(void)
+{
+    FILE *file = fopen("/proc/loadavg", "r");
+    if (!file)
+        return -1;
+    double load[3];
+    int running = -1, total = 0;
+    if (fscanf(file, "%lf %lf %lf %d/%d", &load[0], &load[1], &load[2], &running, &total) != 5)
+        running = -1;
+    fclose(file);
+    return running;
+}
+
+void cli_default_threads(void)
+{
+    if (getenv("OMP_NUM_THREADS"))
+        return; /* the user's choice */
+    int cores = omp_get_num_procs(); /* the affinity mask's */
+    /* The fewest busy tasks over a few samples: a process that keeps a core
+     * busy is runnable in each, a short-lived one is not. */
+    int busy = -1;
+    for (int i = 0; i < 5; i++) {
+        int running = running_tasks();
+        if (running >= 1 && (busy < 0 || running - 1 < busy))
+            busy = running - 1;
+        struct timespec pause = {0, 1000000};
+        nanosleep(&pause, NULL);
+    }
+    if (busy < 0)
+        return;
+    int team = cores - busy < 1 ? 1 : cores - busy;
+    omp_set_num_threads(team);
+    cli_log(2, "midframe: default OpenMP team: %d thread%s (%d cores, %d busy with other processes)", team,
+            team == 1 ? "" : "s", cores, busy);
+}
+
+void cli_print_repeats_note(FILE *out)
+{
+    fprintf(out, "\nAn option given more than once takes its last value (getopt's convention).\n");
 }
 
 /* ------------------------------------------------------------- help */

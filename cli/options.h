@@ -130,9 +130,29 @@ int cli_option_given(const cli_parsed *parsed, const cli_option *const *tables, 
 void cli_print_options(FILE *out, const cli_option *table, const cli_targets *defaults);
 
 /* The grid/volume and tracking checks once every option is known: not both
- * --resolution and --voxel-size; --threads sets the OpenMP thread count of
- * the program (every stage). Returns 0 or a usage exit code. */
-int cli_finish_grid_options(const char *command, const cli_parsed *parsed, const cli_option *const *tables);
-void cli_apply_threads(const mf_track_options *track);
+ * --resolution and --voxel-size, then mf_grid_options_check; for tracking
+ * mf_track_options_check, then --threads sets the OpenMP thread count of the
+ * program (every stage). Returns 0 or a usage exit code (the library's
+ * message with the options named). */
+int cli_finish_grid_options(const char *command, const cli_parsed *parsed, const cli_option *const *tables,
+                            const mf_grid_options *grid);
+int cli_finish_track_options(const char *command, const cli_option *const *tables, const mf_track_options *track);
+
+/* Prints a library check's refusal (err) as a usage error, each `field` of
+ * its message named as the option of tables that sets it; returns
+ * CLI_EXIT_USAGE. */
+int cli_options_refused(const char *command, const cli_option *const *tables, const mf_error *err);
+
+/* The program's default OpenMP team (cli_parse_options, once the options are
+ * parsed; --threads then overrides it): the cores of
+ * its affinity mask less those other runnable processes keep busy now, at
+ * least 1; OMP_NUM_THREADS, when set, is left to OpenMP. Spinning workers on
+ * a core that another process keeps busy made the default slower than one
+ * thread (bench/threads_load.sh). */
+void cli_default_threads(void);
+
+/* The note every command's --help ends with: a repeated option takes its
+ * last value. cli_parse_options prints it after the command's help. */
+void cli_print_repeats_note(FILE *out);
 
 #endif

@@ -216,6 +216,14 @@ typedef struct mf_grid_options {
 MF_API
 void mf_grid_options_default(mf_grid_options *out_options);
 
+/* Checks grid options on their own and together, before any frame is read:
+ * resolution 2 to 65536 and more than twice the margin (unless voxel_size is
+ * given), margin 0 to 65536, voxel_size and max_memory finite and >= 0.
+ * MF_ERROR_INVALID with a message naming the fields in backquotes
+ * (`resolution`), so that a program can name its own options for them. */
+MF_API
+mf_status mf_grid_options_check(const mf_grid_options *options, mf_error *err);
+
 /* Fits the sequence grid around several frames' boxes: mf_grid_fit on their
  * union, after checking that the frames belong together. MF_ERROR_INVALID,
  * naming the frame, when a frame has no vertices (an empty or non-finite
@@ -640,6 +648,8 @@ typedef struct mf_track_options {
                    * their nearest moved reference voxel and carried back to rest coordinates,
                    * become the reference (the joints stay); 0: frame 0's voxels throughout */
     int threads;           /* OpenMP threads for the candidates; 0 = the OpenMP default */
+    int max_candidates;    /* most rotations one full search (or one lost-limb search) may list,
+                            * >= 1; each takes about 100 bytes while the search runs */
 } mf_track_options;
 
 /* The default tracking options (what NULL means): midframe's search, the
@@ -652,6 +662,18 @@ void mf_track_options_default(mf_track_options *out_options);
  * their values. */
 MF_API
 void mf_track_options_paper(mf_track_options *options);
+
+/* Checks tracking options on their own and together, before any frame is
+ * read (mf_tracker_create checks them the same way): the ranges of the
+ * fields' comments, range / step and recover_range / step at most 1000 steps,
+ * step below 45 degrees (the 5x5x5 window spans under 180), the recovery step
+ * a whole multiple of the step with at most 101 steps a side (when recovery
+ * is on), and the candidates a full search ((2 floor(range / step) + 1)^3) or
+ * the recovery lists at most max_candidates. MF_ERROR_INVALID (MF_ERROR_LIMIT
+ * for too many candidates, with the count) and a message naming the fields
+ * in backquotes (`step_degrees`). */
+MF_API
+mf_status mf_track_options_check(const mf_track_options *options, mf_error *err);
 
 /* Tracks a reference body through a sequence, one frame after the other. */
 typedef struct mf_tracker mf_tracker;
@@ -1116,6 +1138,7 @@ typedef struct mf_sequence_options {
     int measure_endpoints;           /* non-zero: score every pair's s = 1 mesh against t2 (slower) */
     mf_mesh_format format;           /* output frames; AUTO = binary PLY */
     int force;                       /* non-zero: overwrite an earlier run's files in output_dir */
+    int max_output_frames;           /* the most output frames a run may plan, >= 1 */
     mf_sequence_progress_fn progress; /* may be NULL */
     void *progress_user;
     mf_sequence_cancel_fn cancel;    /* may be NULL */
@@ -1132,6 +1155,15 @@ void mf_sequence_options_default(mf_sequence_options *out_options);
  * colours. The other fields keep their values. */
 MF_API
 void mf_sequence_options_paper(mf_sequence_options *options);
+
+/* Checks a run's options before any frame is read (mf_sequence_run checks
+ * them the same way): mf_grid_options_check, mf_track_options_check, the
+ * rate, fps_in, blend_voxels, and that input_count inputs at options->rate
+ * plan at most max_output_frames output frames (MF_ERROR_LIMIT with the
+ * count). Messages name the fields in backquotes (`max_output_frames`).
+ * options: may be NULL (the defaults). */
+MF_API
+mf_status mf_sequence_options_check(const mf_sequence_options *options, size_t input_count, mf_error *err);
 
 /* What a run did. */
 typedef struct mf_sequence_summary {

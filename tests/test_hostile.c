@@ -409,11 +409,28 @@ static void test_labels_unknown_segment_and_count(void **state)
     mf_error err;
     const char *text = "0\n1\n2\n3\n4\n5\n6\n7\n8\n9\n12\n";
     assert_int_equal(mf_labels_read_memory(text, strlen(text), "labels.txt", &labels, &count, &err), MF_ERROR_PARSE);
-    expect_message(&err, "labels.txt: line 11: expected one segment index 0..9, got \"12\"");
+    expect_message(&err, "labels.txt: line 11 (byte 20): expected one segment index 0..9, got \"12\"");
     assert_null(labels);
     text = "0\nhead\n";
     assert_int_equal(mf_labels_read_memory(text, strlen(text), "labels.txt", &labels, &count, &err), MF_ERROR_PARSE);
-    expect_message(&err, "labels.txt: line 2: expected one segment index 0..9, got \"head\"");
+    expect_message(&err, "labels.txt: line 2 (byte 2): expected one segment index 0..9, got \"head\"");
+    /* Unprintable bytes are shown escaped; a leading UTF-8 BOM is skipped. */
+    text = "0\n\x01\xff\n";
+    assert_int_equal(mf_labels_read_memory(text, strlen(text), "labels.txt", &labels, &count, &err), MF_ERROR_PARSE);
+    expect_message(&err, "labels.txt: line 2 (byte 2): expected one segment index 0..9, got \"\\x01\\xFF\"");
+    text = "\xEF\xBB\xBF" "3\n4\n";
+    assert_int_equal(mf_labels_read_memory(text, strlen(text), "labels.txt", &labels, &count, &err), MF_OK);
+    assert_int_equal(count, 2);
+    assert_int_equal(labels[0], 3);
+    free(labels);
+    labels = NULL;
+    /* JSON files are refused by size before they are parsed (the text is not read). */
+    mf_motion *motion = NULL;
+    assert_int_equal(mf_motion_read_memory("{}", (size_t)513 << 20, "big.json", &motion, &err), MF_ERROR_LIMIT);
+    expect_message(&err, "big.json: 513.0 MiB, above the limit of 512.0 MiB for a motion or joints file");
+    mf_rig rig;
+    assert_int_equal(mf_rig_read_memory("{}", (size_t)2 << 20, "rig.json", &rig, &err), MF_ERROR_LIMIT);
+    expect_message(&err, "above the limit of 1.0 MiB for a rig file");
     /* The count is the file's: 7 labels for an 8-vertex frame are read as 7;
      * comparing with the mesh is the segmentation's job
      * (mf_reference_build_from_labels). */

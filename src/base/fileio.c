@@ -1,6 +1,7 @@
 /* File helpers: whole-file reads and atomic (temporary name + rename) writes. */
 #include <errno.h>
 #include <fcntl.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -9,6 +10,12 @@
 #include "base/internal.h"
 
 mf_status mf__file_read_all(const char *path, char **out_data, size_t *out_size, mf_error *err)
+{
+    return mf__file_read_capped(path, SIZE_MAX, "file", out_data, out_size, err);
+}
+
+mf_status mf__file_read_capped(const char *path, size_t max_bytes, const char *what, char **out_data,
+                               size_t *out_size, mf_error *err)
 {
     *out_data = NULL;
     *out_size = 0;
@@ -30,6 +37,11 @@ mf_status mf__file_read_all(const char *path, char **out_data, size_t *out_size,
     mf_status status = MF_OK;
     char *data = NULL;
     size_t size = (size_t)info.st_size;
+    if ((uintmax_t)info.st_size > (uintmax_t)max_bytes) {
+        status = mf__error_set(err, MF_ERROR_LIMIT, "%s: %.1f MiB, above the limit of %.1f MiB for a %s", path,
+                               (double)info.st_size / 1048576.0, (double)max_bytes / 1048576.0, what);
+        goto cleanup;
+    }
     data = malloc(size + 1);
     if (!data) {
         status = mf__error_set(err, MF_ERROR_NOMEM, "%s: cannot allocate %zu bytes", path, size);

@@ -26,6 +26,12 @@ mf_status mf__error_set(mf_error *err, mf_status status, const char *format, ...
  * out_data: owned by the caller (free()). */
 mf_status mf__file_read_all(const char *path, char **out_data, size_t *out_size, mf_error *err);
 
+/* mf__file_read_all for a file of at most max_bytes: a larger one is refused
+ * (MF_ERROR_LIMIT, naming what it should be and the limit) before anything
+ * is allocated or read. */
+mf_status mf__file_read_capped(const char *path, size_t max_bytes, const char *what, char **out_data,
+                               size_t *out_size, mf_error *err);
+
 /* A file written under a temporary name in the final folder and renamed into
  * place on commit, so an interrupted write never leaves a file that looks complete. */
 typedef struct mf__atomic_file {

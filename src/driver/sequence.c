@@ -16,10 +16,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <time.h>
 
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "io/mesh_formats.h"
 
 #define MOTION_FILE_NAME "motion.json"
 
@@ -270,6 +272,7 @@ void mf_sequence_options_default(mf_sequence_options *out_options)
     mf_refine_options_default(&out_options->refine_options);
     out_options->color = MF_COLOR_BLEND;
     out_options->format = MF_MESH_FORMAT_PLY;
+    out_options->max_output_frames = 1000000; /* 4.6 hours at 60 fps; about 100 GB of 100 kB frames */
 }
 
 void mf_sequence_options_paper(mf_sequence_options *options)
@@ -282,9 +285,39 @@ void mf_sequence_options_paper(mf_sequence_options *options)
     options->color = MF_COLOR_KEEP;
 }
 
-/* The caller's options (the defaults for NULL), checked where the stages
- * below do not check them. */
-static mf_status resolve_options(const mf_sequence_options *given, mf_sequence_options *out, mf_error *err)
+mf_status mf_sequence_options_check(const mf_sequence_options *options, size_t input_count, mf_error *err)
+{
+    mf_sequence_options defaults;
+    if (!options) {
+        mf_sequence_options_default(&defaults);
+        options = &defaults;
+    }
+    const mf_sequence_options *o = options;
+    if (o->rate.step_num == 0 || o->rate.step_den == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "the output `rate` %llu/%llu is not a positive ratio",
+                             (unsigned long long)o->rate.step_num, (unsigned long long)o->rate.step_den);
+    if (!(o->fps_in > 0 && isfinite(o->fps_in)))
+        return mf__error_set(err, MF_ERROR_INVALID, "an input frame rate `fps_in` of %g (it must be > 0)",
+                             o->fps_in);
+    if (!(o->blend_voxels >= 0 && isfinite(o->blend_voxels)))
+        return mf__error_set(err, MF_ERROR_INVALID, "`blend_voxels` %g must be a number of voxels >= 0",
+                             o->blend_voxels);
+    if (o->max_output_frames < 1)
+        return mf__error_set(err, MF_ERROR_INVALID, "`max_output_frames` %d must be >= 1", o->max_output_frames);
+    uint64_t count = mf_rate_output_count(&o->rate, input_count);
+    if (count > (uint64_t)o->max_output_frames)
+        return mf__error_set(err, MF_ERROR_LIMIT,
+                             "%zu input frames at an output `rate` of %llu/%llu input frames plan %llu output "
+                             "frames, above `max_output_frames` %d",
+                             input_count, (unsigned long long)o->rate.step_num, (unsigned long long)o->rate.step_den,
+                             (unsigned long long)count, o->max_output_frames);
+    mf_status status = mf_grid_options_check(&o->grid, err);
+    return status == MF_OK ? mf_track_options_check(&o->track, err) : status;
+}
+
+/* The caller's options (the defaults for NULL), checked before any frame is read. */
+static mf_status resolve_options(const mf_sequence_options *given, size_t input_count, mf_sequence_options *out,
+                                 mf_error *err)
 {
     if (given)
         *out = *given;
@@ -292,14 +325,7 @@ static mf_status resolve_options(const mf_sequence_options *given, mf_sequence_o
         mf_sequence_options_default(out);
     if (out->format == MF_MESH_FORMAT_AUTO)
         out->format = MF_MESH_FORMAT_PLY;
-    if (out->rate.step_num == 0 || out->rate.step_den == 0)
-        return mf__error_set(err, MF_ERROR_INVALID, "the output rate %llu/%llu is not a positive ratio",
-                             (unsigned long long)out->rate.step_num, (unsigned long long)out->rate.step_den);
-    if (!(out->fps_in > 0 && isfinite(out->fps_in)))
-        return mf__error_set(err, MF_ERROR_INVALID, "an input frame rate of %g (it must be > 0)", out->fps_in);
-    if (!(out->blend_voxels >= 0 && isfinite(out->blend_voxels)))
-        return mf__error_set(err, MF_ERROR_INVALID, "blend width must be a number of voxels >= 0");
-    return MF_OK;
+    return mf_sequence_options_check(out, input_count, err);
 }
 
 /* The run stops: asked to by the caller. */
@@ -333,6 +359,60 @@ static mf_status fit_grid(run_state *run, mf_error *err)
     mf_status status = mf_grid_fit_sequence(run->inputs, run->input_count, &run->options.grid,
                                             poll_cancel_between_frames, run, &run->grid, err);
     return status == MF_ERROR_INTERRUPTED ? stop_run(run, err) : status;
+}
+
+/* The free space of the file system the output folder is (or will be) on:
+ * the folder's own, else its parent's. Returns 0 when it cannot be told. */
+static int free_output_bytes(const char *output_dir, double *out_bytes)
+{
+    struct statvfs info;
+    int known = statvfs(output_dir, &info) == 0;
+    if (!known) {
+        const char *slash = strrchr(output_dir, '/');
+        size_t length = slash ? (size_t)(slash - output_dir) : 0;
+        char *parent = malloc(length + 2);
+        if (!parent)
+            return 0;
+        if (!slash)
+            strcpy(parent, ".");
+        else if (length == 0)
+            strcpy(parent, "/");
+        else
+            snprintf(parent, length + 1, "%s", output_dir);
+        known = statvfs(parent, &info) == 0;
+        free(parent);
+    }
+    if (known)
+        *out_bytes = (double)info.f_bavail * (double)info.f_frsize;
+    return known;
+}
+
+/* Every planned output must fit on the output's file system: input 0 written
+ * in the output format (each output keeps one input's vertices and
+ * triangles) times the output count, against the space free to this user;
+ * refused before the first write, with the figures. */
+static mf_status check_disk_space(run_state *run, mf_error *err)
+{
+    mf_mesh *mesh = NULL;
+    uint64_t frame_bytes = 0;
+    mf_status status = mf_mesh_read(run->inputs[0], &mesh, NULL, err);
+    if (status == MF_OK)
+        status = mf__mesh_written_size(mesh, run->options.format, &frame_bytes, err);
+    mf_mesh_free(mesh);
+    double free_bytes = 0;
+    if (status != MF_OK || !free_output_bytes(run->output_dir, &free_bytes))
+        return status; /* unknown free space: the writes themselves will tell */
+    double need = (double)frame_bytes * (double)run->output_count;
+    if (need > free_bytes) {
+        run->summary.failed_writing = 1;
+        return mf__error_set(err, MF_ERROR_IO,
+                             "%s: %llu output frames of about %.1f kB each (%s, measured on %s) need about %.1f "
+                             "MiB, but its file system has %.1f MiB free",
+                             run->output_dir, (unsigned long long)run->output_count, (double)frame_bytes / 1e3,
+                             format_extension(run->options.format), run->inputs[0], need / 1048576.0,
+                             free_bytes / 1048576.0);
+    }
+    return MF_OK;
 }
 
 static const char *output_path(run_state *run, const char *name)
@@ -727,7 +807,7 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
         status = mf__error_set(err, MF_ERROR_INVALID, "no input frames");
         goto cleanup;
     }
-    status = resolve_options(options, &run.options, err);
+    status = resolve_options(options, input_count, &run.options, err);
     if (status != MF_OK)
         goto cleanup;
     run.output_count = mf_rate_output_count(&run.options.rate, input_count);
@@ -743,6 +823,8 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
         goto cleanup;
     }
     status = fit_grid(&run, err);
+    if (status == MF_OK)
+        status = check_disk_space(&run, err);
     if (status != MF_OK)
         goto cleanup;
     run.summary.grid = run.grid;

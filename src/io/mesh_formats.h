@@ -26,4 +26,8 @@ mf_status mf__ply_write(FILE *file, const mf_mesh *mesh, mf_mesh_format format, 
 mf_status mf__obj_write(FILE *file, const mf_mesh *mesh, const char *name, mf_error *err);
 mf_status mf__off_write(FILE *file, const mf_mesh *mesh, const char *name, mf_error *err);
 
+/* The bytes mf_mesh_write would write for mesh in format (AUTO = binary PLY),
+ * written to memory and counted (mesh_io.c); for the driver's disk-space check. */
+mf_status mf__mesh_written_size(const mf_mesh *mesh, mf_mesh_format format, uint64_t *out_bytes, mf_error *err);
+
 #endif

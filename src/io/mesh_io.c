@@ -93,6 +93,9 @@ static mf_status read_as(const uint8_t *data, size_t size, mf_mesh_format format
 {
     mf_mesh_format found = format;
     mf_status status;
+    size_t bom = mf__utf8_bom_length(data, size); /* a text editor's mark before "ply", "OFF" or "v" */
+    data += bom;
+    size -= bom;
     if (is_ply_format(format))
         status = mf__ply_read(data, size, name, out_mesh, &found, err);
     else if (format == MF_MESH_FORMAT_OBJ)
@@ -111,12 +114,13 @@ static mf_status read_as(const uint8_t *data, size_t size, mf_mesh_format format
 static mf_status choose_format(const uint8_t *data, size_t size, mf_mesh_format hint, const char *name,
                                mf_mesh_format *out, mf_error *err)
 {
-    mf_mesh_format sniffed = sniff_format(data, size);
+    size_t bom = mf__utf8_bom_length(data, size);
+    mf_mesh_format sniffed = sniff_format(data + bom, size - bom);
     if (sniffed != MF_MESH_FORMAT_AUTO)
         *out = sniffed; /* any PLY encoding: the reader reports which one it found */
     else if (hint != MF_MESH_FORMAT_AUTO)
         *out = hint;
-    else if (looks_like_obj(data, size))
+    else if (looks_like_obj(data + bom, size - bom))
         *out = MF_MESH_FORMAT_OBJ;
     else
         return mf__error_set(err, MF_ERROR_PARSE,
@@ -184,6 +188,37 @@ void mf_mesh_write_options_default(mf_mesh_write_options *out_options)
     out_options->format = MF_MESH_FORMAT_AUTO;
 }
 
+/* The one writer switch (format is never AUTO). */
+static mf_status write_as(FILE *file, const mf_mesh *mesh, mf_mesh_format format, const char *name, mf_error *err)
+{
+    if (is_ply_format(format))
+        return mf__ply_write(file, mesh, format, name, err);
+    if (format == MF_MESH_FORMAT_OBJ)
+        return mf__obj_write(file, mesh, name, err);
+    return mf__off_write(file, mesh, name, err);
+}
+
+mf_status mf__mesh_written_size(const mf_mesh *mesh, mf_mesh_format format, uint64_t *out_bytes, mf_error *err)
+{
+    *out_bytes = 0;
+    const char *name = "(size of an output frame)";
+    mf_status status = check_mesh(mesh, name, err);
+    if (status != MF_OK)
+        return status;
+    char *buffer = NULL;
+    size_t size = 0;
+    FILE *file = open_memstream(&buffer, &size);
+    if (!file)
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory measuring an output frame");
+    status = write_as(file, mesh, format == MF_MESH_FORMAT_AUTO ? MF_MESH_FORMAT_PLY : format, name, err);
+    if (fclose(file) != 0 && status == MF_OK)
+        status = mf__error_set(err, MF_ERROR_NOMEM, "out of memory measuring an output frame");
+    if (status == MF_OK)
+        *out_bytes = size;
+    free(buffer);
+    return status;
+}
+
 mf_status mf_mesh_write(const char *path, const mf_mesh *mesh, const mf_mesh_write_options *options,
                         mf_error *err)
 {
@@ -200,12 +235,7 @@ mf_status mf_mesh_write(const char *path, const mf_mesh *mesh, const mf_mesh_wri
     status = mf__atomic_open(&af, path, err);
     if (status != MF_OK)
         return status;
-    if (is_ply_format(format))
-        status = mf__ply_write(af.file, mesh, format, path, err);
-    else if (format == MF_MESH_FORMAT_OBJ)
-        status = mf__obj_write(af.file, mesh, path, err);
-    else
-        status = mf__off_write(af.file, mesh, path, err);
+    status = write_as(af.file, mesh, format, path, err);
     if (status != MF_OK) {
         mf__atomic_abort(&af);
         return status;

@@ -15,10 +15,18 @@
 
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "io/scan.h"
 
 #define RIG_FORMAT "midframe-rig/1"
 #define JOINTS_FORMAT "midframe-joints/1"
 #define MOTION_FORMAT "midframe-motion/1"
+
+/* The largest files read, checked before reading or parsing: jansson holds
+ * about 20 times a JSON text's size. A rig is about 1 kB; a motion or joints
+ * file about 1.8 kB a frame, so 512 MiB is some 290,000 frames (2.7 hours
+ * at 30 fps) and at most about 11 GB while parsed. */
+#define RIG_MAX_BYTES ((size_t)1 << 20)
+#define MOTION_MAX_BYTES ((size_t)512 << 20)
 
 /* ---------------------------------------------------------------- reading */
 
@@ -28,11 +36,19 @@ typedef struct json_place {
     char where[96]; /* "" or "frame 3: " */
 } json_place;
 
-/* Parses a whole JSON text; jansson reports the line and column of a syntax error. */
-static mf_status load_json(const void *data, size_t size, const char *name, json_t **out_root, mf_error *err)
+/* Parses a whole JSON text of at most max_bytes (what: the kind of file);
+ * jansson reports the line and column of a syntax error. A leading UTF-8
+ * byte order mark is skipped: jansson refuses one. */
+static mf_status load_json(const void *data, size_t size, size_t max_bytes, const char *what, const char *name,
+                           json_t **out_root, mf_error *err)
 {
+    *out_root = NULL;
+    if (size > max_bytes)
+        return mf__error_set(err, MF_ERROR_LIMIT, "%s: %.1f MiB, above the limit of %.1f MiB for a %s", name,
+                             (double)size / 1048576.0, (double)max_bytes / 1048576.0, what);
+    size_t bom = mf__utf8_bom_length(data, size);
     json_error_t jerr;
-    *out_root = json_loadb(data, size, JSON_REJECT_DUPLICATES, &jerr);
+    *out_root = json_loadb((const char *)data + bom, size - bom, JSON_REJECT_DUPLICATES, &jerr);
     if (*out_root)
         return MF_OK;
     return mf__error_set(err, MF_ERROR_PARSE, "%s: line %d, column %d: %s", name, jerr.line, jerr.column,
@@ -143,7 +159,7 @@ mf_status mf_rig_read_memory(const void *data, size_t size, const char *name, mf
     if (!name)
         name = "(memory)";
     json_t *root = NULL;
-    mf_status status = load_json(data, size, name, &root, err);
+    mf_status status = load_json(data, size, RIG_MAX_BYTES, "rig file", name, &root, err);
     if (status != MF_OK)
         return status;
     json_place place = {name, ""};
@@ -161,7 +177,7 @@ mf_status mf_rig_read(const char *path, mf_rig *out_rig, mf_error *err)
     assert(path && out_rig);
     char *text = NULL;
     size_t size = 0;
-    mf_status status = mf__file_read_all(path, &text, &size, err);
+    mf_status status = mf__file_read_capped(path, RIG_MAX_BYTES, "rig file", &text, &size, err);
     if (status == MF_OK)
         status = mf_rig_read_memory(text, size, path, out_rig, err);
     free(text);
@@ -265,7 +281,7 @@ mf_status mf_motion_read_memory(const void *data, size_t size, const char *name,
         name = "(memory)";
     json_t *root = NULL;
     mf_motion *motion = NULL;
-    mf_status status = load_json(data, size, name, &root, err);
+    mf_status status = load_json(data, size, MOTION_MAX_BYTES, "motion or joints file", name, &root, err);
     if (status != MF_OK)
         return status;
     json_place place = {name, ""};
@@ -325,7 +341,7 @@ mf_status mf_motion_read(const char *path, mf_motion **out_motion, mf_error *err
     *out_motion = NULL;
     char *text = NULL;
     size_t size = 0;
-    mf_status status = mf__file_read_all(path, &text, &size, err);
+    mf_status status = mf__file_read_capped(path, MOTION_MAX_BYTES, "motion or joints file", &text, &size, err);
     if (status == MF_OK)
         status = mf_motion_read_memory(text, size, path, out_motion, err);
     free(text);
@@ -352,7 +368,7 @@ mf_status mf_labels_read_memory(const void *data, size_t size, const char *name,
         goto cleanup;
     }
     size_t count = 0, line = 1;
-    const char *cursor = text, *end = text + size;
+    const char *cursor = text + mf__utf8_bom_length(text, size), *end = text + size;
     while (cursor < end) {
         const char *line_end = memchr(cursor, '\n', (size_t)(end - cursor));
         if (!line_end)
@@ -366,8 +382,11 @@ mf_status mf_labels_read_memory(const void *data, size_t size, const char *name,
         if (a == b && is_last_line)
             break;
         if (b - a != 1 || *a < '0' || *a > '9') {
-            status = mf__error_set(err, MF_ERROR_PARSE, "%s: line %zu: expected one segment index 0..9, got "
-                                   "\"%.*s\"", name, line, (int)((b - a) > 40 ? 40 : (b - a)), a);
+            char shown[4 * 40 + 8];
+            mf__escape_bytes(a, (size_t)((b - a) > 40 ? 40 : (b - a)), shown, sizeof shown);
+            status = mf__error_set(err, MF_ERROR_PARSE,
+                                   "%s: line %zu (byte %zu): expected one segment index 0..9, got \"%s\"%s", name,
+                                   line, (size_t)(cursor - text), shown, a == b ? " (an empty line)" : "");
             goto cleanup;
         }
         labels[count++] = (uint8_t)(*a - '0');

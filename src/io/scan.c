@@ -4,6 +4,7 @@
  * and the power of ten are both exact in a double (Clinger 1990) and by
  * strtod/strtof on a bounded copy otherwise. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -235,3 +236,26 @@ size_t mf__skip_comment_lines(const uint8_t *data, size_t size)
     return size;
 }
 
+
+size_t mf__utf8_bom_length(const void *data, size_t size)
+{
+    const uint8_t *b = data;
+    return size >= 3 && b[0] == 0xEF && b[1] == 0xBB && b[2] == 0xBF ? 3 : 0;
+}
+
+void mf__escape_bytes(const char *p, size_t n, char *out, size_t size)
+{
+    size_t used = 0;
+    for (size_t i = 0; i < n && used + 5 <= size; i++) {
+        unsigned char c = (unsigned char)p[i];
+        if (c == '"' || c == '\\') {
+            out[used++] = '\\';
+            out[used++] = (char)c;
+        } else if (c >= 0x20 && c < 0x7F) {
+            out[used++] = (char)c;
+        } else {
+            used += (size_t)snprintf(out + used, size - used, "\\x%02X", c);
+        }
+    }
+    out[used] = '\0'; /* used + 5 <= size held before each byte */
+}

@@ -30,4 +30,14 @@ uint8_t mf__color_from_unit(double value);
  * used to recognise formats by content. Returns size when there is none. */
 size_t mf__skip_comment_lines(const uint8_t *data, size_t size);
 
+/* 3 when data starts with a UTF-8 byte order mark (EF BB BF), else 0: every
+ * text reader (mesh formats, labels, JSON) skips it, as editors on Windows
+ * write one. */
+size_t mf__utf8_bom_length(const void *data, size_t size);
+
+/* n bytes at p as a C-like string for messages: printable ASCII as is, '"'
+ * and '\\' escaped, every other byte as \xHH (a BOM or binary junk shows).
+ * out: size bytes, always NUL-terminated (cut short when full). */
+void mf__escape_bytes(const char *p, size_t n, char *out, size_t size);
+
 #endif

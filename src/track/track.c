@@ -77,6 +77,7 @@ void mf_track_options_default(mf_track_options *out_options)
     out_options->recover_range_degrees = 90.0;
     out_options->recover_step_degrees = 16.0;
     out_options->threads = 0; /* the OpenMP default */
+    out_options->max_candidates = 2000000; /* about 200 MB: a full search of +-120 degrees at 2 */
 }
 
 void mf_track_options_paper(mf_track_options *options)
@@ -98,6 +99,88 @@ static double elapsed_ms(const struct timespec *since)
     return 1e3 * (double)(now.tv_sec - since->tv_sec) + 1e-6 * (double)(now.tv_nsec - since->tv_nsec);
 }
 
+/* Rotations a search of +-range at step lists: (2 floor(range / step) + 1)^3. */
+static double search_candidates(double range_degrees, double step_degrees)
+{
+    double side = 2 * floor(range_degrees / step_degrees) + 1;
+    return side * side * side;
+}
+
+/* Each field on its own. */
+static mf_status check_ranges(const mf_track_options *o, mf_error *err)
+{
+    if (!(o->step_degrees > 0 && o->step_degrees * (2 * WINDOW_RADIUS) < 180))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: `step_degrees` %g must be above 0 and below 45 (the 5x5x5 window spans "
+                             "four steps, under 180 degrees)",
+                             o->step_degrees);
+    if (!(o->range_degrees > 0 && o->range_degrees <= 180))
+        return mf__error_set(err, MF_ERROR_INVALID, "tracking: `range_degrees` %g must be above 0, at most 180",
+                             o->range_degrees);
+    if (!(o->cap > 0 && isfinite(o->cap)) || !(o->reverse_weight >= 0 && isfinite(o->reverse_weight)))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: `cap` %g must be above 0 and `reverse_weight` %g at least 0", o->cap,
+                             o->reverse_weight);
+    if (!(o->recover_range_degrees > 0 && o->recover_range_degrees <= 180) ||
+        !(o->recover_step_degrees > 0 && o->recover_step_degrees <= 180) || isnan(o->recover_threshold))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: `recover_range_degrees` %g and `recover_step_degrees` %g must be above 0, "
+                             "at most 180 (and `recover_threshold` a number)",
+                             o->recover_range_degrees, o->recover_step_degrees);
+    if (o->passes < 1 || o->max_iterations < 1 || o->max_candidates < 1 || o->threads < 0)
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: `passes` %d, `max_iterations` %d and `max_candidates` %d must each be "
+                             ">= 1 (`threads` %d >= 0)",
+                             o->passes, o->max_iterations, o->max_candidates, o->threads);
+    return MF_OK;
+}
+
+/* The lost-limb search: its step on the search's lattice, its size. */
+static mf_status check_recovery(const mf_track_options *o, mf_error *err)
+{
+    if (o->recover_threshold < 0)
+        return MF_OK; /* recovery off: its range and step are not used */
+    double stride = o->recover_step_degrees / o->step_degrees;
+    if (stride < 1 || fabs(stride - round(stride)) > 1e-6 * stride)
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: `recover_step_degrees` %g is not a multiple of `step_degrees` %g (a whole one)",
+                             o->recover_step_degrees, o->step_degrees);
+    double side = 2 * floor(o->recover_range_degrees / o->recover_step_degrees) + 1;
+    if (side > 101 || o->recover_range_degrees / o->step_degrees > 1000)
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: `recover_range_degrees` %g at `recover_step_degrees` %g needs %.0f steps "
+                             "a side (at most 101, and at most 1000 steps of `step_degrees` %g)",
+                             o->recover_range_degrees, o->recover_step_degrees, side, o->step_degrees);
+    double count = search_candidates(o->recover_range_degrees, o->recover_step_degrees);
+    if (count > o->max_candidates)
+        return mf__error_set(err, MF_ERROR_LIMIT,
+                             "tracking: the lost-limb search of `recover_range_degrees` %g at `recover_step_degrees` "
+                             "%g lists %.0f candidates, above `max_candidates` %d",
+                             o->recover_range_degrees, o->recover_step_degrees, count, o->max_candidates);
+    return MF_OK;
+}
+
+mf_status mf_track_options_check(const mf_track_options *options, mf_error *err)
+{
+    assert(options);
+    const mf_track_options *o = options;
+    mf_status status = check_ranges(o, err);
+    if (status != MF_OK)
+        return status;
+    if (o->range_degrees / o->step_degrees > 1000)
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: `range_degrees` %g at `step_degrees` %g is %.0f steps (at most 1000)",
+                             o->range_degrees, o->step_degrees, o->range_degrees / o->step_degrees);
+    /* The full search lists its whole box at once: refused before anything is allocated. */
+    double count = search_candidates(o->range_degrees, o->step_degrees);
+    if (o->search == MF_TRACK_SEARCH_FULL && count > o->max_candidates)
+        return mf__error_set(err, MF_ERROR_LIMIT,
+                             "tracking: the full search of `range_degrees` %g at `step_degrees` %g lists %.0f "
+                             "candidates (about %.0f MiB), above `max_candidates` %d",
+                             o->range_degrees, o->step_degrees, count, count * 100 / 1048576.0, o->max_candidates);
+    return check_recovery(o, err);
+}
+
 /* The caller's options (the defaults for NULL), checked: a zero struct
  * is refused rather than read as the defaults. */
 static mf_status resolve_options(const mf_track_options *in, mf_track_options *out, mf_error *err)
@@ -107,16 +190,9 @@ static mf_status resolve_options(const mf_track_options *in, mf_track_options *o
         o = *in;
     else
         mf_track_options_default(&o);
-    if (!(o.step_degrees > 0 && o.range_degrees > 0 && o.cap > 0 && o.reverse_weight >= 0 &&
-          o.recover_range_degrees > 0 && o.recover_step_degrees > 0 && !isnan(o.recover_threshold)))
-        return mf__error_set(err, MF_ERROR_INVALID,
-                             "tracking: step %g, range %g, cap %g, reverse weight %g, recovery range %g and step %g "
-                             "degrees: each must be > 0 (the weight >= 0)",
-                             o.step_degrees, o.range_degrees, o.cap, o.reverse_weight, o.recover_range_degrees,
-                             o.recover_step_degrees);
-    if (o.passes < 1 || o.max_iterations < 1)
-        return mf__error_set(err, MF_ERROR_INVALID, "tracking: %d passes and %d iterations (each must be >= 1)",
-                             o.passes, o.max_iterations);
+    mf_status status = mf_track_options_check(&o, err);
+    if (status != MF_OK)
+        return status;
     if (o.threads <= 0)
         o.threads = omp_get_max_threads();
     *out = o;
@@ -159,26 +235,6 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
     if (resolved != MF_OK) {
         mf_tracker_free(t);
         return resolved;
-    }
-    if (t->options.range_degrees / t->options.step_degrees > 1000 ||
-        t->options.step_degrees * (2 * WINDOW_RADIUS) >= 180) {
-        mf_status status = mf__error_set(err, MF_ERROR_INVALID, "tracking: step %g and range %g degrees are unusable",
-                                         t->options.step_degrees, t->options.range_degrees);
-        mf_tracker_free(t);
-        return status;
-    }
-    double stride = t->options.recover_step_degrees / t->options.step_degrees;
-    double recover_side = 2 * floor(t->options.recover_range_degrees / t->options.recover_step_degrees) + 1;
-    if (t->options.recover_threshold >= 0 &&
-        (fabs(stride - round(stride)) > 1e-6 * stride || stride < 1 || recover_side > 101 ||
-         t->options.recover_range_degrees / t->options.step_degrees > 1000)) {
-        mf_status status = mf__error_set(err, MF_ERROR_INVALID,
-                                         "tracking: recovery step %g degrees is not a multiple of step %g, "
-                                         "or range %g degrees needs over 101 steps",
-                                         t->options.recover_step_degrees, t->options.step_degrees,
-                                         t->options.recover_range_degrees);
-        mf_tracker_free(t);
-        return status;
     }
     for (int j = 0; j < MF_JOINT_COUNT; j++)
         mf_grid_world_to_voxel(&body->grid, body->rest.joints[j], t->rest.joints[j]);

@@ -28,6 +28,35 @@ void mf_grid_options_default(mf_grid_options *out_options)
     out_options->outlier_ratio = 10.0;
 }
 
+/* The options' own ranges and how they combine; the messages name the
+ * fields in backquotes so that the command line can name its options. */
+mf_status mf_grid_options_check(const mf_grid_options *options, mf_error *err)
+{
+    assert(options);
+    const mf_grid_options *o = options;
+    if (!(isfinite(o->voxel_size) && o->voxel_size >= 0))
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: `voxel_size` %g is not a number >= 0", o->voxel_size);
+    if (o->margin < 0 || o->margin > MF__GRID_MAX_DIM)
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: `margin` %d is outside 0 to %d", o->margin,
+                             MF__GRID_MAX_DIM);
+    if (!(isfinite(o->max_memory) && o->max_memory >= 0))
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: `max_memory` %g is not a number of bytes >= 0",
+                             o->max_memory);
+    if (isnan(o->outlier_ratio))
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: `outlier_ratio` is not a number");
+    if (o->voxel_size > 0)
+        return MF_OK; /* the resolution is not used */
+    if (o->resolution < 2 || o->resolution > MF__GRID_MAX_DIM)
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: `resolution` %d is outside 2 to %d", o->resolution,
+                             MF__GRID_MAX_DIM);
+    if (o->resolution <= 2 * o->margin)
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "grid: `resolution` %d leaves no voxel inside `margin` %d on each side (the "
+                             "resolution must exceed twice the margin)",
+                             o->resolution, o->margin);
+    return MF_OK;
+}
+
 size_t mf_grid_voxel_count(const mf_grid *grid)
 {
     return (size_t)grid->dims[0] * (size_t)grid->dims[1] * (size_t)grid->dims[2];
@@ -114,6 +143,9 @@ mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
         mf_grid_options_default(&defaults);
         options = &defaults;
     }
+    mf_status checked = mf_grid_options_check(options, err);
+    if (checked != MF_OK)
+        return checked;
     int margin = options->margin, resolution = options->resolution;
     if (margin < 0)
         return mf__error_set(err, MF_ERROR_INVALID, "grid: a margin of %d voxels (it must be >= 0)", margin);

@@ -97,9 +97,10 @@ same_range sample "nearest trilinear cubic" run track
 same_range search "gradient full random" run track
 same_range voxels "surface all some" run track
 
-# The drift this test was written for: --step 40 and --cap 0.1 the same in both.
-[ "$(parse_code run step 40)" = 2 ] || fail "run accepts --step 40"
-[ "$(parse_code track step 40)" = 2 ] || fail "track accepts --step 40"
+# The drift this test was written for: --step 40 and --cap 0.1 the same in both
+# (--step 40 needs a recovery step that is a multiple of it).
+expect 2 "run accepts --step 40" "$cli" run -q --rig "$tmp/no-rig.json" --step 40 --recover-step 80 "$tmp/no.ply" -o "$tmp/out"
+expect 2 "track accepts --step 40" "$cli" track -q --rig "$tmp/no-rig.json" --step 40 --recover off "$tmp/no.ply" -o "$tmp/m.json"
 [ "$(parse_code track cap 0.1)" = 2 ] || fail "track accepts --cap 0.1"
 
 # voxelize keeps its short letters for the grid options.
@@ -108,6 +109,102 @@ expect 1 "voxelize -r out of range" "$cli" voxelize -q -r 1 "$tmp/no.ply" -o "$t
 says err "--resolution expects" "voxelize -r names --resolution"
 expect 1 "--resolution with --voxel-size" "$cli" run -q --rig r.json --resolution 64 --voxel-size 0.1 a.ply -o "$tmp/out"
 says err "give --resolution or --voxel-size, not both" "run refuses both"
+
+
+# ---------------------------------------------------------------- every range
+# For every numeric option of every command, the range its own error message
+# states: both ends are accepted at parse time (with the companions a
+# combined check needs), one step outside either end exits 1 naming the option.
+
+# probe COMMAND ARGS...: the exit code with inputs that fail only after the
+# options are parsed (a missing rig, frame or folder: 2; synth's folder: 3).
+probe() {
+    local command="$1"
+    shift
+    case "$command" in
+    run) "$cli" run -q --rig "$tmp/no-rig.json" "$@" "$tmp/no.ply" -o "$tmp/out" ;;
+    track) "$cli" track -q --rig "$tmp/no-rig.json" "$@" "$tmp/no.ply" -o "$tmp/m.json" ;;
+    voxelize) "$cli" voxelize -q "$@" "$tmp/no.ply" -o "$tmp/vox" ;;
+    synth) "$cli" synth -q "$@" -o "$tmp/a-file/x" ;;
+    render) "$cli" render -q "$@" "$tmp/no.ply" -o "$tmp/x.png" ;;
+    eval) "$cli" eval -q -k 1 "$@" -r "$tmp/no-dir" "$tmp/no.ply" ;;
+    esac >"$tmp/probe-out" 2>"$tmp/probe-err"
+    echo $?
+}
+: >"$tmp/a-file"
+
+# companions COMMAND OPTION: what a combined check needs for OPTION's ends.
+companions() {
+    case "$1" in run | track | voxelize) ;; *) return ;; esac
+    case "$2" in
+    resolution) echo "--margin 0" ;;
+    margin) echo "--resolution 65536" ;;
+    step) echo "--recover off --range 10" ;;
+    recover-step) echo "--step 0.02 --range 10 --recover-range 1" ;;
+    max-candidates) echo "--recover off" ;;
+    fps-out) echo "--fps-in 8" ;;
+    esac
+}
+
+for command in run track voxelize synth render eval; do
+    "$cli" "$command" --help >"$tmp/help-$command" 2>&1
+    options=$(grep -oE '^  (-., |    )--[a-z-]+ [A-Z]' "$tmp/help-$command" | grep -oE -- '--[a-z-]+' | sed 's/^--//')
+    for option in $options; do
+        probe "$command" "--$option" x >/dev/null
+        range=$(sed -nE "s/.*--$option expects (an integer|a number) from ([^ ]+) to ([^,]+), not 'x'.*/\1 \2 \3/p" \
+            "$tmp/probe-err" | sed 's/^an integer/int/; s/^a number/real/')
+        [ -n "$range" ] || continue # not numeric (a file, a choice, WxH)
+        read -r kind low high <<<"$range"
+        # shellcheck disable=SC2046
+        for value in "$low" "$high"; do
+            code=$(probe "$command" $(companions "$command" "$option") "--$option" "$value")
+            [ "$code" != 1 ] || { fail "$command --$option $value (its stated range $low to $high) is refused"; sed 's/^/  /' "$tmp/probe-err" >&2; }
+        done
+        if [ "$kind" = int ]; then
+            outside="$(awk -v v="$low" 'BEGIN { printf "%.0f", v - 1 }') $(awk -v v="$high" 'BEGIN { printf "%.0f", v + 1 }')"
+        else
+            outside="$(awk -v v="$low" 'BEGIN { print (v > 0 ? v / 2 : v - 1) }') $(awk -v v="$high" 'BEGIN { print (v > 0 ? v * 2 : v + 1) }')"
+        fi
+        for value in $outside; do
+            code=$(probe "$command" "--$option" "$value")
+            [ "$code" = 1 ] || fail "$command --$option $value (outside $low to $high) exits $code, not 1"
+            grep -qF -- "--$option" "$tmp/probe-err" || fail "$command --$option $value: the error does not name --$option"
+        done
+    done
+done
+
+# Combined problems are usage errors (exit 1) naming the options, found before any file is read.
+refused() { # refused WHAT TEXT... -- ARGS...: exit 1, stderr holds each TEXT
+    local what="$1" texts=()
+    shift
+    while [ "$1" != -- ]; do texts+=("$1"); shift; done
+    shift
+    expect 1 "$what" "$@"
+    for text in "${texts[@]}"; do says err "$text" "$what"; done
+}
+refused "--resolution 8 inside the margin" --resolution --margin -- \
+    "$cli" run -q --rig "$tmp/no-rig.json" --resolution 8 "$tmp/no.ply" -o "$tmp/out"
+refused "track --resolution 16 --margin 8" --resolution --margin -- \
+    "$cli" track -q --rig "$tmp/no-rig.json" --resolution 16 "$tmp/no.ply" -o "$tmp/m.json"
+refused "voxelize -r 10 -m 5" --resolution --margin -- "$cli" voxelize -q -r 10 -m 5 "$tmp/no.ply" -o "$tmp/vox"
+refused "--recover-step 3 with --step 2" "--recover-step 3" "--step 2" -- \
+    "$cli" run -q --rig "$tmp/no-rig.json" --recover-step 3 "$tmp/no.ply" -o "$tmp/out"
+refused "--step 44 with the default recovery step" "--recover-step 16" "--step 44" -- \
+    "$cli" track -q --rig "$tmp/no-rig.json" --step 44 "$tmp/no.ply" -o "$tmp/m.json"
+refused "--range 180 at --step 0.1: too many steps" --range --step -- \
+    "$cli" track -q --rig "$tmp/no-rig.json" --range 180 --step 0.1 --recover off "$tmp/no.ply" -o "$tmp/m.json"
+refused "--recover-range 180 at --recover-step 2: over 101 a side" --recover-range --recover-step -- \
+    "$cli" run -q --rig "$tmp/no-rig.json" --recover-range 180 --recover-step 2 "$tmp/no.ply" -o "$tmp/out"
+# ... and the recovery's settings do not matter with recovery off.
+expect 2 "--recover-step 3 with --recover off" "$cli" run -q --rig "$tmp/no-rig.json" --recover off --recover-step 3 \
+    "$tmp/no.ply" -o "$tmp/out"
+
+# A repeated option takes its last value, and every command's help says so.
+for command in info convert track run eval render synth voxelize; do
+    "$cli" "$command" --help >"$tmp/help" 2>&1
+    grep -qF "An option given more than once takes its last value" "$tmp/help" ||
+        fail "$command --help does not say that a repeated option takes its last value"
+done
 
 if [ "$failures" -ne 0 ]; then
     echo "$failures failure(s)" >&2
