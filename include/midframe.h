@@ -459,6 +459,8 @@ void mf_pose_apply_rig(const mf_rig *rest, const mf_pose *pose, mf_rig *out_pose
  * ==================================================================== */
 
 /* Reads a midframe-rig/1 file. Every joint is required; ends are optional.
+ * A file over 1 MiB is refused (MF_ERROR_LIMIT) before it is read; a
+ * leading UTF-8 byte order mark is skipped (in every reader of rig.c).
  * path: not NULL. out_rig: filled on success. */
 MF_API
 mf_status mf_rig_read(const char *path, mf_rig *out_rig, mf_error *err);
@@ -530,7 +532,8 @@ void mf_motion_free(mf_motion *motion);
  * written (unit to the file's 6 decimals; body.c normalises before use), so
  * reading and writing again gives the same text. Without "translation" a
  * frame's translation is its torso_center minus frame 0's; without "index"
- * it is the frame's position in the list; without "t" it is index / fps. */
+ * it is the frame's position in the list; without "t" it is index / fps.
+ * A file over 512 MiB is refused (MF_ERROR_LIMIT) before it is read. */
 MF_API
 mf_status mf_motion_read(const char *path, mf_motion **out_motion, mf_error *err);
 
@@ -1202,6 +1205,9 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
  * the earlier input's colours, blended by s towards the later input's under
  * each vertex unless options->color is MF_COLOR_KEEP) and output_dir/motion.json
  * (midframe-motion/1, one record per input frame), every file atomically.
+ * Before the first write, the plan (input 0 written in options->format times
+ * the output count) is checked against the output file system's free space
+ * (MF_ERROR_IO with both figures, summary.failed_writing set).
  * The bounds pass reads every frame first, so an unreadable frame or one
  * that strays from the others (mf_grid_fit_frames) stops the run, named,
  * before anything is written. A run that fails or is stopped later leaves
