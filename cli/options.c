@@ -1,6 +1,5 @@
 /* The option tables shared by the commands, the enum names, and the one
  * parser and help printer that read every command's tables. */
-#include <ctype.h>
 #include <getopt.h>
 #include <limits.h>
 #include <omp.h>
