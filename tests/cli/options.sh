@@ -173,6 +173,15 @@ for command in run track voxelize synth render eval; do
     done
 done
 
+# The ends are usable, not only parsed: a real track of two small frames runs at each.
+"$cli" synth -q -n 2 --resolution 40 -o "$tmp/s" || fail "synth"
+for args in "--step 44.9 --recover off" "--step 0.01 --range 10 --recover off" "--range 180" "--recover-range 180" \
+    "--recover-step 90" "--margin 0" "--max-candidates 1 --recover off" "--passes 100 --max-iterations 1"; do
+    # shellcheck disable=SC2086
+    expect 0 "track $args" "$cli" track -q --rig "$tmp/s/rig.json" $args "$tmp/s/frame_0000.ply" "$tmp/s/frame_0001.ply" \
+        -o "$tmp/m.json"
+done
+
 # Combined problems are usage errors (exit 1) naming the options, found before any file is read.
 refused() { # refused WHAT TEXT... -- ARGS...: exit 1, stderr holds each TEXT
     local what="$1" texts=()
