@@ -426,6 +426,8 @@ int cmd_run(int argc, char **argv)
     args.options.progress = on_progress;
     args.options.progress_user = &progress;
     args.options.cancel = run_cancelled;
+    args.options.rig_name = args.rig_path;
+    args.options.labels_name = args.labels_path;
     saved_signals saved;
     catch_stop_signals(&saved);
     mf_sequence_summary summary;

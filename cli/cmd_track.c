@@ -168,30 +168,21 @@ static int fit_grid(const track_args *a, mf_grid *out_grid)
     return CLI_EXIT_OK;
 }
 
-/* Builds the reference body from frame 0 (its mesh, volume and the rig). */
+/* Builds the reference body from frame 0 (its mesh, volume and the rig);
+ * the library's message names the frame, the labels and the rig. */
 static int build_reference(const track_args *a, const mf_rig *rig, const mf_mesh *mesh0,
                            const mf_volume *volume0, mf_reference_body **out_body)
 {
     mf_error err = {0};
-    mf_status status;
-    if (a->labels_path) {
-        uint8_t *labels = NULL;
-        size_t count = 0;
-        if (mf_labels_read(a->labels_path, &labels, &count, &err) != MF_OK)
-            return cli_fail_input(&err);
-        status = mf_reference_build_from_labels(volume0, mesh0, labels, count, rig, out_body, &err);
-        free(labels);
-        if (status != MF_OK) {
-            cli_error("%s with %s and %s: %s", a->frames[0], a->labels_path, a->rig_path, err.message);
-            return status == MF_ERROR_NOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_INPUT;
-        }
-    } else {
-        status = mf_reference_build_from_rig(volume0, rig, out_body, &err);
-        if (status != MF_OK) {
-            cli_error("%s with %s: %s", a->frames[0], a->rig_path, err.message);
-            return status == MF_ERROR_NOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_INPUT;
-        }
-    }
+    uint8_t *labels = NULL;
+    size_t count = 0;
+    if (a->labels_path && mf_labels_read(a->labels_path, &labels, &count, &err) != MF_OK)
+        return cli_fail_input(&err);
+    mf_reference_source source = {volume0, mesh0, rig, labels, count, a->frames[0], a->rig_path, a->labels_path};
+    mf_status status = mf_reference_build(&source, out_body, &err);
+    free(labels);
+    if (status != MF_OK)
+        return cli_fail_input(&err);
     /* Without labels the segmentation is a guess from the rig: show it. */
     int level = a->labels_path ? 2 : 1;
     cli_log(level, "frame 0: %zu reference voxels (%s):", (*out_body)->point_count,

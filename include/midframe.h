@@ -558,9 +558,10 @@ typedef struct mf_reference_body {
  * user's manual segmentation of frame 0's mesh).
  * frame0: frame 0's volume. mesh0: frame 0's mesh. labels: one segment
  * index (0..9) per vertex; label_count must equal mesh0->vertex_count.
- * rest: frame 0's rig (mesh units), every joint inside the grid.
- * out_body: owned by the caller (mf_reference_free). Fails with
- * MF_ERROR_INVALID naming the segment when a segment gets no voxel. */
+ * rest: frame 0's rig (mesh units), checked against the body as
+ * mf_reference_build says. out_body: owned by the caller (mf_reference_free).
+ * Fails with MF_ERROR_INVALID naming the joints or segments when the rig
+ * does not fit the body or the labels, or when a segment gets no voxel. */
 MF_API
 mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh *mesh0,
                                          const uint8_t *labels, size_t label_count,
@@ -571,12 +572,41 @@ mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh 
  * segment's joint to its child joint(s) or end (the torso: torso_center to
  * neck and both hips, neck to both shoulders). A voxel behind a limb's joint
  * (on its parent's side) never goes to that limb. A missing end is
- * extrapolated along the parent bone. Fails with MF_ERROR_INVALID when a
- * rig point lies outside the grid or a segment gets no voxel.
+ * extrapolated along the parent bone. Fails with MF_ERROR_INVALID when the
+ * rig does not fit the body (mf_reference_build) or a segment gets no voxel.
  * frame0, rest: as above. out_body: owned by the caller. */
 MF_API
 mf_status mf_reference_build_from_rig(const mf_volume *frame0, const mf_rig *rest,
                                       mf_reference_body **out_body, mf_error *err);
+
+/* What a reference body is built from, and the names its messages give.
+ * Nothing is owned. */
+typedef struct mf_reference_source {
+    const mf_volume *frame0;  /* frame 0's volume; not NULL */
+    const mf_mesh *mesh0;     /* frame 0's mesh; not NULL with labels */
+    const mf_rig *rest;       /* frame 0's rig (mesh units); not NULL */
+    const uint8_t *labels;    /* label_count segment indices (one per vertex of mesh0), or NULL: nearest bone */
+    size_t label_count;
+    const char *frame_name;   /* frame 0's file, or NULL ("frame 0") */
+    const char *rig_name;     /* the rig's file, or NULL ("the rig") */
+    const char *labels_name;  /* the labels' file, or NULL ("the labels") */
+} mf_reference_source;
+
+/* Builds the reference body as midframe run and track do: from the labels
+ * (mf_reference_build_from_labels) when source->labels is set, else from the
+ * rig's bones (mf_reference_build_from_rig). Either way the rig is first
+ * checked against frame 0's body: every joint and end inside the grid and
+ * within 15% of the body's size of its voxels, no two joints (nor an end
+ * and its joint) closer than 1.5% of that size, and with labels each
+ * labelled segment lying for at least a quarter nearest its own bone (a
+ * labelled left arm at the rig's right arm names both: left and right
+ * swapped); a rig over 30 times larger or smaller than the body also asks
+ * whether the rig and the frames are in different units. A failure's
+ * message starts "FRAME with RIG: " or "FRAME with LABELS and RIG: ", so it
+ * names the files that disagree. source: not NULL. out_body: owned by the
+ * caller (mf_reference_free); NULL on failure. */
+MF_API
+mf_status mf_reference_build(const mf_reference_source *source, mf_reference_body **out_body, mf_error *err);
 
 /* Number of reference voxels of a segment. body: not NULL. */
 MF_API
@@ -1116,6 +1146,8 @@ typedef struct mf_sequence_options {
     int measure_endpoints;           /* non-zero: score every pair's s = 1 mesh against t2 (slower) */
     mf_mesh_format format;           /* output frames; AUTO = binary PLY */
     int force;                       /* non-zero: overwrite an earlier run's files in output_dir */
+    const char *rig_name;            /* the rig's and labels' files, named in messages; may be NULL */
+    const char *labels_name;
     mf_sequence_progress_fn progress; /* may be NULL */
     void *progress_user;
     mf_sequence_cancel_fn cancel;    /* may be NULL */

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "base/mathx.h"
 #include "base/point_buckets.h"
 #include "tools/synth_internal.h"
 #include "volume/volume_internal.h"
@@ -285,6 +286,104 @@ static void test_label_count_must_match_the_vertices(void **state)
     frame0_free(&f);
 }
 
+/* refused: mf_reference_build refuses rig (with or without the labels)
+ * with MF_ERROR_INVALID, a message naming the files and each text. */
+static void expect_refused(const frame0 *f, const mf_rig *rig, int with_labels, const char *text, const char *text2)
+{
+    mf_reference_source source = {f->volume, f->mesh, rig, with_labels ? f->labels : NULL, f->mesh->vertex_count,
+                                  "frame_0000.ply", "rig.json", "labels.txt"};
+    mf_reference_body *body = NULL;
+    mf_error err;
+    assert_int_equal(mf_reference_build(&source, &body, &err), MF_ERROR_INVALID);
+    assert_null(body);
+    const char *prefix = with_labels ? "frame_0000.ply with labels.txt and rig.json: rig: "
+                                     : "frame_0000.ply with rig.json: rig: ";
+    if (strncmp(err.message, prefix, strlen(prefix)) != 0 || !strstr(err.message, text) ||
+        (text2 && !strstr(err.message, text2)))
+        fail_msg("%s: expected '%s%s ... %s'", err.message, prefix, text, text2 ? text2 : "");
+}
+
+/* The rig against frame 0's body (issue 14, item 3), with the labels and
+ * without: each degenerate rig is refused naming its joints; the synthetic
+ * rig of every motion and build passes at coarse and fine grids. */
+static void test_rig_that_does_not_fit_the_body_is_refused(void **state)
+{
+    (void)state;
+    frame0 f;
+    frame0_make(&f, MF_SYNTH_MOTION_ARMS, 48);
+    mf_rig rig;
+    for (int with_labels = 0; with_labels < 2; with_labels++) {
+        rig = f.rig; /* every point at one place */
+        for (int j = 0; j < MF_JOINT_COUNT; j++)
+            memcpy(rig.joints[j], f.rig.joints[MF_JOINT_TORSO_CENTER], sizeof rig.joints[j]);
+        for (int e = 0; e < MF_END_COUNT; e++)
+            memcpy(rig.ends[e], f.rig.joints[MF_JOINT_TORSO_CENTER], sizeof rig.ends[e]);
+        expect_refused(&f, &rig, with_labels, "joints torso_center and neck are at the same place", NULL);
+        rig = f.rig; /* a shin of no length */
+        memcpy(rig.ends[MF_END_LEFT_FOOT], rig.joints[MF_JOINT_LEFT_KNEE], sizeof rig.ends[0]);
+        expect_refused(&f, &rig, with_labels, "end left_foot is at joint left_knee", "no length");
+        rig = f.rig; /* a joint far off the body, inside the grid */
+        rig.joints[MF_JOINT_RIGHT_KNEE][2] += 0.4;
+        expect_refused(&f, &rig, with_labels, "joint right_knee at", "voxels outside the body");
+        rig = f.rig; /* in millimetres */
+        for (int j = 0; j < MF_JOINT_COUNT; j++)
+            mf_v3_scale(rig.joints[j], f.rig.joints[j], 1000);
+        for (int e = 0; e < MF_END_COUNT; e++)
+            mf_v3_scale(rig.ends[e], f.rig.ends[e], 1000);
+        expect_refused(&f, &rig, with_labels, "outside the grid",
+                       "are the rig and the frames in different units (mm vs m)?");
+        for (int j = 0; j < MF_JOINT_COUNT; j++) /* in kilometres */
+            mf_v3_scale(rig.joints[j], f.rig.joints[j], 0.001);
+        for (int e = 0; e < MF_END_COUNT; e++)
+            mf_v3_scale(rig.ends[e], f.rig.ends[e], 0.001);
+        expect_refused(&f, &rig, with_labels, "at the same place", "different units (mm vs m)?");
+    }
+    /* Left and right swapped: the labels tell; without them it is a rig. */
+    const int sides[][2] = {{MF_JOINT_LEFT_SHOULDER, MF_JOINT_RIGHT_SHOULDER}, {MF_JOINT_LEFT_ELBOW, MF_JOINT_RIGHT_ELBOW},
+                            {MF_JOINT_LEFT_HIP, MF_JOINT_RIGHT_HIP},           {MF_JOINT_LEFT_KNEE, MF_JOINT_RIGHT_KNEE}};
+    const int end_sides[][2] = {{MF_END_LEFT_HAND, MF_END_RIGHT_HAND}, {MF_END_LEFT_FOOT, MF_END_RIGHT_FOOT}};
+    rig = f.rig;
+    for (int k = 0; k < 4; k++) {
+        memcpy(rig.joints[sides[k][0]], f.rig.joints[sides[k][1]], sizeof rig.joints[0]);
+        memcpy(rig.joints[sides[k][1]], f.rig.joints[sides[k][0]], sizeof rig.joints[0]);
+    }
+    for (int k = 0; k < 2; k++) {
+        memcpy(rig.ends[end_sides[k][0]], f.rig.ends[end_sides[k][1]], sizeof rig.ends[0]);
+        memcpy(rig.ends[end_sides[k][1]], f.rig.ends[end_sides[k][0]], sizeof rig.ends[0]);
+    }
+    expect_refused(&f, &rig, 1, "the labels' left_upper_arm lies at the rig's right_upper_arm (joint right_shoulder)",
+                   "are left and right swapped");
+    mf_reference_body *body = NULL;
+    mf_error err;
+    assert_int_equal(mf_reference_build_from_rig(f.volume, &rig, &body, &err), MF_OK);
+    mf_reference_free(body);
+    frame0_free(&f);
+    /* Without names, the message still says what disagrees. */
+    frame0_make(&f, MF_SYNTH_MOTION_DANCE, 24);
+    rig = f.rig;
+    rig.joints[MF_JOINT_NECK][0] = 1e3;
+    mf_reference_source unnamed = {f.volume, f.mesh, &rig, NULL, 0, NULL, NULL, NULL};
+    assert_int_equal(mf_reference_build(&unnamed, &body, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "frame 0 with the rig: rig: joint neck"));
+    frame0_free(&f);
+    /* Real rigs pass. */
+    const mf_synth_motion motions[] = {MF_SYNTH_MOTION_ARMS, MF_SYNTH_MOTION_WALK, MF_SYNTH_MOTION_TURN,
+                                       MF_SYNTH_MOTION_DANCE};
+    for (int m = 0; m < 4; m++) {
+        for (int resolution = 24; resolution <= 96; resolution += 72) {
+            frame0_make(&f, motions[m], resolution);
+            mf_reference_source source = {f.volume, f.mesh, &f.rig, f.labels, f.mesh->vertex_count, NULL, NULL, NULL};
+            for (int with_labels = 0; with_labels < 2; with_labels++) {
+                source.labels = with_labels ? f.labels : NULL;
+                if (mf_reference_build(&source, &body, &err) != MF_OK)
+                    fail_msg("motion %d at %d: %s", m, resolution, err.message);
+                mf_reference_free(body);
+            }
+            frame0_free(&f);
+        }
+    }
+}
+
 /* Two points at the same distance from the query, in cells the search
  * visits in either order: the lower index wins both times (the documented
  * tie rule that keeps the segmentation independent of the visiting order). */
@@ -431,6 +530,7 @@ int main(void)
         cmocka_unit_test(test_labels_give_each_voxel_its_nearest_vertex_label),
         cmocka_unit_test(test_labels_and_bones_recover_the_true_segmentation),
         cmocka_unit_test(test_rig_outside_the_grid_is_refused),
+        cmocka_unit_test(test_rig_that_does_not_fit_the_body_is_refused),
         cmocka_unit_test(test_a_segment_without_voxels_is_refused),
         cmocka_unit_test(test_label_count_must_match_the_vertices),
         cmocka_unit_test(test_point_buckets_finds_the_nearest_point),

@@ -547,21 +547,16 @@ static mf_status refine_pair(run_state *run, size_t pair_start, const mf_pose *p
     return status;
 }
 
-/* Frame 0: the reference body (from the labels or the rig) and the tracker. */
+/* Frame 0: the reference body (from the labels or the rig, the files named
+ * as in midframe track) and the tracker. */
 static mf_status start_tracking(run_state *run, const mf_volume *volume, mf_error *err)
 {
-    mf_status status;
-    if (run->labels) {
-        if (run->label_count != run->incoming->vertex_count)
-            return mf__error_set(err, MF_ERROR_INVALID, "%s: the labels give %zu vertices, the frame has %u",
-                                 run->inputs[0], run->label_count, run->incoming->vertex_count);
-        status = mf_reference_build_from_labels(volume, run->incoming, run->labels, run->label_count, run->rest,
-                                                &run->body, err);
-    } else {
-        status = mf_reference_build_from_rig(volume, run->rest, &run->body, err);
-    }
+    mf_reference_source source = {volume,          run->incoming,          run->rest,
+                                  run->labels,     run->label_count,       run->inputs[0],
+                                  run->options.rig_name, run->options.labels_name};
+    mf_status status = mf_reference_build(&source, &run->body, err);
     if (status != MF_OK)
-        return blame_file(status, run->inputs[0], err);
+        return status;
     run->summary.reference_points = run->body->point_count;
     return mf_tracker_create(run->body, &run->options.track, &run->tracker, err);
 }

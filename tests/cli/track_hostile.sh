@@ -31,13 +31,15 @@ says err "midframe: error: mm/frame_0001.ply: its bounding box (diagonal" "a fra
 says err "are the frames in different units?" "a frame in millimetres"
 [ -e mm.json ] && fail "a frame in millimetres: mm.json written"
 
-# A joint far off frame 0's body (still inside the grid): a warning naming it.
-sed 's/"left_elbow":\[[^]]*\]/"left_elbow":[1.000000,1.079869,-0.008500]/' seq/rig.json >off_body.json
-grep -qF '"left_elbow":[1.000000' off_body.json || fail "off_body.json not made"
+# A joint a little off frame 0's body (within 15% of the body's size, the
+# rig check's limit; a joint farther off is refused, tests/cli/rig_check.sh):
+# a warning naming it.
+sed 's/"left_elbow":\[[^]]*\]/"left_elbow":[0.550000,1.079869,-0.008500]/' seq/rig.json >off_body.json
+grep -qF '"left_elbow":[0.550000' off_body.json || fail "off_body.json not made"
 # (--recover off --passes 1: the wide search of lost limbs, or a third sweep,
 # would otherwise swing the forearm back onto the body about its far-off joint.)
 expect 0 "a joint off the body" track --recover off --passes 1 --rig off_body.json --labels seq/labels.txt seq -o off_body_motion.json
-says err "midframe: warning: off_body.json: joint left_elbow at (1, 1.07987, -0.0085) lies" "a joint off the body"
+says err "midframe: warning: off_body.json: joint left_elbow at (0.55, 1.07987, -0.0085) lies" "a joint off the body"
 says err "voxels outside the body of seq/frame_0000.ply" "a joint off the body"
 # ...and the forearm, turned about it, leaves the body: lost, held, warned.
 says err "midframe: warning: seq/frame_0001.ply: frame 1: segment left_forearm lost all its voxels (none lies on the frame's body); held at its last motion" \
