@@ -39,6 +39,11 @@ int cli_fail_input(const mf_error *err);
 /* The same for failures while writing outputs (CLI_EXIT_OUTPUT). */
 int cli_fail_output(const mf_error *err);
 
+/* After a tracked frame (run and track alike): the warning of a frame fit
+ * far worse than the typical one (mf_frame_fit.poor), naming it; with -v,
+ * the frames the torso re-search explained. */
+void cli_report_fit(size_t index, const char *path, const mf_frame_fit *fit);
+
 /* Prints "see 'midframe CMD --help'" after a usage error; returns CLI_EXIT_USAGE. */
 int cli_usage_error(const char *command, const char *format, ...) CLI_PRINTF(2, 3);
 

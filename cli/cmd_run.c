@@ -193,6 +193,9 @@ static int on_progress(void *user, const mf_sequence_progress *p)
     for (int s = 0; s < MF_SEGMENT_COUNT; s++)
         crowded |= frame->inside_share[s] > INSIDE_SHARE_WARNING;
     state->crowded_frames += (size_t)crowded;
+    if (state->bar.enabled && (frame->fit.poor || (frame->fit.refit && cli_verbosity() >= 2)))
+        fputs("\r\033[K", stderr);
+    cli_report_fit(p->inputs_done - 1, p->path, &frame->fit);
     if (cli_verbosity() >= 2) {
         if (state->bar.enabled)
             fputs("\r\033[K", stderr);

@@ -209,6 +209,7 @@ static void warn_joints_off_body(const track_args *a, const mf_rig *rig, const m
 
 static void report_frame(const track_args *a, size_t i, const mf_motion_frame *f)
 {
+    cli_report_fit(i, a->frames[i], &f->fit);
     for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
         if (i > 0 && isnan(f->cost[s]))
             cli_warning("%s: frame %zu: segment %s lost all its voxels (none lies on the frame's body); "

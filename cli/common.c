@@ -80,6 +80,17 @@ int cli_fail_output(const mf_error *err)
     return fail_with(err, CLI_EXIT_OUTPUT);
 }
 
+void cli_report_fit(size_t index, const char *path, const mf_frame_fit *fit)
+{
+    if (fit->refit)
+        cli_log(2, "frame %zu (%s): the torso re-search explained it (fit cost %.3g per voxel against a typical "
+                "%.3g)", index, path, fit->cost, fit->typical_cost);
+    if (fit->poor)
+        cli_warning("frame %zu (%s): fit cost %.3g per voxel against a typical %.3g, %.1f%% of its surface "
+                    "unexplained against a typical %.1f%% (a second body, or a motion the tracker did not follow?)",
+                    index, path, fit->cost, fit->typical_cost, 100 * fit->unexplained, 100 * fit->typical_unexplained);
+}
+
 int cli_usage_error(const char *command, const char *format, ...)
 {
     va_list args;

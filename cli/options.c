@@ -158,6 +158,17 @@ const cli_option cli_track_options[] = {
      "half-width of that search per Euler angle; default %s"},
     {"recover-step", 0, "DEG", CLI_DOUBLE, TRACK(recover_step_degrees), 0.01, 90, NULL, NULL, NULL,
      "its angle step, a multiple of --step; default %s"},
+    {"refit", 0, "R", CLI_DOUBLE, TRACK(refit_ratio), 0, 1e6, NULL, "off", NULL,
+     "torso re-search: a frame whose cost per voxel exceeds R\n"
+     "times the typical one (the median of the frames\n"
+     "before), or whose unexplained surface share exceeds R\n"
+     "times the typical plus 5%, gets the recovery's wide\n"
+     "search of the torso carrying the body, kept when it\n"
+     "costs less; off = never (the paper's); default %s"},
+    {"poor-fit", 0, "R", CLI_DOUBLE, TRACK(poor_fit_ratio), 0, 1e6, NULL, "off", NULL,
+     "warn about (and mark \"poor\" in the motion) a frame\n"
+     "still that far worse than the typical one at R;\n"
+     "off = never; default %s"},
     {"reanchor", 0, NULL, CLI_FLAG, TRACK(reanchor), 0, 0, NULL, NULL, NULL,
      "after each frame, its own voxels (labelled by the\n"
      "nearest moved reference voxel) become the reference\n"

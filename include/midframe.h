@@ -481,6 +481,22 @@ mf_status mf_labels_read_memory(const void *data, size_t size, const char *name,
 MF_API
 mf_status mf_labels_write(const char *path, const uint8_t *labels, size_t count, mf_error *err);
 
+/* How well the pose found explains a tracked frame, against the frames
+ * before it (mf_track_options.refit_ratio and poor_fit_ratio). NaN / 0
+ * where not measured. */
+typedef struct mf_frame_fit {
+    double cost;                /* cost per voxel of the body at the pose found: each segment's cost
+                                 * (mf_motion_frame.cost) weighted by its reference voxels */
+    double unexplained;         /* share of the frame's surface voxels farther than 2.5 voxels from
+                                 * every moved reference voxel: a part the body does not explain */
+    double typical_cost;        /* median of cost over the frames before (the last 15, frame 0 not
+                                 * counted); NaN before frame 4 */
+    double typical_unexplained; /* the same median of unexplained */
+    int refit;                  /* 1: the torso re-search explained the frame better, and was kept */
+    int poor;                   /* 1: still far worse than the typical fit (a second body, a part the
+                                 * body model lacks, or a motion the search did not follow) */
+} mf_frame_fit;
+
 /* Per-frame record of a motion (tracked) or joints (ground truth) file. */
 typedef struct mf_motion_frame {
     int32_t index;                          /* frame number in the input sequence */
@@ -494,6 +510,7 @@ typedef struct mf_motion_frame {
     double milliseconds;                    /* time spent tracking this frame */
     uint32_t recovered;                     /* bit s: segment s moved by the lost-limb wide search
                                              * (not written to files) */
+    mf_frame_fit fit;                       /* the frame's fit against the typical one ("fit") */
 } mf_motion_frame;
 
 typedef enum mf_motion_kind {
@@ -666,6 +683,20 @@ typedef struct mf_track_options {
     double recover_threshold;     /* negative = never (the paper) */
     double recover_range_degrees; /* > 0 */
     double recover_step_degrees;  /* > 0 */
+    /* The fit of each frame against the typical one (mf_frame_fit: medians
+     * over the frames before, judged from frame 4 on). A frame is far worse
+     * than the typical one at ratio R when its cost per voxel exceeds R times
+     * the typical cost, or its unexplained share exceeds R times the typical
+     * share plus 0.05. Far worse at refit_ratio, a frame gets the torso
+     * re-search: from the frame's start pose, the whole body turned about
+     * torso_center over the lattice of the lost-limb recovery (every rotation
+     * within +-recover_range_degrees at recover_step_degrees), the descent
+     * from the best one, then the frame's sweeps again; kept when the body
+     * costs less (a turn too fast for the window search). Still far worse at
+     * poor_fit_ratio, the frame is poor (mf_frame_fit.poor). Each ratio >= 0
+     * is taken as given; negative = never (the paper re-searches nothing). */
+    double refit_ratio;
+    double poor_fit_ratio;
     int reanchor; /* non-zero: after each frame, the frame's own occupied voxels, labelled by
                    * their nearest moved reference voxel and carried back to rest coordinates,
                    * become the reference (the joints stay); 0: frame 0's voxels throughout */
@@ -673,13 +704,14 @@ typedef struct mf_track_options {
 } mf_track_options;
 
 /* The default tracking options (what NULL means): midframe's search, the
- * two-sided cost over frame 0's surface voxels with lost-limb recovery. */
+ * two-sided cost over frame 0's surface voxels with lost-limb recovery and
+ * the torso re-search of frames far worse than the typical one. */
 MF_API
 void mf_track_options_default(mf_track_options *out_options);
 
 /* Switches options to the paper's search: the one-sided cost over every
- * reference voxel, one sweep, no lost-limb recovery. The other fields keep
- * their values. */
+ * reference voxel, one sweep, no lost-limb recovery, no torso re-search
+ * (poor fits are still judged). The other fields keep their values. */
 MF_API
 void mf_track_options_paper(mf_track_options *options);
 

@@ -141,6 +141,12 @@ static mf_motion *make_motion(mf_motion_kind kind, size_t frames)
         }
         frame->evaluations = 1000 + f;
         frame->milliseconds = 12.5 + f;
+        frame->fit.cost = 0.25 + f;
+        frame->fit.unexplained = 0.125 * f;
+        frame->fit.typical_cost = f < 2 ? NAN : 0.5;
+        frame->fit.typical_unexplained = f < 2 ? NAN : 0.0625;
+        frame->fit.refit = f == 2;
+        frame->fit.poor = f == 3;
     }
     return motion;
 }
@@ -173,6 +179,12 @@ static void compare_motions(const mf_motion *a, const mf_motion *b, int with_dia
         assert_int_equal(x->index, y->index);
         assert_int_equal(x->evaluations, y->evaluations);
         assert_true(fabs(x->milliseconds - y->milliseconds) <= 5e-4);
+        const double fx[4] = {x->fit.cost, x->fit.unexplained, x->fit.typical_cost, x->fit.typical_unexplained};
+        const double fy[4] = {y->fit.cost, y->fit.unexplained, y->fit.typical_cost, y->fit.typical_unexplained};
+        for (int k = 0; k < 4; k++)
+            assert_true(isnan(fx[k]) ? isnan(fy[k]) : fabs(fx[k] - fy[k]) <= 5e-7);
+        assert_int_equal(x->fit.refit, y->fit.refit);
+        assert_int_equal(x->fit.poor, y->fit.poor);
         for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
             assert_true(fabs(x->cost[s] - y->cost[s]) <= 5e-7);
             if (isnan(x->inside_share[s]))
@@ -208,6 +220,63 @@ static void test_motion_round_trips_in_both_formats(void **state)
     assert_int_equal((int)mf_test_count_entries(dir), 2);
 }
 
+/* A whole file as a NUL-terminated string (free()). */
+static char *read_text(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    fseek(f, 0, SEEK_END);
+    size_t size = (size_t)ftell(f);
+    rewind(f);
+    char *text = calloc(size + 1, 1);
+    assert_non_null(text);
+    assert_int_equal(fread(text, 1, size, f), size);
+    fclose(f);
+    return text;
+}
+
+/* midframe-motion/1 files written before the fit record (issue 14, item 4)
+ * still read, with no fit; a fit record of the wrong type is named. */
+static void test_motion_without_a_fit_record_reads(void **state)
+{
+    (void)state;
+    const char *dir = mf_test_make_tmpdir("motionfit");
+    const char *path = mf_test_join(dir, "motion.json");
+    mf_motion *motion = make_motion(MF_MOTION_TRACKED, 2);
+    for (size_t f = 0; f < motion->frame_count; f++)
+        motion->frames[f].fit.cost = NAN; /* never measured: no "fit" written */
+    mf_error err;
+    assert_int_equal(mf_motion_write(path, motion, &err), MF_OK);
+    mf_motion_free(motion);
+    char *text = read_text(path);
+    assert_null(strstr(text, "\"fit\""));
+    motion = NULL;
+    assert_int_equal(mf_motion_read(path, &motion, &err), MF_OK);
+    for (size_t f = 0; f < motion->frame_count; f++) {
+        const mf_frame_fit *fit = &motion->frames[f].fit;
+        assert_true(isnan(fit->cost) && isnan(fit->unexplained) && isnan(fit->typical_cost));
+        assert_int_equal(fit->refit + fit->poor, 0);
+    }
+    mf_motion_free(motion);
+    /* A fit whose flag is not a boolean. */
+    char *ms = strstr(text, ",\"evaluations\"");
+    assert_non_null(ms);
+    size_t at = (size_t)(ms - text);
+    const char *bad = ",\"fit\":{\"cost\":1,\"poor\":1}";
+    char *broken = malloc(strlen(text) + strlen(bad) + 1);
+    assert_non_null(broken);
+    memcpy(broken, text, at);
+    strcpy(broken + at, bad);
+    strcat(broken, text + at);
+    motion = (mf_motion *)1;
+    assert_int_equal(mf_motion_read_memory(broken, strlen(broken), "m.json", &motion, &err), MF_ERROR_PARSE);
+    assert_null(motion);
+    if (!strstr(err.message, "m.json: frame 0: fit \"poor\" is not true or false"))
+        fail_msg("message: %s", err.message);
+    free(broken);
+    free(text);
+}
+
 static void test_motion_errors_name_the_frame(void **state)
 {
     (void)state;
@@ -217,16 +286,7 @@ static void test_motion_errors_name_the_frame(void **state)
     mf_error err;
     assert_int_equal(mf_motion_write(path, motion, &err), MF_OK);
     mf_motion_free(motion);
-    char *text = NULL;
-    size_t size = 0;
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
-    fseek(f, 0, SEEK_END);
-    size = (size_t)ftell(f);
-    rewind(f);
-    text = calloc(size + 1, 1);
-    assert_int_equal(fread(text, 1, size, f), size);
-    fclose(f);
+    char *text = read_text(path);
     /* Break frame 2's head rotation name. */
     char *line = strrchr(text, '{');
     while (line > text && line[-1] != '\n')
@@ -297,6 +357,7 @@ int main(void)
         cmocka_unit_test(test_rig_errors_name_file_place_and_key),
         cmocka_unit_test(test_labels_round_trip_and_errors),
         cmocka_unit_test(test_motion_round_trips_in_both_formats),
+        cmocka_unit_test(test_motion_without_a_fit_record_reads),
         cmocka_unit_test(test_motion_errors_name_the_frame),
         cmocka_unit_test(test_shared_cesiumman_files_read),
     };

@@ -421,7 +421,9 @@ static void test_recovery_options_are_checked(void **state)
     assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_ERROR_INVALID);
     assert_non_null(strstr(err.message, "not a multiple"));
     assert_null(tracker);
-    options.recover_threshold = -1; /* recovery off: its settings are not used */
+    options.recover_threshold = -1; /* recovery off: the torso re-search still turns on its lattice */
+    assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_ERROR_INVALID);
+    options.refit_ratio = -1; /* neither: the lattice is not used */
     assert_int_equal(mf_tracker_create(body, &options, &tracker, &err), MF_OK);
     mf_tracker_free(tracker);
     /* A zero struct is taken literally: a step of 0 degrees is refused, not read as the default. */
@@ -751,6 +753,7 @@ static void test_defaults_and_the_paper_preset(void **state)
     assert_int_equal(d.passes, 3);
     assert_int_equal(d.max_iterations, 50);
     assert_true(d.recover_threshold == 2.0 && d.recover_range_degrees == 90.0 && d.recover_step_degrees == 16.0);
+    assert_true(d.refit_ratio == 2.5 && d.poor_fit_ratio == 3.0);
     assert_int_equal(d.predict, 0);
     assert_int_equal(d.reanchor, 0);
     assert_int_equal(d.threads, 0);
@@ -761,12 +764,14 @@ static void test_defaults_and_the_paper_preset(void **state)
     assert_int_equal(paper.voxels, MF_TRACK_VOXELS_ALL);
     assert_int_equal(paper.passes, 1);
     assert_true(paper.recover_threshold < 0);
+    assert_true(paper.refit_ratio < 0);
     assert_true(paper.step_degrees == 3.0);
     mf_track_options rest = paper;
     rest.cost = d.cost;
     rest.voxels = d.voxels;
     rest.passes = d.passes;
     rest.recover_threshold = d.recover_threshold;
+    rest.refit_ratio = d.refit_ratio;
     rest.step_degrees = d.step_degrees;
     assert_memory_equal(&rest, &d, sizeof d);
 }

@@ -192,6 +192,53 @@ static mf_status read_segment_values(const json_place *place, const json_t *fram
     return MF_OK;
 }
 
+/* A number, or null / absent as NaN. */
+static mf_status read_optional_number(const json_place *place, const json_t *object, const char *key, double *out,
+                                      mf_error *err)
+{
+    const json_t *value = json_object_get(object, key);
+    *out = NAN;
+    if (!value || json_is_null(value))
+        return MF_OK;
+    return read_number(place, value, "fit", key, out, err);
+}
+
+static mf_status read_flag(const json_place *place, const json_t *object, const char *key, int *out, mf_error *err)
+{
+    const json_t *value = json_object_get(object, key);
+    *out = 0;
+    if (!value)
+        return MF_OK;
+    if (!json_is_boolean(value))
+        return mf__error_set(err, MF_ERROR_PARSE, "%s: %sfit \"%s\" is not true or false", place->path, place->where,
+                             key);
+    *out = json_is_true(value);
+    return MF_OK;
+}
+
+/* The frame's fit (mf_frame_fit); files written before it have none (NaN, 0). */
+static mf_status read_fit(const json_place *place, const json_t *fit, mf_frame_fit *out, mf_error *err)
+{
+    memset(out, 0, sizeof *out);
+    out->cost = out->unexplained = out->typical_cost = out->typical_unexplained = NAN;
+    if (!fit || json_is_null(fit))
+        return MF_OK;
+    mf_status status = check_object(place, fit, "fit", err);
+    if (status == MF_OK)
+        status = read_optional_number(place, fit, "cost", &out->cost, err);
+    if (status == MF_OK)
+        status = read_optional_number(place, fit, "unexplained", &out->unexplained, err);
+    if (status == MF_OK)
+        status = read_optional_number(place, fit, "typical_cost", &out->typical_cost, err);
+    if (status == MF_OK)
+        status = read_optional_number(place, fit, "typical_unexplained", &out->typical_unexplained, err);
+    if (status == MF_OK)
+        status = read_flag(place, fit, "refit", &out->refit, err);
+    if (status == MF_OK)
+        status = read_flag(place, fit, "poor", &out->poor, err);
+    return status;
+}
+
 static mf_status read_motion_frame(const json_place *place, const json_t *frame, size_t position,
                                    double fps, mf_motion_frame *out, mf_error *err)
 {
@@ -242,6 +289,9 @@ static mf_status read_motion_frame(const json_place *place, const json_t *frame,
     status = read_segment_values(place, frame, "cost", out->cost, err);
     if (status == MF_OK)
         status = read_segment_values(place, frame, "inside_share", out->inside_share, err);
+    if (status != MF_OK)
+        return status;
+    status = read_fit(place, json_object_get(frame, "fit"), &out->fit, err);
     if (status != MF_OK)
         return status;
     const json_t *evaluations = json_object_get(frame, "evaluations");
@@ -492,6 +542,31 @@ static void put_segment_values(FILE *file, const char *key, const double values[
     fputc('}', file);
 }
 
+static void put_number_or_null(FILE *file, const char *key, double value)
+{
+    fprintf(file, "\"%s\":", key);
+    if (isfinite(value))
+        put_number(file, value);
+    else
+        fputs("null", file);
+}
+
+/* The frame's fit (mf_frame_fit), as "fit":{...}; absent when never measured. */
+static void put_fit(FILE *file, const mf_frame_fit *fit)
+{
+    if (!isfinite(fit->cost))
+        return;
+    fputs(",\"fit\":{", file);
+    put_number_or_null(file, "cost", fit->cost);
+    fputc(',', file);
+    put_number_or_null(file, "unexplained", fit->unexplained);
+    fputc(',', file);
+    put_number_or_null(file, "typical_cost", fit->typical_cost);
+    fputc(',', file);
+    put_number_or_null(file, "typical_unexplained", fit->typical_unexplained);
+    fprintf(file, ",\"refit\":%s,\"poor\":%s}", fit->refit ? "true" : "false", fit->poor ? "true" : "false");
+}
+
 static void put_motion_frame(FILE *file, mf_motion_kind kind, const mf_motion_frame *frame)
 {
     fputc('{', file);
@@ -515,6 +590,7 @@ static void put_motion_frame(FILE *file, mf_motion_kind kind, const mf_motion_fr
         put_vector(file, frame->pose.translation, 3);
         put_segment_values(file, "cost", frame->cost);
         put_segment_values(file, "inside_share", frame->inside_share);
+        put_fit(file, &frame->fit);
         fprintf(file, ",\"evaluations\":%" PRIu64 ",\"ms\":", frame->evaluations);
         if (isfinite(frame->milliseconds))
             fprintf(file, "%.3f", frame->milliseconds);
@@ -566,6 +642,8 @@ mf_status mf_motion_create(size_t frame_count, mf_motion **out_motion, mf_error 
             frame->inside_share[s] = NAN;
         }
         frame->milliseconds = NAN;
+        frame->fit.cost = frame->fit.unexplained = NAN;
+        frame->fit.typical_cost = frame->fit.typical_unexplained = NAN;
     }
     motion->kind = MF_MOTION_JOINTS;
     motion->frame_count = frame_count;

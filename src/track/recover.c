@@ -2,7 +2,10 @@
  * tracker (mf_track_options.recover_threshold): after the first sweep, a
  * segment whose local fit still costs too much gets a wide, coarse rotation
  * search scored with the children it carries and with the frame surface
- * that no segment explains. */
+ * that no segment explains. The same search of the torso, carrying the whole
+ * body, is the re-search of a frame far worse than the typical one
+ * (mf_track_options.refit_ratio, fit.c): a turn of the whole body too fast
+ * for the window search. */
 #include <math.h>
 #include <string.h>
 
@@ -13,13 +16,15 @@
  * segment is scored with the children it carries and with the frame surface
  * that no segment explains within its reach, so a limb the local search
  * settled inside another part sees where the frame's limb really is. */
-static mf_status recover_segment(mf_tracker *t, int segment, const mf_volume *volume, const mf_distance_field *field,
-                                 mf_error *err)
+static mf_status recover_segment(mf_tracker *t, int segment, double threshold, const mf_volume *volume,
+                                 const mf_distance_field *field, mf_error *err)
 {
     const mf_track_options *o = &t->options;
     mf__segment_problem problem;
     mf_status status = mf__tracker_prepare_problem(t, segment, 1, volume, field, &problem, err);
-    if (status != MF_OK || problem.surface_count == 0)
+    /* A limb without frame surface has nothing to be found at; the whole body
+     * is still scored by its one-sided term. */
+    if (status != MF_OK || (problem.surface_count == 0 && segment != MF_SEGMENT_TORSO))
         return status;
     mf__search *s = &t->search;
     s->problem = &problem;
@@ -28,7 +33,7 @@ static mf_status recover_segment(mf_tracker *t, int segment, const mf_volume *vo
     memset(&centre, 0, sizeof centre);
     double centre_cost, best_cost;
     status = mf__search_evaluate(s, &centre, 1, INFINITY, &centre_cost, err);
-    if (status != MF_OK || !(centre_cost > o->recover_threshold))
+    if (status != MF_OK || !(centre_cost > threshold))
         goto done;
     int stride = (int)lround(o->recover_step_degrees / o->step_degrees);
     int range_steps = (int)floor(o->recover_range_degrees / o->step_degrees + 1e-9);
@@ -59,10 +64,19 @@ mf_status mf__tracker_recover_lost_segments(mf_tracker *t, const mf_volume *volu
         mf_status status = mf__tracker_assign_surface(t, volume, err);
         for (int s = 0; s < MF_SEGMENT_COUNT && status == MF_OK; s++) {
             if (mf__segment_level[s] == level)
-                status = recover_segment(t, s, volume, field, err);
+                status = recover_segment(t, s, t->options.recover_threshold, volume, field, err);
         }
         if (status != MF_OK)
             return status;
     }
     return MF_OK;
+}
+
+mf_status mf__tracker_research_torso(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                                     mf_error *err)
+{
+    mf_status status = mf__tracker_assign_surface(t, volume, err);
+    if (status == MF_OK)
+        status = recover_segment(t, MF_SEGMENT_TORSO, -INFINITY, volume, field, err);
+    return status;
 }

@@ -192,10 +192,6 @@ int mf__segment_is_descendant(int segment, int ancestor)
     return 0;
 }
 
-/* Frame surface voxels farther than this (in voxels) from every moved
- * reference voxel are explained by no segment: where a lost limb really is. */
-#define UNEXPLAINED_GAP 2.5
-
 /* The members of the search (the segment, and with_children the children
  * it carries) and their motions at the current pose; the segment's joint. */
 static void pose_members(const mf_tracker *t, int segment, int with_children, mf__segment_shape *shape,

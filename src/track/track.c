@@ -76,6 +76,8 @@ void mf_track_options_default(mf_track_options *out_options)
     out_options->recover_threshold = 2.0;
     out_options->recover_range_degrees = 90.0;
     out_options->recover_step_degrees = 16.0;
+    out_options->refit_ratio = 2.5;
+    out_options->poor_fit_ratio = 3.0;
     out_options->threads = 0; /* the OpenMP default */
 }
 
@@ -85,6 +87,7 @@ void mf_track_options_paper(mf_track_options *options)
     options->voxels = MF_TRACK_VOXELS_ALL;
     options->passes = 1;
     options->recover_threshold = -1;
+    options->refit_ratio = -1;
 }
 
 /* ---------------------------------------------------------------------
@@ -108,7 +111,8 @@ static mf_status resolve_options(const mf_track_options *in, mf_track_options *o
     else
         mf_track_options_default(&o);
     if (!(o.step_degrees > 0 && o.range_degrees > 0 && o.cap > 0 && o.reverse_weight >= 0 &&
-          o.recover_range_degrees > 0 && o.recover_step_degrees > 0 && !isnan(o.recover_threshold)))
+          o.recover_range_degrees > 0 && o.recover_step_degrees > 0 && !isnan(o.recover_threshold) &&
+          !isnan(o.refit_ratio) && !isnan(o.poor_fit_ratio)))
         return mf__error_set(err, MF_ERROR_INVALID,
                              "tracking: step %g, range %g, cap %g, reverse weight %g, recovery range %g and step %g "
                              "degrees: each must be > 0 (the weight >= 0)",
@@ -169,7 +173,7 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
     }
     double stride = t->options.recover_step_degrees / t->options.step_degrees;
     double recover_side = 2 * floor(t->options.recover_range_degrees / t->options.recover_step_degrees) + 1;
-    if (t->options.recover_threshold >= 0 &&
+    if ((t->options.recover_threshold >= 0 || t->options.refit_ratio >= 0) &&
         (fabs(stride - round(stride)) > 1e-6 * stride || stride < 1 || recover_side > 101 ||
          t->options.recover_range_degrees / t->options.step_degrees > 1000)) {
         mf_status status = mf__error_set(err, MF_ERROR_INVALID,
@@ -261,22 +265,12 @@ static mf_status track_segment(mf_tracker *t, int segment, const mf_volume *volu
     return status;
 }
 
-static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
-                               mf_motion_frame *out_frame, mf_error *err)
+/* The frame's sweeps over the body, from the current pose: each level of
+ * the tree, options->passes times, with the lost-limb recovery after the
+ * first. costs: each segment's cost per voxel from its last search. */
+static mf_status sweep_body(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                            double costs[MF_SEGMENT_COUNT], mf_error *err)
 {
-    if (!same_grid(&volume->grid, &t->body->grid) || !same_grid(&field->grid, &t->body->grid))
-        return mf__error_set(err, MF_ERROR_INVALID,
-                             "tracking: frame %zu is not on the reference body's grid", t->frames_done);
-    if (volume->occupied_count == 0)
-        return mf__error_set(err, MF_ERROR_INVALID, "tracking: frame %zu has no occupied voxel", t->frames_done);
-    struct timespec started;
-    clock_gettime(CLOCK_MONOTONIC, &started);
-    mf_pose last = t->pose;
-    if (t->options.predict && t->frames_done >= 2)
-        predict_pose(&t->pose, &t->previous, &t->pose);
-    t->search.evaluations = 0;
-    t->recovered = 0;
-    double costs[MF_SEGMENT_COUNT];
     mf_status status = MF_OK;
     for (int level = 0; level < LEVEL_COUNT * t->options.passes; level++) {
         if (t->options.cost == MF_TRACK_COST_TWO_SIDED) {
@@ -298,6 +292,81 @@ static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_
                 return status;
         }
     }
+    return MF_OK;
+}
+
+/* A frame far worse than the typical one: from the frame's start pose, the
+ * torso re-search (recover.c), then the sweeps again; kept when the whole
+ * body costs less, else the pose found first stays. */
+static mf_status refit_frame(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                             const mf_pose *start, double costs[MF_SEGMENT_COUNT], mf_frame_fit *fit, mf_error *err)
+{
+    mf_pose found = t->pose;
+    uint32_t recovered = t->recovered;
+    double found_costs[MF_SEGMENT_COUNT], cost, unexplained;
+    memcpy(found_costs, costs, sizeof found_costs);
+    t->pose = *start;
+    mf_status status = mf__tracker_research_torso(t, volume, field, err);
+    if (status == MF_OK)
+        status = sweep_body(t, volume, field, costs, err);
+    if (status == MF_OK)
+        status = mf__tracker_measure_fit(t, volume, costs, &cost, &unexplained, err);
+    if (status != MF_OK)
+        return status;
+    if (cost < fit->cost) {
+        fit->cost = cost;
+        fit->unexplained = unexplained;
+        fit->refit = 1;
+        return MF_OK;
+    }
+    t->pose = found;
+    t->recovered = recovered;
+    memcpy(costs, found_costs, sizeof found_costs);
+    return MF_OK;
+}
+
+/* The frame's fit against the typical one (mf_frame_fit), after the
+ * re-search where it is far worse; frame 0 is measured, not judged. */
+static mf_status judge_fit(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                           const mf_pose *start, double costs[MF_SEGMENT_COUNT], mf_frame_fit *fit, mf_error *err)
+{
+    memset(fit, 0, sizeof *fit);
+    mf__tracker_typical_fit(t, &fit->typical_cost, &fit->typical_unexplained);
+    mf_status status = mf__tracker_measure_fit(t, volume, costs, &fit->cost, &fit->unexplained, err);
+    if (status != MF_OK || t->frames_done == 0)
+        return status;
+    if (mf__fit_is_far_worse(fit, t->options.refit_ratio))
+        status = refit_frame(t, volume, field, start, costs, fit, err);
+    if (status != MF_OK)
+        return status;
+    fit->poor = mf__fit_is_far_worse(fit, t->options.poor_fit_ratio);
+    mf__tracker_remember_fit(t, fit->cost, fit->unexplained);
+    return MF_OK;
+}
+
+static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                               mf_motion_frame *out_frame, mf_error *err)
+{
+    if (!same_grid(&volume->grid, &t->body->grid) || !same_grid(&field->grid, &t->body->grid))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: frame %zu is not on the reference body's grid", t->frames_done);
+    if (volume->occupied_count == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "tracking: frame %zu has no occupied voxel", t->frames_done);
+    struct timespec started;
+    clock_gettime(CLOCK_MONOTONIC, &started);
+    mf_pose last = t->pose;
+    if (t->options.predict && t->frames_done >= 2)
+        predict_pose(&t->pose, &t->previous, &t->pose);
+    mf_pose start = t->pose;
+    t->search.evaluations = 0;
+    t->recovered = 0;
+    double costs[MF_SEGMENT_COUNT];
+    mf_frame_fit fit;
+    mf_status status = sweep_body(t, volume, field, costs, err);
+    if (status == MF_OK)
+        status = judge_fit(t, volume, field, &start, costs, &fit, err);
+    if (status != MF_OK)
+        return status;
     memset(out_frame, 0, sizeof *out_frame);
     memcpy(out_frame->cost, costs, sizeof costs);
     if (t->frames_done > 0)
@@ -308,6 +377,7 @@ static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_
     mf_pose_apply_rig(&t->body->rest, &out_frame->pose, &out_frame->posed);
     out_frame->evaluations = t->search.evaluations;
     out_frame->recovered = t->recovered;
+    out_frame->fit = fit;
     if (t->options.reanchor && t->frames_done > 0) {
         mf_status status_reanchor = mf__tracker_reanchor(t, volume, err);
         if (status_reanchor != MF_OK)

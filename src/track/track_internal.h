@@ -74,6 +74,13 @@ double mf__segment_cost(const mf__segment_problem *problem, const double rotatio
 #define WINDOW_RADIUS 2 /* the paper's 5x5x5 window */
 #define WINDOW_SIZE ((2 * WINDOW_RADIUS + 1) * (2 * WINDOW_RADIUS + 1) * (2 * WINDOW_RADIUS + 1))
 #define ASSIGNMENT_CELL 2.0 /* voxels per bucket cell of the surface assignment */
+/* Frame surface voxels farther than this (in voxels) from every moved
+ * reference voxel are explained by no segment: where a lost limb really is. */
+#define UNEXPLAINED_GAP 2.5
+/* The typical fit: the median over the last FIT_HISTORY frames (frame 0 not
+ * counted), once there are FIT_MIN_HISTORY of them. */
+#define FIT_HISTORY 15
+#define FIT_MIN_HISTORY 3
 
 /* Levels of the tree: the torso, the segments hanging from it, their children. */
 static const int mf__segment_level[MF_SEGMENT_COUNT] = {0, 1, 1, 2, 1, 2, 1, 2, 1, 2};
@@ -120,6 +127,8 @@ struct mf_tracker {
     mf_pose previous;         /* the frame before, for --predict */
     size_t frames_done;
     uint32_t recovered;       /* bit s: segment s moved by the wide search, this frame */
+    double fit_history[FIT_HISTORY][2]; /* cost and unexplained share of recent frames, a ring */
+    size_t fit_count;                   /* frames remembered in all */
     double *moved;            /* 3 * point_count: reference voxels under the current pose */
     double *relative;         /* 3 * point_count: moved voxel - joint of the segment searched */
     /* The frame's surface voxels grouped by the segment of their nearest moved voxel. */
@@ -197,6 +206,31 @@ void mf__tracker_apply_candidate(mf_tracker *t, int segment, const mf__candidate
 /* The wide search of the limbs the first sweep lost, parents before children. */
 mf_status mf__tracker_recover_lost_segments(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
                                             mf_error *err);
+
+/* The torso re-search of a frame far worse than the typical one: the whole
+ * body, scored as one, over the recovery lattice about torso_center, then
+ * the descent from the best; applied when it costs less. */
+mf_status mf__tracker_research_torso(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                                     mf_error *err);
+
+/* fit.c */
+
+/* The frame's fit after its sweeps (mf_frame_fit): the segments' costs per
+ * voxel (costs, from their last searches) weighted by their voxels, and the
+ * unexplained share of the frame's surface at the pose found. */
+mf_status mf__tracker_measure_fit(mf_tracker *t, const mf_volume *volume, const double costs[MF_SEGMENT_COUNT],
+                                  double *out_cost, double *out_unexplained, mf_error *err);
+
+/* The typical fit of the frames remembered (NaN with too few). */
+void mf__tracker_typical_fit(const mf_tracker *t, double *out_cost, double *out_unexplained);
+
+/* Remembers a tracked frame's fit for the typical one. */
+void mf__tracker_remember_fit(mf_tracker *t, double cost, double unexplained);
+
+/* Whether a fit is far worse than its typical one: its cost above ratio
+ * times the typical cost, or its unexplained share above ratio times the
+ * typical share plus 0.05. Never without a typical fit or for a negative ratio. */
+int mf__fit_is_far_worse(const mf_frame_fit *fit, double ratio);
 
 /* reanchor.c */
 

@@ -14,7 +14,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/lib.bash"
 
 grid_options="resolution voxel-size margin distance max-memory"
 track_options="cost reverse-weight cap sample search step range max-iterations voxels passes recover
-    recover-range recover-step reanchor predict threads"
+    recover-range recover-step refit poor-fit reanchor predict threads"
 
 for command in run track voxelize; do
     "$cli" "$command" --help >"$tmp/help-$command" || fail "$command --help failed"
@@ -92,6 +92,8 @@ for option in reverse-weight cap step range max-iterations passes recover-range 
     same_range "$option" "$numbers" run track
 done
 same_range recover "$numbers off never" run track
+same_range refit "$numbers off never" run track
+same_range poor-fit "$numbers off never" run track
 same_range cost "two-sided one-sided both" run track
 same_range sample "nearest trilinear cubic" run track
 same_range search "gradient full random" run track
