@@ -6,6 +6,7 @@
 # turn, "refit" recorded), and not without it (--refit off, --paper); a
 # second body in one frame (two copies of the mesh side by side) gives a
 # warning naming the frame, and "poor":true in that frame's record only.
+# The re-searched motion is the same with 1 and 2 threads.
 # usage: fit_check.sh /path/to/midframe /path/to/repo
 set -u
 cli="$(cd "$(dirname "$1")" && pwd)/$(basename "$1")"
@@ -60,6 +61,12 @@ turned_within turn.json 10 >why || fail "track: the torso does not follow the 90
     fail "track: the re-search is not recorded at frame 6 alone: $(jq -c '[.frames[].fit.refit]' turn.json)"
 [ "$(jq '[.frames[] | select(.fit.poor)] | length' turn.json)" = 0 ] || fail "track: a followed turn marked poor"
 grep -q "warning: frame" err && fail "track: the followed turn warned"
+# The re-search, like every search, does not depend on the thread count.
+expect 0 "track the turn, 1 thread" "$cli" track "${body[@]}" --threads 1 turn -o one.json
+expect 0 "track the turn, 2 threads" "$cli" track "${body[@]}" --threads 2 turn -o two.json
+sed 's/"ms":[0-9.]*/"ms":_/g' one.json >one_untimed.json
+sed 's/"ms":[0-9.]*/"ms":_/g' two.json >two_untimed.json
+cmp -s one_untimed.json two_untimed.json || fail "the re-searched turn differs with 1 and 2 threads"
 expect 0 "run the turn" "$cli" run -q "${body[@]}" --factor 2 turn -o turn_run
 turned_within turn_run/motion.json 10 >why || fail "run: the torso does not follow the turn: $(cat why)"
 # ...and not without it (the paper's search has none).
