@@ -491,6 +491,22 @@ mf_status mf_labels_read_memory(const void *data, size_t size, const char *name,
 MF_API
 mf_status mf_labels_write(const char *path, const uint8_t *labels, size_t count, mf_error *err);
 
+/* How well the pose found explains a tracked frame, against the frames
+ * before it (mf_track_options.refit_ratio and poor_fit_ratio). NaN / 0
+ * where not measured. */
+typedef struct mf_frame_fit {
+    double cost;                /* cost per voxel of the body at the pose found: each segment's cost
+                                 * (mf_motion_frame.cost) weighted by its reference voxels */
+    double unexplained;         /* share of the frame's surface voxels farther than 2.5 voxels from
+                                 * every moved reference voxel: a part the body does not explain */
+    double typical_cost;        /* median of cost over the frames before (the last 15, frame 0 not
+                                 * counted); NaN before frame 4 */
+    double typical_unexplained; /* the same median of unexplained */
+    int refit;                  /* 1: the torso re-search explained the frame better, and was kept */
+    int poor;                   /* 1: still far worse than the typical fit (a second body, a part the
+                                 * body model lacks, or a motion the search did not follow) */
+} mf_frame_fit;
+
 /* Per-frame record of a motion (tracked) or joints (ground truth) file. */
 typedef struct mf_motion_frame {
     int32_t index;                          /* frame number in the input sequence */
@@ -504,6 +520,7 @@ typedef struct mf_motion_frame {
     double milliseconds;                    /* time spent tracking this frame */
     uint32_t recovered;                     /* bit s: segment s moved by the lost-limb wide search
                                              * (not written to files) */
+    mf_frame_fit fit;                       /* the frame's fit against the typical one ("fit") */
 } mf_motion_frame;
 
 typedef enum mf_motion_kind {
@@ -569,9 +586,10 @@ typedef struct mf_reference_body {
  * user's manual segmentation of frame 0's mesh).
  * frame0: frame 0's volume. mesh0: frame 0's mesh. labels: one segment
  * index (0..9) per vertex; label_count must equal mesh0->vertex_count.
- * rest: frame 0's rig (mesh units), every joint inside the grid.
- * out_body: owned by the caller (mf_reference_free). Fails with
- * MF_ERROR_INVALID naming the segment when a segment gets no voxel. */
+ * rest: frame 0's rig (mesh units), checked against the body as
+ * mf_reference_build says. out_body: owned by the caller (mf_reference_free).
+ * Fails with MF_ERROR_INVALID naming the joints or segments when the rig
+ * does not fit the body or the labels, or when a segment gets no voxel. */
 MF_API
 mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh *mesh0,
                                          const uint8_t *labels, size_t label_count,
@@ -582,12 +600,41 @@ mf_status mf_reference_build_from_labels(const mf_volume *frame0, const mf_mesh 
  * segment's joint to its child joint(s) or end (the torso: torso_center to
  * neck and both hips, neck to both shoulders). A voxel behind a limb's joint
  * (on its parent's side) never goes to that limb. A missing end is
- * extrapolated along the parent bone. Fails with MF_ERROR_INVALID when a
- * rig point lies outside the grid or a segment gets no voxel.
+ * extrapolated along the parent bone. Fails with MF_ERROR_INVALID when the
+ * rig does not fit the body (mf_reference_build) or a segment gets no voxel.
  * frame0, rest: as above. out_body: owned by the caller. */
 MF_API
 mf_status mf_reference_build_from_rig(const mf_volume *frame0, const mf_rig *rest,
                                       mf_reference_body **out_body, mf_error *err);
+
+/* What a reference body is built from, and the names its messages give.
+ * Nothing is owned. */
+typedef struct mf_reference_source {
+    const mf_volume *frame0;  /* frame 0's volume; not NULL */
+    const mf_mesh *mesh0;     /* frame 0's mesh; not NULL with labels */
+    const mf_rig *rest;       /* frame 0's rig (mesh units); not NULL */
+    const uint8_t *labels;    /* label_count segment indices (one per vertex of mesh0), or NULL: nearest bone */
+    size_t label_count;
+    const char *frame_name;   /* frame 0's file, or NULL ("frame 0") */
+    const char *rig_name;     /* the rig's file, or NULL ("the rig") */
+    const char *labels_name;  /* the labels' file, or NULL ("the labels") */
+} mf_reference_source;
+
+/* Builds the reference body as midframe run and track do: from the labels
+ * (mf_reference_build_from_labels) when source->labels is set, else from the
+ * rig's bones (mf_reference_build_from_rig). Either way the rig is first
+ * checked against frame 0's body: every joint and end inside the grid and
+ * within 15% of the body's size of its voxels, no two joints (nor an end
+ * and its joint) closer than 1.5% of that size, and with labels each
+ * labelled segment lying for at least a quarter nearest its own bone (a
+ * labelled left arm at the rig's right arm names both: left and right
+ * swapped); a rig over 30 times larger or smaller than the body also asks
+ * whether the rig and the frames are in different units. A failure's
+ * message starts "FRAME with RIG: " or "FRAME with LABELS and RIG: ", so it
+ * names the files that disagree. source: not NULL. out_body: owned by the
+ * caller (mf_reference_free); NULL on failure. */
+MF_API
+mf_status mf_reference_build(const mf_reference_source *source, mf_reference_body **out_body, mf_error *err);
 
 /* Number of reference voxels of a segment. body: not NULL. */
 MF_API
@@ -647,6 +694,20 @@ typedef struct mf_track_options {
     double recover_threshold;     /* negative = never (the paper) */
     double recover_range_degrees; /* > 0 */
     double recover_step_degrees;  /* > 0 */
+    /* The fit of each frame against the typical one (mf_frame_fit: medians
+     * over the frames before, judged from frame 4 on). A frame is far worse
+     * than the typical one at ratio R when its cost per voxel exceeds R times
+     * the typical cost, or its unexplained share exceeds R times the typical
+     * share plus 0.05. Far worse at refit_ratio, a frame gets the torso
+     * re-search: from the frame's start pose, the whole body turned about
+     * torso_center over the lattice of the lost-limb recovery (every rotation
+     * within +-recover_range_degrees at recover_step_degrees), the descent
+     * from the best one, then the frame's sweeps again; kept when the body
+     * costs less (a turn too fast for the window search). Still far worse at
+     * poor_fit_ratio, the frame is poor (mf_frame_fit.poor). Each ratio >= 0
+     * is taken as given; negative = never (the paper re-searches nothing). */
+    double refit_ratio;
+    double poor_fit_ratio;
     int reanchor; /* non-zero: after each frame, the frame's own occupied voxels, labelled by
                    * their nearest moved reference voxel and carried back to rest coordinates,
                    * become the reference (the joints stay); 0: frame 0's voxels throughout */
@@ -656,13 +717,14 @@ typedef struct mf_track_options {
 } mf_track_options;
 
 /* The default tracking options (what NULL means): midframe's search, the
- * two-sided cost over frame 0's surface voxels with lost-limb recovery. */
+ * two-sided cost over frame 0's surface voxels with lost-limb recovery and
+ * the torso re-search of frames far worse than the typical one. */
 MF_API
 void mf_track_options_default(mf_track_options *out_options);
 
 /* Switches options to the paper's search: the one-sided cost over every
- * reference voxel, one sweep, no lost-limb recovery. The other fields keep
- * their values. */
+ * reference voxel, one sweep, no lost-limb recovery, no torso re-search
+ * (poor fits are still judged). The other fields keep their values. */
 MF_API
 void mf_track_options_paper(mf_track_options *options);
 
@@ -712,10 +774,14 @@ void mf_tracker_free(mf_tracker *tracker);
 /* What a tracker carries from one frame to the next (without re-anchoring):
  * enough to continue a sequence in a new tracker on the same body, as
  * `midframe run --resume` does. Translations are in voxels of the body's grid. */
+#define MF_FIT_HISTORY 15 /* frames the typical fit is the median of (mf_frame_fit) */
+
 typedef struct mf_tracker_state {
     mf_pose pose;         /* the latest frame's pose, where the next search starts */
     mf_pose previous;     /* the frame before it (the constant-velocity guess) */
     uint64_t frames_done; /* frames tracked so far */
+    double fit_history[MF_FIT_HISTORY][2]; /* the recent frames' fit (cost, unexplained), a ring */
+    uint64_t fit_count;   /* frames remembered in fit_history in all */
 } mf_tracker_state;
 
 /* Copies the tracker's cross-frame state into out_state. */
@@ -1166,6 +1232,8 @@ typedef struct mf_sequence_options {
     int checkpoint_every;            /* write the resume checkpoint after every this many inputs;
                                       * 0 = never (a resume then starts over), >= 0 */
     int max_output_frames;           /* the most output frames a run may plan, >= 1 */
+    const char *rig_name;            /* the rig's and labels' files, named in messages; may be NULL */
+    const char *labels_name;
     mf_sequence_progress_fn progress; /* may be NULL */
     void *progress_user;
     mf_sequence_cancel_fn cancel;    /* may be NULL */

@@ -411,13 +411,21 @@ static void put_frame(FILE *file, const mf_motion_frame *f)
     fwrite(f->inside_share, sizeof f->inside_share, 1, file);
     fwrite(&f->evaluations, sizeof f->evaluations, 1, file);
     fwrite(&f->recovered, sizeof f->recovered, 1, file);
+    fwrite(&f->fit.cost, sizeof(double), 1, file);
+    fwrite(&f->fit.unexplained, sizeof(double), 1, file);
+    fwrite(&f->fit.typical_cost, sizeof(double), 1, file);
+    fwrite(&f->fit.typical_unexplained, sizeof(double), 1, file);
+    fwrite(&f->fit.refit, sizeof(int), 1, file);
+    fwrite(&f->fit.poor, sizeof(int), 1, file);
 }
 
 #define FRAME_BYTES                                                                                               \
     (sizeof(int32_t) + sizeof(double) + sizeof(mf_pose) + sizeof(double) * 3 * (MF_JOINT_COUNT + MF_END_COUNT) + \
-     MF_END_COUNT + sizeof(double) * 2 * MF_SEGMENT_COUNT + sizeof(uint64_t) + sizeof(uint32_t))
+     MF_END_COUNT + sizeof(double) * 2 * MF_SEGMENT_COUNT + sizeof(uint64_t) + sizeof(uint32_t) +            \
+     4 * sizeof(double) + 2 * sizeof(int))
 #define HEADER_BYTES (sizeof CHECKPOINT_MAGIC - 1 + sizeof(uint32_t) + 4 * sizeof(uint64_t) + 2 * sizeof(double) + \
-                      2 * sizeof(mf_pose) + 2 * sizeof(uint64_t))
+                      2 * sizeof(mf_pose) + 2 * sizeof(uint64_t) + sizeof(double) * 2 * MF_FIT_HISTORY +     \
+                      sizeof(uint64_t))
 
 mf_status mf__checkpoint_write(const char *output_dir, const mf__checkpoint *c, mf_error *err)
 {
@@ -439,6 +447,8 @@ mf_status mf__checkpoint_write(const char *output_dir, const mf__checkpoint *c, 
     fwrite(&c->tracker.pose, sizeof(mf_pose), 1, af.file);
     fwrite(&c->tracker.previous, sizeof(mf_pose), 1, af.file);
     fwrite(&c->tracker.frames_done, sizeof c->tracker.frames_done, 1, af.file);
+    fwrite(c->tracker.fit_history, sizeof c->tracker.fit_history, 1, af.file);
+    fwrite(&c->tracker.fit_count, sizeof c->tracker.fit_count, 1, af.file);
     for (uint64_t i = 0; i < c->inputs_done; i++)
         put_frame(af.file, &c->frames[i]);
     return mf__atomic_commit(&af, err);
@@ -463,6 +473,12 @@ static void take_frame(const char **cursor, mf_motion_frame *f)
     take(cursor, f->inside_share, sizeof f->inside_share);
     take(cursor, &f->evaluations, sizeof f->evaluations);
     take(cursor, &f->recovered, sizeof f->recovered);
+    take(cursor, &f->fit.cost, sizeof(double));
+    take(cursor, &f->fit.unexplained, sizeof(double));
+    take(cursor, &f->fit.typical_cost, sizeof(double));
+    take(cursor, &f->fit.typical_unexplained, sizeof(double));
+    take(cursor, &f->fit.refit, sizeof(int));
+    take(cursor, &f->fit.poor, sizeof(int));
 }
 
 /* Parses a checkpoint of size bytes; 0 when it is not a usable one. */
@@ -486,6 +502,8 @@ static int parse_checkpoint(const char *data, size_t size, uint64_t identity_has
     take(&cursor, &out->tracker.pose, sizeof(mf_pose));
     take(&cursor, &out->tracker.previous, sizeof(mf_pose));
     take(&cursor, &out->tracker.frames_done, sizeof out->tracker.frames_done);
+    take(&cursor, out->tracker.fit_history, sizeof out->tracker.fit_history);
+    take(&cursor, &out->tracker.fit_count, sizeof out->tracker.fit_count);
     if (mark != BYTE_ORDER_MARK || frame_bytes != FRAME_BYTES || out->identity_hash != identity_hash ||
         out->inputs_done < 2 || out->inputs_done >= motion->frame_count ||
         size != HEADER_BYTES + out->inputs_done * FRAME_BYTES)

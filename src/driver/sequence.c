@@ -577,21 +577,16 @@ static mf_status refine_pair(run_state *run, size_t pair_start, const mf_pose *p
     return status;
 }
 
-/* Frame 0: the reference body (from the labels or the rig) and the tracker. */
+/* Frame 0: the reference body (from the labels or the rig, the files named
+ * as in midframe track) and the tracker. */
 static mf_status start_tracking(run_state *run, const mf_volume *volume, mf_error *err)
 {
-    mf_status status;
-    if (run->labels) {
-        if (run->label_count != run->incoming->vertex_count)
-            return mf__error_set(err, MF_ERROR_INVALID, "%s: the labels give %zu vertices, the frame has %u",
-                                 run->inputs[0], run->label_count, run->incoming->vertex_count);
-        status = mf_reference_build_from_labels(volume, run->incoming, run->labels, run->label_count, run->rest,
-                                                &run->body, err);
-    } else {
-        status = mf_reference_build_from_rig(volume, run->rest, &run->body, err);
-    }
+    mf_reference_source source = {volume,          run->incoming,          run->rest,
+                                  run->labels,     run->label_count,       run->inputs[0],
+                                  run->options.rig_name, run->options.labels_name};
+    mf_status status = mf_reference_build(&source, &run->body, err);
     if (status != MF_OK)
-        return blame_file(status, run->inputs[0], err);
+        return status;
     run->summary.reference_points = run->body->point_count;
     return mf_tracker_create(run->body, &run->options.track, &run->tracker, err);
 }
@@ -873,6 +868,18 @@ static mf_status finish_folder(run_state *run, mf_error *err)
     return status;
 }
 
+/* A run that failed or was stopped: the frames so far stay (all complete)
+ * under a "stopped" marker; with none written the folder holds no run at
+ * all (e.g. a rig refused at frame 0), so the marker goes too and a plain
+ * rerun needs no --force. */
+static void stop_folder(const run_state *run)
+{
+    if (run->next_output == 0)
+        mf__run_folder_remove(run->output_dir, MF__MARKER_FILE_NAME, NULL);
+    else
+        mf__run_marker_write(run->output_dir, run->identity, "stopped", NULL);
+}
+
 /* What comes before any frame is read: the options, the output folder's
  * check, the run's identity and, for a resume, the folder's run. */
 static mf_status start_run(run_state *run, const mf_sequence_options *options, mf_error *err)
@@ -945,7 +952,7 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
     if (status == MF_OK)
         status = finish_folder(&run, err);
     else
-        mf__run_marker_write(output_dir, run.identity, "stopped", NULL); /* the frames so far stay, all complete */
+        stop_folder(&run);
 cleanup:
     run.summary.total_ms = now_ms() - start;
     run.summary.endpoint_chamfer_before = run.endpoint_pairs ? run.endpoint_sum_before / (double)run.endpoint_pairs : NAN;

@@ -76,6 +76,8 @@ void mf_track_options_default(mf_track_options *out_options)
     out_options->recover_threshold = 2.0;
     out_options->recover_range_degrees = 90.0;
     out_options->recover_step_degrees = 16.0;
+    out_options->refit_ratio = 2.5;
+    out_options->poor_fit_ratio = 3.0;
     out_options->threads = 0; /* the OpenMP default */
     out_options->max_candidates = 2000000; /* about 200 MB: a full search of +-120 degrees at 2 */
 }
@@ -86,6 +88,7 @@ void mf_track_options_paper(mf_track_options *options)
     options->voxels = MF_TRACK_VOXELS_ALL;
     options->passes = 1;
     options->recover_threshold = -1;
+    options->refit_ratio = -1;
 }
 
 /* ---------------------------------------------------------------------
@@ -122,10 +125,11 @@ static mf_status check_ranges(const mf_track_options *o, mf_error *err)
                              "tracking: `cap` %g must be above 0 and `reverse_weight` %g at least 0", o->cap,
                              o->reverse_weight);
     if (!(o->recover_range_degrees > 0 && o->recover_range_degrees <= 180) ||
-        !(o->recover_step_degrees > 0 && o->recover_step_degrees <= 180) || isnan(o->recover_threshold))
+        !(o->recover_step_degrees > 0 && o->recover_step_degrees <= 180) || isnan(o->recover_threshold) ||
+        isnan(o->refit_ratio) || isnan(o->poor_fit_ratio))
         return mf__error_set(err, MF_ERROR_INVALID,
                              "tracking: `recover_range_degrees` %g and `recover_step_degrees` %g must be above 0, "
-                             "at most 180 (and `recover_threshold` a number)",
+                             "at most 180 (and `recover_threshold`, `refit_ratio`, `poor_fit_ratio` numbers)",
                              o->recover_range_degrees, o->recover_step_degrees);
     if (o->passes < 1 || o->max_iterations < 1 || o->max_candidates < 1 || o->threads < 0)
         return mf__error_set(err, MF_ERROR_INVALID,
@@ -138,8 +142,8 @@ static mf_status check_ranges(const mf_track_options *o, mf_error *err)
 /* The lost-limb search: its step on the search's lattice, its size. */
 static mf_status check_recovery(const mf_track_options *o, mf_error *err)
 {
-    if (o->recover_threshold < 0)
-        return MF_OK; /* recovery off: its range and step are not used */
+    if (o->recover_threshold < 0 && o->refit_ratio < 0)
+        return MF_OK; /* recovery and the torso re-search off: their lattice is not used */
     double stride = o->recover_step_degrees / o->step_degrees;
     if (stride < 1 || fabs(stride - round(stride)) > 1e-6 * stride)
         return mf__error_set(err, MF_ERROR_INVALID,
@@ -317,22 +321,12 @@ static mf_status track_segment(mf_tracker *t, int segment, const mf_volume *volu
     return status;
 }
 
-static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
-                               mf_motion_frame *out_frame, mf_error *err)
+/* The frame's sweeps over the body, from the current pose: each level of
+ * the tree, options->passes times, with the lost-limb recovery after the
+ * first. costs: each segment's cost per voxel from its last search. */
+static mf_status sweep_body(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                            double costs[MF_SEGMENT_COUNT], mf_error *err)
 {
-    if (!same_grid(&volume->grid, &t->body->grid) || !same_grid(&field->grid, &t->body->grid))
-        return mf__error_set(err, MF_ERROR_INVALID,
-                             "tracking: frame %zu is not on the reference body's grid", t->frames_done);
-    if (volume->occupied_count == 0)
-        return mf__error_set(err, MF_ERROR_INVALID, "tracking: frame %zu has no occupied voxel", t->frames_done);
-    struct timespec started;
-    clock_gettime(CLOCK_MONOTONIC, &started);
-    mf_pose last = t->pose;
-    if (t->options.predict && t->frames_done >= 2)
-        predict_pose(&t->pose, &t->previous, &t->pose);
-    t->search.evaluations = 0;
-    t->recovered = 0;
-    double costs[MF_SEGMENT_COUNT];
     mf_status status = MF_OK;
     for (int level = 0; level < LEVEL_COUNT * t->options.passes; level++) {
         if (t->options.cost == MF_TRACK_COST_TWO_SIDED) {
@@ -354,6 +348,81 @@ static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_
                 return status;
         }
     }
+    return MF_OK;
+}
+
+/* A frame far worse than the typical one: from the frame's start pose, the
+ * torso re-search (recover.c), then the sweeps again; kept when the whole
+ * body costs less, else the pose found first stays. */
+static mf_status refit_frame(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                             const mf_pose *start, double costs[MF_SEGMENT_COUNT], mf_frame_fit *fit, mf_error *err)
+{
+    mf_pose found = t->pose;
+    uint32_t recovered = t->recovered;
+    double found_costs[MF_SEGMENT_COUNT], cost, unexplained;
+    memcpy(found_costs, costs, sizeof found_costs);
+    t->pose = *start;
+    mf_status status = mf__tracker_research_torso(t, volume, field, err);
+    if (status == MF_OK)
+        status = sweep_body(t, volume, field, costs, err);
+    if (status == MF_OK)
+        status = mf__tracker_measure_fit(t, volume, costs, &cost, &unexplained, err);
+    if (status != MF_OK)
+        return status;
+    if (cost < fit->cost) {
+        fit->cost = cost;
+        fit->unexplained = unexplained;
+        fit->refit = 1;
+        return MF_OK;
+    }
+    t->pose = found;
+    t->recovered = recovered;
+    memcpy(costs, found_costs, sizeof found_costs);
+    return MF_OK;
+}
+
+/* The frame's fit against the typical one (mf_frame_fit), after the
+ * re-search where it is far worse; frame 0 is measured, not judged. */
+static mf_status judge_fit(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                           const mf_pose *start, double costs[MF_SEGMENT_COUNT], mf_frame_fit *fit, mf_error *err)
+{
+    memset(fit, 0, sizeof *fit);
+    mf__tracker_typical_fit(t, &fit->typical_cost, &fit->typical_unexplained);
+    mf_status status = mf__tracker_measure_fit(t, volume, costs, &fit->cost, &fit->unexplained, err);
+    if (status != MF_OK || t->frames_done == 0)
+        return status;
+    if (mf__fit_is_far_worse(fit, t->options.refit_ratio))
+        status = refit_frame(t, volume, field, start, costs, fit, err);
+    if (status != MF_OK)
+        return status;
+    fit->poor = mf__fit_is_far_worse(fit, t->options.poor_fit_ratio);
+    mf__tracker_remember_fit(t, fit->cost, fit->unexplained);
+    return MF_OK;
+}
+
+static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                               mf_motion_frame *out_frame, mf_error *err)
+{
+    if (!same_grid(&volume->grid, &t->body->grid) || !same_grid(&field->grid, &t->body->grid))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: frame %zu is not on the reference body's grid", t->frames_done);
+    if (volume->occupied_count == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "tracking: frame %zu has no occupied voxel", t->frames_done);
+    struct timespec started;
+    clock_gettime(CLOCK_MONOTONIC, &started);
+    mf_pose last = t->pose;
+    if (t->options.predict && t->frames_done >= 2)
+        predict_pose(&t->pose, &t->previous, &t->pose);
+    mf_pose start = t->pose;
+    t->search.evaluations = 0;
+    t->recovered = 0;
+    double costs[MF_SEGMENT_COUNT];
+    mf_frame_fit fit;
+    mf_status status = sweep_body(t, volume, field, costs, err);
+    if (status == MF_OK)
+        status = judge_fit(t, volume, field, &start, costs, &fit, err);
+    if (status != MF_OK)
+        return status;
     memset(out_frame, 0, sizeof *out_frame);
     memcpy(out_frame->cost, costs, sizeof costs);
     if (t->frames_done > 0)
@@ -364,6 +433,7 @@ static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_
     mf_pose_apply_rig(&t->body->rest, &out_frame->pose, &out_frame->posed);
     out_frame->evaluations = t->search.evaluations;
     out_frame->recovered = t->recovered;
+    out_frame->fit = fit;
     if (t->options.reanchor && t->frames_done > 0) {
         mf_status status_reanchor = mf__tracker_reanchor(t, volume, err);
         if (status_reanchor != MF_OK)
@@ -389,6 +459,8 @@ void mf_tracker_get_state(const mf_tracker *tracker, mf_tracker_state *out_state
     out_state->pose = tracker->pose;
     out_state->previous = tracker->previous;
     out_state->frames_done = tracker->frames_done;
+    memcpy(out_state->fit_history, tracker->fit_history, sizeof out_state->fit_history);
+    out_state->fit_count = tracker->fit_count;
 }
 
 mf_status mf_tracker_set_state(mf_tracker *tracker, const mf_tracker_state *state, mf_error *err)
@@ -401,5 +473,7 @@ mf_status mf_tracker_set_state(mf_tracker *tracker, const mf_tracker_state *stat
     tracker->pose = state->pose;
     tracker->previous = state->previous;
     tracker->frames_done = (size_t)state->frames_done;
+    memcpy(tracker->fit_history, state->fit_history, sizeof tracker->fit_history);
+    tracker->fit_count = (size_t)state->fit_count;
     return MF_OK;
 }

@@ -14,7 +14,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/lib.bash"
 
 grid_options="resolution voxel-size margin distance max-memory"
 track_options="cost reverse-weight cap sample search step range max-iterations voxels passes recover
-    recover-range recover-step reanchor predict threads"
+    recover-range recover-step refit poor-fit reanchor predict threads"
 
 for command in run track voxelize; do
     "$cli" "$command" --help >"$tmp/help-$command" || fail "$command --help failed"
@@ -92,15 +92,17 @@ for option in reverse-weight cap step range max-iterations passes recover-range 
     same_range "$option" "$numbers" run track
 done
 same_range recover "$numbers off never" run track
+same_range refit "$numbers off never" run track
+same_range poor-fit "$numbers off never" run track
 same_range cost "two-sided one-sided both" run track
 same_range sample "nearest trilinear cubic" run track
 same_range search "gradient full random" run track
 same_range voxels "surface all some" run track
 
 # The drift this test was written for: --step 40 and --cap 0.1 the same in both
-# (--step 40 needs a recovery step that is a multiple of it).
+# (--step 40 needs a recovery step that is a multiple of it, or recovery and re-search off).
 expect 2 "run accepts --step 40" "$cli" run -q --rig "$tmp/no-rig.json" --step 40 --recover-step 80 "$tmp/no.ply" -o "$tmp/out"
-expect 2 "track accepts --step 40" "$cli" track -q --rig "$tmp/no-rig.json" --step 40 --recover off "$tmp/no.ply" -o "$tmp/m.json"
+expect 2 "track accepts --step 40" "$cli" track -q --rig "$tmp/no-rig.json" --step 40 --recover off --refit off "$tmp/no.ply" -o "$tmp/m.json"
 [ "$(parse_code track cap 0.1)" = 2 ] || fail "track accepts --cap 0.1"
 
 # voxelize keeps its short letters for the grid options.
@@ -139,9 +141,9 @@ companions() {
     case "$2" in
     resolution) echo "--margin 0" ;;
     margin) echo "--resolution 65536" ;;
-    step) echo "--recover off --range 10" ;;
+    step) echo "--recover off --refit off --range 10" ;;
     recover-step) echo "--step 0.02 --range 10 --recover-range 1" ;;
-    max-candidates) echo "--recover off" ;;
+    max-candidates) echo "--recover off --refit off" ;;
     fps-out) echo "--fps-in 8" ;;
     esac
 }
@@ -175,8 +177,8 @@ done
 
 # The ends are usable, not only parsed: a real track of two small frames runs at each.
 "$cli" synth -q -n 2 --resolution 40 -o "$tmp/s" || fail "synth"
-for args in "--step 44.9 --recover off" "--step 0.01 --range 10 --recover off" "--range 180" "--recover-range 180" \
-    "--recover-step 90" "--margin 0" "--max-candidates 1 --recover off" "--passes 100 --max-iterations 1"; do
+for args in "--step 44.9 --recover off --refit off" "--step 0.01 --range 10 --recover off --refit off" "--range 180" "--recover-range 180" \
+    "--recover-step 90" "--margin 0" "--max-candidates 1 --recover off --refit off" "--passes 100 --max-iterations 1"; do
     # shellcheck disable=SC2086
     expect 0 "track $args" "$cli" track -q --rig "$tmp/s/rig.json" $args "$tmp/s/frame_0000.ply" "$tmp/s/frame_0001.ply" \
         -o "$tmp/m.json"
@@ -201,11 +203,11 @@ refused "--recover-step 3 with --step 2" "--recover-step 3" "--step 2" -- \
 refused "--step 44 with the default recovery step" "--recover-step 16" "--step 44" -- \
     "$cli" track -q --rig "$tmp/no-rig.json" --step 44 "$tmp/no.ply" -o "$tmp/m.json"
 refused "--range 180 at --step 0.1: too many steps" --range --step -- \
-    "$cli" track -q --rig "$tmp/no-rig.json" --range 180 --step 0.1 --recover off "$tmp/no.ply" -o "$tmp/m.json"
+    "$cli" track -q --rig "$tmp/no-rig.json" --range 180 --step 0.1 --recover off --refit off "$tmp/no.ply" -o "$tmp/m.json"
 refused "--recover-range 180 at --recover-step 2: over 101 a side" --recover-range --recover-step -- \
     "$cli" run -q --rig "$tmp/no-rig.json" --recover-range 180 --recover-step 2 "$tmp/no.ply" -o "$tmp/out"
-# ... and the recovery's settings do not matter with recovery off.
-expect 2 "--recover-step 3 with --recover off" "$cli" run -q --rig "$tmp/no-rig.json" --recover off --recover-step 3 \
+# ... and the recovery's settings do not matter with recovery and the torso re-search off.
+expect 2 "--recover-step 3 with --recover off --refit off" "$cli" run -q --rig "$tmp/no-rig.json" --recover off --refit off --recover-step 3 \
     "$tmp/no.ply" -o "$tmp/out"
 
 # A repeated option takes its last value, and every command's help says so.

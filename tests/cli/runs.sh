@@ -204,7 +204,7 @@ live=""
 # --- CesiumMan: a killed run resumes byte for byte.
 if shared_cesiumman "$repo" "CesiumMan resume"; then
     mkdir cesium
-    for name in $(ls "$data/frames" | head -8); do ln -s "$data/frames/$name" "cesium/$name"; done
+    for name in $(ls "$data/frames" | head -16); do ln -s "$data/frames/$name" "cesium/$name"; done
     crig=(--rig "$data/rig.json" --threads 1 --resolution 48)
     [ -e "$data/labels.txt" ] && crig+=(--labels "$data/labels.txt")
     expect 0 "CesiumMan run" "$cli" run -q "${crig[@]}" cesium -o cesium-ref
