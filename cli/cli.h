@@ -70,6 +70,11 @@ void cli_progress_begin(cli_progress *progress, const char *label);
 void cli_progress_update(cli_progress *progress, size_t done, size_t total);
 void cli_progress_end(cli_progress *progress);
 
+/* The sequence's grid for the user: at -v, the voxel size and frame 0's
+ * window (and the largest); always (unless -q), a warning naming each frame
+ * the fit found far from its neighbours. names: the frame paths. */
+void cli_report_grid(const mf_sequence_grid *grid, const char *const *names);
+
 /* Monotonic wall-clock seconds. */
 double cli_now_seconds(void);
 

@@ -290,9 +290,11 @@ static void report_run(const run_args *args, const mf_sequence_summary *summary,
         cli_warning("%zu of %zu frames have a segment with over %.0f%% of its voxels inside another one "
                     "(a limb captured by the torso?); see inside_share in %s/motion.json",
                     crowded_frames, input_count, 100 * INSIDE_SHARE_WARNING, args->output_dir);
-    cli_log(1, "%zu input frames -> %llu output frames in %s (grid %dx%dx%d, voxel %.4g; %.2f s, %.3f s a frame)",
-            input_count, (unsigned long long)summary->output_count, args->output_dir, summary->grid.dims[0],
-            summary->grid.dims[1], summary->grid.dims[2], summary->grid.voxel_size, summary->total_ms / 1e3,
+    const mf_grid *window = &summary->grid.first;
+    cli_log(1, "%zu input frames -> %llu output frames in %s (voxel %.4g, frame 0's window %dx%dx%d; %.2f s, "
+            "%.3f s a frame)",
+            input_count, (unsigned long long)summary->output_count, args->output_dir, summary->grid.lattice.voxel_size,
+            window->dims[0], window->dims[1], window->dims[2], summary->total_ms / 1e3,
             summary->total_ms / 1e3 / (double)input_count);
     if (!isnan(summary->endpoint_chamfer_before))
         cli_log(1, "mid-frames at s = 1 against the next input: mean chamfer %.6g articulated, %.6g refined",
@@ -433,6 +435,8 @@ int cmd_run(int argc, char **argv)
                                        args.output_dir, &args.options, &summary, &err);
     restore_signals(&saved);
     cli_progress_end(&progress.bar);
+    if (summary.grid.lattice.voxel_size > 0) /* the bounds pass finished */
+        cli_report_grid(&summary.grid, (const char *const *)inputs);
     if (status != MF_OK && stop_signal) {
         cli_error("interrupted (%s)", stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
         report_partial_run(&args, &summary);

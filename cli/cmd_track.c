@@ -150,9 +150,9 @@ static int draw_bounds_progress(void *user, size_t done, size_t total)
     return 0;
 }
 
-/* The grid of the sequence (mf_grid_fit_sequence: a frame far off the others
- * in scale or place is refused by name instead of blowing up the grid). */
-static int fit_grid(const track_args *a, mf_grid *out_grid)
+/* The lattice of the sequence (mf_grid_fit_sequence: a frame in other units
+ * is refused by name, one far off the others is warned about). */
+static int fit_grid(const track_args *a, mf_sequence_grid *out_grid)
 {
     cli_progress progress;
     cli_progress_begin(&progress, "bounds");
@@ -162,9 +162,7 @@ static int fit_grid(const track_args *a, mf_grid *out_grid)
     cli_progress_end(&progress);
     if (status != MF_OK)
         return cli_fail_input(&err);
-    cli_log(2, "grid: %d x %d x %d voxels of %g, origin (%g, %g, %g)", out_grid->dims[0], out_grid->dims[1],
-            out_grid->dims[2], out_grid->voxel_size, out_grid->origin[0], out_grid->origin[1],
-            out_grid->origin[2]);
+    cli_report_grid(out_grid, (const char *const *)a->frames);
     return CLI_EXIT_OK;
 }
 
@@ -255,7 +253,7 @@ static int start_tracking(const track_args *a, const mf_rig *rig, const mf_mesh 
 }
 
 /* Streams the frames: read, voxelize, distance, track, free. */
-static int track_frames(const track_args *a, const mf_grid *grid, const mf_rig *rig, mf_motion *motion)
+static int track_frames(const track_args *a, const mf_lattice *lattice, const mf_rig *rig, mf_motion *motion)
 {
     mf_reference_body *body = NULL;
     mf_tracker *tracker = NULL;
@@ -267,8 +265,10 @@ static int track_frames(const track_args *a, const mf_grid *grid, const mf_rig *
         mf_mesh *mesh = NULL;
         mf_volume *volume = NULL;
         mf_distance_field *field = NULL;
+        mf_grid window;
         if (mf_mesh_read(a->frames[i], &mesh, NULL, &err) != MF_OK ||
-            mf_volume_build(mesh, grid, NULL, &volume, &err) != MF_OK ||
+            mf_grid_window(lattice, mesh, &window, &err) != MF_OK ||
+            mf_volume_build(mesh, &window, NULL, &volume, &err) != MF_OK ||
             mf_distance_build(volume, a->metric, &field, &err) != MF_OK) {
             code = cli_fail_input(&err);
         } else if (i == 0 && (code = start_tracking(a, rig, mesh, volume, field, &body, &tracker)) != CLI_EXIT_OK) {
@@ -327,7 +327,7 @@ static void print_error_row(const char *name, double mean, double max, double vo
 }
 
 static int print_truth_report(const track_args *a, const mf_motion *motion, const mf_motion *truth,
-                              const mf_grid *grid)
+                              const mf_lattice *lattice)
 {
     mf_joint_error *errors = calloc(motion->frame_count, sizeof *errors);
     if (!errors) {
@@ -340,7 +340,7 @@ static int print_truth_report(const track_args *a, const mf_motion *motion, cons
         cli_error("%s: %s", a->truth_path, err.message);
         return CLI_EXIT_INPUT;
     }
-    double voxel = grid->voxel_size;
+    double voxel = lattice->voxel_size;
     printf("joint position error against %s (truth step %d; voxel = %g mesh units)\n", a->truth_path,
            a->truth_step, voxel);
     printf("%-6s %-6s %9s %9s %12s %12s %-16s %9s\n", "frame", "truth", "mean_vox", "max_vox", "mean_mesh",
@@ -377,7 +377,7 @@ int cmd_track(int argc, char **argv)
     mf_motion *truth = NULL, *motion = NULL;
     mf_error err = {0};
     mf_rig rig;
-    mf_grid grid;
+    mf_sequence_grid grid;
     if (output_overwrites_input(&a)) {
         code = cli_usage_error("track", "-o %s is one of the inputs; refusing to overwrite it", a.output_path);
         goto cleanup;
@@ -404,7 +404,7 @@ int cmd_track(int argc, char **argv)
     }
     motion->kind = MF_MOTION_TRACKED;
     motion->fps = a.fps;
-    if ((code = track_frames(&a, &grid, &rig, motion)) != CLI_EXIT_OK)
+    if ((code = track_frames(&a, &grid.lattice, &rig, motion)) != CLI_EXIT_OK)
         goto cleanup;
     if (a.output_path) {
         if (mf_motion_write(a.output_path, motion, &err) != MF_OK) {
@@ -414,7 +414,7 @@ int cmd_track(int argc, char **argv)
         cli_log(2, "wrote %s (%zu frames)", a.output_path, motion->frame_count);
     }
     if (truth)
-        code = print_truth_report(&a, motion, truth, &grid);
+        code = print_truth_report(&a, motion, truth, &grid.lattice);
 cleanup:
     mf_motion_free(motion);
     mf_motion_free(truth);

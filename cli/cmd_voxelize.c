@@ -1,6 +1,6 @@
-/* midframe voxelize: the volume stages on their own, for inspection. One grid
- * is fitted around every input frame; then each frame is read, voxelized (parity
- * count, majority vote, surface voxels), given its distance field and written
+/* midframe voxelize: the volume stages on their own, for inspection. One
+ * lattice is fitted to every input frame; then each frame is read, voxelized
+ * in its own window of it (parity count, majority vote, surface voxels), given its distance field and written
  * as a point cloud of its occupied voxel centres, one frame in memory at a time. */
 #include <errno.h>
 #include <limits.h>
@@ -70,8 +70,10 @@ static void print_usage(FILE *out)
             "usage: midframe voxelize [OPTIONS] MESH... -o DIR\n"
             "       midframe voxelize [OPTIONS] FOLDER -o DIR\n"
             "\n"
-            "Fits one grid of cubic voxels around all the frames (the union of their\n"
-            "bounding boxes plus a margin), then for each frame: voxelizes it by parity\n"
+            "Fits one lattice of cubic voxels to the frames (the voxel size follows the\n"
+            "body: --resolution voxels along the longest side of a frame's own padded\n"
+            "box, the median over the frames), then for each frame, in its own window of\n"
+            "the lattice (its box plus the margin): voxelizes it by parity\n"
             "counting along the three axes (a voxel is inside when the majority of the\n"
             "directions say so; the voxels the triangles pass through are added), builds\n"
             "its distance field, and writes DIR/<name>_voxels.ply, the occupied voxel\n"
@@ -81,7 +83,8 @@ static void print_usage(FILE *out)
             "voxels), the largest distance in the grid, and the time of each stage.\n"
             "A FOLDER is read in natural order (2.ply before 10.ply). A frame with no\n"
             "triangles, or whose box is over 10 times larger or smaller than the median\n"
-            "frame's or lies over 10 median diagonals from it (other units?), is refused.\n"
+            "frame's (other units?), is refused; one whose box jumps over 2 body sizes\n"
+            "from both neighbours' is warned about.\n"
             "DIR must not be a folder holding an input.\n"
             "\n"
             "options:\n");
@@ -235,7 +238,7 @@ static const char *base_name(const char *path)
 }
 
 /* Reads, voxelizes, measures and writes one frame. */
-static int process_frame(const voxelize_args *a, const mf_grid *grid, const char *input, const char *output)
+static int process_frame(const voxelize_args *a, const mf_lattice *lattice, const char *input, const char *output)
 {
     mf_error err = {0};
     mf_mesh *mesh = NULL;
@@ -248,7 +251,9 @@ static int process_frame(const voxelize_args *a, const mf_grid *grid, const char
         goto cleanup;
     }
     double t1 = cli_now_seconds();
-    if (mf_volume_build(mesh, grid, &a->voxelize, &vol, &err) != MF_OK) {
+    mf_grid window;
+    if (mf_grid_window(lattice, mesh, &window, &err) != MF_OK ||
+        mf_volume_build(mesh, &window, &a->voxelize, &vol, &err) != MF_OK) {
         code = cli_fail_input(&err);
         goto cleanup;
     }
@@ -266,7 +271,7 @@ static int process_frame(const voxelize_args *a, const mf_grid *grid, const char
         goto cleanup;
     }
     double t4 = cli_now_seconds();
-    double s = grid->voxel_size;
+    double s = lattice->voxel_size;
     if (cli_verbosity() >= 1)
         printf("%-24s %10zu %9zu %13.6g %12g %8.1f %11.1f %11.1f %8.1f\n", base_name(input), vol->occupied_count,
                vol->surface_count, (double)vol->inside_count * s * s * s, field_max(field), 1e3 * (t1 - t0),
@@ -309,20 +314,23 @@ int cmd_voxelize(int argc, char **argv)
         goto cleanup;
 
     double start = cli_now_seconds();
-    mf_grid grid;
+    mf_sequence_grid grid;
     mf_error err = {0};
     if (mf_grid_fit_sequence((const char *const *)a.inputs, a.input_count, &a.grid, NULL, NULL, &grid, &err) !=
         MF_OK) {
         code = cli_fail_input(&err);
         goto cleanup;
     }
+    cli_report_grid(&grid, (const char *const *)a.inputs);
     code = make_output_dir(a.output_dir);
     if (code != CLI_EXIT_OK)
         goto cleanup;
     if (cli_verbosity() >= 1) {
-        printf("grid: %d x %d x %d voxels of %.6g, origin [%.6g, %.6g, %.6g], %s distance; bounds read in %.1f ms\n",
-               (int)grid.dims[0], (int)grid.dims[1], (int)grid.dims[2], grid.voxel_size, grid.origin[0],
-               grid.origin[1], grid.origin[2], a.metric == MF_DISTANCE_L1 ? "l1" : "euclidean",
+        printf("grid: voxels of %.6g, frame 0's window %d x %d x %d at [%.6g, %.6g, %.6g], the largest %d x %d x %d, "
+               "%s distance; bounds read in %.1f ms\n",
+               grid.lattice.voxel_size, (int)grid.first.dims[0], (int)grid.first.dims[1], (int)grid.first.dims[2],
+               grid.first.origin[0], grid.first.origin[1], grid.first.origin[2], (int)grid.largest[0],
+               (int)grid.largest[1], (int)grid.largest[2], a.metric == MF_DISTANCE_L1 ? "l1" : "euclidean",
                1e3 * (cli_now_seconds() - start));
         printf("%-24s %10s %9s %13s %12s %8s %11s %11s %8s\n", "frame", "occupied", "surface", "inside_volume",
                "max_distance", "read_ms", "voxelize_ms", "distance_ms", "write_ms");
@@ -330,7 +338,7 @@ int cmd_voxelize(int argc, char **argv)
     cli_progress progress;
     cli_progress_begin(&progress, "voxelize");
     for (size_t i = 0; i < a.input_count && code == CLI_EXIT_OK; i++) {
-        code = process_frame(&a, &grid, a.inputs[i], outputs[i]);
+        code = process_frame(&a, &grid.lattice, a.inputs[i], outputs[i]);
         cli_progress_update(&progress, i + 1, a.input_count);
     }
     cli_progress_end(&progress);

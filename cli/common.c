@@ -304,3 +304,20 @@ void cli_progress_end(cli_progress *progress)
         fflush(stderr);
     }
 }
+
+void cli_report_grid(const mf_sequence_grid *grid, const char *const *names)
+{
+    const mf_grid *first = &grid->first;
+    cli_log(2, "grid: voxel %.6g (body size %.4g); frame 0's window %d x %d x %d voxels at (%.6g, %.6g, %.6g), "
+            "the largest %d x %d x %d (%.1f MiB)",
+            grid->lattice.voxel_size, grid->body_size, first->dims[0], first->dims[1], first->dims[2],
+            first->origin[0], first->origin[1], first->origin[2], grid->largest[0], grid->largest[1],
+            grid->largest[2], grid->window_bytes / 1048576.0);
+    size_t listed = grid->far_count < MF_GRID_FAR_LISTED ? grid->far_count : MF_GRID_FAR_LISTED;
+    for (size_t k = 0; k < listed; k++)
+        cli_warning("%s (frame %zu): its box lies %.1f body sizes from its neighbours' (moved by mistake, or "
+                    "another coordinate system?); it gets its own window and costs only itself",
+                    names[grid->far_frames[k]], grid->far_frames[k], grid->far_jumps[k]);
+    if (grid->far_count > listed)
+        cli_warning("%zu more frames lie far from their neighbours", grid->far_count - listed);
+}

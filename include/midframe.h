@@ -202,52 +202,104 @@ typedef struct mf_grid {
     int32_t dims[3];
 } mf_grid;
 
+/* A sequence's voxels: one global lattice (an origin and a voxel size), and
+ * each frame's volume a window of it -- a translated sub-grid around that
+ * frame's own box plus the margin, whose origin lies a whole number of voxels
+ * from the lattice origin, so the voxel centres of every frame coincide and a
+ * point in one window's voxel coordinates is in another's after adding the
+ * integer offset of their origins (what the tracker does). The voxel size
+ * follows the body, not the path: options->resolution voxels along the
+ * largest side of a frame's own padded box, the median over the frames (an
+ * explicit voxel_size wins). A subject crossing a large stage keeps its full
+ * resolution, memory is per window, and a frame far off the others costs
+ * only its own window (mf_sequence_grid.far_frames lists it). */
 typedef struct mf_grid_options {
-    int resolution;      /* voxels along the longest side of the padded box (> 2 * margin) */
+    int resolution;      /* voxels along the longest side of a frame's padded box (> 2 * margin) */
     double voxel_size;   /* > 0: use this size (mesh units) instead of resolution; 0: resolution */
-    int margin;          /* empty voxels added on every side, >= 0 */
-    double max_memory;   /* bytes a frame's volumes may take; 0 = half the machine's RAM */
-    double outlier_ratio; /* mf_grid_fit_frames: how far a frame may stray from the median
-                           * frame; <= 0 = no check */
+    int margin;          /* empty voxels added on every side of a frame's box, >= 0 */
+    double max_memory;   /* bytes a frame's volumes (its window) may take; 0 = half the machine's RAM */
+    double outlier_ratio; /* mf_grid_fit_frames: how much larger or smaller than the median frame's
+                           * a frame's box may be; <= 0 = no check */
+    double far_ratio;    /* mf_grid_fit_frames: a frame whose box centre jumps more than far_ratio
+                          * median box diagonals from both neighbours' is listed as far;
+                          * <= 0 = no check */
 } mf_grid_options;
 
 /* The default grid options (what NULL means): the resolution and margin of
- * midframe run, no voxel size, half the RAM, the outlier check on. */
+ * midframe run, no voxel size, half the RAM, the size check at 10 times, far
+ * frames at 2 body sizes. */
 MF_API
 void mf_grid_options_default(mf_grid_options *out_options);
 
-/* Fits the sequence grid around several frames' boxes: mf_grid_fit on their
- * union, after checking that the frames belong together. MF_ERROR_INVALID,
- * naming the frame, when a frame has no vertices (an empty or non-finite
- * box), when its box diagonal is more than R = options->outlier_ratio times
- * larger or smaller than the median frame's, or when its centre lies more
- * than R median diagonals from the median centre -- e.g. one frame in
- * millimetres among frames in metres, which would otherwise give a grid of
- * billions of voxels or one too coarse to show the body.
+/* The global lattice of a sequence: voxel corners at origin + n * voxel_size
+ * for integer n, per axis. */
+typedef struct mf_lattice {
+    double origin[3];
+    double voxel_size;   /* mesh units, > 0 */
+    int margin;          /* empty voxels a window keeps around its frame's box, >= 0 */
+    double max_memory;   /* bytes a window's volumes may take; 0 = half the machine's RAM */
+} mf_lattice;
+
+#define MF_GRID_FAR_LISTED 8
+
+/* A fitted sequence: the lattice, frame 0's window and what the fit found. */
+typedef struct mf_sequence_grid {
+    mf_lattice lattice;
+    mf_grid first;               /* frame 0's window (the reference body's grid) */
+    int32_t largest[3];          /* dims of the window that takes the most memory */
+    double window_bytes;         /* the most a window's volumes take (bytes, worst case) */
+    double body_size;            /* the median frame's box diagonal, mesh units */
+    size_t far_count;            /* frames far from their neighbours (options->far_ratio) */
+    size_t far_frames[MF_GRID_FAR_LISTED]; /* the first min(far_count, 8) of them, ascending */
+    double far_jumps[MF_GRID_FAR_LISTED];  /* each one's jump to its nearer neighbour, in body sizes */
+} mf_sequence_grid;
+
+/* Fits the lattice of a sequence to its frames' boxes and places every
+ * frame's window on it (see mf_grid_options). MF_ERROR_INVALID, naming the
+ * frame, when a frame has no vertices (an empty or non-finite box) or its box
+ * diagonal is more than R = options->outlier_ratio times larger or smaller
+ * than the median frame's (e.g. one frame in millimetres among frames in
+ * metres); MF_ERROR_LIMIT naming the frame when its window exceeds the
+ * voxel limits or options->max_memory. A frame whose box centre jumps more
+ * than options->far_ratio median diagonals from both neighbours' while they
+ * stay near each other (at either end: from its neighbour, which stays near
+ * the next one) is not refused but listed in far_frames, for the caller to
+ * warn about; steady motion, however far it goes, is never listed.
+ * The lattice is phased so that frame 0's box is centred in its window.
  * bounds_min, bounds_max: 3 * count floats, frame i's box at [3i, 3i + 3),
  * as mf_mesh_compute_bounds gives it. count: >= 1.
  * names: count names for messages (e.g. the file paths), or NULL ("frame i").
- * options: may be NULL. */
+ * options: may be NULL. out_grid: filled on success. */
 MF_API
 mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, size_t count,
                              const char *const *names, const mf_grid_options *options,
-                             mf_grid *out_grid, mf_error *err);
+                             mf_sequence_grid *out_grid, mf_error *err);
 
 /* Called by mf_grid_fit_sequence before it reads frame `done` (of total)
  * and once after the last (done == total); a non-zero return stops the fit
  * with MF_ERROR_INTERRUPTED. */
 typedef int (*mf_grid_progress_fn)(void *user, size_t done, size_t total);
 
-/* The grid of a sequence of mesh files (the one grid that every frame of a
- * run is voxelized on): reads every frame once for its bounding box, then
- * mf_grid_fit_frames. MF_ERROR_INVALID naming the file for a frame without
- * triangles; the reader's error for an unreadable one.
+/* The lattice of a sequence of mesh files: reads every frame once for its
+ * bounding box, then mf_grid_fit_frames. MF_ERROR_INVALID naming the file
+ * for a frame without triangles; the reader's error for an unreadable one.
  * paths: count mesh files (count >= 1). options: may be NULL.
  * progress: may be NULL. */
 MF_API
 mf_status mf_grid_fit_sequence(const char *const *paths, size_t count, const mf_grid_options *options,
-                               mf_grid_progress_fn progress, void *progress_user, mf_grid *out_grid,
+                               mf_grid_progress_fn progress, void *progress_user, mf_sequence_grid *out_grid,
                                mf_error *err);
+
+/* A frame's window on the lattice: the lattice voxels its mesh's bounding
+ * box touches, plus lattice->margin voxels on every side (a flat side gets
+ * one voxel inside the margins); its origin is the lattice origin plus whole
+ * voxels. The one rule that run, track and voxelize place volumes by.
+ * MF_ERROR_INVALID for a mesh without vertices or a bad lattice;
+ * MF_ERROR_LIMIT when the window exceeds 65536 voxels a side, 2^32 - 1
+ * voxels, lattice->max_memory, or lies over 2^31 voxels from the origin.
+ * lattice, mesh: not NULL. out_window: filled on success. */
+MF_API
+mf_status mf_grid_window(const mf_lattice *lattice, const mf_mesh *mesh, mf_grid *out_window, mf_error *err);
 
 /* Number of voxels in a grid. */
 MF_API
@@ -546,7 +598,7 @@ mf_status mf_motion_write(const char *path, const mf_motion *motion, mf_error *e
  * segment, plus the rest rig. The tracker moves these points by each
  * frame's pose; it never changes them. */
 typedef struct mf_reference_body {
-    mf_grid grid;                    /* the sequence grid the points live on */
+    mf_grid grid;                    /* frame 0's window, the grid the points live on */
     mf_rig rest;                     /* frame-0 rig, mesh units */
     size_t point_count;
     float *points;                   /* 3 * point_count voxel coordinates */
@@ -671,7 +723,11 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
  * found (it left the grid, or the frame lacks that part) is lost: it is held
  * at the previous frame's rotation (the torso also at its translation) and
  * its cost is NaN.
- * volume, field: the frame's volume and distance field on body->grid.
+ * volume, field: the frame's volume and distance field, on one window (any
+ * window of body->grid's lattice: same voxel size, origin a whole number of
+ * voxels from body->grid's; else MF_ERROR_INVALID naming the frame). The
+ * reference is looked up in the frame's window, so the pose does not depend
+ * on where the window sits.
  * out_frame: receives pose and posed rig (mesh units, relative to frame 0),
  * per-segment cost per voxel and inside share, evaluations and milliseconds;
  * index and time are left for the caller. */
@@ -1102,7 +1158,7 @@ typedef enum mf_color_mode {
 
 /* Options of a whole run: start from mf_sequence_options_default. */
 typedef struct mf_sequence_options {
-    mf_grid_options grid;            /* the grid fitted to all frames' bounds */
+    mf_grid_options grid;            /* the lattice and windows fitted to the frames' bounds */
     mf_voxelize_options voxelize;
     mf_distance_metric metric;
     mf_track_options track;
@@ -1137,7 +1193,7 @@ void mf_sequence_options_paper(mf_sequence_options *options);
 typedef struct mf_sequence_summary {
     size_t input_count;
     uint64_t output_count;
-    mf_grid grid;                    /* the sequence grid used */
+    mf_sequence_grid grid;           /* the lattice, frame 0's window and the far frames found */
     size_t reference_points;         /* occupied voxels of frame 0 */
     double stage_ms[MF_STAGE_COUNT]; /* totals over the run */
     double total_ms;                 /* wall clock, including the bounds pass */
@@ -1161,8 +1217,8 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
                                    int force, mf_error *err);
 
 /* The whole job of `midframe run`, streaming: a first pass reads every
- * frame's bounds to fit the sequence grid; then, frame by frame: read ->
- * voxelize -> distance -> track -> bind -> refine -> interpolate -> write, holding only
+ * frame's bounds to fit the lattice (mf_grid_fit_frames); then, frame by frame:
+ * read -> window (mf_grid_window) -> voxelize -> distance -> track -> bind -> refine -> interpolate -> write, holding only
  * the previous and the current frame. Writes output_dir/frame_NNNNNN.<ext>
  * (frames at input times are the input meshes themselves; mid-frames keep the
  * earlier input's triangles, move by the tracked motion plus the fraction s
@@ -1171,8 +1227,9 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
  * each vertex unless options->color is MF_COLOR_KEEP) and output_dir/motion.json
  * (midframe-motion/1, one record per input frame), every file atomically.
  * The bounds pass reads every frame first, so an unreadable frame or one
- * that strays from the others (mf_grid_fit_frames) stops the run, named,
- * before anything is written. A run that fails or is stopped later leaves
+ * in other units (mf_grid_fit_frames) stops the run, named, before anything
+ * is written; a frame far from its neighbours does not, and is listed in
+ * out_summary->grid.far_frames. A run that fails or is stopped later leaves
  * output frames 0 .. out_summary->output_count - 1, each complete, and no
  * motion.json: motion.json is written last and marks a complete run (a
  * forced run removes an earlier run's motion.json before its first frame and,

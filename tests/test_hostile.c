@@ -35,26 +35,29 @@ static void walking_boxes(float lo[3 * FRAMES], float hi[3 * FRAMES])
 
 static const char *const frame_names[FRAMES] = {"f0.ply", "f1.ply", "f2.ply", "f3.ply", "f4.ply", "f5.ply"};
 
-static void test_sequence_grid_is_the_union_of_agreeing_frames(void **state)
+/* A walk: each frame's window follows its own box on one lattice, at the
+ * voxel size of one frame; frame 0's window is the grid of frame 0 alone. */
+static void test_sequence_windows_follow_a_walk(void **state)
 {
     (void)state;
     float lo[3 * FRAMES], hi[3 * FRAMES];
     walking_boxes(lo, hi);
     mf_grid_options options;
     mf_grid_options_default(&options);
-    options.voxel_size = 0.01;
-    mf_grid frames_grid, union_grid;
+    mf_sequence_grid fit;
     mf_error err;
-    assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, frame_names, &options, &frames_grid, &err), MF_OK);
-    const float union_lo[3] = {-0.4f, 0.0f, -0.2f}, union_hi[3] = {0.4f, 1.8f, 0.2f + 0.3f * (FRAMES - 1)};
-    assert_int_equal(mf_grid_fit(union_lo, union_hi, &options, &union_grid, &err), MF_OK);
-    assert_true(frames_grid.voxel_size == union_grid.voxel_size);
+    assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, frame_names, &options, &fit, &err), MF_OK);
+    mf_grid alone;
+    assert_int_equal(mf_grid_fit(lo, hi, &options, &alone, &err), MF_OK);
+    assert_true(fabs(fit.lattice.voxel_size - alone.voxel_size) <= 1e-6 * alone.voxel_size);
     for (int a = 0; a < 3; a++) {
-        assert_int_equal(frames_grid.dims[a], union_grid.dims[a]);
-        assert_true(frames_grid.origin[a] == union_grid.origin[a]);
+        assert_int_equal(fit.first.dims[a], alone.dims[a]);
+        assert_true(fabs(fit.first.origin[a] - alone.origin[a]) < 1e-6 * alone.voxel_size);
+        assert_true(fit.largest[a] <= alone.dims[a] + 1); /* body-sized, not path-sized */
     }
+    assert_int_equal(fit.far_count, 0);
     /* One frame alone is its own median. */
-    assert_int_equal(mf_grid_fit_frames(lo, hi, 1, NULL, &options, &frames_grid, &err), MF_OK);
+    assert_int_equal(mf_grid_fit_frames(lo, hi, 1, NULL, &options, &fit, &err), MF_OK);
 }
 
 /* The median of an even number of frames is the mean of the middle two:
@@ -73,7 +76,7 @@ static void test_median_of_an_even_count_is_the_middle_mean(void **state)
     mf_grid_options options = {0};
     options.resolution = 64;
     options.outlier_ratio = 6;
-    mf_grid grid;
+    mf_sequence_grid grid;
     mf_error err;
     if (mf_grid_fit_frames(lo, hi, 4, frame_names, &options, &grid, &err) != MF_OK)
         fail_msg("ratio 6: %s", err.message);
@@ -94,7 +97,7 @@ static void test_frame_in_millimetres_is_named(void **state)
     mf_grid_options options;
     mf_grid_options_default(&options);
     options.voxel_size = 0.01;
-    mf_grid grid;
+    mf_sequence_grid grid;
     mf_error err;
     assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, frame_names, &options, &grid, &err), MF_ERROR_INVALID);
     expect_message(&err, "f3.ply: its bounding box (diagonal");
@@ -103,11 +106,11 @@ static void test_frame_in_millimetres_is_named(void **state)
     /* Without names the frame is numbered. */
     assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, NULL, &options, &grid, &err), MF_ERROR_INVALID);
     expect_message(&err, "frame 3: its bounding box");
-    /* Without the check, the union is what would have been fitted: 1.8 km of
-     * centimetre voxels, refused only for its size and naming no frame. */
+    /* Without the check, the frame's own window would be 1.8 km of
+     * centimetre voxels: refused for its size, naming the frame. */
     options.outlier_ratio = -1;
     assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, frame_names, &options, &grid, &err), MF_ERROR_LIMIT);
-    assert_null(strstr(err.message, "f3.ply"));
+    expect_message(&err, "f3.ply: grid:");
     /* With --resolution instead, the grid would fit but the body would be a
      * fraction of a voxel: the check is what catches it. */
     mf_grid_options defaults;
@@ -118,11 +121,11 @@ static void test_frame_in_millimetres_is_named(void **state)
     expect_message(&err, "f3.ply");
 }
 
-static void test_tiny_frame_and_far_frame_are_named(void **state)
+static void test_tiny_frame_is_named_and_far_frame_listed(void **state)
 {
     (void)state;
     float lo[3 * FRAMES], hi[3 * FRAMES];
-    mf_grid grid;
+    mf_sequence_grid grid;
     mf_error err;
     /* Frame 1 in kilometres: 1000 times smaller than the others. */
     walking_boxes(lo, hi);
@@ -132,18 +135,23 @@ static void test_tiny_frame_and_far_frame_are_named(void **state)
     }
     assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, frame_names, NULL, &grid, &err), MF_ERROR_INVALID);
     expect_message(&err, "f1.ply: its bounding box");
-    /* Frame 5 of the right size, 500 m away (another coordinate system). */
+    /* Frame 5 of the right size, 500 m away (another coordinate system): not
+     * refused, but listed, and the voxels are those of the body. */
     walking_boxes(lo, hi);
     lo[15] += 500.0f;
     hi[15] += 500.0f;
-    assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, frame_names, NULL, &grid, &err), MF_ERROR_INVALID);
-    expect_message(&err, "f5.ply: its centre lies");
-    expect_message(&err, "different coordinate systems");
-    /* A larger ratio lets it through. */
+    if (mf_grid_fit_frames(lo, hi, FRAMES, frame_names, NULL, &grid, &err) != MF_OK)
+        fail_msg("%s", err.message);
+    assert_int_equal(grid.far_count, 1);
+    assert_int_equal(grid.far_frames[0], 5);
+    assert_true(grid.far_jumps[0] > 200 && grid.far_jumps[0] < 300); /* 500 m over a 2.01 m body */
+    assert_true(fabs(grid.lattice.voxel_size - 1.8 / 112) < 1e-6);
+    /* A larger ratio lets it pass unlisted. */
     mf_grid_options options;
     mf_grid_options_default(&options);
-    options.outlier_ratio = 1000;
+    options.far_ratio = 1000;
     assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, frame_names, &options, &grid, &err), MF_OK);
+    assert_int_equal(grid.far_count, 0);
 }
 
 static void test_empty_frame_in_a_sequence_is_named(void **state)
@@ -155,7 +163,7 @@ static void test_empty_frame_in_a_sequence_is_named(void **state)
     assert_int_equal(mf_mesh_create(0, 0, 0, &empty, NULL), MF_OK);
     mf_mesh_compute_bounds(empty, lo + 6, hi + 6); /* +inf / -inf */
     mf_mesh_free(empty);
-    mf_grid grid;
+    mf_sequence_grid grid;
     mf_error err;
     assert_int_equal(mf_grid_fit_frames(lo, hi, FRAMES, frame_names, NULL, &grid, &err), MF_ERROR_INVALID);
     expect_message(&err, "f2.ply: no vertices to fit the grid around (an empty frame)");
@@ -507,10 +515,10 @@ static void test_motion_derived_values_stay_finite(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_sequence_grid_is_the_union_of_agreeing_frames),
+        cmocka_unit_test(test_sequence_windows_follow_a_walk),
         cmocka_unit_test(test_median_of_an_even_count_is_the_middle_mean),
         cmocka_unit_test(test_frame_in_millimetres_is_named),
-        cmocka_unit_test(test_tiny_frame_and_far_frame_are_named),
+        cmocka_unit_test(test_tiny_frame_is_named_and_far_frame_listed),
         cmocka_unit_test(test_empty_frame_in_a_sequence_is_named),
         cmocka_unit_test(test_memory_limit_is_refused_saying_how_much),
         cmocka_unit_test(test_empty_mesh_reads_and_voxelizes_to_nothing),

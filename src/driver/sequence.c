@@ -4,8 +4,8 @@
  *   read -> voxelize (parity count) -> distance field -> track (section 3)
  *   -> bind + interpolate (section 4; plus the non-rigid endpoint refinement and
  *   colour matching of refine.c, beyond the paper) -> write.
- * A first pass reads only the frames' bounds to fit one sequence grid. The
- * loop then holds the previous frame (mesh, pose, vertex binding) and the
+ * A first pass reads only the frames' bounds to fit one lattice of voxels
+ * (grid.c); each frame is voxelized in its own window of it. The loop then holds the previous frame (mesh, pose, vertex binding) and the
  * current one, never the sequence, so memory stays bounded however long
  * the sequence is; the tracked motion (about 1 kB a frame) is kept for
  * motion.json. Progress goes to a callback: the library never prints. */
@@ -204,7 +204,7 @@ typedef struct run_state {
     char *path_buffer;
     size_t path_size;
 
-    mf_grid grid;
+    mf_sequence_grid grid;     /* the lattice; frame i is voxelized in its own window */
     mf_reference_body *body;
     mf_tracker *tracker;
     mf_motion *motion;
@@ -318,8 +318,8 @@ static mf_status poll_cancel(const run_state *run, mf_error *err)
 }
 
 /* Pass 1: every frame's bounds, checked to belong together (a frame in
- * other units is named), for one grid over the sequence; the caller's
- * cancel is polled between the frames. */
+ * other units is named), for the sequence's lattice; the caller's cancel is
+ * polled between the frames. */
 static int poll_cancel_between_frames(void *user, size_t done, size_t total)
 {
     const run_state *run = user;
@@ -536,7 +536,7 @@ static mf_status refine_pair(run_state *run, size_t pair_start, const mf_pose *p
         mf_refine_options refine = o->refine_options;
         refine.no_displacement = !displace;
         refine.no_colors = !colors;
-        status = mf_refine_compute(mesh, moved, run->current, index_t2, run->grid.voxel_size, &refine,
+        status = mf_refine_compute(mesh, moved, run->current, index_t2, run->grid.lattice.voxel_size, &refine,
                                    &run->refinement, err);
     }
     run->stage_ms[MF_STAGE_REFINE] += now_ms() - start;
@@ -582,8 +582,11 @@ static mf_status track_input(run_state *run, size_t i, mf_error *err)
     if (status != MF_OK)
         return status;
     status = poll_cancel(run, err);
+    mf_grid window;
     if (status == MF_OK)
-        status = blame_file(mf_volume_build(run->incoming, &run->grid, &run->options.voxelize, &volume, err), path,
+        status = blame_file(mf_grid_window(&run->grid.lattice, run->incoming, &window, err), path, err);
+    if (status == MF_OK)
+        status = blame_file(mf_volume_build(run->incoming, &window, &run->options.voxelize, &volume, err), path,
                             err);
     double t2 = now_ms();
     run->stage_ms[MF_STAGE_VOXELIZE] += t2 - t1;
@@ -746,7 +749,7 @@ mf_status mf_sequence_run(const char *const *inputs, size_t input_count, const m
     if (status != MF_OK)
         goto cleanup;
     run.summary.grid = run.grid;
-    run.blend_width = run.options.blend_voxels * run.grid.voxel_size;
+    run.blend_width = run.options.blend_voxels * run.grid.lattice.voxel_size;
     status = mf_motion_create(input_count, &run.motion, err);
     if (status != MF_OK)
         goto cleanup;

@@ -53,6 +53,7 @@
 #include "base/mathx.h"
 #include "base/point_buckets.h"
 #include "track/track_internal.h"
+#include "volume/volume_internal.h"
 
 /* ---------------------------------------------------------------------
  * The options: midframe's defaults (written here only; the command-line
@@ -239,6 +240,34 @@ static int same_grid(const mf_grid *a, const mf_grid *b)
     return a->voxel_size == b->voxel_size;
 }
 
+/* Moves a pose between the body window's voxel coordinates and a frame
+ * window's (sign -1: into the frame's): windows of one lattice differ by a
+ * whole-voxel offset, and the torso translation carries every segment, so
+ * shifting it moves the whole reference. Translations are whole voxels, so
+ * the round trip is exact. */
+static void shift_pose(mf_pose *pose, const double offset[3], double sign)
+{
+    for (int a = 0; a < 3; a++)
+        pose->translation[a] += sign * offset[a];
+}
+
+/* The frame's window relative to the body's (whole voxels), or an error. */
+static mf_status frame_offset(const mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                              double out_offset[3], mf_error *err)
+{
+    const mf_grid *body = &t->body->grid, *frame = &volume->grid;
+    if (!same_grid(frame, &field->grid))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: frame %zu: its volume and distance field are on different grids",
+                             t->frames_done);
+    if (!mf__grid_lattice_offset(body, frame, out_offset))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: frame %zu is not on the reference body's lattice (voxel size %.9g against "
+                             "%.9g, or its window origin is not a whole number of voxels from the body's)",
+                             t->frames_done, frame->voxel_size, body->voxel_size);
+    return MF_OK;
+}
+
 /* Searches one segment (frame 0 is only scored) and moves the pose there. */
 static mf_status track_segment(mf_tracker *t, int segment, const mf_volume *volume, const mf_distance_field *field,
                                double *out_cost, mf_error *err)
@@ -261,23 +290,13 @@ static mf_status track_segment(mf_tracker *t, int segment, const mf_volume *volu
     return status;
 }
 
-static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
-                               mf_motion_frame *out_frame, mf_error *err)
+/* The sweeps of one frame: per level of the tree, the surface assignment
+ * (two-sided cost) and each segment's search; lost-limb recovery after the
+ * first sweep. */
+static mf_status search_sweeps(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                               double costs[MF_SEGMENT_COUNT], mf_error *err)
 {
-    if (!same_grid(&volume->grid, &t->body->grid) || !same_grid(&field->grid, &t->body->grid))
-        return mf__error_set(err, MF_ERROR_INVALID,
-                             "tracking: frame %zu is not on the reference body's grid", t->frames_done);
-    if (volume->occupied_count == 0)
-        return mf__error_set(err, MF_ERROR_INVALID, "tracking: frame %zu has no occupied voxel", t->frames_done);
-    struct timespec started;
-    clock_gettime(CLOCK_MONOTONIC, &started);
-    mf_pose last = t->pose;
-    if (t->options.predict && t->frames_done >= 2)
-        predict_pose(&t->pose, &t->previous, &t->pose);
-    t->search.evaluations = 0;
-    t->recovered = 0;
-    double costs[MF_SEGMENT_COUNT];
-    mf_status status = MF_OK;
+    mf_status status;
     for (int level = 0; level < LEVEL_COUNT * t->options.passes; level++) {
         if (t->options.cost == MF_TRACK_COST_TWO_SIDED) {
             status = mf__tracker_assign_surface(t, volume, err);
@@ -298,20 +317,51 @@ static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_
                 return status;
         }
     }
+    return MF_OK;
+}
+
+static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                               mf_motion_frame *out_frame, mf_error *err)
+{
+    double offset[3];
+    mf_status status = frame_offset(t, volume, field, offset, err);
+    if (status != MF_OK)
+        return status;
+    if (volume->occupied_count == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "tracking: frame %zu has no occupied voxel", t->frames_done);
+    struct timespec started;
+    clock_gettime(CLOCK_MONOTONIC, &started);
+    mf_pose last = t->pose;
+    if (t->options.predict && t->frames_done >= 2)
+        predict_pose(&t->pose, &t->previous, &t->pose);
+    /* The search runs in the frame window's voxels, where its volume and
+     * field are read; the pose goes back to the body's afterwards. */
+    shift_pose(&t->pose, offset, -1);
+    mf_pose last_here = last;
+    shift_pose(&last_here, offset, -1);
+    t->search.evaluations = 0;
+    t->recovered = 0;
+    double costs[MF_SEGMENT_COUNT];
+    status = search_sweeps(t, volume, field, costs, err);
+    if (status != MF_OK)
+        return status;
     memset(out_frame, 0, sizeof *out_frame);
     memcpy(out_frame->cost, costs, sizeof costs);
     if (t->frames_done > 0)
-        mf__tracker_hold_lost_segments(t, volume, &last, out_frame->cost);
-    mf__tracker_measure_inside_share(t, out_frame->inside_share);
+        mf__tracker_hold_lost_segments(t, volume, &last_here, out_frame->cost);
+    shift_pose(&t->pose, offset, 1);
+    mf__tracker_measure_inside_share(t, out_frame->inside_share); /* on the body's window */
     out_frame->pose = t->pose;
     mf_v3_scale(out_frame->pose.translation, t->pose.translation, t->body->grid.voxel_size);
     mf_pose_apply_rig(&t->body->rest, &out_frame->pose, &out_frame->posed);
     out_frame->evaluations = t->search.evaluations;
     out_frame->recovered = t->recovered;
     if (t->options.reanchor && t->frames_done > 0) {
-        mf_status status_reanchor = mf__tracker_reanchor(t, volume, err);
-        if (status_reanchor != MF_OK)
-            return status_reanchor;
+        shift_pose(&t->pose, offset, -1); /* the frame's voxels, carried back to rest coordinates */
+        status = mf__tracker_reanchor(t, volume, err);
+        shift_pose(&t->pose, offset, 1);
+        if (status != MF_OK)
+            return status;
     }
     t->previous = last;
     t->frames_done++;

@@ -1,10 +1,15 @@
-/* The sequence grid: one regular grid of cubic voxels around the union of all
- * frames' bounding boxes (plus a margin for the motion search), shared by every
- * volume of a sequence so that voxel positions map back to mesh coordinates
- * through one origin and one voxel size. Before fitting, mf_grid_fit_frames
- * compares each frame's box with the median frame's (a robust reference: a
- * few bad frames cannot move it), so a frame in other units or another
- * coordinate system is named instead of silently inflating the grid.
+/* The voxels of a sequence (the volumes of Xu, Yamasaki and Aizawa's
+ * tracker, section 3): one global lattice of cubic voxels, and for each frame
+ * a window of it -- the lattice voxels around that frame's own box plus a
+ * margin for the motion search -- so voxel positions of every frame map back
+ * to mesh coordinates through one voxel size and whole-voxel offsets. The
+ * voxel size follows the body: each frame's own box gives a size (resolution
+ * voxels along its padded longest side) and the median is taken, so neither
+ * a frame far off the others nor a long walk across the stage coarsens the
+ * voxels, and memory is per window. Before fitting, each frame's box is
+ * compared with the median frame's (a robust reference: a few bad frames
+ * cannot move it), so a frame in other units is named; a frame whose centre
+ * jumps off the path of its neighbours is listed for a warning.
  *
  * Voxel (i, j, k) covers [origin + i*s, origin + (i+1)*s) per axis; its centre
  * is at the integer voxel coordinates (i, j, k), so
@@ -26,6 +31,7 @@ void mf_grid_options_default(mf_grid_options *out_options)
     out_options->resolution = 128;
     out_options->margin = 8;
     out_options->outlier_ratio = 10.0;
+    out_options->far_ratio = 2.0;
 }
 
 size_t mf_grid_voxel_count(const mf_grid *grid)
@@ -106,6 +112,106 @@ mf_status mf__grid_check(const mf_grid *grid, mf_error *err)
     return MF_OK;
 }
 
+static mf_status check_memory(const int32_t dims[3], double max_memory, mf_error *err)
+{
+    double limit = max_memory > 0 ? max_memory : 0.5 * physical_memory_bytes();
+    double need = mf__grid_frame_bytes(dims);
+    if (need > limit)
+        return mf__error_set(err, MF_ERROR_LIMIT,
+                             "grid: %d x %d x %d voxels would need up to %.1f MiB per frame, above the limit of "
+                             "%.1f MiB",
+                             (int)dims[0], (int)dims[1], (int)dims[2], need / 1048576.0, limit / 1048576.0);
+    return MF_OK;
+}
+
+static mf_status check_box(const float bounds_min[3], const float bounds_max[3], mf_error *err)
+{
+    for (int a = 0; a < 3; a++) {
+        if (!isfinite(bounds_min[a]) || !isfinite(bounds_max[a]))
+            return mf__error_set(err, MF_ERROR_INVALID, "grid: the bounding box is not finite (empty mesh?)");
+        if (bounds_min[a] > bounds_max[a])
+            return mf__error_set(err, MF_ERROR_INVALID, "grid: bounding box min > max on axis %d", a);
+    }
+    return MF_OK;
+}
+
+/* The voxel size of one box: options->voxel_size, or the box's longest side
+ * over the resolution less both margins (so the padded box has `resolution`
+ * voxels along it). out_longest_axis: that side's axis. */
+static mf_status box_voxel_size(const float bounds_min[3], const float bounds_max[3], const mf_grid_options *options,
+                                double *out_size, int *out_longest_axis, mf_error *err)
+{
+    int margin = options->margin, resolution = options->resolution;
+    if (margin < 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: a margin of %d voxels (it must be >= 0)", margin);
+    mf_status status = check_box(bounds_min, bounds_max, err);
+    if (status != MF_OK)
+        return status;
+    double longest = 0;
+    *out_longest_axis = 0;
+    for (int a = 0; a < 3; a++) {
+        double extent = (double)bounds_max[a] - (double)bounds_min[a];
+        if (extent > longest) {
+            longest = extent;
+            *out_longest_axis = a;
+        }
+    }
+    if (margin > MF__GRID_MAX_DIM)
+        return mf__error_set(err, MF_ERROR_LIMIT, "grid: margin of %d voxels is too large", margin);
+    if (options->voxel_size != 0) {
+        if (!(isfinite(options->voxel_size) && options->voxel_size > 0))
+            return mf__error_set(err, MF_ERROR_INVALID, "grid: voxel size %g is not a positive number",
+                                 options->voxel_size);
+        *out_size = options->voxel_size;
+        return MF_OK;
+    }
+    if (resolution <= 2 * margin)
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "grid: resolution %d leaves no voxels inside a margin of %d on each side", resolution,
+                             margin);
+    if (resolution > MF__GRID_MAX_DIM)
+        return mf__error_set(err, MF_ERROR_LIMIT, "grid: resolution %d is above the limit of %d", resolution,
+                             MF__GRID_MAX_DIM);
+    if (!(longest > 0))
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: the bounding box is a single point; give a voxel size");
+    *out_size = longest / (double)(resolution - 2 * margin);
+    return MF_OK;
+}
+
+/* Rounding slack of the voxel arithmetic below (in voxels): a box side that
+ * is a whole number of voxels up to rounding takes that many, not one more. */
+#define VOXEL_SLACK 1e-6
+
+/* A grid of voxels of `size` centred on the box, the margin on every side;
+ * exact_axis >= 0 gets exactly `exact_inner` voxels inside the margins. */
+static mf_status centred_grid(const float bounds_min[3], const float bounds_max[3], double size, int margin,
+                              int exact_axis, int exact_inner, mf_grid *out_grid, mf_error *err)
+{
+    mf_grid grid;
+    grid.voxel_size = size;
+    for (int a = 0; a < 3; a++) {
+        double extent = (double)bounds_max[a] - (double)bounds_min[a];
+        double inner = ceil(extent / size - VOXEL_SLACK);
+        if (inner < 1)
+            inner = 1;
+        if (a == exact_axis)
+            inner = exact_inner; /* exact, whatever the rounding of extent / size */
+        double dims = inner + 2.0 * margin;
+        if (!(dims <= MF__GRID_MAX_DIM))
+            return mf__error_set(err, MF_ERROR_LIMIT,
+                                 "grid: %.0f voxels along axis %d (voxel size %g) is above the limit of %d", dims, a,
+                                 size, MF__GRID_MAX_DIM);
+        grid.dims[a] = (int32_t)dims;
+        /* Centre the box in the grid so the margin is the same on both sides. */
+        double centre = 0.5 * ((double)bounds_min[a] + (double)bounds_max[a]);
+        grid.origin[a] = centre - 0.5 * dims * size;
+    }
+    mf_status status = mf__grid_check(&grid, err);
+    if (status == MF_OK)
+        *out_grid = grid;
+    return status;
+}
+
 mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
                       const mf_grid_options *options, mf_grid *out_grid, mf_error *err)
 {
@@ -114,78 +220,104 @@ mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
         mf_grid_options_default(&defaults);
         options = &defaults;
     }
-    int margin = options->margin, resolution = options->resolution;
-    if (margin < 0)
-        return mf__error_set(err, MF_ERROR_INVALID, "grid: a margin of %d voxels (it must be >= 0)", margin);
-
-    double extent[3], longest = 0;
-    int longest_axis = 0;
-    for (int a = 0; a < 3; a++) {
-        if (!isfinite(bounds_min[a]) || !isfinite(bounds_max[a]))
-            return mf__error_set(err, MF_ERROR_INVALID, "grid: the bounding box is not finite (empty mesh?)");
-        if (bounds_min[a] > bounds_max[a])
-            return mf__error_set(err, MF_ERROR_INVALID, "grid: bounding box min > max on axis %d", a);
-        extent[a] = (double)bounds_max[a] - (double)bounds_min[a];
-        if (extent[a] > longest) {
-            longest = extent[a];
-            longest_axis = a;
-        }
-    }
-    if (margin > MF__GRID_MAX_DIM)
-        return mf__error_set(err, MF_ERROR_LIMIT, "grid: margin of %d voxels is too large", margin);
-
     double size;
-    if (options->voxel_size != 0) {
-        if (!(isfinite(options->voxel_size) && options->voxel_size > 0))
-            return mf__error_set(err, MF_ERROR_INVALID, "grid: voxel size %g is not a positive number",
-                                 options->voxel_size);
-        size = options->voxel_size;
-    } else {
-        if (resolution <= 2 * margin)
-            return mf__error_set(err, MF_ERROR_INVALID,
-                                 "grid: resolution %d leaves no voxels inside a margin of %d on each side",
-                                 resolution, margin);
-        if (resolution > MF__GRID_MAX_DIM)
-            return mf__error_set(err, MF_ERROR_LIMIT, "grid: resolution %d is above the limit of %d",
-                                 resolution, MF__GRID_MAX_DIM);
-        if (!(longest > 0))
-            return mf__error_set(err, MF_ERROR_INVALID,
-                                 "grid: the bounding box is a single point; give a voxel size");
-        size = longest / (double)(resolution - 2 * margin);
-    }
-
-    mf_grid grid;
-    grid.voxel_size = size;
-    for (int a = 0; a < 3; a++) {
-        double inner = ceil(extent[a] / size);
-        if (inner < 1)
-            inner = 1;
-        if (options->voxel_size == 0 && a == longest_axis)
-            inner = resolution - 2 * margin; /* exact, whatever the rounding of extent / size */
-        double dims = inner + 2.0 * margin;
-        if (!(dims <= MF__GRID_MAX_DIM))
-            return mf__error_set(err, MF_ERROR_LIMIT,
-                                 "grid: %.0f voxels along axis %d (voxel size %g) is above the limit of %d",
-                                 dims, a, size, MF__GRID_MAX_DIM);
-        grid.dims[a] = (int32_t)dims;
-        /* Centre the box in the grid so the margin is the same on both sides. */
-        double centre = 0.5 * ((double)bounds_min[a] + (double)bounds_max[a]);
-        grid.origin[a] = centre - 0.5 * dims * size;
-    }
-    mf_status status = mf__grid_check(&grid, err);
+    int longest_axis;
+    mf_status status = box_voxel_size(bounds_min, bounds_max, options, &size, &longest_axis, err);
     if (status != MF_OK)
         return status;
+    int exact_axis = options->voxel_size == 0 ? longest_axis : -1;
+    mf_grid grid;
+    status = centred_grid(bounds_min, bounds_max, size, options->margin, exact_axis,
+                          options->resolution - 2 * options->margin, &grid, err);
+    if (status == MF_OK)
+        status = check_memory(grid.dims, options->max_memory, err);
+    if (status == MF_OK)
+        *out_grid = grid;
+    return status;
+}
 
-    double limit = options->max_memory > 0 ? options->max_memory : 0.5 * physical_memory_bytes();
-    double need = mf__grid_frame_bytes(grid.dims);
-    if (need > limit)
-        return mf__error_set(err, MF_ERROR_LIMIT,
-                             "grid: %d x %d x %d voxels would need up to %.1f MiB per frame, above the limit of "
-                             "%.1f MiB",
-                             (int)grid.dims[0], (int)grid.dims[1], (int)grid.dims[2], need / 1048576.0,
-                             limit / 1048576.0);
-    *out_grid = grid;
+/* ------------------------------------------------------------ windows */
+
+static mf_status check_lattice(const mf_lattice *lattice, mf_error *err)
+{
+    if (!(isfinite(lattice->voxel_size) && lattice->voxel_size > 0))
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: lattice voxel size %g is not a positive number",
+                             lattice->voxel_size);
+    for (int a = 0; a < 3; a++) {
+        if (!isfinite(lattice->origin[a]))
+            return mf__error_set(err, MF_ERROR_INVALID, "grid: the lattice origin is not finite");
+    }
+    if (lattice->margin < 0 || lattice->margin > MF__GRID_MAX_DIM)
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: a margin of %d voxels (0 to %d)", lattice->margin,
+                             MF__GRID_MAX_DIM);
     return MF_OK;
+}
+
+/* Lattice offsets stay exact integers in a double, and window origins keep
+ * sub-voxel precision, within this many voxels of the lattice origin. */
+#define WINDOW_MAX_OFFSET 2147483648.0
+
+/* The window of one box: the lattice voxels it touches plus the margin. */
+static mf_status box_window(const mf_lattice *lattice, const float bounds_min[3], const float bounds_max[3],
+                            mf_grid *out_window, mf_error *err)
+{
+    mf_status status = check_lattice(lattice, err);
+    if (status == MF_OK)
+        status = check_box(bounds_min, bounds_max, err);
+    if (status != MF_OK)
+        return status;
+    const double s = lattice->voxel_size;
+    const int m = lattice->margin;
+    mf_grid window;
+    window.voxel_size = s;
+    for (int a = 0; a < 3; a++) {
+        double first = floor(((double)bounds_min[a] - lattice->origin[a]) / s + VOXEL_SLACK) - m;
+        double end = ceil(((double)bounds_max[a] - lattice->origin[a]) / s - VOXEL_SLACK) + m;
+        if (end < first + 2.0 * m + 1)
+            end = first + 2.0 * m + 1; /* a flat side still gets one voxel inside the margins */
+        if (!(fabs(first) < WINDOW_MAX_OFFSET && fabs(end) < WINDOW_MAX_OFFSET))
+            return mf__error_set(err, MF_ERROR_LIMIT, "grid: the box lies %.3g voxels from the lattice origin "
+                                 "(at most %.0f)", fabs(first) > fabs(end) ? fabs(first) : fabs(end),
+                                 WINDOW_MAX_OFFSET);
+        if (!(end - first <= MF__GRID_MAX_DIM))
+            return mf__error_set(err, MF_ERROR_LIMIT,
+                                 "grid: %.0f voxels along axis %d (voxel size %g) is above the limit of %d",
+                                 end - first, a, s, MF__GRID_MAX_DIM);
+        window.dims[a] = (int32_t)(end - first);
+        window.origin[a] = lattice->origin[a] + first * s;
+    }
+    status = mf__grid_check(&window, err);
+    if (status == MF_OK)
+        status = check_memory(window.dims, lattice->max_memory, err);
+    if (status == MF_OK)
+        *out_window = window;
+    return status;
+}
+
+mf_status mf_grid_window(const mf_lattice *lattice, const mf_mesh *mesh, mf_grid *out_window, mf_error *err)
+{
+    assert(lattice && mesh && out_window);
+    if (mesh->vertex_count == 0)
+        return mf__error_set(err, MF_ERROR_INVALID, "grid: no vertices to place a window around (an empty frame)");
+    float lo[3], hi[3];
+    mf_mesh_compute_bounds(mesh, lo, hi);
+    return box_window(lattice, lo, hi, out_window, err);
+}
+
+int mf__grid_lattice_offset(const mf_grid *from, const mf_grid *to, double out_offset[3])
+{
+    assert(from && to && out_offset);
+    double s = from->voxel_size;
+    if (!(s > 0) || !(fabs(to->voxel_size - s) <= 1e-12 * s))
+        return 0;
+    for (int a = 0; a < 3; a++) {
+        double offset = (to->origin[a] - from->origin[a]) / s;
+        double whole = round(offset);
+        if (!(fabs(offset - whole) <= 1e-6))
+            return 0;
+        out_offset[a] = whole;
+    }
+    return 1;
 }
 
 static int compare_doubles(const void *a, const void *b)
@@ -225,29 +357,25 @@ static double box_diagonal(const float *lo, const float *hi)
     return sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
 }
 
-/* Names the first frame that strays more than ratio from the median frame. */
-static mf_status check_frames_agree(const float *bounds_min, const float *bounds_max, size_t count,
-                                    const char *const *names, double ratio, mf_error *err)
+
+/* ------------------------------------------------------------ the sequence */
+
+/* Names the first frame whose box is more than ratio times larger or
+ * smaller than the median frame's (another unit); out_diagonal: the
+ * median diagonal, the body's size. */
+static mf_status check_frame_sizes(const float *bounds_min, const float *bounds_max, size_t count,
+                                   const char *const *names, double ratio, double *scratch, double *out_diagonal,
+                                   mf_error *err)
 {
-    double *scratch = malloc(count * sizeof *scratch);
-    if (!scratch)
-        return mf__error_set(err, MF_ERROR_NOMEM, "grid: out of memory for %zu frame boxes", count);
     for (size_t i = 0; i < count; i++)
         scratch[i] = box_diagonal(bounds_min + 3 * i, bounds_max + 3 * i);
     double diagonal = median_of(scratch, count);
-    double centre[3];
-    for (int a = 0; a < 3; a++) {
-        for (size_t i = 0; i < count; i++)
-            scratch[i] = 0.5 * ((double)bounds_min[3 * i + a] + (double)bounds_max[3 * i + a]);
-        centre[a] = median_of(scratch, count);
-    }
-    free(scratch);
-    if (!(diagonal > 0))
-        return MF_OK; /* most frames are single points: nothing to compare with */
+    *out_diagonal = diagonal;
+    if (!(ratio > 0) || !(diagonal > 0))
+        return MF_OK; /* no check, or most frames are single points: nothing to compare with */
     char buffer[32];
     for (size_t i = 0; i < count; i++) {
-        const float *lo = bounds_min + 3 * i, *hi = bounds_max + 3 * i;
-        double d = box_diagonal(lo, hi);
+        double d = box_diagonal(bounds_min + 3 * i, bounds_max + 3 * i);
         if (d > ratio * diagonal || d * ratio < diagonal) {
             char scale[48];
             if (d > diagonal)
@@ -261,22 +389,111 @@ static mf_status check_frames_agree(const float *bounds_min, const float *bounds
                                  "(%.6g); are the frames in different units?",
                                  frame_name(names, i, buffer, sizeof buffer), d, scale, diagonal);
         }
-        double offset[3];
-        for (int a = 0; a < 3; a++)
-            offset[a] = 0.5 * ((double)lo[a] + (double)hi[a]) - centre[a];
-        double distance = sqrt(offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2]);
-        if (distance > ratio * diagonal)
-            return mf__error_set(err, MF_ERROR_INVALID,
-                                 "%s: its centre lies %.6g from the median frame centre, %.0f times the median "
-                                 "frame's diagonal (%.6g); are the frames in different coordinate systems?",
-                                 frame_name(names, i, buffer, sizeof buffer), distance, distance / diagonal,
-                                 diagonal);
+    }
+    return MF_OK;
+}
+
+/* The voxel size that follows the body: options->voxel_size, or the median
+ * over frames of each frame's own (mf_grid_fit's rule on its own box), so
+ * neither a far frame nor a long path across the stage coarsens it. */
+static mf_status body_voxel_size(const float *bounds_min, const float *bounds_max, size_t count,
+                                 const char *const *names, const mf_grid_options *options, double *scratch,
+                                 double *out_size, mf_error *err)
+{
+    char buffer[32];
+    for (size_t i = 0; i < count; i++) {
+        int axis;
+        mf_status status = box_voxel_size(bounds_min + 3 * i, bounds_max + 3 * i, options, &scratch[i], &axis, err);
+        if (status != MF_OK) {
+            char message[MF_ERROR_MESSAGE_SIZE];
+            snprintf(message, sizeof message, "%s", err ? err->message : "");
+            return mf__error_set(err, status, "%s: %s", frame_name(names, i, buffer, sizeof buffer), message);
+        }
+    }
+    *out_size = options->voxel_size != 0 ? options->voxel_size : median_of(scratch, count);
+    return MF_OK;
+}
+
+static double centre_distance(const float *lo, const float *hi, size_t i, size_t j)
+{
+    double d2 = 0;
+    for (int a = 0; a < 3; a++) {
+        double d = 0.5 * (((double)lo[3 * i + a] + hi[3 * i + a]) - ((double)lo[3 * j + a] + hi[3 * j + a]));
+        d2 += d * d;
+    }
+    return sqrt(d2);
+}
+
+/* Frame i is far when its box centre lies more than limit from each
+ * neighbour's while the neighbours (or, at either end, the one neighbour
+ * and its other neighbour) lie within limit of each other: a one-frame jump
+ * off a path, not steady motion however fast. */
+static int frame_is_far(const float *lo, const float *hi, size_t count, size_t i, double limit, double *out_jump)
+{
+    if (count < 3)
+        return 0; /* two frames: no telling which one jumped */
+    size_t a, b;
+    double jump;
+    if (i == 0 || i + 1 == count) {
+        a = i == 0 ? 1 : count - 2;
+        b = i == 0 ? 2 : count - 3;
+        jump = centre_distance(lo, hi, i, a);
+    } else {
+        a = i - 1;
+        b = i + 1;
+        double before = centre_distance(lo, hi, i, a), after = centre_distance(lo, hi, i, b);
+        jump = before < after ? before : after;
+    }
+    *out_jump = jump;
+    return jump > limit && centre_distance(lo, hi, a, b) <= limit;
+}
+
+static void find_far_frames(const float *lo, const float *hi, size_t count, double body_size, double ratio,
+                            mf_sequence_grid *out)
+{
+    out->far_count = 0;
+    if (!(ratio > 0) || !(body_size > 0))
+        return;
+    for (size_t i = 0; i < count; i++) {
+        double jump;
+        if (!frame_is_far(lo, hi, count, i, ratio * body_size, &jump))
+            continue;
+        if (out->far_count < MF_GRID_FAR_LISTED) {
+            out->far_frames[out->far_count] = i;
+            out->far_jumps[out->far_count] = jump / body_size;
+        }
+        out->far_count++;
+    }
+}
+
+/* Every frame's window, for the largest one and the memory check before
+ * anything is voxelized; frame 0's is kept. */
+static mf_status fit_windows(const float *bounds_min, const float *bounds_max, size_t count,
+                             const char *const *names, mf_sequence_grid *out, mf_error *err)
+{
+    char buffer[32];
+    out->window_bytes = 0;
+    for (size_t i = 0; i < count; i++) {
+        mf_grid window;
+        mf_status status = box_window(&out->lattice, bounds_min + 3 * i, bounds_max + 3 * i, &window, err);
+        if (status != MF_OK) {
+            char message[MF_ERROR_MESSAGE_SIZE];
+            snprintf(message, sizeof message, "%s", err ? err->message : "");
+            return mf__error_set(err, status, "%s: %s", frame_name(names, i, buffer, sizeof buffer), message);
+        }
+        if (i == 0)
+            out->first = window;
+        double bytes = mf__grid_frame_bytes(window.dims);
+        if (bytes > out->window_bytes) {
+            out->window_bytes = bytes;
+            memcpy(out->largest, window.dims, sizeof window.dims);
+        }
     }
     return MF_OK;
 }
 
 mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, size_t count,
-                             const char *const *names, const mf_grid_options *options, mf_grid *out_grid,
+                             const char *const *names, const mf_grid_options *options, mf_sequence_grid *out_grid,
                              mf_error *err)
 {
     assert(bounds_min && bounds_max && out_grid);
@@ -288,28 +505,41 @@ mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, s
         options = &defaults;
     }
     char buffer[32];
-    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (size_t i = 0; i < count; i++) {
-        const float *flo = bounds_min + 3 * i, *fhi = bounds_max + 3 * i;
-        if (!box_is_usable(flo, fhi))
+        if (!box_is_usable(bounds_min + 3 * i, bounds_max + 3 * i))
             return mf__error_set(err, MF_ERROR_INVALID, "%s: no vertices to fit the grid around (an empty frame)",
                                  frame_name(names, i, buffer, sizeof buffer));
-        for (int a = 0; a < 3; a++) {
-            lo[a] = flo[a] < lo[a] ? flo[a] : lo[a];
-            hi[a] = fhi[a] > hi[a] ? fhi[a] : hi[a];
-        }
     }
-    double ratio = options->outlier_ratio;
-    if (ratio > 0) {
-        mf_status status = check_frames_agree(bounds_min, bounds_max, count, names, ratio, err);
-        if (status != MF_OK)
-            return status;
-    }
-    return mf_grid_fit(lo, hi, options, out_grid, err);
+    double *scratch = malloc(count * sizeof *scratch);
+    if (!scratch)
+        return mf__error_set(err, MF_ERROR_NOMEM, "grid: out of memory for %zu frame boxes", count);
+    mf_sequence_grid fit;
+    memset(&fit, 0, sizeof fit);
+    double size = 0;
+    mf_status status = check_frame_sizes(bounds_min, bounds_max, count, names, options->outlier_ratio, scratch,
+                                         &fit.body_size, err);
+    if (status == MF_OK)
+        status = body_voxel_size(bounds_min, bounds_max, count, names, options, scratch, &size, err);
+    free(scratch);
+    mf_grid first;
+    if (status == MF_OK) /* the lattice's phase: frame 0 centred in its window */
+        status = centred_grid(bounds_min, bounds_max, size, options->margin, -1, 0, &first, err);
+    if (status != MF_OK)
+        return status;
+    memcpy(fit.lattice.origin, first.origin, sizeof first.origin);
+    fit.lattice.voxel_size = size;
+    fit.lattice.margin = options->margin;
+    fit.lattice.max_memory = options->max_memory;
+    status = fit_windows(bounds_min, bounds_max, count, names, &fit, err);
+    if (status != MF_OK)
+        return status;
+    find_far_frames(bounds_min, bounds_max, count, fit.body_size, options->far_ratio, &fit);
+    *out_grid = fit;
+    return MF_OK;
 }
 
 mf_status mf_grid_fit_sequence(const char *const *paths, size_t count, const mf_grid_options *options,
-                               mf_grid_progress_fn progress, void *progress_user, mf_grid *out_grid,
+                               mf_grid_progress_fn progress, void *progress_user, mf_sequence_grid *out_grid,
                                mf_error *err)
 {
     assert(paths && out_grid);

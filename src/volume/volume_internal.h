@@ -13,6 +13,11 @@
  * voxel count within 32-bit linear indices. */
 mf_status mf__grid_check(const mf_grid *grid, mf_error *err);
 
+/* The offset of grid `to`'s origin from grid `from`'s, in whole voxels of
+ * their one lattice: 1 when both have the same voxel size (up to rounding)
+ * and the offset is an integer within 1e-6 voxels, else 0. */
+int mf__grid_lattice_offset(const mf_grid *from, const mf_grid *to, double out_offset[3]);
+
 /* Allocates a per-voxel array (zero-filled when zeroed), freed with free().
  * Large ones are aligned and marked for transparent huge pages where the
  * system has them: one page fault per 2 MiB instead of per 4 KiB. */

@@ -39,14 +39,18 @@ says err "midframe: error: $tmp/mm.off: its bounding box (diagonal 2009.98) is 1
 says err "are the frames in different units?" "mm frame hint"
 [ -e "$tmp/v1" ] && fail "a refused sequence creates no output folder"
 box "$tmp/far.off" 99.6 0 -0.2 100.4 1.8 0.2
-expect 2 "a frame 100 m away" "$cli" voxelize -q "$tmp/seq/a.off" "$tmp/far.off" "$tmp/seq/b.off" -o "$tmp/v1"
-says err "$tmp/far.off: its centre lies 100" "far frame message"
+# A frame 100 m away is not refused (a stage may be that large) but named;
+# its window is its own, so the voxels stay those of the body.
+expect 0 "a frame 100 m away" "$cli" voxelize "$tmp/seq/a.off" "$tmp/far.off" "$tmp/seq/b.off" -o "$tmp/v1"
+says err "midframe: warning: $tmp/far.off (frame 1): its box lies 49.8 body sizes from its neighbours'" "far frame warning"
+says out "grid: voxels of 0.0160714, frame 0's window 66 x 128 x 41" "far frame: body-sized voxels and window"
+rm -r "$tmp/v1"
 expect 0 "the metre frames alone" "$cli" voxelize -q -s 0.05 "$tmp/seq/a.off" "$tmp/seq/b.off" -o "$tmp/v1"
 [ -s "$tmp/v1/a_voxels.ply" ] && [ -s "$tmp/v1/b_voxels.ply" ] || fail "the point clouds are written"
 
 # --- more memory than --max-memory: refused before allocating, saying how much
 expect 2 "voxel size over --max-memory" "$cli" voxelize -q -s 0.002 --max-memory 64 "$tmp/seq/a.off" -o "$tmp/v2"
-says err "midframe: error: grid: 417 x 916 x 217 voxels would need up to 1029.1 MiB per frame, above the limit of 64.0 MiB" "memory message"
+says err "midframe: error: $tmp/seq/a.off: grid: 417 x 916 x 217 voxels would need up to 1029.1 MiB per frame, above the limit of 64.0 MiB" "memory message"
 [ -e "$tmp/v2" ] && fail "a refused grid creates no output folder"
 expect 2 "resolution over --max-memory" "$cli" voxelize -q -r 2000 --max-memory 100 "$tmp/seq/a.off" -o "$tmp/v2"
 says err "would need up to" "resolution memory message"

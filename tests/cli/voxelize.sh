@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `midframe voxelize` end to end: one grid around all frames, point clouds of
+# `midframe voxelize` end to end: one lattice for all frames, point clouds of
 # the occupied voxel centres (counts and bounds known exactly for boxes on a
 # 0.125 lattice), Euclidean distances, and the refusals (an output that is, or
 # links to, an input; two inputs of one name; bad options; missing files).
@@ -20,10 +20,10 @@ rm "$tmp/a.obj"
 box_obj "$tmp/b.obj" closed 1 0 0 2 1 3
 a="$tmp/a.ply" b="$tmp/b.obj" out="$tmp/clouds"
 
-# -r 40 around both frames: z spans 3 units in 40 - 2 x 8 (margin) voxels of
-# 0.125, so both clouds sit on one lattice of centres at 0.0625 + 0.125 k;
-# every voxel a face passes through is occupied too: 10 x 10 x 10 and 10 x 10 x 26.
-expect 0 "voxelize two frames" "$cli" voxelize -q -r 40 "$a" "$b" -o "$out"
+# Voxels of 0.125: each frame in its own window of one lattice, so both
+# clouds sit on one lattice of centres at 0.0625 + 0.125 k; every voxel a
+# face passes through is occupied too: 10 x 10 x 10 and 10 x 10 x 26.
+expect 0 "voxelize two frames" "$cli" voxelize -q -s 0.125 "$a" "$b" -o "$out"
 expect 0 "info on the clouds" "$cli" info "$out/a_voxels.ply" "$out/b_voxels.ply"
 has_value a_voxels.ply vertices 1000
 has_value a_voxels.ply triangles 0
