@@ -234,6 +234,120 @@ static void test_whole_voxel_shift_is_found_exactly(void **state)
     mf_synth_free(synth);
 }
 
+/* The pose does not depend on where a frame's window sits on the lattice:
+ * frames 1 and 2 of a walk, each on its own window and on that window moved
+ * by whole voxels (and grown), give the same motion, re-anchoring or not. A
+ * window off the lattice, or of another voxel size, is refused by frame. */
+static void build_on(const mf_mesh *mesh, const mf_grid *grid, mf_volume **out_volume, mf_distance_field **out_field)
+{
+    mf_error err;
+    if (mf_volume_build(mesh, grid, NULL, out_volume, &err) != MF_OK ||
+        mf_distance_build(*out_volume, MF_DISTANCE_L1, out_field, &err) != MF_OK)
+        fail_msg("%s", err.message);
+}
+
+static void track_windows(const mf_reference_body *body, const mf_track_options *options, mf_volume *const *volumes,
+                          mf_distance_field *const *fields, mf_motion_frame out[3])
+{
+    mf_tracker *tracker = NULL;
+    mf_error err;
+    assert_int_equal(mf_tracker_create(body, options, &tracker, &err), MF_OK);
+    for (int i = 0; i < 3; i++)
+        if (mf_tracker_track_frame(tracker, volumes[i], fields[i], &out[i], &err) != MF_OK)
+            fail_msg("frame %d: %s", i, err.message);
+    mf_tracker_free(tracker);
+}
+
+static void test_shifted_window_gives_the_same_pose(void **state)
+{
+    (void)state;
+    mf_synth_options o;
+    mf_synth_options_default(&o);
+    o.motion = MF_SYNTH_MOTION_WALK;
+    o.frames = 9;
+    o.resolution = 96;
+    mf_synth *synth = NULL;
+    mf_error err;
+    assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
+    mf_rig rig;
+    mf_synth_rest_rig(synth, &rig);
+    mf_mesh *meshes[3] = {NULL};
+    uint8_t *labels = NULL;
+    float lo[9], hi[9];
+    for (int i = 0; i < 3; i++) {
+        assert_int_equal(mf_synth_frame(synth, 4 * i, &meshes[i], i == 0 ? &labels : NULL, &err), MF_OK);
+        mf_mesh_compute_bounds(meshes[i], lo + 3 * i, hi + 3 * i);
+    }
+    mf_grid_options g;
+    mf_grid_options_default(&g);
+    g.resolution = 64;
+    mf_sequence_grid fit;
+    assert_int_equal(mf_grid_fit_frames(lo, hi, 3, NULL, &g, &fit, &err), MF_OK);
+    mf_volume *own[3] = {NULL}, *moved[3] = {NULL};
+    mf_distance_field *own_fields[3] = {NULL}, *moved_fields[3] = {NULL};
+    const int shift[3] = {-5, 3, -7};
+    for (int i = 0; i < 3; i++) {
+        mf_grid window, other;
+        assert_int_equal(mf_grid_window(&fit.lattice, meshes[i], &window, &err), MF_OK);
+        other = window;
+        for (int a = 0; a < 3 && i > 0; a++) {
+            other.origin[a] += shift[a] * window.voxel_size;
+            other.dims[a] += 12; /* the body stays inside */
+        }
+        build_on(meshes[i], &window, &own[i], &own_fields[i]);
+        build_on(meshes[i], &other, &moved[i], &moved_fields[i]);
+    }
+    mf_reference_body *body = NULL;
+    assert_int_equal(mf_reference_build_from_labels(own[0], meshes[0], labels, meshes[0]->vertex_count, &rig, &body,
+                                                    &err), MF_OK);
+    for (int reanchor = 0; reanchor < 2; reanchor++) {
+        mf_track_options options;
+        mf_track_options_default(&options);
+        options.reanchor = reanchor;
+        mf_motion_frame a[3], b[3];
+        track_windows(body, &options, own, own_fields, a);
+        track_windows(body, &options, moved, moved_fields, b);
+        assert_true(mf_v3_distance(a[2].pose.translation, a[0].pose.translation) > 2 * fit.lattice.voxel_size);
+        for (int i = 1; i < 3; i++) {
+            for (int k = 0; k < 3; k++)
+                assert_true(fabs(a[i].pose.translation[k] - b[i].pose.translation[k]) < 1e-9);
+            for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+                for (int k = 0; k < 4; k++)
+                    assert_true(fabs(a[i].pose.rotations[s][k] - b[i].pose.rotations[s][k]) < 1e-9);
+                assert_true(fabs(a[i].cost[s] - b[i].cost[s]) < 1e-9);
+                assert_true(fabs(a[i].inside_share[s] - b[i].inside_share[s]) < 1e-12);
+            }
+        }
+    }
+    /* Off the lattice by a third of a voxel, or with another voxel size: refused. */
+    mf_tracker *tracker = NULL;
+    mf_motion_frame frame;
+    assert_int_equal(mf_tracker_create(body, NULL, &tracker, &err), MF_OK);
+    assert_int_equal(mf_tracker_track_frame(tracker, own[0], own_fields[0], &frame, &err), MF_OK);
+    mf_volume off = *own[1];
+    mf_distance_field off_field = *own_fields[1];
+    off.grid.origin[1] += off.grid.voxel_size / 3;
+    off_field.grid = off.grid;
+    assert_int_equal(mf_tracker_track_frame(tracker, &off, &off_field, &frame, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "frame 1 is not on the reference body's lattice"));
+    off = *own[1];
+    off.grid.voxel_size *= 1.001;
+    off_field.grid = off.grid;
+    assert_int_equal(mf_tracker_track_frame(tracker, &off, &off_field, &frame, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "lattice"));
+    mf_tracker_free(tracker);
+    mf_reference_free(body);
+    for (int i = 0; i < 3; i++) {
+        mf_volume_free(own[i]);
+        mf_volume_free(moved[i]);
+        mf_distance_free(own_fields[i]);
+        mf_distance_free(moved_fields[i]);
+        mf_mesh_free(meshes[i]);
+    }
+    free(labels);
+    mf_synth_free(synth);
+}
+
 /* ---------------------------------------------------------------------
  * Accuracy targets (errors in voxels of the 128 grid).
  * ------------------------------------------------------------------- */
@@ -780,6 +894,7 @@ int main(void)
         cmocka_unit_test(test_frame_tracked_against_itself_stays_put),
         cmocka_unit_test(test_reanchoring_a_still_body_stays_put),
         cmocka_unit_test(test_whole_voxel_shift_is_found_exactly),
+        cmocka_unit_test(test_shifted_window_gives_the_same_pose),
         cmocka_unit_test(test_synthetic_arms_every_frame),
         cmocka_unit_test(test_synthetic_arms_every_third_frame),
         cmocka_unit_test(test_synthetic_walk_every_frame),
