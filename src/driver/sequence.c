@@ -635,14 +635,24 @@ static mf_status report_progress(run_state *run, size_t inputs_done, mf_error *e
     return MF_OK;
 }
 
+/* A neighbour of a pair across a jump of the body by more than its size (a
+ * frame moved far away, or back from one; the tracker follows it) would
+ * throw the smooth path through the pair off: it is left out. */
+static const mf_pose *smooth_neighbour(const run_state *run, const mf_pose *neighbour, const mf_pose *end)
+{
+    double d[3];
+    mf_v3_sub(d, neighbour->translation, end->translation);
+    return sqrt(mf_v3_dot(d, d)) > run->grid.body_size ? NULL : neighbour;
+}
+
 /* Writes the pending pair (previous, current) = inputs (pair_start,
  * pair_start + 1); the inputs tracked so far give its neighbouring poses. */
 static mf_status write_pair(run_state *run, size_t pair_start, size_t tracked, mf_error *err)
 {
     const mf_motion_frame *frames = run->motion->frames;
     const mf_pose *pose_a = &frames[pair_start].pose, *pose_b = &frames[pair_start + 1].pose;
-    run->pose_before = pair_start > 0 ? &frames[pair_start - 1].pose : NULL;
-    run->pose_after = pair_start + 2 < tracked ? &frames[pair_start + 2].pose : NULL;
+    run->pose_before = pair_start > 0 ? smooth_neighbour(run, &frames[pair_start - 1].pose, pose_a) : NULL;
+    run->pose_after = pair_start + 2 < tracked ? smooth_neighbour(run, &frames[pair_start + 2].pose, pose_b) : NULL;
     mf_status status = blame_file(refine_pair(run, pair_start, pose_a, pose_b, err), run->inputs[pair_start + 1], err);
     if (status == MF_OK)
         status = write_pair_outputs(run, pair_start, pose_a, pose_b, err);

@@ -147,6 +147,21 @@ void mf_tracker_free(mf_tracker *tracker)
     free(tracker);
 }
 
+/* Diagonal of the box of a reference body's voxels. */
+static double reference_size(const mf_reference_body *body)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, d2 = 0;
+    for (size_t i = 0; i < body->point_count; i++) {
+        for (int a = 0; a < 3; a++) {
+            lo[a] = body->points[3 * i + a] < lo[a] ? body->points[3 * i + a] : lo[a];
+            hi[a] = body->points[3 * i + a] > hi[a] ? body->points[3 * i + a] : hi[a];
+        }
+    }
+    for (int a = 0; a < 3 && body->point_count > 0; a++)
+        d2 += (hi[a] - lo[a]) * (hi[a] - lo[a]);
+    return sqrt(d2);
+}
+
 mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_options *options, mf_tracker **out_tracker,
                             mf_error *err)
 {
@@ -202,6 +217,7 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
                              body->point_count);
     }
     mf__tracker_paint_rest_labels(t);
+    t->body_size = reference_size(body);
     if (mf__tracker_order_points(t) != MF_OK) {
         mf_tracker_free(t);
         return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu reference voxels",
@@ -268,6 +284,41 @@ static mf_status frame_offset(const mf_tracker *t, const mf_volume *volume, cons
     return MF_OK;
 }
 
+/* Centre of the box of a frame's occupied voxels, in the body window's
+ * voxels (offset: the frame window's origin from the body's). */
+static void occupied_centre(const mf_volume *volume, const double offset[3], double out[3])
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t i = 0; i < volume->occupied_count; i++) {
+        double v[3];
+        mf__voxel_coordinates(&volume->grid, volume->occupied[i], v);
+        for (int a = 0; a < 3; a++) {
+            lo[a] = v[a] < lo[a] ? v[a] : lo[a];
+            hi[a] = v[a] > hi[a] ? v[a] : hi[a];
+        }
+    }
+    for (int a = 0; a < 3; a++)
+        out[a] = 0.5 * (lo[a] + hi[a]) + offset[a];
+}
+
+/* A body that jumped by more than its own size since the last frame (a
+ * frame moved by mistake, or back from one) is out of reach of the search,
+ * which follows motion voxel by voxel: the start pose jumps with it, by the
+ * whole voxels its box centre moved, so the jump costs no tracking. */
+static void follow_jump(mf_tracker *t, const mf_volume *volume, const double offset[3])
+{
+    double centre[3], jump[3];
+    occupied_centre(volume, offset, centre);
+    mf_v3_sub(jump, centre, t->last_centre);
+    memcpy(t->last_centre, centre, sizeof centre);
+    if (t->frames_done == 0 || !(sqrt(mf_v3_dot(jump, jump)) > t->body_size))
+        return;
+    for (int a = 0; a < 3; a++) {
+        t->pose.translation[a] += round(jump[a]);
+        t->previous.translation[a] += round(jump[a]); /* the velocity stays */
+    }
+}
+
 /* Searches one segment (frame 0 is only scored) and moves the pose there. */
 static mf_status track_segment(mf_tracker *t, int segment, const mf_volume *volume, const mf_distance_field *field,
                                double *out_cost, mf_error *err)
@@ -331,6 +382,7 @@ static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_
         return mf__error_set(err, MF_ERROR_INVALID, "tracking: frame %zu has no occupied voxel", t->frames_done);
     struct timespec started;
     clock_gettime(CLOCK_MONOTONIC, &started);
+    follow_jump(t, volume, offset);
     mf_pose last = t->pose;
     if (t->options.predict && t->frames_done >= 2)
         predict_pose(&t->pose, &t->previous, &t->pose);

@@ -119,6 +119,8 @@ struct mf_tracker {
     mf_pose pose;             /* current estimate; translation in voxels */
     mf_pose previous;         /* the frame before, for --predict */
     size_t frames_done;
+    double body_size;         /* diagonal of frame 0's reference voxels' box (voxels) */
+    double last_centre[3];    /* centre of the last frame's occupied box, body window voxels */
     uint32_t recovered;       /* bit s: segment s moved by the wide search, this frame */
     double *moved;            /* 3 * point_count: reference voxels under the current pose */
     double *relative;         /* 3 * point_count: moved voxel - joint of the segment searched */
