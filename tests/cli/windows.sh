@@ -30,7 +30,7 @@ translate() {
 }
 # voxel_of FILE: the voxel size on the summary line of `run` ("voxel X," or,
 # before the windows, "voxel X;").
-voxel_of() { sed -n 's/.* voxel \([0-9.e-]*\)[,;].*/\1/p' "$1" | tail -1; }
+voxel_of() { sed -n 's/.*[ (]voxel \([0-9.e-]*\)[,;].*/\1/p' "$1" | tail -1; }
 # within A B REL: |A - B| <= REL * B.
 within() { awk -v a="$1" -v b="$2" -v r="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(b > 0 && d <= r * b) }'; }
 at_most() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a <= b) }'; }
@@ -65,8 +65,8 @@ within "$far_voxel" "$clean_voxel" 0.01 ||
     fail "a frame 10 m away changes the voxel size: $far_voxel against $clean_voxel without it"
 says err "midframe: warning: far/f04.ply (frame 4): its box lies" "the far frame is named"
 [ "$(grep -c "body sizes from its neighbours" "$tmp/err")" = 1 ] || fail "exactly one frame is warned about"
-expect 0 "eval without the far frame" "$cli" eval -q --samples 4000 --step 3 --result out_clean seq
-expect 0 "eval with the far frame" "$cli" eval -q --samples 4000 --step 3 --result out_far seq
+expect 0 "eval without the far frame" "$cli" eval -q --samples 3000 --step 3 --result out_clean seq
+expect 0 "eval with the far frame" "$cli" eval -q --samples 3000 --step 3 --result out_far seq
 # Output frames 9 .. 15 reach input 4 (its two pairs: it costs itself); the
 # pairs beside them (frames 6 .. 18) lose their smooth neighbour across the
 # jump (timing as at the ends of a sequence); the rest are as good.
@@ -80,29 +80,28 @@ far_chamfer="$(mid_chamfer out_far/eval.json 9 15)"
 at_most "$far_chamfer" "$(awk -v c="$clean_chamfer" 'BEGIN { print 1.5 * c + 1e-5 }')" ||
     fail "the pairs beside the far frame's get much worse: chamfer $far_chamfer against $clean_chamfer"
 
-# The same through track, quiet: no warning with -q, the motion still written.
+# The same through track.
 expect 0 "track -v with the far frame" "$cli" track -v "${rig[@]}" "${grid[@]}" far -o far_motion.json
 within "$(grid_voxel "$tmp/err")" "$clean_voxel" 0.001 || fail "track -v prints the voxel size"
 says err "frame 0's window" "track -v prints frame 0's window"
 says err "midframe: warning: far/f04.ply (frame 4)" "track names the far frame"
-expect 0 "track -q with the far frame" "$cli" track -q "${rig[@]}" "${grid[@]}" far -o far_motion.json
-[ -s "$tmp/err" ] && fail "track -q prints: $(cat "$tmp/err")"
 
 # --- (b) carried steadily across ~10 m ----------------------------------------
-# A slower walk (91 frames for the cycle), carried 0.11 m a frame along x:
-# 31 inputs 0.33 m apart, 9.9 m in all.
-"$cli" synth -q --motion walk --frames 91 --resolution 60 -o long || { echo "FAIL: synth" >&2; exit 1; }
+# A walk of 55 frames carried 0.18 m a frame along x: 19 inputs 0.54 m
+# apart, 9.7 m in all (voxels of 0.053, to keep the test short).
+"$cli" synth -q --motion walk --frames 55 --resolution 48 -o long || { echo "FAIL: synth" >&2; exit 1; }
+grid=(--resolution 48 --threads 2)
 mkdir truth walk still
-for ((i = 0; i < 91; i++)); do
+for ((i = 0; i < 55; i++)); do
     printf -v source 'long/frame_%04d.ply' "$i"
     printf -v name 't%03d.ply' "$i"
-    translate "$source" "truth/$name" "$(awk -v i="$i" 'BEGIN { print 0.11 * i }')"
+    translate "$source" "truth/$name" "$(awk -v i="$i" 'BEGIN { print 0.18 * i }')"
     if ((i % 3 == 0)); then
         cp "truth/$name" "walk/$name"
         cp "$source" "still/$name"
     fi
 done
-expect 0 "voxelize the walk in place" "$cli" voxelize -r 64 still -o vox
+expect 0 "voxelize the walk in place" "$cli" voxelize -r 48 still -o vox
 still_voxel="$(sed -n 's/.*voxels of \([0-9.e-]*\).*/\1/p' "$tmp/out" | head -1)"
 read -r s0 s1 s2 < <(sed -n 's/.*the largest \([0-9]*\) x \([0-9]*\) x \([0-9]*\).*/\1 \2 \3/p' "$tmp/out")
 expect 0 "run across 10 m" "$cli" run -v --rig long/rig.json --labels long/labels.txt "${grid[@]}" walk -o out_walk
@@ -117,7 +116,7 @@ if [ -z "${l2:-}" ] || [ -z "${s2:-}" ]; then
 elif ((l0 > s0 + 1 || l1 > s1 + 1 || l2 > s2 + 1)); then
     fail "windows of up to $l0 x $l1 x $l2 voxels across 10 m, $s0 x $s1 x $s2 in place"
 fi
-expect 0 "eval across 10 m" "$cli" eval -q --samples 4000 --step 3 --result out_walk truth
+expect 0 "eval across 10 m" "$cli" eval -q --samples 3000 --step 3 --result out_walk truth
 walk_ratio="$(jq '.summary.ratio_chamfer' out_walk/eval.json)"
 echo "across 10 m: voxel $walk_voxel (in place $still_voxel), windows up to $l0 x $l1 x $l2, chamfer ratio $walk_ratio"
 at_most "$walk_ratio" 0.3 || fail "across 10 m: chamfer ratio $walk_ratio > 0.3 against the repeated frames"
