@@ -104,17 +104,19 @@ static int parse_mebibytes(const char *command, const cli_option *option, const 
 
 const cli_option cli_grid_options[] = {
     {"resolution", 0, "N", CLI_INT, GRID(resolution), 2, 65536, NULL, NULL, NULL,
-     "voxels along the longest side of the box around all\n"
-     "frames, margin included; default %s"},
+     "voxels along the longest side of a frame's own box,\n"
+     "margin included (the median over the frames: the\n"
+     "voxels follow the body, not its path); default %s"},
     {"voxel-size", 0, "S", CLI_DOUBLE, GRID(voxel_size), 1e-12, 1e12, NULL, NULL, NULL,
      "voxel edge in mesh units (instead of --resolution)"},
     {"margin", 0, "M", CLI_INT, GRID(margin), 0, 65536, NULL, NULL, NULL,
-     "empty voxels around the box on every side; default %s"},
+     "empty voxels around each frame's box on every side\n"
+     "(each frame gets its own window of one lattice); default %s"},
     {"distance", 0, "METRIC", CLI_CHOICE, CLI_TARGET_METRIC, 0, 0, 0, cli_distance_names, NULL, NULL,
      "l1 (the paper's 6-neighbour path length) or\n"
      "euclidean; default %s"},
     {"max-memory", 0, "MIB", CLI_CUSTOM, GRID(max_memory), 1e-6, 1e12, NULL, NULL, parse_mebibytes,
-     "refuse a grid whose frame would need more (default:\n"
+     "refuse a frame whose window would need more (default:\n"
      "half of the machine's memory)"},
     CLI_OPTION_END,
 };

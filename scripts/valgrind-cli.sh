@@ -103,6 +103,13 @@ awk '/^[0-9.-]+ [0-9.-]+ [0-9.-]+$/ { $1 *= 1000; $2 *= 1000; $3 *= 1000 } { pri
 vg 2 run -q --rig "$tmp/seq/rig.json" "$tmp/seq/frame_0000.ply" "$tmp/tetra-mm.ply" "$tmp/seq/frame_0002.ply" \
     -o "$tmp/run-mm"
 grep -qF "tetra-mm.ply: its bounding box" "$tmp/err" || { echo "FAIL: the frame in millimetres is not named" >&2; failures=$((failures + 1)); }
+# A frame 10 m away: not refused, named in a warning, in its own window.
+"$cli" convert -q --format ply-ascii "$tmp/seq/frame_0002.ply" "$tmp/f2-ascii.ply"
+awk '!body && /^element vertex / { n = $3 } !body { print; if ($0 == "end_header") body = 1; next }
+     k < n { $1 += 10; k++ } { print }' "$tmp/f2-ascii.ply" >"$tmp/f2-far.ply"
+vg 0 run "${rig[@]}" --resolution 32 --factor 2 --threads 1 "$tmp/seq/frame_0000.ply" "$tmp/f2-far.ply" \
+    "$tmp/seq/frame_0003.ply" -o "$tmp/run-far"
+grep -qF "f2-far.ply (frame 1): its box lies" "$tmp/err" || { echo "FAIL: the far frame is not named" >&2; failures=$((failures + 1)); }
 # Six frames back and forth (copies); stopped by SIGINT after the first
 # output, and, in another run, by a frame broken while the run goes.
 mkdir "$tmp/long"

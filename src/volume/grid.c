@@ -393,6 +393,14 @@ static mf_status check_frame_sizes(const float *bounds_min, const float *bounds_
     return MF_OK;
 }
 
+/* Puts the frame's name before the message of a failed step. */
+static mf_status blame_frame(mf_status status, const char *const *names, size_t i, mf_error *err)
+{
+    char buffer[32], message[MF_ERROR_MESSAGE_SIZE];
+    snprintf(message, sizeof message, "%s", err ? err->message : "");
+    return mf__error_set(err, status, "%s: %s", frame_name(names, i, buffer, sizeof buffer), message);
+}
+
 /* The voxel size that follows the body: options->voxel_size, or the median
  * over frames of each frame's own (mf_grid_fit's rule on its own box), so
  * neither a far frame nor a long path across the stage coarsens it. */
@@ -400,15 +408,11 @@ static mf_status body_voxel_size(const float *bounds_min, const float *bounds_ma
                                  const char *const *names, const mf_grid_options *options, double *scratch,
                                  double *out_size, mf_error *err)
 {
-    char buffer[32];
     for (size_t i = 0; i < count; i++) {
         int axis;
         mf_status status = box_voxel_size(bounds_min + 3 * i, bounds_max + 3 * i, options, &scratch[i], &axis, err);
-        if (status != MF_OK) {
-            char message[MF_ERROR_MESSAGE_SIZE];
-            snprintf(message, sizeof message, "%s", err ? err->message : "");
-            return mf__error_set(err, status, "%s: %s", frame_name(names, i, buffer, sizeof buffer), message);
-        }
+        if (status != MF_OK)
+            return blame_frame(status, names, i, err);
     }
     *out_size = options->voxel_size != 0 ? options->voxel_size : median_of(scratch, count);
     return MF_OK;
@@ -471,16 +475,12 @@ static void find_far_frames(const float *lo, const float *hi, size_t count, doub
 static mf_status fit_windows(const float *bounds_min, const float *bounds_max, size_t count,
                              const char *const *names, mf_sequence_grid *out, mf_error *err)
 {
-    char buffer[32];
     out->window_bytes = 0;
     for (size_t i = 0; i < count; i++) {
         mf_grid window;
         mf_status status = box_window(&out->lattice, bounds_min + 3 * i, bounds_max + 3 * i, &window, err);
-        if (status != MF_OK) {
-            char message[MF_ERROR_MESSAGE_SIZE];
-            snprintf(message, sizeof message, "%s", err ? err->message : "");
-            return mf__error_set(err, status, "%s: %s", frame_name(names, i, buffer, sizeof buffer), message);
-        }
+        if (status != MF_OK)
+            return blame_frame(status, names, i, err);
         if (i == 0)
             out->first = window;
         double bytes = mf__grid_frame_bytes(window.dims);
