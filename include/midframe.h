@@ -727,7 +727,10 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
  * window of body->grid's lattice: same voxel size, origin a whole number of
  * voxels from body->grid's; else MF_ERROR_INVALID naming the frame). The
  * reference is looked up in the frame's window, so the pose does not depend
- * on where the window sits.
+ * on where the window sits. When the box of the frame's occupied voxels
+ * jumps by more than the reference body's size from the last frame's, the
+ * start pose jumps with it (whole voxels), out of the search's reach
+ * otherwise.
  * out_frame: receives pose and posed rig (mesh units, relative to frame 0),
  * per-segment cost per voxel and inside share, evaluations and milliseconds;
  * index and time are left for the caller. */

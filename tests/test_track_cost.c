@@ -38,9 +38,10 @@ static void fixture_init(cost_fixture *f, int euclidean, int trilinear, double s
     mf__segment_problem *p = &f->problem;
     p->point_count = 1;
     p->relative_points = f->reference;
-    p->outside_cost = 100;
     p->trilinear = trilinear;
     memcpy(p->frame.dims, dims, sizeof dims);
+    for (int a = 0; a < 3; a++)
+        p->frame_top[a] = dims[a] - 1;
     memcpy(p->box.dims, dims, sizeof dims);
     if (euclidean) {
         p->frame.euclidean = f->frame_euclidean;
@@ -102,18 +103,20 @@ static void test_trilinear_samples_between_voxels(void **state)
     }
 }
 
-/* The reference voxel moved off the frame's row is charged outside_cost;
- * the surface voxel moved by the inverse motion reads the box there. */
+/* The reference voxel moved off the frame's row (its window) is charged the
+ * nearest row voxel's distance plus its L1 steps to it; the surface voxel
+ * moved by the inverse motion reads the box there. */
 static void test_translation_moves_both_terms(void **state)
 {
     (void)state;
     cost_fixture f;
     fixture_init(&f, 0, 1, 6.0, 8.0);
     const double up[3] = {0, 5, 0}, along[3] = {2, 0, 0};
-    /* Off the row in y: the reference voxel is outside (100), the surface
-     * voxel maps back to y = -5, outside the box too (charged the cap). */
+    /* Off the row in y: the reference voxel is 5 steps beyond the row's
+     * voxel at distance 0 (5), the surface voxel maps back to y = -5,
+     * outside the box too (charged the cap). */
     double cost = mf__segment_cost(&f.problem, IDENTITY, up, INFINITY);
-    assert_true(fabs(cost - (100 + 0.5 * 8.0)) < 1e-12);
+    assert_true(fabs(cost - (5 + 0.5 * 8.0)) < 1e-12);
     /* Along x by 2: the frame reads 0 at x = 2, the surface voxel maps back to 4. */
     cost = mf__segment_cost(&f.problem, IDENTITY, along, INFINITY);
     assert_true(fabs(cost - 0.5 * 4.0) < 1e-12);
@@ -140,7 +143,7 @@ static void test_segment_box_reaches_the_cap(void **state)
     p.joint[0] = p.joint[1] = p.joint[2] = 10;
     p.frame.l1 = frame_l1;
     p.frame.dims[0] = p.frame.dims[1] = p.frame.dims[2] = N;
-    p.outside_cost = 100;
+    p.frame_top[0] = p.frame_top[1] = p.frame_top[2] = N - 1;
     p.reverse_weight = 1;
     p.cap = 6;
     mf__segment_shape shape;

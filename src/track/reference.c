@@ -299,9 +299,8 @@ mf_status mf__tracker_prepare_problem(mf_tracker *t, int segment, int with_child
     p->point_count = relative_points(t, &shape, p->joint, &reach2);
     p->relative_points = t->relative;
     mf__field_view_of(field, &p->frame);
-    /* Leaving the grid costs more than any distance inside it could (a
-     * whole number, so the L1 sums stay integers). */
-    p->outside_cost = (double)field->grid.dims[0] + field->grid.dims[1] + field->grid.dims[2];
+    for (int a = 0; a < 3; a++)
+        p->frame_top[a] = (int64_t)field->grid.dims[a] - 1;
     p->trilinear = t->options.sample == MF_TRACK_SAMPLE_TRILINEAR;
     p->reverse_weight = t->options.reverse_weight;
     p->cap = t->options.cap;

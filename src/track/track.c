@@ -30,6 +30,12 @@
  * Bounded evaluations (track_cost.c) give up on a candidate as soon as it
  * costs more than the window's centre, which changes no result.
  *
+ * Each frame may sit in its own window of the sequence's lattice (grid.c):
+ * the search runs in the frame window's voxels, the pose's torso translation
+ * shifted by the windows' whole-voxel offset, so no pose depends on where a
+ * window sits; a body whose box jumps by more than its size between frames
+ * is followed by the start pose (a frame moved by mistake costs only itself).
+ *
  * The reference voxels are never moved in place: each frame applies the
  * current pose to the rest (frame-0) positions, which is the paper's
  * propagated reference without ever rounding it to the grid.

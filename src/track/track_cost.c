@@ -128,7 +128,7 @@ static MF_ALWAYS_INLINE double forward_sum(const mf__segment_problem *p, const d
         double moved[3] = {r[0] * q[0] + r[1] * q[1] + r[2] * q[2] + t[0],
                            r[3] * q[0] + r[4] * q[1] + r[5] * q[2] + t[1],
                            r[6] * q[0] + r[7] * q[1] + r[8] * q[2] + t[2]};
-        sum += mf__field_sample(&p->frame, moved, p->outside_cost, trilinear, is_l1);
+        sum += mf__field_sample_window(&p->frame, moved, trilinear, is_l1);
         if (i % CHECK_EVERY == CHECK_EVERY - 1 && sum > limit)
             return INFINITY;
     }
@@ -140,14 +140,22 @@ static MF_ALWAYS_INLINE double forward_sum(const mf__segment_problem *p, const d
 static double forward_sum_l1_nearest(const mf__segment_problem *p, const double r[9], const double t[3],
                                      double limit)
 {
-    uint64_t sum = 0, outside = (uint64_t)p->outside_cost;
+    uint64_t sum = 0;
+    const int64_t *top = p->frame_top;
     for (size_t i = 0; i < p->point_count; i++) {
         const double *q = p->relative_points + 3 * i;
         double moved[3] = {r[0] * q[0] + r[1] * q[1] + r[2] * q[2] + t[0],
                            r[3] * q[0] + r[4] * q[1] + r[5] * q[2] + t[1],
                            r[6] * q[0] + r[7] * q[1] + r[8] * q[2] + t[2]};
-        size_t v = mf__field_nearest_index(&p->frame, moved);
-        sum += v == SIZE_MAX ? outside : p->frame.l1[v];
+        /* mf__field_sample_window's rule, in integers: beyond the window, the
+         * nearest window voxel's distance plus the L1 steps to it. */
+        int64_t c[3], beyond = 0;
+        for (int a = 0; a < 3; a++) {
+            int64_t v = (int64_t)(moved[a] + (0.5 + MF__FLOOR_OFFSET)) - (int64_t)MF__FLOOR_OFFSET;
+            c[a] = v < 0 ? 0 : v > top[a] ? top[a] : v;
+            beyond += v > c[a] ? v - c[a] : c[a] - v;
+        }
+        sum += (uint64_t)beyond + p->frame.l1[mf__voxel_index(p->frame.dims, (size_t)c[0], (size_t)c[1], (size_t)c[2])];
         if (i % CHECK_EVERY == CHECK_EVERY - 1 && (double)sum > limit)
             return INFINITY;
     }

@@ -26,8 +26,9 @@ typedef struct mf__segment_problem {
     size_t point_count;
     const double *relative_points; /* 3 * point_count: moved reference voxel - joint at the search start */
     double joint[3];               /* the segment's joint at the search start (voxels) */
-    mf__field_view frame;          /* the current frame's distance field */
-    double outside_cost;           /* distance charged outside the frame's grid */
+    mf__field_view frame;          /* the current frame's distance field (its window; beyond it,
+                                    * mf__field_sample_window's rule) */
+    int64_t frame_top[3];          /* frame.dims - 1 */
     int trilinear;                 /* sample trilinearly instead of nearest */
     /* The mirror term (two-sided cost only; surface_count 0 switches it off). */
     size_t surface_count;

@@ -13,6 +13,7 @@
 #ifndef MF_VOLUME_SAMPLE_H
 #define MF_VOLUME_SAMPLE_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
@@ -110,6 +111,35 @@ static MF_ALWAYS_INLINE double mf__field_sample(const mf__field_view *view, cons
 {
     return trilinear ? mf__field_sample_trilinear(view, p, outside, is_l1)
                      : mf__field_sample_nearest(view, p, outside, is_l1);
+}
+
+/* The tracker's rule beyond a frame's window (frames are voxelized in
+ * windows of one lattice, grid.c): a point outside takes the value at the
+ * nearest voxel of the window plus its distance to that voxel (per-axis,
+ * L1 for the L1 metric, Euclidean otherwise), so the cost of a moved
+ * reference that reaches beyond the window keeps pulling towards the body.
+ * For L1 this is exact: every occupied voxel lies inside the window, and the
+ * L1 path from outside passes the nearest window voxel on each axis. Inside,
+ * nearest and trilinear as above. p: each coordinate above -4096. */
+static MF_ALWAYS_INLINE double mf__field_beyond(const double d[3], const int is_l1)
+{
+    return is_l1 ? fabs(d[0]) + fabs(d[1]) + fabs(d[2]) : sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+}
+
+static MF_ALWAYS_INLINE double mf__field_sample_window(const mf__field_view *view, const double p[3],
+                                                       const int trilinear, const int is_l1)
+{
+    double q[3], d[3];
+    for (int a = 0; a < 3; a++) {
+        double top = (double)(view->dims[a] - 1);
+        /* nearest: the voxel floor(p + 0.5), clamped; trilinear: p, clamped. */
+        double c = trilinear ? p[a] : floor(p[a] + 0.5);
+        q[a] = c < 0 ? 0 : c > top ? top : c;
+        d[a] = c - q[a];
+    }
+    if (d[0] == 0 && d[1] == 0 && d[2] == 0)
+        return mf__field_sample(view, p, 0, trilinear, is_l1);
+    return mf__field_sample(view, q, 0, trilinear, is_l1) + mf__field_beyond(d, is_l1);
 }
 
 #endif
