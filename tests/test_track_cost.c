@@ -110,13 +110,20 @@ static void test_translation_moves_both_terms(void **state)
 {
     (void)state;
     cost_fixture f;
-    fixture_init(&f, 0, 1, 6.0, 8.0);
-    const double up[3] = {0, 5, 0}, along[3] = {2, 0, 0};
+    const double up[3] = {0, 5, 0}, along[3] = {2, 0, 0}, beyond[3] = {-3, 4, 0};
     /* Off the row in y: the reference voxel is 5 steps beyond the row's
      * voxel at distance 0 (5), the surface voxel maps back to y = -5,
-     * outside the box too (charged the cap). */
-    double cost = mf__segment_cost(&f.problem, IDENTITY, up, INFINITY);
-    assert_true(fabs(cost - (5 + 0.5 * 8.0)) < 1e-12);
+     * outside the box too (charged the cap). The same in every mode, and in
+     * the L1 ones by the L1 steps (3 + 4) off a corner of the row. */
+    for (int mode = 0; mode < 4; mode++) {
+        fixture_init(&f, mode / 2, mode % 2, 6.0, 8.0);
+        double cost = mf__segment_cost(&f.problem, IDENTITY, up, INFINITY);
+        assert_true(fabs(cost - (5 + 0.5 * 8.0)) < 1e-12);
+        cost = mf__segment_cost(&f.problem, IDENTITY, beyond, INFINITY);
+        assert_true(fabs(cost - ((mode / 2 ? 5 : 7) + 0.5 * 8.0)) < 1e-12);
+    }
+    fixture_init(&f, 0, 1, 6.0, 8.0);
+    double cost;
     /* Along x by 2: the frame reads 0 at x = 2, the surface voxel maps back to 4. */
     cost = mf__segment_cost(&f.problem, IDENTITY, along, INFINITY);
     assert_true(fabs(cost - 0.5 * 4.0) < 1e-12);
