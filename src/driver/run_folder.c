@@ -425,7 +425,7 @@ static void put_frame(FILE *file, const mf_motion_frame *f)
      4 * sizeof(double) + 2 * sizeof(int))
 #define HEADER_BYTES (sizeof CHECKPOINT_MAGIC - 1 + sizeof(uint32_t) + 4 * sizeof(uint64_t) + 2 * sizeof(double) + \
                       2 * sizeof(mf_pose) + 2 * sizeof(uint64_t) + sizeof(double) * 2 * MF_FIT_HISTORY +     \
-                      sizeof(uint64_t))
+                      sizeof(uint64_t) + 3 * sizeof(double))
 
 mf_status mf__checkpoint_write(const char *output_dir, const mf__checkpoint *c, mf_error *err)
 {
@@ -449,6 +449,7 @@ mf_status mf__checkpoint_write(const char *output_dir, const mf__checkpoint *c, 
     fwrite(&c->tracker.frames_done, sizeof c->tracker.frames_done, 1, af.file);
     fwrite(c->tracker.fit_history, sizeof c->tracker.fit_history, 1, af.file);
     fwrite(&c->tracker.fit_count, sizeof c->tracker.fit_count, 1, af.file);
+    fwrite(c->tracker.last_centre, sizeof c->tracker.last_centre, 1, af.file);
     for (uint64_t i = 0; i < c->inputs_done; i++)
         put_frame(af.file, &c->frames[i]);
     return mf__atomic_commit(&af, err);
@@ -504,6 +505,7 @@ static int parse_checkpoint(const char *data, size_t size, uint64_t identity_has
     take(&cursor, &out->tracker.frames_done, sizeof out->tracker.frames_done);
     take(&cursor, out->tracker.fit_history, sizeof out->tracker.fit_history);
     take(&cursor, &out->tracker.fit_count, sizeof out->tracker.fit_count);
+    take(&cursor, out->tracker.last_centre, sizeof out->tracker.last_centre);
     if (mark != BYTE_ORDER_MARK || frame_bytes != FRAME_BYTES || out->identity_hash != identity_hash ||
         out->inputs_done < 2 || out->inputs_done >= motion->frame_count ||
         size != HEADER_BYTES + out->inputs_done * FRAME_BYTES)

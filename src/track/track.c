@@ -30,6 +30,12 @@
  * Bounded evaluations (track_cost.c) give up on a candidate as soon as it
  * costs more than the window's centre, which changes no result.
  *
+ * Each frame may sit in its own window of the sequence's lattice (grid.c):
+ * the search runs in the frame window's voxels, the pose's torso translation
+ * shifted by the windows' whole-voxel offset, so no pose depends on where a
+ * window sits; a body whose box jumps by more than its size between frames
+ * is followed by the start pose (a frame moved by mistake costs only itself).
+ *
  * The reference voxels are never moved in place: each frame applies the
  * current pose to the rest (frame-0) positions, which is the paper's
  * propagated reference without ever rounding it to the grid.
@@ -53,6 +59,7 @@
 #include "base/mathx.h"
 #include "base/point_buckets.h"
 #include "track/track_internal.h"
+#include "volume/volume_internal.h"
 
 /* ---------------------------------------------------------------------
  * The options: midframe's defaults (written here only; the command-line
@@ -226,6 +233,21 @@ void mf_tracker_free(mf_tracker *tracker)
     free(tracker);
 }
 
+/* Diagonal of the box of a reference body's voxels. */
+static double reference_size(const mf_reference_body *body)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, d2 = 0;
+    for (size_t i = 0; i < body->point_count; i++) {
+        for (int a = 0; a < 3; a++) {
+            lo[a] = body->points[3 * i + a] < lo[a] ? body->points[3 * i + a] : lo[a];
+            hi[a] = body->points[3 * i + a] > hi[a] ? body->points[3 * i + a] : hi[a];
+        }
+    }
+    for (int a = 0; a < 3 && body->point_count > 0; a++)
+        d2 += (hi[a] - lo[a]) * (hi[a] - lo[a]);
+    return sqrt(d2);
+}
+
 mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_options *options, mf_tracker **out_tracker,
                             mf_error *err)
 {
@@ -261,6 +283,7 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
                              body->point_count);
     }
     mf__tracker_paint_rest_labels(t);
+    t->body_size = reference_size(body);
     if (mf__tracker_order_points(t) != MF_OK) {
         mf_tracker_free(t);
         return mf__error_set(err, MF_ERROR_NOMEM, "tracking: out of memory for %zu reference voxels",
@@ -297,6 +320,69 @@ static int same_grid(const mf_grid *a, const mf_grid *b)
             return 0;
     }
     return a->voxel_size == b->voxel_size;
+}
+
+/* Moves a pose between the body window's voxel coordinates and a frame
+ * window's (sign -1: into the frame's): windows of one lattice differ by a
+ * whole-voxel offset, and the torso translation carries every segment, so
+ * shifting it moves the whole reference. Translations are whole voxels, so
+ * the round trip is exact. */
+static void shift_pose(mf_pose *pose, const double offset[3], double sign)
+{
+    for (int a = 0; a < 3; a++)
+        pose->translation[a] += sign * offset[a];
+}
+
+/* The frame's window relative to the body's (whole voxels), or an error. */
+static mf_status frame_offset(const mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
+                              double out_offset[3], mf_error *err)
+{
+    const mf_grid *body = &t->body->grid, *frame = &volume->grid;
+    if (!same_grid(frame, &field->grid))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: frame %zu: its volume and distance field are on different grids",
+                             t->frames_done);
+    if (!mf__grid_lattice_offset(body, frame, out_offset))
+        return mf__error_set(err, MF_ERROR_INVALID,
+                             "tracking: frame %zu is not on the reference body's lattice (voxel size %.9g against "
+                             "%.9g, or its window origin is not a whole number of voxels from the body's)",
+                             t->frames_done, frame->voxel_size, body->voxel_size);
+    return MF_OK;
+}
+
+/* Centre of the box of a frame's occupied voxels, in the body window's
+ * voxels (offset: the frame window's origin from the body's). */
+static void occupied_centre(const mf_volume *volume, const double offset[3], double out[3])
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t i = 0; i < volume->occupied_count; i++) {
+        double v[3];
+        mf__voxel_coordinates(&volume->grid, volume->occupied[i], v);
+        for (int a = 0; a < 3; a++) {
+            lo[a] = v[a] < lo[a] ? v[a] : lo[a];
+            hi[a] = v[a] > hi[a] ? v[a] : hi[a];
+        }
+    }
+    for (int a = 0; a < 3; a++)
+        out[a] = 0.5 * (lo[a] + hi[a]) + offset[a];
+}
+
+/* A body that jumped by more than its own size since the last frame (a
+ * frame moved by mistake, or back from one) is out of reach of the search,
+ * which follows motion voxel by voxel: the start pose jumps with it, by the
+ * whole voxels its box centre moved, so the jump costs no tracking. */
+static void follow_jump(mf_tracker *t, const mf_volume *volume, const double offset[3])
+{
+    double centre[3], jump[3];
+    occupied_centre(volume, offset, centre);
+    mf_v3_sub(jump, centre, t->last_centre);
+    memcpy(t->last_centre, centre, sizeof centre);
+    if (t->frames_done == 0 || !(sqrt(mf_v3_dot(jump, jump)) > t->body_size))
+        return;
+    for (int a = 0; a < 3; a++) {
+        t->pose.translation[a] += round(jump[a]);
+        t->previous.translation[a] += round(jump[a]); /* the velocity stays */
+    }
 }
 
 /* Searches one segment (frame 0 is only scored) and moves the pose there. */
@@ -403,22 +489,29 @@ static mf_status judge_fit(mf_tracker *t, const mf_volume *volume, const mf_dist
 static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_distance_field *field,
                                mf_motion_frame *out_frame, mf_error *err)
 {
-    if (!same_grid(&volume->grid, &t->body->grid) || !same_grid(&field->grid, &t->body->grid))
-        return mf__error_set(err, MF_ERROR_INVALID,
-                             "tracking: frame %zu is not on the reference body's grid", t->frames_done);
+    double offset[3];
+    mf_status status = frame_offset(t, volume, field, offset, err);
+    if (status != MF_OK)
+        return status;
     if (volume->occupied_count == 0)
         return mf__error_set(err, MF_ERROR_INVALID, "tracking: frame %zu has no occupied voxel", t->frames_done);
     struct timespec started;
     clock_gettime(CLOCK_MONOTONIC, &started);
+    follow_jump(t, volume, offset);
     mf_pose last = t->pose;
     if (t->options.predict && t->frames_done >= 2)
         predict_pose(&t->pose, &t->previous, &t->pose);
+    /* The search runs in the frame window's voxels, where its volume and
+     * field are read; the pose goes back to the body's afterwards. */
+    shift_pose(&t->pose, offset, -1);
     mf_pose start = t->pose;
+    mf_pose last_here = last;
+    shift_pose(&last_here, offset, -1);
     t->search.evaluations = 0;
     t->recovered = 0;
     double costs[MF_SEGMENT_COUNT];
     mf_frame_fit fit;
-    mf_status status = sweep_body(t, volume, field, costs, err);
+    status = sweep_body(t, volume, field, costs, err);
     if (status == MF_OK)
         status = judge_fit(t, volume, field, &start, costs, &fit, err);
     if (status != MF_OK)
@@ -426,8 +519,9 @@ static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_
     memset(out_frame, 0, sizeof *out_frame);
     memcpy(out_frame->cost, costs, sizeof costs);
     if (t->frames_done > 0)
-        mf__tracker_hold_lost_segments(t, volume, &last, out_frame->cost);
-    mf__tracker_measure_inside_share(t, out_frame->inside_share);
+        mf__tracker_hold_lost_segments(t, volume, &last_here, out_frame->cost);
+    shift_pose(&t->pose, offset, 1);
+    mf__tracker_measure_inside_share(t, out_frame->inside_share); /* on the body's window */
     out_frame->pose = t->pose;
     mf_v3_scale(out_frame->pose.translation, t->pose.translation, t->body->grid.voxel_size);
     mf_pose_apply_rig(&t->body->rest, &out_frame->pose, &out_frame->posed);
@@ -435,9 +529,11 @@ static mf_status estimate_pose(mf_tracker *t, const mf_volume *volume, const mf_
     out_frame->recovered = t->recovered;
     out_frame->fit = fit;
     if (t->options.reanchor && t->frames_done > 0) {
-        mf_status status_reanchor = mf__tracker_reanchor(t, volume, err);
-        if (status_reanchor != MF_OK)
-            return status_reanchor;
+        shift_pose(&t->pose, offset, -1); /* the frame's voxels, carried back to rest coordinates */
+        status = mf__tracker_reanchor(t, volume, err);
+        shift_pose(&t->pose, offset, 1);
+        if (status != MF_OK)
+            return status;
     }
     t->previous = last;
     t->frames_done++;
@@ -461,6 +557,7 @@ void mf_tracker_get_state(const mf_tracker *tracker, mf_tracker_state *out_state
     out_state->frames_done = tracker->frames_done;
     memcpy(out_state->fit_history, tracker->fit_history, sizeof out_state->fit_history);
     out_state->fit_count = tracker->fit_count;
+    memcpy(out_state->last_centre, tracker->last_centre, sizeof out_state->last_centre);
 }
 
 mf_status mf_tracker_set_state(mf_tracker *tracker, const mf_tracker_state *state, mf_error *err)
@@ -475,5 +572,6 @@ mf_status mf_tracker_set_state(mf_tracker *tracker, const mf_tracker_state *stat
     tracker->frames_done = (size_t)state->frames_done;
     memcpy(tracker->fit_history, state->fit_history, sizeof tracker->fit_history);
     tracker->fit_count = (size_t)state->fit_count;
+    memcpy(tracker->last_centre, state->last_centre, sizeof tracker->last_centre);
     return MF_OK;
 }

@@ -26,8 +26,9 @@ typedef struct mf__segment_problem {
     size_t point_count;
     const double *relative_points; /* 3 * point_count: moved reference voxel - joint at the search start */
     double joint[3];               /* the segment's joint at the search start (voxels) */
-    mf__field_view frame;          /* the current frame's distance field */
-    double outside_cost;           /* distance charged outside the frame's grid */
+    mf__field_view frame;          /* the current frame's distance field (its window; beyond it,
+                                    * mf__field_sample_window's rule) */
+    int64_t frame_top[3];          /* frame.dims - 1 */
     int trilinear;                 /* sample trilinearly instead of nearest */
     /* The mirror term (two-sided cost only; surface_count 0 switches it off). */
     size_t surface_count;
@@ -126,6 +127,8 @@ struct mf_tracker {
     mf_pose pose;             /* current estimate; translation in voxels */
     mf_pose previous;         /* the frame before, for --predict */
     size_t frames_done;
+    double body_size;         /* diagonal of frame 0's reference voxels' box (voxels) */
+    double last_centre[3];    /* centre of the last frame's occupied box, body window voxels */
     uint32_t recovered;       /* bit s: segment s moved by the wide search, this frame */
     double fit_history[FIT_HISTORY][2]; /* cost and unexplained share of recent frames, a ring */
     size_t fit_count;                   /* frames remembered in all */
