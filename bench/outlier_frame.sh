@@ -11,14 +11,15 @@
 #
 # Usage: bench/outlier_frame.sh [--build DIR] [--old DIR] [--data DIR] [--work DIR]
 #   --build   build folder of the new midframe (default build)
-#   --old     build folder of the old one (default /work/ref/build.main; a
-#             missing one is skipped)
+#   --old     build folder of an older midframe to compare with (e.g. a
+#             build of the previous release; none by default, a missing one
+#             is skipped)
 #   --data    CesiumMan folder (default ../shared/data/cesiumman-walk beside the repo)
 #   --work    scratch folder (default: a fresh one under $TMPDIR, removed afterwards)
 set -eu
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 build="$repo/build"
-old="/work/ref/build.main"
+old=""
 data="$repo/../shared/data/cesiumman-walk"
 work=""
 while [ $# -gt 0 ]; do

@@ -7,7 +7,7 @@
 # usage: bench/threads_load.sh [--build DIR] [--old DIR] [--repeats N] [--frames N]
 set -u
 build=build
-old=/work/ref/build.main
+old="" # an older build to compare with, e.g. the previous release's
 repeats=5
 frames=8
 while [ $# -gt 0 ]; do
@@ -22,7 +22,11 @@ done
 new_cli="$build/midframe"
 old_cli="$old/midframe"
 [ -x "$new_cli" ] || { echo "no $new_cli" >&2; exit 1; }
-[ -x "$old_cli" ] || { echo "no $old_cli (--old DIR)" >&2; exit 1; }
+binaries=new
+if [ -n "$old" ]; then
+    [ -x "$old_cli" ] || { echo "no $old_cli (--old DIR)" >&2; exit 1; }
+    binaries="new old"
+fi
 tmp="$(mktemp -d)"
 busy=()
 stop_busy() {
@@ -59,7 +63,7 @@ for load in 0 1 "$cores"; do
         busy+=($!)
     done
     sleep 1
-    for which in new old; do
+    for which in $binaries; do
         cli=$new_cli
         [ "$which" = old ] && cli=$old_cli
         default=$(median_run "$cli")
@@ -71,5 +75,5 @@ for load in 0 1 "$cores"; do
 done
 # Same results whatever the team: the default's frames equal --threads 1's.
 "$new_cli" run -q --rig "$tmp/in/rig.json" "$tmp/in" -o "$tmp/a" && "$new_cli" run -q --rig "$tmp/in/rig.json" \
-    --threads 1 "$tmp/in" -o "$tmp/b" && diff -rq -x motion.json "$tmp/a" "$tmp/b" >/dev/null &&
-    echo "output frames of the default and of --threads 1: identical" || echo "outputs DIFFER between thread counts"
+    --threads 1 "$tmp/in" -o "$tmp/b" && diff -rq -x .midframe-run.json "$tmp/a" "$tmp/b" >/dev/null &&
+    echo "output frames and motion.json of the default and of --threads 1: identical" || echo "outputs DIFFER between thread counts"

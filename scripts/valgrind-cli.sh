@@ -110,6 +110,11 @@ awk '!body && /^element vertex / { n = $3 } !body { print; if ($0 == "end_header
 vg 0 run "${rig[@]}" --resolution 32 --factor 2 --threads 1 "$tmp/seq/frame_0000.ply" "$tmp/f2-far.ply" \
     "$tmp/seq/frame_0003.ply" -o "$tmp/run-far"
 grep -qF "f2-far.ply (frame 1): its box lies" "$tmp/err" || { echo "FAIL: the far frame is not named" >&2; failures=$((failures + 1)); }
+# A named pipe as a frame, as --rig and in info: refused at once (no writer ever opens it).
+mkfifo "$tmp/pipe.ply"
+vg 2 info "$tmp/pipe.ply"
+vg 2 run -q "${rig[@]}" --resolution 32 --threads 1 "$tmp/seq/frame_0000.ply" "$tmp/pipe.ply" -o "$tmp/run-fifo"
+vg 2 track -q --rig "$tmp/pipe.ply" --resolution 32 --threads 1 "${inputs[@]}" -o "$tmp/motion-fifo.json"
 # Six frames back and forth (copies); stopped by SIGINT after the first
 # output, and, in another run, by a frame broken while the run goes.
 mkdir "$tmp/long"
