@@ -227,15 +227,21 @@ static mf_status centred_grid(const float bounds_min[3], const float bounds_max[
     return status;
 }
 
+/* The caller's options, or the defaults for NULL (into *defaults), checked. */
+static mf_status resolve_options(const mf_grid_options **options, mf_grid_options *defaults, mf_error *err)
+{
+    if (!*options) {
+        mf_grid_options_default(defaults);
+        *options = defaults;
+    }
+    return mf_grid_options_check(*options, err);
+}
+
 mf_status mf_grid_fit(const float bounds_min[3], const float bounds_max[3],
                       const mf_grid_options *options, mf_grid *out_grid, mf_error *err)
 {
     mf_grid_options defaults;
-    if (!options) {
-        mf_grid_options_default(&defaults);
-        options = &defaults;
-    }
-    mf_status checked = mf_grid_options_check(options, err);
+    mf_status checked = resolve_options(&options, &defaults, err);
     if (checked != MF_OK)
         return checked;
     double size;
@@ -518,11 +524,7 @@ mf_status mf_grid_fit_frames(const float *bounds_min, const float *bounds_max, s
     if (count == 0)
         return mf__error_set(err, MF_ERROR_INVALID, "grid: no frames");
     mf_grid_options defaults;
-    if (!options) {
-        mf_grid_options_default(&defaults);
-        options = &defaults;
-    }
-    mf_status checked = mf_grid_options_check(options, err);
+    mf_status checked = resolve_options(&options, &defaults, err);
     if (checked != MF_OK)
         return checked;
     char buffer[32];
