@@ -183,7 +183,7 @@ static int finish_options(run_args *args, const cli_parsed *parsed)
     }
     int code = cli_finish_grid_options("run", parsed, run_tables, &o->grid);
     if (!code)
-        code = cli_finish_track_options("run", run_tables, &o->track);
+        code = cli_finish_track_options("run", run_tables, &o->grid, &o->track);
     if (code)
         return code;
     if (!args->rig_path)

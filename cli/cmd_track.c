@@ -112,7 +112,7 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
     if (!a->output_path && !a->truth_path)
         return cli_usage_error("track", "-o MOTION is required (it may be left out with --truth)");
     if ((code = cli_finish_grid_options("track", &parsed, track_tables, &a->grid)) != CLI_EXIT_OK ||
-        (code = cli_finish_track_options("track", track_tables, &a->track)) != CLI_EXIT_OK)
+        (code = cli_finish_track_options("track", track_tables, &a->grid, &a->track)) != CLI_EXIT_OK)
         return code;
     if (parsed.first_operand >= argc)
         return cli_usage_error("track", "no frames given");

@@ -119,8 +119,9 @@ const cli_option cli_grid_options[] = {
      "l1 (the paper's 6-neighbour path length) or\n"
      "euclidean; default %s"},
     {"max-memory", 0, "MIB", CLI_CUSTOM, GRID(max_memory), 1e-6, 1e12, NULL, NULL, parse_mebibytes,
-     "refuse a frame whose window would need more (default:\n"
-     "half of the machine's memory)"},
+     "MiB a frame may take: its window's volumes and (run,\n"
+     "track) the tracker's arrays; more is refused before\n"
+     "allocating (default: half of the machine's memory)"},
     CLI_OPTION_END,
 };
 
@@ -400,9 +401,11 @@ int cli_finish_grid_options(const char *command, const cli_parsed *parsed, const
     return 0;
 }
 
-int cli_finish_track_options(const char *command, const cli_option *const *tables, const mf_track_options *track)
+int cli_finish_track_options(const char *command, const cli_option *const *tables, const mf_grid_options *grid,
+                             mf_track_options *track)
 {
     mf_error err = {0};
+    track->max_memory = grid->max_memory; /* --max-memory: a frame's volumes and the tracker together */
     if (mf_track_options_check(track, &err) != MF_OK)
         return cli_options_refused(command, tables, &err);
     if (track->threads > 0)

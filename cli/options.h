@@ -132,11 +132,13 @@ void cli_print_options(FILE *out, const cli_option *table, const cli_targets *de
 /* The grid/volume and tracking checks once every option is known: not both
  * --resolution and --voxel-size, then mf_grid_options_check; for tracking
  * mf_track_options_check, then --threads sets the OpenMP thread count of the
- * program (every stage). Returns 0 or a usage exit code (the library's
+ * program (every stage); the tracker's memory limit is the grid's
+ * (--max-memory bounds a frame's volumes and the tracker together). Returns 0 or a usage exit code (the library's
  * message with the options named). */
 int cli_finish_grid_options(const char *command, const cli_parsed *parsed, const cli_option *const *tables,
                             const mf_grid_options *grid);
-int cli_finish_track_options(const char *command, const cli_option *const *tables, const mf_track_options *track);
+int cli_finish_track_options(const char *command, const cli_option *const *tables, const mf_grid_options *grid,
+                             mf_track_options *track);
 
 /* Prints a library check's refusal (err) as a usage error, each `field` of
  * its message named as the option of tables that sets it; returns

@@ -766,6 +766,9 @@ typedef struct mf_track_options {
     int threads;           /* OpenMP threads for the candidates; 0 = the OpenMP default */
     int max_candidates;    /* most rotations one full search (or one lost-limb search) may list,
                             * >= 1; each takes about 100 bytes while the search runs */
+    double max_memory;     /* bytes a frame's volumes and the tracker's arrays may take together
+                            * (mf_tracker_create refuses more before allocating); 0 = half the
+                            * machine's RAM, as mf_grid_options.max_memory */
 } mf_track_options;
 
 /* The default tracking options (what NULL means): midframe's search, the
@@ -796,6 +799,9 @@ mf_status mf_track_options_check(const mf_track_options *options, mf_error *err)
 typedef struct mf_tracker mf_tracker;
 
 /* Creates a tracker. body: must outlive the tracker. options: may be NULL.
+ * MF_ERROR_LIMIT, with the figures, when the tracker's arrays (per voxel of
+ * the body's window and per reference voxel) and the volumes of a frame on
+ * that window would take more than options->max_memory.
  * out_tracker: owned by the caller (mf_tracker_free). */
 MF_API
 mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_options *options,

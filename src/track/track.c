@@ -138,6 +138,9 @@ static mf_status check_ranges(const mf_track_options *o, mf_error *err)
                              "tracking: `recover_range_degrees` %g and `recover_step_degrees` %g must be above 0, "
                              "at most 180 (and `recover_threshold`, `refit_ratio`, `poor_fit_ratio` numbers)",
                              o->recover_range_degrees, o->recover_step_degrees);
+    if (!(isfinite(o->max_memory) && o->max_memory >= 0))
+        return mf__error_set(err, MF_ERROR_INVALID, "tracking: `max_memory` %g is not a number of bytes >= 0",
+                             o->max_memory);
     if (o->passes < 1 || o->max_iterations < 1 || o->max_candidates < 1 || o->threads < 0)
         return mf__error_set(err, MF_ERROR_INVALID,
                              "tracking: `passes` %d, `max_iterations` %d and `max_candidates` %d must each be "
@@ -210,6 +213,28 @@ static mf_status resolve_options(const mf_track_options *in, mf_track_options *o
     return MF_OK;
 }
 
+/* A frame's working set, refused before anything is allocated: the volumes
+ * of a frame on the body's window, the tracker's per-voxel arrays (the
+ * inside-share mask, the rest labels, the segment box's occupancy and
+ * distance, at most the window) and its per-reference-voxel ones (moved and
+ * relative positions, the order). */
+static mf_status check_working_memory(const mf_reference_body *body, const mf_track_options *o, mf_error *err)
+{
+    const double voxels = (double)mf_grid_voxel_count(&body->grid), points = (double)body->point_count;
+    const double volumes = mf__grid_frame_bytes(body->grid.dims);
+    const double tracker = voxels * (sizeof(uint16_t) + 1 + 1 + sizeof(float)) +
+                           points * (6 * sizeof(double) + sizeof(uint32_t));
+    const double limit = mf__grid_memory_limit(o->max_memory);
+    if (volumes + tracker <= limit)
+        return MF_OK;
+    const int32_t *d = body->grid.dims;
+    return mf__error_set(err, MF_ERROR_LIMIT,
+                         "tracking: a frame's volumes on the %d x %d x %d window (%.1f MiB) and the tracker's arrays "
+                         "for %zu reference voxels (%.1f MiB) need %.1f MiB, above the limit of %.1f MiB",
+                         (int)d[0], (int)d[1], (int)d[2], volumes / 1048576.0, body->point_count, tracker / 1048576.0,
+                         (volumes + tracker) / 1048576.0, limit / 1048576.0);
+}
+
 void mf_tracker_free(mf_tracker *tracker)
 {
     if (!tracker)
@@ -261,6 +286,11 @@ mf_status mf_tracker_create(const mf_reference_body *body, const mf_track_option
     if (resolved != MF_OK) {
         mf_tracker_free(t);
         return resolved;
+    }
+    mf_status fits = check_working_memory(body, &t->options, err);
+    if (fits != MF_OK) {
+        mf_tracker_free(t);
+        return fits;
     }
     for (int j = 0; j < MF_JOINT_COUNT; j++)
         mf_grid_world_to_voxel(&body->grid, body->rest.joints[j], t->rest.joints[j]);

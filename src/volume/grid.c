@@ -141,9 +141,14 @@ mf_status mf__grid_check(const mf_grid *grid, mf_error *err)
     return MF_OK;
 }
 
+double mf__grid_memory_limit(double max_memory)
+{
+    return max_memory > 0 ? max_memory : 0.5 * physical_memory_bytes();
+}
+
 static mf_status check_memory(const int32_t dims[3], double max_memory, mf_error *err)
 {
-    double limit = max_memory > 0 ? max_memory : 0.5 * physical_memory_bytes();
+    double limit = mf__grid_memory_limit(max_memory);
     double need = mf__grid_frame_bytes(dims);
     if (need > limit)
         return mf__error_set(err, MF_ERROR_LIMIT,

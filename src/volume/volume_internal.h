@@ -26,6 +26,10 @@ void *mf__volume_alloc(size_t size, int zeroed);
 /* Upper bound of the bytes one frame's volume and distance field take. */
 double mf__grid_frame_bytes(const int32_t dims[3]);
 
+/* The memory limit a max_memory option means: itself, or for 0 half the
+ * machine's RAM. */
+double mf__grid_memory_limit(double max_memory);
+
 /* mf_distance_compute_l1 / _euclidean on a team of `threads` threads
  * (0: the OpenMP default); the result never depends on the count. */
 void mf__distance_compute_l1_threads(const uint8_t *occupancy, const int32_t dims[3], uint16_t *out, int threads);

@@ -78,6 +78,28 @@ else
     says err "MiB free" "the disk check gives the free space"
 fi
 
+# --max-memory bounds a frame's volumes and the tracker's arrays together, in
+# run and track: two copies of one frame (one window), a limit just above the
+# volumes' own figure is refused by the tracker's check, with both figures.
+mkdir "$tmp/same"
+cp "$s/frame_0000.ply" "$tmp/same/a.ply" && cp "$s/frame_0000.ply" "$tmp/same/b.ply"
+expect 2 "track --max-memory 0.001" "$cli" track -q --rig "$s/rig.json" --max-memory 0.001 "$tmp/same" -o "$tmp/mm.json"
+volumes_mib=$(sed -n 's/.*would need up to \([0-9.]*\) MiB per frame.*/\1/p' "$tmp/err")
+[ -n "$volumes_mib" ] || fail "no volume figure in: $(cat "$tmp/err")"
+limit=$(awk -v v="${volumes_mib:-1}" 'BEGIN { print v * 1.05 }')
+for command in track run; do
+    out="$tmp/mm-$command"
+    [ "$command" = track ] && out="$tmp/mm.json"
+    expect 2 "$command --max-memory just above the volumes" "$cli" "$command" -q --rig "$s/rig.json" \
+        --max-memory "$limit" "$tmp/same" -o "$out"
+    says err "and the tracker's arrays for" "$command: the tracker's working memory is counted"
+    [ -e "$tmp/mm-run/frame_000000.ply" ] && fail "run refused for memory wrote a frame"
+    force=()
+    [ "$command" = run ] && force=(--force)
+    expect 0 "$command --max-memory with room for both" "$cli" "$command" -q "${force[@]}" --rig "$s/rig.json" \
+        --max-memory "$(awk -v v="${volumes_mib:-1}" 'BEGIN { print v * 4 }')" "$tmp/same" -o "$out"
+done
+
 # ------------------------------------------------ 10: the full search's candidates
 expect 1 "--search full --range 180 --step 0.5" "$cli" run -q --rig "$s/rig.json" --search full --range 180 --step 0.5 \
     "$s/frame_0000.ply" "$s/frame_0001.ply" -o "$tmp/o10"
