@@ -398,9 +398,10 @@ static void occupied_centre(const mf_volume *volume, const double offset[3], dou
 }
 
 /* A body that jumped by more than its own size since the last frame (a
- * frame moved by mistake, or back from one) is out of reach of the search,
- * which follows motion voxel by voxel: the start pose jumps with it, by the
- * whole voxels its box centre moved, so the jump costs no tracking. */
+ * frame moved by mistake, or back from one; a cut) would cost the search,
+ * which follows motion voxel by voxel, a walk of hundreds of voxels (the
+ * cost beyond a window pulls it there, at about twice the frame's work):
+ * the start pose jumps with it, by the whole voxels its box centre moved. */
 static void follow_jump(mf_tracker *t, const mf_volume *volume, const double offset[3])
 {
     double centre[3], jump[3];

@@ -7,6 +7,7 @@
 #  (b) the subject carried steadily across ~10 m: the voxel size of the body
 #      (not of the path), no warning, body-sized windows, and it tracks (the
 #      mid-frames against the carried truth, by `midframe eval`);
+#  a cut (every input from the fifth on 10 m away) is followed;
 #  and `run -v` / `track -v` print the voxel size and frame 0's window.
 # usage: windows.sh /path/to/midframe /path/to/repo
 set -u
@@ -85,6 +86,31 @@ expect 0 "track -v with the far frame" "$cli" track -v "${rig[@]}" "${grid[@]}" 
 within "$(grid_voxel "$tmp/err")" "$clean_voxel" 0.001 || fail "track -v prints the voxel size"
 says err "frame 0's window" "track -v prints frame 0's window"
 says err "midframe: warning: far/f04.ply (frame 4)" "track names the far frame"
+
+# --- a cut: from input 4 on, the subject is 10 m away --------------------------
+# The tracker follows a jump beyond the body's size (the start pose jumps with
+# the box centre), so the inputs after the cut are tracked as the clean ones,
+# 10 m along x.
+mkdir cut
+for ((i = 0; i < 9; i++)); do
+    printf -v name 'f%02d.ply' "$i"
+    if ((i >= 4)); then translate "clean/$name" "cut/$name" 10; else cp "clean/$name" "cut/$name"; fi
+done
+expect 0 "track the clean inputs" "$cli" track -q "${rig[@]}" "${grid[@]}" clean -o clean_motion.json
+expect 0 "track across the cut" "$cli" track -q "${rig[@]}" "${grid[@]}" cut -o cut_motion.json
+for frame in 4 6 8; do
+    # shellcheck disable=SC2016
+    shift_x=$(jq -n --slurpfile c clean_motion.json --slurpfile k cut_motion.json --argjson f "$frame" \
+        '$k[0].frames[$f].joints.torso_center[0] - $c[0].frames[$f].joints.torso_center[0]')
+    within "$shift_x" 10 0.01 || fail "after the cut, input $frame is not followed: torso moved $shift_x along x, not 10"
+done
+# ...and the jump costs no search: the start pose jumps with the body, so input
+# 4 takes about the evaluations of the others (the descent would otherwise
+# walk the 280 voxels there, about twice the work).
+jump_work=$(jq '.frames[4].evaluations' cut_motion.json)
+usual_work=$(jq '[.frames[1:] | .[].evaluations] | sort | .[length / 2 | floor]' cut_motion.json)
+at_most "$jump_work" "$(awk -v u="$usual_work" 'BEGIN { print 1.3 * u }')" ||
+    fail "the cut costs the search: $jump_work evaluations at input 4, against a median of $usual_work"
 
 # --- (b) carried steadily across ~10 m ----------------------------------------
 # A walk of 55 frames carried 0.18 m a frame along x: 19 inputs 0.54 m
