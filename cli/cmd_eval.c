@@ -475,9 +475,18 @@ static int report_open(report_file *rf, const char *path)
         return CLI_EXIT_INTERNAL;
     }
     snprintf(rf->temp_path, length, "%s.tmp.XXXXXX", path);
+    struct stat existing; /* the rename would replace a device or pipe by a regular file */
+    if (lstat(path, &existing) == 0 && !S_ISREG(existing.st_mode) && !S_ISLNK(existing.st_mode)) {
+        cli_error("%s: exists and is not a regular file: it is not replaced", path);
+        free(rf->temp_path);
+        rf->temp_path = NULL;
+        return CLI_EXIT_OUTPUT;
+    }
     int fd = mkstemp(rf->temp_path);
-    if (fd >= 0)
+    if (fd >= 0) {
+        fchmod(fd, 0644); /* as every other output, not mkstemp's 0600 */
         rf->file = fdopen(fd, "wb");
+    }
     if (!rf->file) {
         cli_error("%s: cannot create the report here: %s", path, strerror(errno));
         if (fd >= 0) {

@@ -2,7 +2,7 @@
 # Installs the Debian packages midframe needs to build and test, when they are
 # missing. As root it uses apt-get; otherwise it names what to install.
 set -eu
-packages="cmake make gcc libc6-dev libcmocka-dev libjansson-dev libstb-dev libgif-dev pkg-config"
+packages="cmake make gcc libc6-dev libcmocka-dev libjansson-dev libstb-dev libgif-dev pkg-config jq"
 # Optional: python3-scipy (benchmark comparison), clang (fuzzing), valgrind (leak checks).
 if [ "${MF_EXTRA_PACKAGES:-}" != "" ]; then
     packages="$packages $MF_EXTRA_PACKAGES"

@@ -130,6 +130,12 @@ int mf__temp_owner_gone(const char *name)
 mf_status mf__atomic_open(mf__atomic_file *af, const char *path, mf_error *err)
 {
     memset(af, 0, sizeof *af);
+    /* The rename would replace the node itself: a device (-o /dev/null as
+     * root), a named pipe or a socket is never replaced by a regular file. */
+    struct stat existing;
+    if (lstat(path, &existing) == 0 && !S_ISREG(existing.st_mode) && !S_ISLNK(existing.st_mode))
+        return mf__error_set(err, MF_ERROR_IO, "%s: exists and is not a regular file (a %s): it is not replaced",
+                             path, S_ISDIR(existing.st_mode) ? "folder" : "device, pipe or socket");
     size_t length = strlen(path);
     char owner[64];
     mf__process_tag(owner, sizeof owner);

@@ -177,7 +177,7 @@ static void describe_options(const mf_sequence_options *o, char *out, size_t siz
         {"reverse-weight", t->reverse_weight}, {"cap", t->cap}, {"predict", t->predict}, {"passes", t->passes},
         {"max-iterations", t->max_iterations}, {"recover", t->recover_threshold},
         {"recover-range", t->recover_range_degrees}, {"recover-step", t->recover_step_degrees},
-        {"reanchor", t->reanchor}, {"rate-numerator", (double)o->rate.step_num},
+        {"reanchor", t->reanchor}, {"refit", t->refit_ratio}, {"poor-fit", t->poor_fit_ratio}, {"rate-numerator", (double)o->rate.step_num},
         {"rate-denominator", (double)o->rate.step_den}, {"fps-in", o->fps_in}, {"interp", o->interpolate.mode},
         {"timing", o->interpolate.timing}, {"blend", o->blend_voxels}, {"refine", o->refine_mode},
         {"refine-distance", r->max_distance}, {"refine-normal", r->min_normal_dot},
@@ -203,7 +203,20 @@ static mf_status describe_input(const char *input, size_t i, char *out, size_t s
     return MF_OK;
 }
 
-mf_status mf__run_identity_build(const char *const *inputs, size_t input_count, const mf_sequence_options *options,
+/* "rig=<hash>" and "labels=<count> <hash>": what the reference body is built
+ * from, by content (the same rig from another file is the same run). */
+static void describe_body(const mf_rig *rest, const uint8_t *labels, size_t label_count, char *out, size_t size)
+{
+    uint64_t rig = mf__hash_bytes(rest->joints, sizeof rest->joints) ^
+                   (mf__hash_bytes(rest->ends, sizeof rest->ends) * 31) ^
+                   (mf__hash_bytes(rest->has_end, sizeof rest->has_end) * 961);
+    uint64_t labelled = labels ? mf__hash_bytes(labels, label_count) : 0;
+    snprintf(out, size, "rig=%016llx\nlabels=%zu %016llx\n", (unsigned long long)rig, labels ? label_count : 0,
+             (unsigned long long)labelled);
+}
+
+mf_status mf__run_identity_build(const char *const *inputs, size_t input_count, const mf_rig *rest,
+                                 const uint8_t *labels, size_t label_count, const mf_sequence_options *options,
                                  char **out_text, mf_error *err)
 {
     *out_text = NULL;
@@ -212,6 +225,8 @@ mf_status mf__run_identity_build(const char *const *inputs, size_t input_count, 
     char line[PATH_MAX + 128];
     snprintf(line, sizeof line, "version=%s\ninputs=%zu\n", mf_version_string(), input_count);
     int ok = append(&text, &length, &capacity, line);
+    describe_body(rest, labels, label_count, line, sizeof line);
+    ok = ok && append(&text, &length, &capacity, line);
     char described[2048];
     describe_options(options, described, sizeof described);
     ok = ok && append(&text, &length, &capacity, described);

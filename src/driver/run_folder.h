@@ -27,10 +27,12 @@ typedef struct mf__run_folder {
 /* Examines output_dir (which exists and is a folder). */
 mf_status mf__run_folder_inspect(const char *output_dir, mf__run_folder *out, mf_error *err);
 
-/* The identity of a run, one line per item: the version, every option that
- * shapes the output, and each input by real path, size and modification time.
+/* The identity of a run, one line per item: the version, the rig and labels
+ * (by content), every option that shapes the output, and each input by real
+ * path, size and modification time. labels: NULL without labels.
  * out_text: owned by the caller (free()). */
-mf_status mf__run_identity_build(const char *const *inputs, size_t input_count, const mf_sequence_options *options,
+mf_status mf__run_identity_build(const char *const *inputs, size_t input_count, const mf_rig *rest,
+                                 const uint8_t *labels, size_t label_count, const mf_sequence_options *options,
                                  char **out_text, mf_error *err);
 
 /* Writes output_dir's marker (atomically): identity, this process as its

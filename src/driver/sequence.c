@@ -883,12 +883,14 @@ static mf_status finish_folder(run_state *run, mf_error *err)
 
 /* A run that failed or was stopped: the frames so far stay (all complete)
  * under a "stopped" marker; with none written the folder holds no run at
- * all (e.g. a rig refused at frame 0), so the marker goes too and a plain
- * rerun needs no --force. */
+ * all (e.g. a rig refused at frame 0), so the marker and any checkpoint go
+ * too and a plain rerun needs no --force. */
 static void stop_folder(const run_state *run)
 {
-    if (run->next_output == 0)
+    if (run->next_output == 0) {
+        mf__run_folder_remove(run->output_dir, MF__CHECKPOINT_FILE_NAME, NULL);
         mf__run_folder_remove(run->output_dir, MF__MARKER_FILE_NAME, NULL);
+    }
     else
         mf__run_marker_write(run->output_dir, run->identity, "stopped", NULL);
 }
@@ -913,7 +915,8 @@ static mf_status start_run(run_state *run, const mf_sequence_options *options, m
         run->summary.failed_writing = 1;
         return status;
     }
-    status = mf__run_identity_build(run->inputs, run->input_count, &run->options, &run->identity, err);
+    status = mf__run_identity_build(run->inputs, run->input_count, run->rest, run->labels, run->label_count,
+                                    &run->options, &run->identity, err);
     if (status != MF_OK)
         return status;
     run->identity_hash = mf__hash_bytes(run->identity, strlen(run->identity));

@@ -152,6 +152,17 @@ expect 2 "resume with other options" "$cli" run -q "${rig[@]}" --interp linear -
 says err "midframe: error: other: cannot resume: the inputs or options differ from the run's" "other options"
 says err "option.interp: the run has '0', now '1'" "other options: which"
 diff -r other other-kept >/dev/null || fail "a refused resume changed the folder"
+# The reference body's sources are part of the run: another rig, no labels,
+# another fit judgement.
+jq '.joints.left_elbow[1] -= 0.05' seq/rig.json >rig2.json
+expect 2 "resume with another rig" "$cli" run -q --rig rig2.json --labels seq/labels.txt --resolution 40 --threads 1 \
+    --resume long -o other
+says err "rig: the run has '" "another rig: which"
+expect 2 "resume without the labels" "$cli" run -q --rig seq/rig.json --resolution 40 --threads 1 --resume long -o other
+says err "labels: the run has '" "no labels: which"
+expect 2 "resume with another --poor-fit" "$cli" run -q "${rig[@]}" --poor-fit 1.1 --resume long -o other
+says err "option.poor-fit: the run has '" "another --poor-fit: which"
+diff -r other other-kept >/dev/null || fail "a refused resume changed the folder"
 expect 2 "resume with fewer inputs" "$cli" run -q "${rig[@]}" --resume long/f0000?.ply -o other
 says err "inputs: the run has '$frames', now '10'" "fewer inputs: which"
 touch -d '2001-01-01' long/f00007.ply

@@ -54,4 +54,15 @@ for dir in run1 run2 run3 run4; do
     [ ! -e "$tmp/$dir/motion.json" ] || fail "$dir: a refused run wrote motion.json"
 done
 
+# An output that is a named pipe (or a device: -o /dev/null as root) is never
+# replaced by a regular file: the rename of the temporary would swap the node.
+mkfifo "$tmp/out-pipe.json" "$tmp/report-pipe.json"
+expect 3 "track -o a FIFO" timeout 60 "$cli" track -q --rig "$rig" "${frames[@]}" -o "$tmp/out-pipe.json"
+says err "out-pipe.json: exists and is not a regular file" "track -o a FIFO: named"
+[ -p "$tmp/out-pipe.json" ] || fail "track -o a FIFO replaced the pipe"
+expect 3 "eval -o a FIFO" timeout 60 "$cli" eval -q --step 2 --result "$tmp/result" "${frames[@]}" \
+    "$tmp/clip/frame_0002.ply" -o "$tmp/report-pipe.json"
+says err "report-pipe.json: exists and is not a regular file" "eval -o a FIFO: named"
+[ -p "$tmp/report-pipe.json" ] || fail "eval -o a FIFO replaced the pipe"
+
 finish special_files.sh
