@@ -442,32 +442,53 @@ static void put_frame(FILE *file, const mf_motion_frame *f)
                       2 * sizeof(mf_pose) + 2 * sizeof(uint64_t) + sizeof(double) * 2 * MF_FIT_HISTORY +     \
                       sizeof(uint64_t) + 3 * sizeof(double))
 
-mf_status mf__checkpoint_write(const char *output_dir, const mf__checkpoint *c, mf_error *err)
+static void put_checkpoint(FILE *file, const mf__checkpoint *c)
 {
-    mf__atomic_file af;
-    mf_status status = open_in_folder(&af, output_dir, MF__CHECKPOINT_FILE_NAME, err);
-    if (status != MF_OK)
-        return status;
     const uint32_t mark = BYTE_ORDER_MARK;
     const uint64_t frame_bytes = FRAME_BYTES;
-    fputs(CHECKPOINT_MAGIC, af.file);
-    fwrite(&mark, sizeof mark, 1, af.file);
-    fwrite(&frame_bytes, sizeof frame_bytes, 1, af.file);
-    fwrite(&c->identity_hash, sizeof c->identity_hash, 1, af.file);
-    fwrite(&c->inputs_done, sizeof c->inputs_done, 1, af.file);
-    fwrite(&c->next_output, sizeof c->next_output, 1, af.file);
-    fwrite(&c->endpoint_sum_before, sizeof(double), 1, af.file);
-    fwrite(&c->endpoint_sum_after, sizeof(double), 1, af.file);
-    fwrite(&c->endpoint_pairs, sizeof c->endpoint_pairs, 1, af.file);
-    fwrite(&c->tracker.pose, sizeof(mf_pose), 1, af.file);
-    fwrite(&c->tracker.previous, sizeof(mf_pose), 1, af.file);
-    fwrite(&c->tracker.frames_done, sizeof c->tracker.frames_done, 1, af.file);
-    fwrite(c->tracker.fit_history, sizeof c->tracker.fit_history, 1, af.file);
-    fwrite(&c->tracker.fit_count, sizeof c->tracker.fit_count, 1, af.file);
-    fwrite(c->tracker.last_centre, sizeof c->tracker.last_centre, 1, af.file);
+    fputs(CHECKPOINT_MAGIC, file);
+    fwrite(&mark, sizeof mark, 1, file);
+    fwrite(&frame_bytes, sizeof frame_bytes, 1, file);
+    fwrite(&c->identity_hash, sizeof c->identity_hash, 1, file);
+    fwrite(&c->inputs_done, sizeof c->inputs_done, 1, file);
+    fwrite(&c->next_output, sizeof c->next_output, 1, file);
+    fwrite(&c->endpoint_sum_before, sizeof(double), 1, file);
+    fwrite(&c->endpoint_sum_after, sizeof(double), 1, file);
+    fwrite(&c->endpoint_pairs, sizeof c->endpoint_pairs, 1, file);
+    fwrite(&c->tracker.pose, sizeof(mf_pose), 1, file);
+    fwrite(&c->tracker.previous, sizeof(mf_pose), 1, file);
+    fwrite(&c->tracker.frames_done, sizeof c->tracker.frames_done, 1, file);
+    fwrite(c->tracker.fit_history, sizeof c->tracker.fit_history, 1, file);
+    fwrite(&c->tracker.fit_count, sizeof c->tracker.fit_count, 1, file);
+    fwrite(c->tracker.last_centre, sizeof c->tracker.last_centre, 1, file);
     for (uint64_t i = 0; i < c->inputs_done; i++)
-        put_frame(af.file, &c->frames[i]);
-    return mf__atomic_commit(&af, err);
+        put_frame(file, &c->frames[i]);
+}
+
+/* The checkpoint's bytes, then their hash: a damaged checkpoint (a flipped
+ * bit, a torn copy) is never taken for a good one. */
+mf_status mf__checkpoint_write(const char *output_dir, const mf__checkpoint *c, mf_error *err)
+{
+    char *bytes = NULL;
+    size_t size = 0;
+    FILE *memory = open_memstream(&bytes, &size);
+    if (!memory)
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for the checkpoint");
+    put_checkpoint(memory, c);
+    if (fclose(memory) != 0) {
+        free(bytes);
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory for the checkpoint");
+    }
+    const uint64_t hash = mf__hash_bytes(bytes, size);
+    mf__atomic_file af;
+    mf_status status = open_in_folder(&af, output_dir, MF__CHECKPOINT_FILE_NAME, err);
+    if (status == MF_OK) {
+        fwrite(bytes, 1, size, af.file);
+        fwrite(&hash, sizeof hash, 1, af.file);
+        status = mf__atomic_commit(&af, err);
+    }
+    free(bytes);
+    return status;
 }
 
 /* Copies the next size bytes of the buffer at *cursor (bounds checked by the caller's size test). */
@@ -501,6 +522,13 @@ static void take_frame(const char **cursor, mf_motion_frame *f)
 static int parse_checkpoint(const char *data, size_t size, uint64_t identity_hash, mf_motion *motion,
                             mf__checkpoint *out)
 {
+    uint64_t hash;
+    if (size < sizeof hash)
+        return 0;
+    size -= sizeof hash;
+    memcpy(&hash, data + size, sizeof hash);
+    if (hash != mf__hash_bytes(data, size))
+        return 0; /* damaged */
     size_t magic = sizeof CHECKPOINT_MAGIC - 1;
     if (size < HEADER_BYTES || memcmp(data, CHECKPOINT_MAGIC, magic) != 0)
         return 0;

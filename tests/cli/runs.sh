@@ -145,6 +145,19 @@ expect 0 "resume without a checkpoint" "$cli" run "${rig[@]}" --checkpoint-every
 says err "resumed: 0 of $frames inputs" "resume without a checkpoint: starts over"
 same_run ref unchecked "resume without a checkpoint"
 
+# --- a damaged checkpoint (one flipped bit) is never used: the resume starts
+# over, and the folder still equals the uninterrupted run's.
+killed_run damaged KILL frame_000030.ply ""
+if [ -s damaged/.midframe-checkpoint ]; then
+    byte=$(od -An -tu1 -j200 -N1 damaged/.midframe-checkpoint | tr -d ' ')
+    printf "\\$(printf '%03o' $((byte ^ 64)))" | dd of=damaged/.midframe-checkpoint bs=1 seek=200 conv=notrunc status=none
+    expect 0 "resume from a damaged checkpoint" "$cli" run "${rig[@]}" --resume long -o damaged
+    says err "resumed: 0 of $frames inputs" "a damaged checkpoint: not used"
+    same_run ref damaged "resume from a damaged checkpoint"
+else
+    fail "the killed run left no checkpoint to damage"
+fi
+
 # --- --resume refuses what is not the same run, or nothing to resume.
 killed_run other KILL frame_000030.ply ""
 cp -r other other-kept
