@@ -696,6 +696,99 @@ size_t mf_reference_segment_count(const mf_reference_body *body, int segment);
 MF_API
 void mf_reference_free(mf_reference_body *body);
 
+/* ======================================================================
+ * Automatic rig (autorig.c): frame 0's joints found from the body itself
+ * ==================================================================== */
+
+/* A signed coordinate axis, for the up and facing directions. */
+typedef enum mf_axis {
+    MF_AXIS_AUTO = 0, /* found from the body */
+    MF_AXIS_POS_X,
+    MF_AXIS_NEG_X,
+    MF_AXIS_POS_Y,
+    MF_AXIS_NEG_Y,
+    MF_AXIS_POS_Z,
+    MF_AXIS_NEG_Z
+} mf_axis;
+
+/* The axis for a name: "x", "+x", "-x", ... "z" (case-insensitive), "auto";
+ * -1 for anything else. name: not NULL. */
+MF_API
+int mf_axis_from_name(const char *name);
+
+/* "+x", "-x", ... "-z", or "auto". */
+MF_API
+const char *mf_axis_name(mf_axis axis);
+
+/* The unit vector of an axis (zero for MF_AXIS_AUTO). */
+MF_API
+void mf_axis_vector(mf_axis axis, double out[3]);
+
+/* Options of the automatic rig. Start from mf_autorig_options_default. */
+typedef struct mf_autorig_options {
+    int resolution;   /* voxels along the body's longest side, 32..1024; default 128 */
+    mf_axis up;       /* the body's up direction, or MF_AXIS_AUTO (default): from the body */
+    mf_axis facing;   /* the direction the subject faces, or MF_AXIS_AUTO (default); not along up */
+} mf_autorig_options;
+
+/* Fills options with the defaults (the values above). options: not NULL. */
+MF_API
+void mf_autorig_options_default(mf_autorig_options *options);
+
+/* Which cue decided the subject's front (the facing direction). */
+typedef enum mf_facing_cue {
+    MF_FACING_CUE_NONE = 0, /* no cue: the facing is a guess */
+    MF_FACING_CUE_GIVEN,    /* options->facing */
+    MF_FACING_CUE_FEET,     /* the feet point forward */
+    MF_FACING_CUE_KNEES,    /* the knees bend forward */
+    MF_FACING_CUE_ELBOWS,   /* the elbows bend backward */
+    MF_FACING_CUE_FACE      /* the nose and face */
+} mf_facing_cue;
+
+/* "none", "given", "feet", "knees", "elbows", "face". */
+MF_API
+const char *mf_facing_cue_name(mf_facing_cue cue);
+
+#define MF_AUTORIG_MAX_EXTREMITIES 8
+
+/* What the automatic rig found. On failure (no person) the fields up to and
+ * including the extremities are still filled as far as the search got, so a
+ * preview can show what was found. */
+typedef struct mf_autorig_result {
+    mf_rig rig;                       /* every joint and all five ends, mesh units */
+    double up[3];                     /* unit, from the feet to the head */
+    double facing[3];                 /* unit, perpendicular to up: the subject's front */
+    double height;                    /* the body's extent along up, mesh units */
+    double voxel_size;                /* of the volume the rig was found in, mesh units */
+    mf_facing_cue facing_cue;         /* the cue that decided the facing */
+    int cues_disagree;                /* non-zero: another cue pointed the other way */
+    int headless;                     /* non-zero: no head above the neck (head_top at the neck end) */
+    uint8_t joint_unsure[MF_JOINT_COUNT]; /* non-zero: a joint placed by proportion, not by the shape */
+    uint8_t end_unsure[MF_END_COUNT];
+    int extremity_count;              /* the body's extremities (5 for a person: head, hands, feet) */
+    double extremities[MF_AUTORIG_MAX_EXTREMITIES][3]; /* mesh units, farthest first */
+} mf_autorig_result;
+
+/* Estimates frame 0's rig from its mesh: the 10 joints and the 5 ends, with
+ * the meaning they have in a midframe-rig/1 file (torso_center the pelvis,
+ * the hand ends the wrists, the foot ends the ankles, head_top the top of
+ * the head; every joint inside the body). The mesh may lie in any
+ * orientation, placement and units; open meshes, several components and an
+ * extra object are allowed. Deterministic.
+ * mesh: not NULL. options: may be NULL (the defaults). out_result: filled;
+ * on MF_ERROR_INVALID (no person found: the message says what was found) it
+ * holds what was found so far. MF_ERROR_INVALID also for bad options or a
+ * mesh without triangles. */
+MF_API
+mf_status mf_autorig(const mf_mesh *mesh, const mf_autorig_options *options, mf_autorig_result *out_result,
+                     mf_error *err);
+
+/* The segmentation a rig implies: every vertex labelled with its nearest
+ * bone by the rule of mf_reference_build_from_rig. mesh, rig: not NULL.
+ * out_labels: mesh->vertex_count bytes, caller-owned. */
+MF_API
+void mf_rig_label_vertices(const mf_mesh *mesh, const mf_rig *rig, uint8_t *out_labels);
+
 typedef enum mf_track_cost {
     MF_TRACK_COST_TWO_SIDED = 0, /* one-sided term + reverse_weight x mirror term (default) */
     MF_TRACK_COST_ONE_SIDED      /* the paper's: reference voxels pay the frame's distance */

@@ -261,6 +261,28 @@ mf_status mf_render_write_gif(const char *path, const mf_render_frame *frames, s
                               const mf_render_frame *originals, size_t original_count,
                               const mf_render_options *options, mf_error *err);
 
+/* The preview of an automatic rig (render_rig.c), for a person to check it
+ * at a glance. Nothing is owned. */
+typedef struct mf_rig_preview {
+    const mf_mesh *mesh;              /* the rigged mesh; not NULL */
+    const mf_autorig_result *result;  /* what mf_autorig found; not NULL */
+    int failed;                       /* non-zero: no person was found: draw result->extremities, no bones */
+    const char *caption;              /* NULL, or a line drawn under the views (e.g. the file's name) */
+} mf_rig_preview;
+
+/* Draws front and side views of the mesh in the rig's own frame (seen
+ * from result->facing and from the subject's left, result->up at the top),
+ * with the bones, the joints labelled (the subject's left and right in two
+ * colours), the up and facing arrows, and every unsure joint or end ringed.
+ * size: pixels of one view's side, 64..4096. out_image: owned by the caller. */
+MF_API
+mf_status mf_render_rig_preview(const mf_rig_preview *preview, int32_t size, mf_image **out_image,
+                                mf_error *err);
+
+/* mf_render_rig_preview at 512 pixels a view, written as a PNG to path (atomically). */
+MF_API
+mf_status mf_render_write_rig_preview(const char *path, const mf_rig_preview *preview, mf_error *err);
+
 #ifdef __cplusplus
 }
 #endif

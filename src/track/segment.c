@@ -171,6 +171,20 @@ static void label_by_bones(const mf_volume *frame0, const bone *bones, int bone_
     }
 }
 
+void mf_rig_label_vertices(const mf_mesh *mesh, const mf_rig *rig, uint8_t *out_labels)
+{
+    assert(mesh && rig && (out_labels || mesh->vertex_count == 0));
+    /* The bones in mesh units: on this grid, voxel coordinates are world ones. */
+    const mf_grid unit = {{-0.5, -0.5, -0.5}, 1.0, {1, 1, 1}};
+    bone bones[MAX_BONES];
+    int bone_count = build_bones(&unit, rig, bones);
+    for (size_t v = 0; v < mesh->vertex_count; v++) {
+        const float *q = &mesh->positions[3 * v];
+        double p[3] = {q[0], q[1], q[2]};
+        out_labels[v] = (uint8_t)nearest_bone_segment(bones, bone_count, p);
+    }
+}
+
 /* ---------------------------------------------------------------------
  * The rig against frame 0's body, for both builders. Thresholds are shares
  * of the body's size (the longest side of its occupied box), so they hold
