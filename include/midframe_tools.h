@@ -35,6 +35,28 @@ typedef enum mf_synth_motion {
     MF_SYNTH_MOTION_COUNT
 } mf_synth_motion;
 
+/* The first frame's pose; the motion plays relative to it. */
+typedef enum mf_synth_start_pose {
+    MF_SYNTH_START_STAND = 0,    /* the construction pose: arms 20 deg out, legs slightly apart (default) */
+    MF_SYNTH_START_A,            /* arms 45 deg out */
+    MF_SYNTH_START_T,            /* arms level with the shoulders */
+    MF_SYNTH_START_THIGHS,       /* arms straight down, hands touching the thighs */
+    MF_SYNTH_START_HIPS,         /* hands on the hips, elbows out (arm and torso form a loop) */
+    MF_SYNTH_START_CROSSED,      /* forearms crossed in front of the chest */
+    MF_SYNTH_START_TOGETHER,     /* legs together, touching from hip to ankle */
+    MF_SYNTH_START_STEP,         /* one leg forward, one back, as in a stride */
+    MF_SYNTH_START_CROUCH,       /* knees and hips bent, torso leaning forward */
+    MF_SYNTH_START_COUNT
+} mf_synth_start_pose;
+
+/* Clothing over the body: part of the surface, it moves with the body. */
+typedef enum mf_synth_outfit {
+    MF_SYNTH_OUTFIT_NONE = 0,   /* default */
+    MF_SYNTH_OUTFIT_DRESS,      /* a skirt from the hips to below the knees, swinging with a lag */
+    MF_SYNTH_OUTFIT_COAT,       /* a loose jacket over the torso and the arms */
+    MF_SYNTH_OUTFIT_COUNT
+} mf_synth_outfit;
+
 typedef enum mf_synth_build {
     MF_SYNTH_BUILD_AVERAGE = 0,
     MF_SYNTH_BUILD_SLIM,
@@ -56,6 +78,8 @@ typedef struct mf_synth_options {
     int resolution;         /* grid cells along the height, 8..2048; default 160 */
     uint64_t seed;          /* seeds the per-frame sub-cell grid offsets (0 is a seed like any other);
                              * default 0 */
+    mf_synth_start_pose start_pose; /* frame 0's pose (--pose); default stand */
+    mf_synth_outfit outfit; /* default none */
 } mf_synth_options;
 
 /* Fills options with the defaults (the values above). options: not NULL. */
@@ -72,6 +96,15 @@ MF_API
 const char *mf_synth_motion_name(mf_synth_motion motion);
 MF_API
 int mf_synth_motion_from_name(const char *name);
+MF_API
+const char *mf_synth_start_pose_name(mf_synth_start_pose pose);   /* "stand", "a-pose", "t-pose", "thighs", "hips",
+                                                        * "crossed", "together", "step", "crouch" */
+MF_API
+int mf_synth_start_pose_from_name(const char *name);
+MF_API
+const char *mf_synth_outfit_name(mf_synth_outfit outfit); /* "none", "dress", "coat" */
+MF_API
+int mf_synth_outfit_from_name(const char *name);
 MF_API
 const char *mf_synth_build_name(mf_synth_build build);
 MF_API

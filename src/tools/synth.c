@@ -869,3 +869,38 @@ mf_status mf_synth_write(const mf_synth *synth, const char *dir, mf_synth_progre
     free(batch);
     return status;
 }
+
+/* Placeholders until the poses and outfits are built. */
+static const char *const pose_names[MF_SYNTH_START_COUNT] = {"stand",   "a-pose",   "t-pose", "thighs", "hips",
+                                                             "crossed", "together", "step",   "crouch"};
+static const char *const outfit_names[MF_SYNTH_OUTFIT_COUNT] = {"none", "dress", "coat"};
+
+const char *mf_synth_start_pose_name(mf_synth_start_pose pose)
+{
+    assert((int)pose >= 0 && pose < MF_SYNTH_START_COUNT);
+    return pose_names[pose];
+}
+
+int mf_synth_start_pose_from_name(const char *name)
+{
+    assert(name);
+    for (int i = 0; i < MF_SYNTH_START_COUNT; i++)
+        if (strcmp(name, pose_names[i]) == 0)
+            return i;
+    return -1;
+}
+
+const char *mf_synth_outfit_name(mf_synth_outfit outfit)
+{
+    assert((int)outfit >= 0 && outfit < MF_SYNTH_OUTFIT_COUNT);
+    return outfit_names[outfit];
+}
+
+int mf_synth_outfit_from_name(const char *name)
+{
+    assert(name);
+    for (int i = 0; i < MF_SYNTH_OUTFIT_COUNT; i++)
+        if (strcmp(name, outfit_names[i]) == 0)
+            return i;
+    return -1;
+}
