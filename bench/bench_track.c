@@ -18,6 +18,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "bench_data.h"
 #include "track_fixture.h"
 
 typedef struct bench_config {
@@ -130,26 +131,10 @@ static int bench_sequence(const char *title, fixture *f, size_t frames_full, int
     return 0;
 }
 
-static const char *default_data_dir(void)
-{
-    const char *env = getenv("MF_SHARED_DATA");
-    if (env && *env)
-        return env;
-    /* bench/bench_track.c -> <repository>/../shared/data */
-    static char path[4096];
-    snprintf(path, sizeof path, "%s", __FILE__);
-    char *slash = strrchr(path, '/');
-    if (!slash)
-        return "../shared/data";
-    *slash = '\0';
-    strncat(path, "/../../shared/data", sizeof path - strlen(path) - 1);
-    return path;
-}
-
 int main(int argc, char **argv)
 {
     int quick = 0;
-    const char *data = default_data_dir();
+    const char *data = bench_default_data_dir();
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--quick") == 0)
             quick = 1;
