@@ -1,14 +1,31 @@
-/* Automatic rig: frame 0's 10 joints and 5 ends found from its mesh alone
- * (work in progress: a placeholder that places the joints by proportion in
- * the bounding box, y up, facing +z; the shape analysis replaces it). */
+/* Automatic rig: frame 0's 10 joints and 5 ends found from its mesh alone.
+ *
+ * 1. The body's volume (autorig_volume.c): voxels, the largest part, depth.
+ * 2. Extremities: the farthest points by geodesic distance inside the body,
+ *    one at a time from the deepest voxel and the extremities found so far
+ *    (farthest-point sampling; Katz and Tal 2003, Xiao, Siebert and Werghi
+ *    2003 on body scans): for a person the head, the hands and the feet.
+ * 3. Which is which: the two most alike pairs are the arms and the legs
+ *    (the legs the thicker), the one left over is the head.
+ * 4. Each limb's medial path (Dijkstra weighted by 1 / depth^2) to the torso,
+ *    split into straight pieces by dynamic programming (the best polyline of
+ *    k chords, as in Pinocchio's bone fitting, Baran and Popovic 2007): the
+ *    corners are the ankle, the knee and the hip, the elbow and the shoulder.
+ *    Where a limb is too straight to show its bend, the joint goes where the
+ *    body's proportions put it (Drillis and Contini) and is marked unsure.
+ * 5. The neck, head top and pelvis from the shoulders' and hips' heights.
+ * 6. The front from the body's cues (the feet point forward, the knees bend
+ *    forward, the elbows backward), which also names left and right. */
 #include <assert.h>
 #include <ctype.h>
 #include <float.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "base/internal.h"
 #include "base/mathx.h"
+#include "track/autorig_internal.h"
 
 #define DEFAULT_RESOLUTION 128
 #define MIN_RESOLUTION 32
@@ -83,6 +100,815 @@ static mf_status check_options(const mf_autorig_options *o, mf_error *err)
     return MF_OK;
 }
 
+
+/* ------------------------------------------------------------ extremities */
+
+static void to_world(const mf__autorig_volume *v, const double voxel[3], double out[3])
+{
+    mf_grid_voxel_to_world(&v->grid, voxel, out);
+}
+
+/* Extremities are at least this share of the farthest one's geodesic
+ * distance from the others, and this many times the torso's depth. */
+#define EXTREMITY_SHARE 0.12
+#define EXTREMITY_DEPTHS 1.5
+/* Points a limb's path is resampled to before the polyline fit. */
+#define PATH_SAMPLES 96
+
+typedef struct limb_path {
+    int count;                       /* points, from the extremity to the end of the limb */
+    double points[PATH_SAMPLES][3];  /* voxel coordinates */
+    double depth[PATH_SAMPLES];      /* the body's depth there */
+    double length;                   /* arc length, voxels */
+} limb_path;
+
+typedef struct extremity {
+    uint32_t voxel;
+    double reach;        /* geodesic distance from the deepest voxel */
+    double radius;       /* median depth along the limb's distal half */
+} extremity;
+
+typedef struct rig_state {
+    const mf__autorig_volume *v;
+    uint32_t root;                   /* the body's geodesic centre */
+    float *plain, *centred;          /* geodesic and medial distances from root */
+    int32_t *parent;                 /* the medial tree towards root */
+    int count;
+    extremity ext[MF_AUTORIG_MAX_EXTREMITIES];
+    int head, hands[2], feet[2];     /* indices into ext; hands/feet not yet left/right */
+} rig_state;
+
+static uint32_t deepest_voxel(const mf__autorig_volume *v)
+{
+    uint32_t best = v->voxels[0];
+    for (size_t i = 1; i < v->count; i++)
+        if (v->depth[v->voxels[i]] > v->depth[best])
+            best = v->voxels[i];
+    return best;
+}
+
+static uint32_t farthest_voxel(const mf__autorig_volume *v, const float *dist)
+{
+    uint32_t best = v->voxels[0];
+    for (size_t i = 1; i < v->count; i++) {
+        uint32_t q = v->voxels[i];
+        if (dist[q] != FLT_MAX && (dist[best] == FLT_MAX || dist[q] > dist[best]))
+            best = q;
+    }
+    return best;
+}
+
+static float *distances_new(const mf__autorig_volume *v)
+{
+    size_t n = mf_grid_voxel_count(&v->grid);
+    float *d = malloc(n * sizeof *d);
+    if (d)
+        for (size_t i = 0; i < n; i++)
+            d[i] = FLT_MAX;
+    return d;
+}
+
+static mf_status find_extremities(rig_state *st, mf_error *err)
+{
+    const mf__autorig_volume *v = st->v;
+    float *to_set = distances_new(v);
+    if (!to_set)
+        return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
+    size_t n = mf_grid_voxel_count(&v->grid);
+    memcpy(to_set, st->plain, n * sizeof *to_set);
+    double farthest = st->plain[farthest_voxel(v, st->plain)];
+    double threshold = fmax(EXTREMITY_SHARE * farthest, EXTREMITY_DEPTHS * v->depth[st->root]);
+    mf_status s = MF_OK;
+    st->count = 0;
+    while (st->count < MF_AUTORIG_MAX_EXTREMITIES) {
+        uint32_t e = farthest_voxel(v, to_set);
+        if (!(to_set[e] >= threshold))
+            break;
+        st->ext[st->count].voxel = e;
+        st->ext[st->count].reach = st->plain[e];
+        st->count++;
+        s = mf__autorig_paths(v, e, 0, to_set, NULL, err);
+        if (s != MF_OK)
+            break;
+    }
+    free(to_set);
+    return s;
+}
+
+/* ------------------------------------------------------------------ paths */
+
+/* The medial path from an extremity towards the root, stopping at voxel
+ * `stop` (or at the root), resampled to PATH_SAMPLES points by arc length. */
+static void trace_path(const rig_state *st, uint32_t from, uint32_t stop, limb_path *out)
+{
+    const mf__autorig_volume *v = st->v;
+    size_t steps = 0, capacity = 0;
+    double(*raw)[3] = NULL;
+    double *raw_depth = NULL;
+    for (int32_t at = (int32_t)from; at >= 0; at = st->parent[at]) {
+        if (steps == capacity) {
+            capacity = capacity ? 2 * capacity : 256;
+            void *p = realloc(raw, capacity * sizeof *raw), *q = realloc(raw_depth, capacity * sizeof *raw_depth);
+            if (p)
+                raw = p;
+            if (q)
+                raw_depth = q;
+            if (!p || !q)
+                break;
+        }
+        mf__autorig_voxel_point(v, (uint32_t)at, raw[steps]);
+        raw_depth[steps] = v->depth[at];
+        steps++;
+        if ((uint32_t)at == stop)
+            break;
+    }
+    memset(out, 0, sizeof *out);
+    if (steps == 0) {
+        free(raw);
+        free(raw_depth);
+        return;
+    }
+    double *arc = malloc(steps * sizeof *arc);
+    if (!arc) {
+        free(raw);
+        free(raw_depth);
+        return;
+    }
+    arc[0] = 0;
+    for (size_t i = 1; i < steps; i++)
+        arc[i] = arc[i - 1] + mf_v3_distance(raw[i - 1], raw[i]);
+    out->length = arc[steps - 1];
+    out->count = steps < 2 ? 1 : PATH_SAMPLES;
+    size_t j = 0;
+    for (int k = 0; k < out->count; k++) {
+        double want = out->count > 1 ? out->length * k / (out->count - 1) : 0;
+        while (j + 1 < steps - 1 && arc[j + 1] < want)
+            j++;
+        size_t next = j + 1 < steps ? j + 1 : j;
+        double span = arc[next] - arc[j], t = span > 0 ? (want - arc[j]) / span : 0;
+        t = fmin(fmax(t, 0), 1);
+        mf_v3_lerp(out->points[k], raw[j], raw[next], t);
+        out->depth[k] = raw_depth[j] + t * (raw_depth[next] - raw_depth[j]);
+    }
+    /* A light smoothing takes the voxel staircase out of the path. */
+    double smooth[PATH_SAMPLES][3];
+    for (int k = 0; k < out->count; k++) {
+        double sum[3] = {0, 0, 0};
+        int used = 0;
+        for (int d = -2; d <= 2; d++) {
+            int i = k + d;
+            if (i < 0 || i >= out->count)
+                continue;
+            mf_v3_add(sum, sum, out->points[i]);
+            used++;
+        }
+        mf_v3_scale(smooth[k], sum, 1.0 / used);
+    }
+    for (int k = 1; k + 1 < out->count; k++)
+        mf_v3_copy(out->points[k], smooth[k]);
+    free(arc);
+    free(raw);
+    free(raw_depth);
+}
+
+/* The first voxel the medial paths of a and b share: where two limbs meet. */
+static uint32_t meeting_voxel(const rig_state *st, uint32_t a, uint32_t b)
+{
+    /* Depth of each path; walk the deeper one up until both stand level. */
+    size_t da = 0, db = 0;
+    for (int32_t at = (int32_t)a; st->parent[at] >= 0; at = st->parent[at])
+        da++;
+    for (int32_t at = (int32_t)b; st->parent[at] >= 0; at = st->parent[at])
+        db++;
+    int32_t x = (int32_t)a, y = (int32_t)b;
+    for (; da > db; da--)
+        x = st->parent[x];
+    for (; db > da; db--)
+        y = st->parent[y];
+    while (x != y) {
+        x = st->parent[x];
+        y = st->parent[y];
+    }
+    return (uint32_t)x;
+}
+
+static double median_of(double *values, int n)
+{
+    for (int i = 1; i < n; i++)
+        for (int j = i; j > 0 && values[j - 1] > values[j]; j--) {
+            double t = values[j];
+            values[j] = values[j - 1];
+            values[j - 1] = t;
+        }
+    return n ? values[n / 2] : 0;
+}
+
+/* The median depth along the distal half of an extremity's path. */
+static double limb_radius(const limb_path *p)
+{
+    double values[PATH_SAMPLES];
+    int n = 0;
+    for (int k = p->count / 10; k < p->count / 2; k++)
+        values[n++] = p->depth[k];
+    return median_of(values, n);
+}
+
+/* ---------------------------------------------------------- which is which */
+
+static double unlike(const extremity *a, const extremity *b, double reach, double radius)
+{
+    return fabs(a->reach - b->reach) / reach + fabs(a->radius - b->radius) / radius;
+}
+
+/* Chooses the head and the two pairs among the first five extremities:
+ * the split into a single and two pairs whose pairs are most alike; the
+ * thicker pair is the legs. */
+static void assign_extremities(rig_state *st)
+{
+    static const int pairings[3][4] = {{0, 1, 2, 3}, {0, 2, 1, 3}, {0, 3, 1, 2}};
+    double reach = 0, radius = 0;
+    for (int i = 0; i < 5; i++) {
+        reach = fmax(reach, st->ext[i].reach);
+        radius = fmax(radius, st->ext[i].radius);
+    }
+    double best = DBL_MAX;
+    for (int head = 0; head < 5; head++) {
+        int rest[4], n = 0;
+        for (int i = 0; i < 5; i++)
+            if (i != head)
+                rest[n++] = i;
+        for (int p = 0; p < 3; p++) {
+            const extremity *e = st->ext;
+            int a = rest[pairings[p][0]], b = rest[pairings[p][1]], c = rest[pairings[p][2]],
+                d = rest[pairings[p][3]];
+            double score = unlike(&e[a], &e[b], reach, radius) + unlike(&e[c], &e[d], reach, radius);
+            if (score < best) {
+                best = score;
+                st->head = head;
+                int legs_first = e[a].radius + e[b].radius > e[c].radius + e[d].radius;
+                st->feet[0] = legs_first ? a : c;
+                st->feet[1] = legs_first ? b : d;
+                st->hands[0] = legs_first ? c : a;
+                st->hands[1] = legs_first ? d : b;
+            }
+        }
+    }
+}
+
+/* ---------------------------------------------------------- polyline fit */
+
+static double chord_cost(const limb_path *p, int i, int j)
+{
+    double axis[3];
+    mf_v3_sub(axis, p->points[j], p->points[i]);
+    double length2 = mf_v3_dot(axis, axis), cost = 0;
+    for (int k = i + 1; k < j; k++) {
+        double rel[3], closest[3], d[3];
+        mf_v3_sub(rel, p->points[k], p->points[i]);
+        double t = length2 > 0 ? fmin(fmax(mf_v3_dot(rel, axis) / length2, 0), 1) : 0;
+        mf_v3_scale(closest, axis, t);
+        mf_v3_add(closest, closest, p->points[i]);
+        mf_v3_sub(d, p->points[k], closest);
+        cost += mf_v3_dot(d, d);
+    }
+    return cost;
+}
+
+/* The best polyline of `pieces` chords through the path's points (first
+ * and last fixed): corners[0..pieces-2] receive the inner vertices' indices. */
+static void fit_polyline(const limb_path *p, int pieces, int min_points, int *corners)
+{
+    enum { MAX_PIECES = 4 };
+    assert(pieces >= 2 && pieces <= MAX_PIECES);
+    int n = p->count;
+    static const double none = DBL_MAX;
+    double best[MAX_PIECES + 1][PATH_SAMPLES];
+    int from[MAX_PIECES + 1][PATH_SAMPLES];
+    double cost[PATH_SAMPLES][PATH_SAMPLES];
+    for (int i = 0; i < n; i++)
+        for (int j = i + 1; j < n; j++)
+            cost[i][j] = chord_cost(p, i, j);
+    for (int s = 0; s <= pieces; s++)
+        for (int j = 0; j < n; j++) {
+            best[s][j] = none;
+            from[s][j] = -1;
+        }
+    best[0][0] = 0;
+    for (int s = 1; s <= pieces; s++)
+        for (int j = 1; j < n; j++)
+            for (int i = 0; i + min_points <= j; i++) {
+                if (best[s - 1][i] == none)
+                    continue;
+                double c = best[s - 1][i] + cost[i][j];
+                if (c < best[s][j]) {
+                    best[s][j] = c;
+                    from[s][j] = i;
+                }
+            }
+    int at = n - 1;
+    for (int s = pieces; s > 1; s--) {
+        at = from[s][at];
+        if (at < 0)
+            at = (s - 1) * (n - 1) / pieces;
+        corners[s - 2] = at;
+    }
+}
+
+/* The angle (degrees) the path turns at index k, between the chords to a and b. */
+static double turn_degrees(const limb_path *p, int a, int k, int b)
+{
+    double u[3], w[3];
+    mf_v3_sub(u, p->points[k], p->points[a]);
+    mf_v3_sub(w, p->points[b], p->points[k]);
+    double lu = mf_v3_length(u), lw = mf_v3_length(w);
+    if (!(lu > 0 && lw > 0))
+        return 0;
+    double c = fmin(fmax(mf_v3_dot(u, w) / (lu * lw), -1), 1);
+    return acos(c) * 180 / MF_PI;
+}
+
+/* The point at arc share t along the path, from its first point. */
+static void point_at_share(const limb_path *p, double t, double out[3])
+{
+    double x = fmin(fmax(t, 0), 1) * (p->count - 1);
+    int k = (int)floor(x);
+    if (k >= p->count - 1) {
+        mf_v3_copy(out, p->points[p->count - 1]);
+        return;
+    }
+    mf_v3_lerp(out, p->points[k], p->points[k + 1], x - k);
+}
+
+/* ------------------------------------------------------------ the joints */
+
+/* Shares of a straight limb, from the body's proportions (Drillis and
+ * Contini: upper arm 0.186 H, forearm 0.146 H, hand 0.108 H; thigh 0.245 H,
+ * shin 0.246 H, ankle to toe 0.11 H along the foot). */
+#define WRIST_SHARE 0.22      /* of the path from the fingertip to the shoulder */
+#define ELBOW_SHARE 0.44      /* of the wrist-to-shoulder path, from the wrist */
+#define ANKLE_SHARE 0.18      /* of the path from the toe to the hip */
+#define KNEE_SHARE 0.5        /* of the ankle-to-hip path */
+/* Below these turns (degrees) a corner is not a bend of the limb. */
+#define MIN_ELBOW_TURN 12.0
+#define MIN_KNEE_TURN 12.0
+#define MIN_ANKLE_TURN 35.0
+/* The neck's base above the shoulders, and the pelvis above the hips, as
+ * shares of the head's and the trunk's height. */
+#define NECK_SHARE 0.145
+#define HEAD_TOP_SHARE 0.9
+#define PELVIS_SHARE 0.12
+
+typedef struct limb_joints {
+    double end[3], middle[3], root[3]; /* wrist/ankle, elbow/knee, shoulder/hip (voxels) */
+    double tip[3];                     /* the extremity: fingertip or toe */
+    int end_unsure, middle_unsure;
+    double bend;                       /* degrees at the middle joint */
+} limb_joints;
+
+/* Body voxels in the slab one voxel thick across the path at index k,
+ * within `reach` voxels of the path: the limb's cross-section area. */
+static double cross_section(const mf__autorig_volume *v, const limb_path *p, int k, double reach)
+{
+    int a = k > 1 ? k - 2 : 0, b = k + 2 < p->count ? k + 2 : p->count - 1;
+    double t[3];
+    mf_v3_sub(t, p->points[b], p->points[a]);
+    if (mf_v3_normalize(t) == 0)
+        return 0;
+    const double *c = p->points[k];
+    int r = (int)ceil(reach), area = 0;
+    for (int dz = -r; dz <= r; dz++)
+        for (int dy = -r; dy <= r; dy++)
+            for (int dx = -r; dx <= r; dx++) {
+                double q[3] = {floor(c[0] + 0.5) + dx, floor(c[1] + 0.5) + dy, floor(c[2] + 0.5) + dz}, d[3];
+                mf_v3_sub(d, q, c);
+                if (fabs(mf_v3_dot(d, t)) > 0.5 || mf_v3_dot(d, d) > reach * reach)
+                    continue;
+                int64_t i = (int64_t)q[0], j = (int64_t)q[1], l = (int64_t)q[2];
+                if (i < 0 || j < 0 || l < 0 || i >= v->grid.dims[0] || j >= v->grid.dims[1] || l >= v->grid.dims[2])
+                    continue;
+                area += v->inside[i + (int64_t)v->grid.dims[0] * (j + (int64_t)v->grid.dims[1] * l)];
+            }
+    return area;
+}
+
+/* The wrist: the narrowest cross-section between the hand and the elbow
+ * (a hand is flatter and wider than the wrist), searched over the shares
+ * of the fingertip-to-shoulder path where a wrist can be. */
+static int find_wrist(const mf__autorig_volume *v, const limb_path *p, int shoulder)
+{
+    double radius = 0;
+    for (int k = 0; k <= shoulder / 2; k++)
+        radius = fmax(radius, p->depth[k]);
+    int lo = (int)lround(0.08 * shoulder), hi = (int)lround(0.4 * shoulder), best = (int)lround(WRIST_SHARE * shoulder);
+    double best_area = DBL_MAX;
+    for (int k = lo; k <= hi; k++) {
+        double area = cross_section(v, p, k, 2.5 * radius + 1);
+        if (area < best_area) {
+            best_area = area;
+            best = k;
+        }
+    }
+    return best;
+}
+
+/* Where an arm's path enters the torso: the first point past the arm's
+ * middle where the body gets TORSO_DEPTHS times deeper than along the arm. */
+#define TORSO_DEPTHS 1.5
+static int torso_entry(const limb_path *p)
+{
+    double values[PATH_SAMPLES];
+    int n = 0;
+    for (int k = p->count / 5; k < 3 * p->count / 5; k++)
+        values[n++] = p->depth[k];
+    double arm = median_of(values, n);
+    for (int k = p->count / 2; k < p->count; k++)
+        if (p->depth[k] >= TORSO_DEPTHS * arm)
+            return k;
+    return p->count - 1;
+}
+
+/* A sub-path of p: points [a, b]. */
+static void sub_path(const limb_path *p, int a, int b, limb_path *out)
+{
+    out->count = b - a + 1;
+    memcpy(out->points, p->points[a], (size_t)out->count * sizeof p->points[0]);
+    memcpy(out->depth, &p->depth[a], (size_t)out->count * sizeof p->depth[0]);
+    out->length = p->length * (b - a) / (p->count - 1);
+}
+
+/* The corner of the best two-chord fit of p's points [a, b], as an index of
+ * p; -1 when it lies outside the middle of the span (no corner there) or
+ * turns less than min_turn degrees. */
+static int corner_between(const limb_path *p, int a, int b, double min_turn, double *out_turn)
+{
+    *out_turn = 0;
+    if (b - a < 8)
+        return -1;
+    limb_path *part = malloc(sizeof *part);
+    if (!part)
+        return -1;
+    sub_path(p, a, b, part);
+    int c[1];
+    fit_polyline(part, 2, 3, c);
+    free(part);
+    int at = a + c[0];
+    double share = (double)(at - a) / (b - a);
+    *out_turn = turn_degrees(p, a, at, b);
+    return share >= 0.2 && share <= 0.8 && *out_turn >= min_turn ? at : -1;
+}
+
+/* The middle joint of a limb between its end (index a) and its root (b):
+ * the bend, or where the proportions put it (share of the way from a) on a
+ * limb too straight to show one; returns 1 for the second. */
+static int place_middle(const limb_path *p, int a, int b, double share, double min_turn, double out[3],
+                        double *out_turn)
+{
+    int at = corner_between(p, a, b, min_turn, out_turn);
+    if (at >= 0) {
+        mf_v3_copy(out, p->points[at]);
+        return 0;
+    }
+    point_at_share(p, (a + share * (b - a)) / (p->count - 1), out);
+    return 1;
+}
+
+static void place_arm(const mf__autorig_volume *v, const limb_path *p, limb_joints *out)
+{
+    int shoulder = torso_entry(p);
+    memset(out, 0, sizeof *out);
+    mf_v3_copy(out->tip, p->points[0]);
+    mf_v3_copy(out->root, p->points[shoulder]);
+    int wrist = find_wrist(v, p, shoulder);
+    mf_v3_copy(out->end, p->points[wrist]);
+    out->middle_unsure = place_middle(p, wrist, shoulder, ELBOW_SHARE, MIN_ELBOW_TURN, out->middle, &out->bend);
+}
+
+static void place_leg(const limb_path *p, limb_joints *out)
+{
+    double turn;
+    memset(out, 0, sizeof *out);
+    mf_v3_copy(out->tip, p->points[0]);
+    /* The hip: the last corner of the best four-chord fit (foot, shin,
+     * thigh, and the turn in towards the other leg). */
+    int c[3];
+    fit_polyline(p, 4, 4, c);
+    int hip = c[2];
+    mf_v3_copy(out->root, p->points[hip]);
+    /* The ankle: where the foot turns into the shin. */
+    int ankle = corner_between(p, 0, (int)lround(0.5 * hip), MIN_ANKLE_TURN, &turn);
+    if (ankle < 0) {
+        ankle = (int)lround(ANKLE_SHARE * hip);
+        out->end_unsure = 1;
+    }
+    mf_v3_copy(out->end, p->points[ankle]);
+    out->middle_unsure = place_middle(p, ankle, hip, KNEE_SHARE, MIN_KNEE_TURN, out->middle, &out->bend);
+}
+
+/* The point of a path (from its tip down) at a height along up: the first
+ * crossing, interpolated; the last point when it never gets that low. */
+static void point_at_height(const limb_path *p, const double up[3], double height, double out[3])
+{
+    for (int k = 1; k < p->count; k++) {
+        double h0 = mf_v3_dot(p->points[k - 1], up), h1 = mf_v3_dot(p->points[k], up);
+        if ((h0 - height) * (h1 - height) <= 0 && h0 != h1) {
+            mf_v3_lerp(out, p->points[k - 1], p->points[k], (height - h0) / (h1 - h0));
+            return;
+        }
+    }
+    mf_v3_copy(out, p->points[p->count - 1]);
+}
+
+/* -------------------------------------------------------------- the front */
+
+/* Component of v perpendicular to unit u. */
+static void flatten(double out[3], const double v[3], const double u[3])
+{
+    double along[3];
+    mf_v3_scale(along, u, mf_v3_dot(v, u));
+    mf_v3_sub(out, v, along);
+}
+
+/* How far a limb's middle joint stands off the line from its root to its
+ * end, along direction d (voxels). */
+static double bend_towards(const limb_joints *l, const double d[3])
+{
+    double mid[3], off[3];
+    mf_v3_lerp(mid, l->root, l->end, 0.5);
+    mf_v3_sub(off, l->middle, mid);
+    return mf_v3_dot(off, d);
+}
+
+typedef struct facing_vote {
+    double value[4]; /* per cue (mf_facing_cue index): > 0 for the trial front, < 0 against */
+    double weight[4];
+} facing_vote;
+
+/* The cues for "the subject faces `front`", each as a signed length in
+ * voxels: the feet point forward, the knees bend forward, the elbows back. */
+static void vote_facing(const limb_joints legs[2], const limb_joints arms[2], const double up[3],
+                        const double front[3], double radius, facing_vote *out)
+{
+    memset(out, 0, sizeof *out);
+    double feet = 0, knees = 0, elbows = 0;
+    for (int i = 0; i < 2; i++) {
+        double toe[3], flat[3];
+        mf_v3_sub(toe, legs[i].tip, legs[i].end);
+        flatten(flat, toe, up);
+        feet += mf_v3_dot(flat, front);
+        knees += bend_towards(&legs[i], front);
+        elbows -= bend_towards(&arms[i], front);
+    }
+    /* A cue counts when it stands out of the voxel noise: a body radius for
+     * the feet, a third of one for the bends. */
+    out->value[0] = feet;
+    out->weight[0] = fabs(feet) > radius ? 1 : 0;
+    out->value[1] = knees;
+    out->weight[1] = fabs(knees) > radius / 3 ? 1 : 0;
+    out->value[2] = elbows;
+    out->weight[2] = fabs(elbows) > radius / 3 ? 1 : 0;
+}
+
+static const mf_facing_cue vote_cues[3] = {MF_FACING_CUE_FEET, MF_FACING_CUE_KNEES, MF_FACING_CUE_ELBOWS};
+
+/* Decides the sign of the trial front: +1 or -1, with the cue and whether
+ * another cue disagreed. */
+static int decide_facing(const facing_vote *v, mf_facing_cue *out_cue, int *out_disagree)
+{
+    int sign = 0;
+    *out_cue = MF_FACING_CUE_NONE;
+    *out_disagree = 0;
+    for (int c = 0; c < 3; c++) {
+        if (!v->weight[c])
+            continue;
+        int s = v->value[c] > 0 ? 1 : -1;
+        if (!sign) {
+            sign = s;
+            *out_cue = vote_cues[c];
+        } else if (s != sign) {
+            *out_disagree = 1;
+        }
+    }
+    return sign ? sign : 1;
+}
+
+/* ---------------------------------------------------------------- results */
+
+
+static void voxel_world(const mf__autorig_volume *v, uint32_t index, double out[3])
+{
+    double p[3];
+    mf__autorig_voxel_point(v, index, p);
+    to_world(v, p, out);
+}
+
+/* The body's extent along up (mesh units). */
+static double extent_along(const mf__autorig_volume *v, const double up[3])
+{
+    double lo = DBL_MAX, hi = -DBL_MAX;
+    for (size_t i = 0; i < v->count; i++) {
+        double p[3];
+        mf__autorig_voxel_point(v, v->voxels[i], p);
+        double h = mf_v3_dot(p, up);
+        lo = fmin(lo, h);
+        hi = fmax(hi, h);
+    }
+    return (hi - lo + 1) * v->grid.voxel_size;
+}
+
+typedef struct body_joints {
+    limb_joints legs[2], arms[2];      /* in extremity order until the sides are known */
+    double neck[3], head_top[3], pelvis[3];
+    double up[3], front[3];
+    double radius;                     /* the legs' radius, voxels */
+    int headless;
+} body_joints;
+
+static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
+{
+    limb_path *path = malloc(sizeof *path);
+    if (!path)
+        return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
+    uint32_t legs_meet = meeting_voxel(st, st->ext[st->feet[0]].voxel, st->ext[st->feet[1]].voxel);
+    uint32_t arms_meet = meeting_voxel(st, st->ext[st->hands[0]].voxel, st->ext[st->hands[1]].voxel);
+    for (int i = 0; i < 2; i++) {
+        trace_path(st, st->ext[st->feet[i]].voxel, legs_meet, path);
+        place_leg(path, &b->legs[i]);
+        trace_path(st, st->ext[st->hands[i]].voxel, arms_meet, path);
+        place_arm(st->v, path, &b->arms[i]);
+    }
+    b->radius = 0.5 * (st->ext[st->feet[0]].radius + st->ext[st->feet[1]].radius);
+    /* The neck and the head: along the head's path, by height. */
+    trace_path(st, st->ext[st->head].voxel, st->root, path);
+    double top = mf_v3_dot(path->points[0], b->up);
+    double shoulders = 0.5 * (mf_v3_dot(b->arms[0].root, b->up) + mf_v3_dot(b->arms[1].root, b->up));
+    point_at_height(path, b->up, shoulders + NECK_SHARE * (top - shoulders), b->neck);
+    double neck = mf_v3_dot(b->neck, b->up);
+    point_at_height(path, b->up, neck + HEAD_TOP_SHARE * (top - neck), b->head_top);
+    double hips[3];
+    mf_v3_lerp(hips, b->legs[0].root, b->legs[1].root, 0.5);
+    mf_v3_lerp(b->pelvis, hips, b->neck, PELVIS_SHARE);
+    free(path);
+    return MF_OK;
+}
+
+static void find_up(const rig_state *st, const mf_autorig_options *o, body_joints *b)
+{
+    if (o->up != MF_AXIS_AUTO) {
+        mf_axis_vector(o->up, b->up);
+        return;
+    }
+    double head[3], a[3], c[3], feet[3];
+    mf__autorig_voxel_point(st->v, st->ext[st->head].voxel, head);
+    mf__autorig_voxel_point(st->v, st->ext[st->feet[0]].voxel, a);
+    mf__autorig_voxel_point(st->v, st->ext[st->feet[1]].voxel, c);
+    mf_v3_lerp(feet, a, c, 0.5);
+    mf_v3_sub(b->up, head, feet);
+    mf_v3_normalize(b->up);
+}
+
+/* The front, and with it which leg and arm is the left: returns +1 when
+ * legs[0] and arms[0] as traced are the subject's left. */
+static int find_front(const mf_autorig_options *o, body_joints *b, mf_autorig_result *out)
+{
+    double across[3], lateral[3], trial[3];
+    mf_v3_sub(across, b->legs[0].root, b->legs[1].root);
+    flatten(lateral, across, b->up);
+    if (mf_v3_normalize(lateral) == 0)
+        mf_v3_set(lateral, b->up[1], b->up[2], b->up[0]);
+    /* If legs[0] is the left, the front is left x up (so that up x front = left). */
+    mf_v3_cross(trial, lateral, b->up);
+    mf_v3_normalize(trial);
+    int sign;
+    if (o->facing != MF_AXIS_AUTO) {
+        double given[3];
+        mf_axis_vector(o->facing, given);
+        sign = mf_v3_dot(given, trial) >= 0 ? 1 : -1;
+        out->facing_cue = MF_FACING_CUE_GIVEN;
+    } else {
+        facing_vote vote;
+        vote_facing(b->legs, b->arms, b->up, trial, b->radius, &vote);
+        sign = decide_facing(&vote, &out->facing_cue, &out->cues_disagree);
+    }
+    mf_v3_scale(b->front, trial, sign);
+    return sign;
+}
+
+static void write_limb(const mf__autorig_volume *v, const limb_joints *l, int root_joint, int middle_joint, int end,
+                       mf_autorig_result *out)
+{
+    to_world(v, l->root, out->rig.joints[root_joint]);
+    to_world(v, l->middle, out->rig.joints[middle_joint]);
+    to_world(v, l->end, out->rig.ends[end]);
+    out->joint_unsure[middle_joint] = (uint8_t)l->middle_unsure;
+    out->end_unsure[end] = (uint8_t)l->end_unsure;
+}
+
+static void write_result(const rig_state *st, const body_joints *b, int left_first, mf_autorig_result *out)
+{
+    const mf__autorig_volume *v = st->v;
+    int l = left_first > 0 ? 0 : 1, r = 1 - l;
+    write_limb(v, &b->legs[l], MF_JOINT_LEFT_HIP, MF_JOINT_LEFT_KNEE, MF_END_LEFT_FOOT, out);
+    write_limb(v, &b->legs[r], MF_JOINT_RIGHT_HIP, MF_JOINT_RIGHT_KNEE, MF_END_RIGHT_FOOT, out);
+    /* The arms' sides: the arm whose shoulder lies on the left of the body. */
+    double left[3], across[3];
+    mf_v3_cross(left, b->up, b->front);
+    mf_v3_sub(across, b->arms[0].root, b->arms[1].root);
+    int al = mf_v3_dot(across, left) >= 0 ? 0 : 1, ar = 1 - al;
+    write_limb(v, &b->arms[al], MF_JOINT_LEFT_SHOULDER, MF_JOINT_LEFT_ELBOW, MF_END_LEFT_HAND, out);
+    write_limb(v, &b->arms[ar], MF_JOINT_RIGHT_SHOULDER, MF_JOINT_RIGHT_ELBOW, MF_END_RIGHT_HAND, out);
+    to_world(v, b->pelvis, out->rig.joints[MF_JOINT_TORSO_CENTER]);
+    to_world(v, b->neck, out->rig.joints[MF_JOINT_NECK]);
+    to_world(v, b->head_top, out->rig.ends[MF_END_HEAD_TOP]);
+    memset(out->rig.has_end, 1, sizeof out->rig.has_end);
+    mf_v3_copy(out->up, b->up);
+    mf_v3_copy(out->facing, b->front);
+    out->height = extent_along(v, b->up);
+    out->headless = b->headless;
+}
+
+static mf_status no_person(const rig_state *st, mf_error *err)
+{
+    return mf__error_set(err, MF_ERROR_INVALID,
+                         "no person found: %d extremit%s (a person has 5: the head, the hands and the feet)",
+                         st->count, st->count == 1 ? "y" : "ies");
+}
+
+/* The body's geodesic centre: the middle of its longest path (from the
+ * farthest voxel from the deepest one, to the farthest from that), so
+ * that a large head or a thick coat does not pull the centre into itself. */
+static mf_status find_centre(rig_state *st, mf_error *err)
+{
+    const mf__autorig_volume *v = st->v;
+    size_t n = mf_grid_voxel_count(&v->grid);
+    float *from_a = distances_new(v), *from_b = distances_new(v);
+    mf_status s = MF_OK;
+    if (!from_a || !from_b) {
+        s = mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
+        goto cleanup;
+    }
+    s = mf__autorig_paths(v, deepest_voxel(v), 0, st->plain, NULL, err);
+    if (s != MF_OK)
+        goto cleanup;
+    uint32_t a = farthest_voxel(v, st->plain);
+    s = mf__autorig_paths(v, a, 0, from_a, NULL, err);
+    if (s != MF_OK)
+        goto cleanup;
+    uint32_t b = farthest_voxel(v, from_a);
+    s = mf__autorig_paths(v, b, 0, from_b, NULL, err);
+    if (s != MF_OK)
+        goto cleanup;
+    uint32_t best = v->voxels[0];
+    for (size_t i = 0; i < v->count; i++) {
+        uint32_t q = v->voxels[i];
+        if (fmaxf(from_a[q], from_b[q]) < fmaxf(from_a[best], from_b[best]))
+            best = q;
+    }
+    st->root = best;
+    for (size_t i = 0; i < n; i++)
+        st->plain[i] = FLT_MAX;
+    s = mf__autorig_paths(v, st->root, 0, st->plain, NULL, err);
+cleanup:
+    free(from_a);
+    free(from_b);
+    return s;
+}
+
+static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_result *out, mf_error *err)
+{
+    const mf__autorig_volume *v = st->v;
+    mf_status s = find_centre(st, err);
+    if (s == MF_OK)
+        s = find_extremities(st, err);
+    if (s != MF_OK)
+        return s;
+    out->extremity_count = st->count;
+    for (int i = 0; i < st->count; i++)
+        voxel_world(v, st->ext[i].voxel, out->extremities[i]);
+    if (st->count < 5)
+        return no_person(st, err);
+    s = mf__autorig_paths(v, st->root, 1, st->centred, st->parent, err);
+    if (s != MF_OK)
+        return s;
+    limb_path *path = malloc(sizeof *path);
+    if (!path)
+        return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
+    for (int i = 0; i < 5; i++) {
+        trace_path(st, st->ext[i].voxel, st->root, path);
+        st->ext[i].radius = limb_radius(path);
+    }
+    free(path);
+    assign_extremities(st);
+    body_joints b;
+    memset(&b, 0, sizeof b);
+    find_up(st, o, &b);
+    s = trace_limbs(st, &b, err);
+    if (s != MF_OK)
+        return s;
+    int left_first = find_front(o, &b, out);
+    write_result(st, &b, left_first, out);
+    return MF_OK;
+}
+
 mf_status mf_autorig(const mf_mesh *mesh, const mf_autorig_options *options, mf_autorig_result *out,
                      mf_error *err)
 {
@@ -98,37 +924,25 @@ mf_status mf_autorig(const mf_mesh *mesh, const mf_autorig_options *options, mf_
         return s;
     if (mesh->vertex_count == 0 || mesh->triangle_count == 0)
         return mf__error_set(err, MF_ERROR_INVALID, "the mesh has no triangles: no body to rig");
-    float lo[3], hi[3];
-    mf_mesh_compute_bounds(mesh, lo, hi);
-    double H = hi[1] - lo[1], cx = 0.5 * (lo[0] + hi[0]), cz = 0.5 * (lo[2] + hi[2]);
-    mf_rig *r = &out->rig;
-#define SET(p, x, y) mf_v3_set(p, cx + (x) * H, lo[1] + (y) * H, cz)
-    SET(r->joints[MF_JOINT_TORSO_CENTER], 0, 0.56);
-    SET(r->joints[MF_JOINT_NECK], 0, 0.835);
-    SET(r->joints[MF_JOINT_LEFT_SHOULDER], 0.11, 0.81);
-    SET(r->joints[MF_JOINT_RIGHT_SHOULDER], -0.11, 0.81);
-    SET(r->joints[MF_JOINT_LEFT_ELBOW], 0.17, 0.64);
-    SET(r->joints[MF_JOINT_RIGHT_ELBOW], -0.17, 0.64);
-    SET(r->joints[MF_JOINT_LEFT_HIP], 0.056, 0.525);
-    SET(r->joints[MF_JOINT_RIGHT_HIP], -0.056, 0.525);
-    SET(r->joints[MF_JOINT_LEFT_KNEE], 0.07, 0.28);
-    SET(r->joints[MF_JOINT_RIGHT_KNEE], -0.07, 0.28);
-    SET(r->ends[MF_END_HEAD_TOP], 0, 0.994);
-    SET(r->ends[MF_END_LEFT_HAND], 0.22, 0.5);
-    SET(r->ends[MF_END_RIGHT_HAND], -0.22, 0.5);
-    SET(r->ends[MF_END_LEFT_FOOT], 0.08, 0.039);
-    SET(r->ends[MF_END_RIGHT_FOOT], -0.08, 0.039);
-#undef SET
-    memset(r->has_end, 1, sizeof r->has_end);
-    mf_v3_set(out->up, 0, 1, 0);
-    mf_v3_set(out->facing, 0, 0, 1);
-    out->height = H;
-    out->voxel_size = H / o.resolution;
-    out->facing_cue = MF_FACING_CUE_NONE;
-    memset(out->joint_unsure, 1, sizeof out->joint_unsure);
-    memset(out->end_unsure, 1, sizeof out->end_unsure);
-    out->extremity_count = 5;
-    for (int e = 0; e < MF_END_COUNT; e++)
-        mf_v3_copy(out->extremities[e], r->ends[e]);
-    return MF_OK;
+    mf__autorig_volume v;
+    s = mf__autorig_volume_build(mesh, o.resolution, &v, err);
+    if (s != MF_OK)
+        return s;
+    out->voxel_size = v.grid.voxel_size;
+    rig_state st;
+    memset(&st, 0, sizeof st);
+    st.v = &v;
+    size_t n = mf_grid_voxel_count(&v.grid);
+    st.plain = distances_new(&v);
+    st.centred = distances_new(&v);
+    st.parent = malloc(n * sizeof *st.parent);
+    if (!st.plain || !st.centred || !st.parent)
+        s = mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
+    else
+        s = analyse(&st, &o, out, err);
+    free(st.plain);
+    free(st.centred);
+    free(st.parent);
+    mf__autorig_volume_free(&v);
+    return s;
 }
