@@ -21,16 +21,19 @@
  * than as given (counted apart; the error as given is the one reported).
  * Markdown tables; figures only, nothing here passes or fails on them.
  *
- *   bench_rig [--quick] [--data DIR] [--case NAME] [--rotations N] [--csv FILE]
+ *   bench_rig [--quick] [--data DIR] [--case NAME] [--rotations N] [--jobs N] [--csv FILE]
  *   bench_rig --write-rig MESH OUT.json
  *   bench_rig --rotate-seq IN_DIR OUT_DIR [--rotation z-up|oblique]
  *
  * --quick: frame 0 of every data set, 4 rotations (the first 4 of the 24), and
  * the synthetic sequences' voxel sizes from frames extracted at resolution 64
- * (their boxes, so the voxel sizes, are within a few tenths of a percent of the
- * full ones: both are printed). --case: one data set (cesiumman, arms, walk,
+ * (within 0.1% of the full ones: 0.0152063 against 0.015214 for arms; the size
+ * is printed). --case: one data set (cesiumman, arms, walk,
  * turn, dance, pose:NAME or NAME, outfit:NAME or NAME, poses, outfits, synth,
- * speed). --csv: one row per rig and point. --write-rig: mf_autorig on one
+ * speed). --rotations: the first N of the 24 (0 to 24). --jobs: N rigs at a
+ * time, each on one thread (default 1; the errors do not change, the ms/rig
+ * are then under load; the speed section always runs alone). --csv: one row
+ * per rig and point. --write-rig: mf_autorig on one
  * mesh, written as midframe-rig/1 (exit 2 when no person is found).
  * --rotate-seq: every .ply of IN_DIR rotated by one fixed rotation (z-up: +90
  * degrees about x, so y-up becomes z-up; oblique: the bench's first random
@@ -102,7 +105,7 @@ typedef struct dataset {
 } dataset;
 
 typedef struct bench {
-    int quick, rotation_count;
+    int quick, rotation_count, jobs;
     const char *data, *only;
     transform rotations[ROTATIONS]; /* translations in box diagonals */
     dataset sets[MAX_DATASETS];
@@ -320,23 +323,16 @@ static record *add_record(bench *b)
     return r;
 }
 
-static void rig_one(bench *b, int set, int frame, variant kind, int index, const mf_mesh *mesh,
-                    const mf_rig *truth, double voxel)
+/* Runs the rig on one mesh and scores it into r (labelled by the caller). */
+static void rig_one(record *r, const mf_mesh *mesh, const mf_rig *truth, double voxel)
 {
     mf_autorig_result result;
     mf_error err;
     memset(&result, 0, sizeof result);
     double start = now_ms();
-    mf_status status = mf_autorig(mesh, NULL, &result, &err);
-    double ms = now_ms() - start;
-    record *r = add_record(b);
-    r->dataset = set;
-    r->frame = frame;
-    r->kind = kind;
-    r->index = index;
-    r->status = status;
-    r->ms = ms;
-    if (status != MF_OK) {
+    r->status = mf_autorig(mesh, NULL, &result, &err);
+    r->ms = now_ms() - start;
+    if (r->status != MF_OK) {
         r->message = strdup(err.message);
         for (int p = 0; p < POINTS; p++)
             r->error[p] = NAN;
@@ -349,28 +345,44 @@ static void rig_one(bench *b, int set, int frame, variant kind, int index, const
     score_record(r, &result.rig, truth, voxel);
 }
 
-/* One mesh and its true rig: upright, under the rotations, under the scales. */
+/* Variant i of a case: 0 upright, then the rotations, then the scales. */
+static void case_variant(const bench *b, int i, double diagonal, record *r, transform *x)
+{
+    r->kind = i == 0 ? UPRIGHT : i <= b->rotation_count ? ROTATED : SCALED;
+    r->index = r->kind == ROTATED ? i - 1 : r->kind == SCALED ? i - 1 - b->rotation_count : 0;
+    if (r->kind == ROTATED) {
+        *x = b->rotations[r->index];
+        mf_v3_scale(x->t, x->t, diagonal);
+    } else {
+        transform_identity(x, r->kind == SCALED ? scales[r->index] : 1.0);
+    }
+}
+
+/* One mesh and its true rig: upright, under the rotations, under the scales;
+ * b->jobs rigs at a time (each on one thread), each into its own record, so
+ * the records do not depend on the number of jobs. */
 static void rig_case(bench *b, int set, int frame, const mf_mesh *mesh, const mf_rig *truth)
 {
     double voxel = b->sets[set].voxel, diagonal = box_diagonal(mesh);
-    rig_one(b, set, frame, UPRIGHT, 0, mesh, truth, voxel);
-    for (int i = 0; i < b->rotation_count + 2; i++) {
-        int rotated = i < b->rotation_count;
+    int n = 1 + b->rotation_count + 2;
+    size_t base = b->count;
+    for (int i = 0; i < n; i++) {
+        record *r = add_record(b);
+        r->dataset = set;
+        r->frame = frame;
+    }
+    record *records = b->records + base;
+#pragma omp parallel for num_threads(b->jobs) schedule(dynamic)
+    for (int i = 0; i < n; i++) {
         transform x;
-        if (rotated) {
-            x = b->rotations[i];
-            mf_v3_scale(x.t, x.t, diagonal);
-        } else {
-            transform_identity(&x, scales[i - b->rotation_count]);
-        }
+        case_variant(b, i, diagonal, &records[i], &x);
         mf_mesh *moved = NULL;
         mf_error err;
         if (transform_mesh(mesh, &x, &moved, &err) != MF_OK)
             die("transform", &err);
         mf_rig moved_truth;
         transform_rig(truth, &x, &moved_truth);
-        rig_one(b, set, frame, rotated ? ROTATED : SCALED, rotated ? i : i - b->rotation_count, moved,
-                &moved_truth, voxel * x.scale);
+        rig_one(&records[i], moved, &moved_truth, voxel * x.scale);
         mf_mesh_free(moved);
     }
 }
@@ -952,7 +964,7 @@ static int rotate_sequence(const char *in_dir, const char *out_dir, const char *
 
 static void usage(void)
 {
-    fprintf(stderr, "usage: bench_rig [--quick] [--data DIR] [--case NAME] [--rotations N] [--csv FILE]\n"
+    fprintf(stderr, "usage: bench_rig [--quick] [--data DIR] [--case NAME] [--rotations N] [--jobs N] [--csv FILE]\n"
                     "       bench_rig --write-rig MESH OUT.json\n"
                     "       bench_rig --rotate-seq IN_DIR OUT_DIR [--rotation z-up|oblique]\n");
     exit(1);
@@ -985,7 +997,7 @@ static void print_results(const bench *b, const char *csv)
 
 int main(int argc, char **argv)
 {
-    bench b = {.data = bench_default_data_dir(), .rotation_count = -1};
+    bench b = {.data = bench_default_data_dir(), .rotation_count = -1, .jobs = 1};
     const char *csv = NULL, *rotation = "z-up";
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--write-rig") == 0 && i + 2 < argc)
@@ -1005,12 +1017,14 @@ int main(int argc, char **argv)
             csv = argv[++i];
         else if (strcmp(argv[i], "--rotations") == 0 && i + 1 < argc)
             b.rotation_count = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--jobs") == 0 && i + 1 < argc)
+            b.jobs = atoi(argv[++i]);
         else
             usage();
     }
     if (b.rotation_count < 0)
         b.rotation_count = b.quick ? QUICK_ROTATIONS : ROTATIONS;
-    if (b.rotation_count > ROTATIONS)
+    if (b.rotation_count > ROTATIONS || b.jobs < 1 || b.jobs > 64)
         usage();
     if (b.only && !known_case(b.only)) {
         fprintf(stderr, "bench_rig: no data set %s (cesiumman, arms, walk, turn, dance, pose:NAME, outfit:NAME, "
@@ -1021,8 +1035,8 @@ int main(int argc, char **argv)
     omp_set_num_threads(1);
     make_rotations(b.rotations);
     double start = now_ms();
-    printf("## bench_rig: the automatic rig against the truth (%s, %d rotations, one thread, data %s)\n\n",
-           b.quick ? "quick" : "full", b.rotation_count, b.data);
+    printf("## bench_rig: the automatic rig against the truth (%s, %d rotations, one thread a rig, %d at a time, "
+           "data %s)\n\n", b.quick ? "quick" : "full", b.rotation_count, b.jobs, b.data);
     if (selected(&b, "cesiumman", "cesiumman"))
         bench_cesiumman(&b);
     bench_synth(&b);
