@@ -512,16 +512,16 @@ static int find_wrist(const mf__autorig_volume *v, const limb_path *p, int shoul
 }
 
 /* Where an arm's path enters the torso: the first point past the arm's
- * middle where the body gets TORSO_DEPTHS times deeper than along the arm. */
+ * first third where the body gets TORSO_DEPTHS times deeper than along the arm. */
 #define TORSO_DEPTHS 1.5
 static int torso_entry(const limb_path *p)
 {
     double values[PATH_SAMPLES];
     int n = 0;
-    for (int k = p->count / 5; k < 3 * p->count / 5; k++)
+    for (int k = p->count / 10; k < 2 * p->count / 5; k++)
         values[n++] = p->depth[k];
     double arm = median_of(values, n);
-    for (int k = p->count / 2; k < p->count; k++)
+    for (int k = 3 * p->count / 10; k < p->count; k++)
         if (p->depth[k] >= TORSO_DEPTHS * arm)
             return k;
     return p->count - 1;
@@ -873,6 +873,27 @@ cleanup:
     return s;
 }
 
+/* A limb sticks out of the body: its reach beyond the centre's depth is
+ * many times its own thickness (a person's arms 15, legs 10, head 6, a
+ * neck stump 5; a cube's corners 2.5, a sphere's bumps 1). */
+#define MIN_ELONGATION 4.0
+
+static mf_status check_limbs(const rig_state *st, mf_error *err)
+{
+    double centre = st->v->depth[st->root];
+    for (int i = 0; i < 5; i++) {
+        const extremity *e = &st->ext[i];
+        double elongation = (e->reach - centre) / fmax(e->radius, 1.0);
+        if (elongation < MIN_ELONGATION)
+            return mf__error_set(err, MF_ERROR_INVALID,
+                                 "no person found: %d extremities, but extremity %d reaches only %.1f times its "
+                                 "thickness out of the body (a person's limbs reach 5 to 15 times theirs): "
+                                 "a shape far from a human",
+                                 st->count, i + 1, elongation);
+    }
+    return MF_OK;
+}
+
 static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_result *out, mf_error *err)
 {
     const mf__autorig_volume *v = st->v;
@@ -897,6 +918,9 @@ static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_
         st->ext[i].radius = limb_radius(path);
     }
     free(path);
+    s = check_limbs(st, err);
+    if (s != MF_OK)
+        return s;
     assign_extremities(st);
     body_joints b;
     memset(&b, 0, sizeof b);

@@ -1,0 +1,341 @@
+/* Tests for the automatic rig (autorig.c, autorig_volume.c): axes and
+ * options, the rig of synthetic bodies in many orientations and scales
+ * against their true joints, non-human shapes refused with what was found,
+ * the segmentation a rig implies, and CesiumMan's front and sides. */
+#include "test_support.h"
+
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "base/mathx.h"
+#include "shapes.h"
+#include "tools/synth_internal.h"
+
+static void test_axis_names(void **state)
+{
+    (void)state;
+    assert_int_equal(mf_axis_from_name("y"), MF_AXIS_POS_Y);
+    assert_int_equal(mf_axis_from_name("+Y"), MF_AXIS_POS_Y);
+    assert_int_equal(mf_axis_from_name("-z"), MF_AXIS_NEG_Z);
+    assert_int_equal(mf_axis_from_name("auto"), MF_AXIS_AUTO);
+    assert_int_equal(mf_axis_from_name("w"), -1);
+    assert_int_equal(mf_axis_from_name("xx"), -1);
+    assert_int_equal(mf_axis_from_name(""), -1);
+    for (int a = MF_AXIS_POS_X; a <= MF_AXIS_NEG_Z; a++) {
+        assert_int_equal(mf_axis_from_name(mf_axis_name((mf_axis)a)), a);
+        double v[3];
+        mf_axis_vector((mf_axis)a, v);
+        assert_float_equal(mf_v3_length(v), 1.0, 0.0);
+        double sign = (a - 1) % 2 ? -1.0 : 1.0;
+        assert_float_equal(v[(a - 1) / 2], sign, 0.0);
+    }
+}
+
+/* A synthetic body's frame 0 and its true rig. */
+static mf_mesh *synth_frame0(mf_synth_motion motion, mf_rig *out_truth)
+{
+    mf_synth_options o;
+    mf_synth_options_default(&o);
+    o.motion = motion;
+    o.frames = 4;
+    mf_synth *synth = NULL;
+    mf_mesh *mesh = NULL;
+    mf_error err;
+    if (mf_synth_create(&o, &synth, &err) != MF_OK || mf_synth_frame(synth, 0, &mesh, NULL, &err) != MF_OK)
+        fail_msg("synth: %s", err.message);
+    mf_synth_rest_rig(synth, out_truth);
+    mf_synth_free(synth);
+    return mesh;
+}
+
+static void test_options_refused(void **state)
+{
+    (void)state;
+    mf_rig truth;
+    mf_mesh *mesh = synth_frame0(MF_SYNTH_MOTION_WALK, &truth);
+    mf_autorig_options o;
+    mf_autorig_result r;
+    mf_error err;
+    mf_autorig_options_default(&o);
+    o.resolution = 8;
+    assert_int_equal(mf_autorig(mesh, &o, &r, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "`resolution`"));
+    mf_autorig_options_default(&o);
+    o.up = MF_AXIS_POS_Y;
+    o.facing = MF_AXIS_NEG_Y;
+    assert_int_equal(mf_autorig(mesh, &o, &r, &err), MF_ERROR_INVALID);
+    assert_non_null(strstr(err.message, "`facing`"));
+    mf_mesh_free(mesh);
+}
+
+static void rotate(const double m[9], double p[3])
+{
+    double q[3];
+    mf_mat3_apply(m, p, q);
+    mf_v3_copy(p, q);
+}
+
+static mf_mesh *transformed(const mf_mesh *mesh, const double m[9], double scale)
+{
+    mf_mesh *copy = mf_shape_transform(mesh, (const double[3]){1, 1, 1}, (const double[3]){0, 0, 0});
+    for (size_t v = 0; v < copy->vertex_count; v++) {
+        double p[3] = {mesh->positions[3 * v], mesh->positions[3 * v + 1], mesh->positions[3 * v + 2]};
+        rotate(m, p);
+        for (int a = 0; a < 3; a++)
+            copy->positions[3 * v + a] = (float)(scale * p[a]);
+    }
+    return copy;
+}
+
+static void transform_rig(mf_rig *rig, const double m[9], double scale)
+{
+    for (int j = 0; j < MF_JOINT_COUNT; j++) {
+        rotate(m, rig->joints[j]);
+        mf_v3_scale(rig->joints[j], rig->joints[j], scale);
+    }
+    for (int e = 0; e < MF_END_COUNT; e++) {
+        rotate(m, rig->ends[e]);
+        mf_v3_scale(rig->ends[e], rig->ends[e], scale);
+    }
+}
+
+/* Mean and max distance of the 15 points, in units of `unit`; with
+ * swapped, the subject's left and right exchanged in `got` first. */
+static void rig_error(const mf_rig *got, const mf_rig *truth, double unit, int swapped, double *mean, double *max)
+{
+    static const int joint_mirror[MF_JOINT_COUNT] = {0, 1, 4, 5, 2, 3, 8, 9, 6, 7};
+    static const int end_mirror[MF_END_COUNT] = {0, 2, 1, 4, 3};
+    double sum = 0, worst = 0;
+    for (int j = 0; j < MF_JOINT_COUNT; j++) {
+        double d = mf_v3_distance(got->joints[swapped ? joint_mirror[j] : j], truth->joints[j]) / unit;
+        sum += d;
+        worst = fmax(worst, d);
+    }
+    for (int e = 0; e < MF_END_COUNT; e++) {
+        double d = mf_v3_distance(got->ends[swapped ? end_mirror[e] : e], truth->ends[e]) / unit;
+        sum += d;
+        worst = fmax(worst, d);
+    }
+    *mean = sum / (MF_JOINT_COUNT + MF_END_COUNT);
+    *max = worst;
+}
+
+static double degrees_between(const double a[3], const double b[3])
+{
+    double c = mf_v3_dot(a, b) / (mf_v3_length(a) * mf_v3_length(b));
+    return acos(fmin(fmax(c, -1), 1)) * 180 / MF_PI;
+}
+
+/* The synthetic walk's frame 0 rigged in axis-aligned and oblique
+ * orientations: close to the truth (in voxels of a 128 grid over the body),
+ * the subject's left as the left, up and front found. The bounds are those
+ * measured with margin (bench/bench_rig.c reports the figures). */
+static void test_synth_rig_in_any_orientation(void **state)
+{
+    (void)state;
+    mf_rig truth0;
+    mf_mesh *mesh = synth_frame0(MF_SYNTH_MOTION_WALK, &truth0);
+    const double turns[][3] = {{0, 0, 0}, {90, 0, 0}, {-90, 0, 0}, {0, 0, 90}, {180, 0, 0}, {33, 71, 12}, {-90, 20, 45}};
+    for (size_t t = 0; t < sizeof turns / sizeof turns[0]; t++) {
+        double q[4], m[9];
+        mf_quat_from_euler_xyz(q, turns[t][0] * MF_PI / 180, turns[t][1] * MF_PI / 180, turns[t][2] * MF_PI / 180);
+        mf_quat_to_matrix(q, m);
+        mf_mesh *turned = transformed(mesh, m, 1.0);
+        mf_rig truth = truth0;
+        transform_rig(&truth, m, 1.0);
+        mf_autorig_result r;
+        mf_error err;
+        assert_int_equal(mf_autorig(turned, NULL, &r, &err), MF_OK);
+        double unit = 1.05 * 1.7 / 128, mean, max, swapped_mean, swapped_max;
+        rig_error(&r.rig, &truth, unit, 0, &mean, &max);
+        rig_error(&r.rig, &truth, unit, 1, &swapped_mean, &swapped_max);
+        double up[3] = {0, 1, 0}, front[3] = {0, 0, 1};
+        rotate(m, up);
+        rotate(m, front);
+        if (mean > 4.0 || max > 10.0 || swapped_mean < mean || degrees_between(r.up, up) > 15 ||
+            degrees_between(r.facing, front) > 30)
+            fail_msg("turn %g %g %g: mean %.2f max %.2f voxels (swapped %.2f), up off by %.1f deg, front %.1f deg",
+                     turns[t][0], turns[t][1], turns[t][2], mean, max, swapped_mean, degrees_between(r.up, up),
+                     degrees_between(r.facing, front));
+        assert_true(r.height > 1.5 && r.height < 1.9);
+        assert_int_equal(r.extremity_count >= 5, 1);
+        for (int e = 0; e < MF_END_COUNT; e++)
+            assert_true(r.rig.has_end[e]);
+        mf_mesh_free(turned);
+    }
+    mf_mesh_free(mesh);
+}
+
+/* Units do not matter: the body scaled by 1000 or 1/1000 gets the same rig, scaled. */
+static void test_rig_follows_the_scale(void **state)
+{
+    (void)state;
+    mf_rig truth;
+    mf_mesh *mesh = synth_frame0(MF_SYNTH_MOTION_ARMS, &truth);
+    const double identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    mf_autorig_result upright, scaled;
+    mf_error err;
+    assert_int_equal(mf_autorig(mesh, NULL, &upright, &err), MF_OK);
+    const double scales[] = {1000.0, 0.001};
+    for (int k = 0; k < 2; k++) {
+        mf_mesh *copy = transformed(mesh, identity, scales[k]);
+        assert_int_equal(mf_autorig(copy, NULL, &scaled, &err), MF_OK);
+        double mean, max;
+        mf_rig expect = upright.rig;
+        transform_rig(&expect, identity, scales[k]);
+        rig_error(&scaled.rig, &expect, scales[k] * upright.voxel_size, 0, &mean, &max);
+        assert_true(max < 0.5);
+        assert_float_equal(scaled.height / scales[k], upright.height, 1e-3 * upright.height);
+        mf_mesh_free(copy);
+    }
+    mf_mesh_free(mesh);
+}
+
+/* --up and --facing win over what the body says, and name the sides by them. */
+static void test_given_axes(void **state)
+{
+    (void)state;
+    mf_rig truth;
+    mf_mesh *mesh = synth_frame0(MF_SYNTH_MOTION_WALK, &truth);
+    mf_autorig_options o;
+    mf_autorig_options_default(&o);
+    o.up = MF_AXIS_POS_Y;
+    o.facing = MF_AXIS_NEG_Z; /* the wrong way round: left and right trade places */
+    mf_autorig_result r;
+    mf_error err;
+    assert_int_equal(mf_autorig(mesh, &o, &r, &err), MF_OK);
+    assert_int_equal(r.facing_cue, MF_FACING_CUE_GIVEN);
+    assert_true(r.facing[2] < -0.9);
+    assert_true(r.up[1] > 0.99);
+    assert_true(r.rig.joints[MF_JOINT_LEFT_HIP][0] < r.rig.joints[MF_JOINT_RIGHT_HIP][0]);
+    o.facing = MF_AXIS_AUTO;
+    assert_int_equal(mf_autorig(mesh, &o, &r, &err), MF_OK);
+    assert_true(r.rig.joints[MF_JOINT_LEFT_HIP][0] > r.rig.joints[MF_JOINT_RIGHT_HIP][0]);
+    assert_int_not_equal(r.facing_cue, MF_FACING_CUE_GIVEN);
+    mf_mesh_free(mesh);
+}
+
+static void assert_no_person(const mf_mesh *mesh, const char *what)
+{
+    mf_autorig_result r;
+    mf_error err;
+    mf_status s = mf_autorig(mesh, NULL, &r, &err);
+    if (s != MF_ERROR_INVALID || !strstr(err.message, "no person found"))
+        fail_msg("%s: status %d, %s", what, (int)s, s ? err.message : "rigged");
+    assert_true(r.extremity_count >= 0 && r.extremity_count <= MF_AUTORIG_MAX_EXTREMITIES);
+    char count[32];
+    snprintf(count, sizeof count, "%d extremit", r.extremity_count);
+    assert_non_null(strstr(err.message, count));
+}
+
+static void test_non_human_shapes_fail(void **state)
+{
+    (void)state;
+    mf_mesh *cube = mf_shape_box((const double[3]){0, 0, 0}, (const double[3]){1, 1, 1}, 4);
+    mf_mesh *sphere = mf_shape_ico_sphere((const double[3]){0, 0, 0}, 1.0, 3);
+    mf_mesh *other = mf_shape_ico_sphere((const double[3]){3, 0, 0}, 0.8, 3);
+    mf_mesh *two = mf_shape_merge(sphere, other);
+    assert_no_person(cube, "a cube");
+    assert_no_person(sphere, "a sphere");
+    assert_no_person(two, "two spheres");
+    mf_mesh_free(cube);
+    mf_mesh_free(sphere);
+    mf_mesh_free(other);
+    mf_mesh_free(two);
+}
+
+/* The segmentation a rig implies: by the true rig, most vertices get the
+ * segment the synthetic body gives them. */
+static void test_labels_from_the_rig(void **state)
+{
+    (void)state;
+    mf_synth_options o;
+    mf_synth_options_default(&o);
+    o.frames = 2;
+    mf_synth *synth = NULL;
+    mf_mesh *mesh = NULL;
+    uint8_t *truth = NULL;
+    mf_error err;
+    assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
+    assert_int_equal(mf_synth_frame(synth, 0, &mesh, &truth, &err), MF_OK);
+    mf_rig rig;
+    mf_synth_rest_rig(synth, &rig);
+    uint8_t *labels = malloc(mesh->vertex_count);
+    mf_rig_label_vertices(mesh, &rig, labels);
+    size_t same = 0, seen[MF_SEGMENT_COUNT] = {0};
+    for (size_t v = 0; v < mesh->vertex_count; v++) {
+        same += labels[v] == truth[v];
+        seen[labels[v]]++;
+    }
+    assert_true(same > 0.85 * mesh->vertex_count);
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        assert_true(seen[s] > 0);
+    free(labels);
+    free(truth);
+    mf_mesh_free(mesh);
+    mf_synth_free(synth);
+}
+
+/* The same rig whatever the thread count. */
+static void test_rig_is_deterministic(void **state)
+{
+    (void)state;
+    mf_rig truth;
+    mf_mesh *mesh = synth_frame0(MF_SYNTH_MOTION_DANCE, &truth);
+    mf_autorig_result one, two;
+    mf_error err;
+    int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    assert_int_equal(mf_autorig(mesh, NULL, &one, &err), MF_OK);
+    omp_set_num_threads(2);
+    assert_int_equal(mf_autorig(mesh, NULL, &two, &err), MF_OK);
+    omp_set_num_threads(threads);
+    assert_memory_equal(&one, &two, sizeof one);
+    mf_mesh_free(mesh);
+}
+
+/* CesiumMan (it has a face and feet): up +y, front +z, no left/right swap. */
+static void test_cesiumman_front_and_sides(void **state)
+{
+    (void)state;
+    const char *frame = mf_test_shared("cesiumman-walk/frames/frame_000.ply");
+    MF_TEST_SKIP_UNLESS(frame != NULL);
+    char mesh_path[2048], rig_path[2048];
+    snprintf(mesh_path, sizeof mesh_path, "%s", frame);
+    snprintf(rig_path, sizeof rig_path, "%s", mf_test_shared("cesiumman-walk/rig.json"));
+    mf_mesh *mesh = NULL;
+    mf_rig truth;
+    mf_error err;
+    assert_int_equal(mf_mesh_read(mesh_path, &mesh, NULL, &err), MF_OK);
+    assert_int_equal(mf_rig_read(rig_path, &truth, &err), MF_OK);
+    mf_autorig_result r;
+    assert_int_equal(mf_autorig(mesh, NULL, &r, &err), MF_OK);
+    double up[3] = {0, 1, 0}, front[3] = {0, 0, 1}, mean, max, swapped_mean, swapped_max;
+    assert_true(degrees_between(r.up, up) < 15);
+    assert_true(degrees_between(r.facing, front) < 30);
+    assert_int_equal(r.facing_cue, MF_FACING_CUE_FEET);
+    rig_error(&r.rig, &truth, 0.01326, 0, &mean, &max);
+    rig_error(&r.rig, &truth, 0.01326, 1, &swapped_mean, &swapped_max);
+    if (mean > 6.0 || swapped_mean < mean)
+        fail_msg("CesiumMan frame 0: mean %.2f voxels (swapped %.2f)", mean, swapped_mean);
+    mf_mesh_free(mesh);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_axis_names),
+        cmocka_unit_test(test_options_refused),
+        cmocka_unit_test(test_synth_rig_in_any_orientation),
+        cmocka_unit_test(test_rig_follows_the_scale),
+        cmocka_unit_test(test_given_axes),
+        cmocka_unit_test(test_non_human_shapes_fail),
+        cmocka_unit_test(test_labels_from_the_rig),
+        cmocka_unit_test(test_rig_is_deterministic),
+        cmocka_unit_test(test_cesiumman_front_and_sides),
+    };
+    return MF_TEST_RUN(tests);
+}
