@@ -117,7 +117,9 @@ run_eval() {
         ratio=-
         return
     fi
-    if [ "$rig" = auto ] && [ "$auto_mode" = cli ]; then grep -i 'rig' "$out.log" | head -2 | sed 's/^/    /'; fi
+    if [ "$rig" = auto ] && [ "$auto_mode" = cli ]; then
+        sed "s|$work|WORK|g" "$out.log" | grep -i 'rig' | head -2 | sed 's/^/    /'
+    fi
     show "$midframe" eval -q --samples "$samples" --step "$step" --result "$out" "${truth[@]}"
     "$midframe" eval -q --samples "$samples" --step "$step" --result "$out" "${truth[@]}"
     ratio=$(jq -r '.summary.ratio_chamfer * 10000 | round / 10000' "$out/eval.json")
