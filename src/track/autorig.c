@@ -355,6 +355,67 @@ static void assign_extremities(rig_state *st)
     }
 }
 
+/* In the upper body's trio, the arms are the most alike pair and the head
+ * the one left over. */
+static void choose_head(rig_state *st, const int trio[3])
+{
+    double reach = 0, radius = 0, best = DBL_MAX;
+    for (int i = 0; i < 3; i++) {
+        reach = fmax(reach, st->ext[trio[i]].reach);
+        radius = fmax(radius, st->ext[trio[i]].radius);
+    }
+    for (int i = 0; i < 3; i++) {
+        int a = trio[(i + 1) % 3], b = trio[(i + 2) % 3];
+        double d = unlike(&st->ext[a], &st->ext[b], reach, radius);
+        if (d < best) {
+            best = d;
+            st->head = trio[i];
+            st->hands[0] = a < b ? a : b;
+            st->hands[1] = a < b ? b : a;
+        }
+    }
+}
+
+/* The same by the medial tree: from the body's centre (between the pelvis
+ * and the chest) the legs share the path up from the crotch, and the arms
+ * and the head the path down from the upper chest, while an arm and a leg
+ * part at once. So the split of the five into a pair and a trio that
+ * share the most within and the least across is legs and upper body; in
+ * the trio, the head is the one nearest the centre. Returns 0 (nothing
+ * set) when no split shares more within than across. */
+static int assign_by_tree(rig_state *st)
+{
+    double shared[5][5];
+    for (int a = 0; a < 5; a++)
+        for (int b = a + 1; b < 5; b++)
+            shared[a][b] = shared[b][a] = st->plain[meeting_voxel(st, st->ext[a].voxel, st->ext[b].voxel)];
+    double best = 0;
+    int found = 0;
+    for (int a = 0; a < 5; a++)
+        for (int b = a + 1; b < 5; b++) {
+            int trio[3], n = 0;
+            for (int i = 0; i < 5; i++)
+                if (i != a && i != b)
+                    trio[n++] = i;
+            /* The legs may part right at the centre (sharing nothing); the
+             * trio must share. */
+            double within = DBL_MAX, across = 0;
+            for (int i = 0; i < 3; i++) {
+                within = fmin(within, shared[trio[i]][trio[(i + 1) % 3]]);
+                across = fmax(across, fmax(shared[a][trio[i]], shared[b][trio[i]]));
+            }
+            double score = within - across + 0.5 * shared[a][b];
+            if (within > across && score > best) {
+                best = score;
+                found = 1;
+                st->feet[0] = a;
+                st->feet[1] = b;
+                choose_head(st, trio);
+            }
+        }
+    return found;
+}
+
 /* ---------------------------------------------------------- polyline fit */
 
 static double chord_cost(const limb_path *p, int i, int j)
@@ -499,7 +560,7 @@ static int find_wrist(const mf__autorig_volume *v, const limb_path *p, int shoul
     double radius = 0;
     for (int k = 0; k <= shoulder / 2; k++)
         radius = fmax(radius, p->depth[k]);
-    int lo = (int)lround(0.08 * shoulder), hi = (int)lround(0.4 * shoulder), best = (int)lround(WRIST_SHARE * shoulder);
+    int lo = (int)lround(0.17 * shoulder), hi = (int)lround(0.3 * shoulder), best = (int)lround(WRIST_SHARE * shoulder);
     double best_area = DBL_MAX;
     for (int k = lo; k <= hi; k++) {
         double area = cross_section(v, p, k, 2.5 * radius + 1);
@@ -572,15 +633,75 @@ static int place_middle(const limb_path *p, int a, int b, double share, double m
     return 1;
 }
 
+static double depth_at(const mf__autorig_volume *v, const double p[3])
+{
+    int64_t i[3];
+    for (int a = 0; a < 3; a++) {
+        i[a] = (int64_t)floor(p[a] + 0.5);
+        if (i[a] < 0 || i[a] >= v->grid.dims[a])
+            return 0;
+    }
+    return v->depth[i[0] + (int64_t)v->grid.dims[0] * (i[1] + (int64_t)v->grid.dims[1] * i[2])];
+}
+
+/* The shoulder joint: on the upper arm's axis (the path from the elbow to
+ * where it enters the torso, the last fifth left out, where the path already
+ * bends in), carried on beyond the entry until the axis leaves the body
+ * over the shoulder (then one arm's radius back) or runs deep into the
+ * torso (an arm held out to the side). */
+static void find_shoulder(const mf__autorig_volume *v, const limb_path *p, const double elbow[3], int entry,
+                          double out[3])
+{
+    int from = 0;
+    double best = DBL_MAX;
+    for (int k = 0; k <= entry; k++) {
+        double d = mf_v3_distance(p->points[k], elbow);
+        if (d < best) {
+            best = d;
+            from = k;
+        }
+    }
+    int to = from + (int)lround(0.8 * (entry - from));
+    double axis[3], radius = 0;
+    mf_v3_sub(axis, p->points[to], elbow);
+    if (to <= from || mf_v3_normalize(axis) == 0) {
+        mf_v3_copy(out, p->points[entry]);
+        return;
+    }
+    for (int k = from; k <= to; k++)
+        radius += p->depth[k] / (to - from + 1);
+    double at[3], step[3];
+    mf_v3_copy(at, p->points[entry]);
+    /* Start from the axis point level with the entry. */
+    double rel[3];
+    mf_v3_sub(rel, p->points[entry], elbow);
+    mf_v3_scale(step, axis, mf_v3_dot(rel, axis));
+    mf_v3_add(at, elbow, step);
+    mf_v3_scale(step, axis, 0.5);
+    for (double moved = 0; moved < 2 * radius; moved += 0.5) {
+        double d = depth_at(v, at);
+        if (d == 0) {
+            double back[3];
+            mf_v3_scale(back, axis, -radius);
+            mf_v3_add(at, at, back);
+            break;
+        }
+        if (d > 2 * radius)
+            break;
+        mf_v3_add(at, at, step);
+    }
+    mf_v3_copy(out, at);
+}
+
 static void place_arm(const mf__autorig_volume *v, const limb_path *p, limb_joints *out)
 {
-    int shoulder = torso_entry(p);
+    int entry = torso_entry(p);
     memset(out, 0, sizeof *out);
     mf_v3_copy(out->tip, p->points[0]);
-    mf_v3_copy(out->root, p->points[shoulder]);
-    int wrist = find_wrist(v, p, shoulder);
+    int wrist = find_wrist(v, p, entry);
     mf_v3_copy(out->end, p->points[wrist]);
-    out->middle_unsure = place_middle(p, wrist, shoulder, ELBOW_SHARE, MIN_ELBOW_TURN, out->middle, &out->bend);
+    out->middle_unsure = place_middle(p, wrist, entry, ELBOW_SHARE, MIN_ELBOW_TURN, out->middle, &out->bend);
+    find_shoulder(v, p, out->middle, entry, out->root);
 }
 
 static void place_leg(const limb_path *p, limb_joints *out)
@@ -723,6 +844,46 @@ typedef struct body_joints {
     int headless;
 } body_joints;
 
+/* The head's top: on the head's own axis (from the neck through the
+ * centroid of the body above the neck's level), HEAD_TOP_SHARE of the way
+ * from the neck to the head's far end along it, so it stays central in a
+ * tilted or a large head. */
+static void place_head_top(const mf__autorig_volume *v, const double neck[3], const double up[3], double top,
+                           double out[3])
+{
+    double level = mf_v3_dot(neck, up), sum[3] = {0, 0, 0};
+    size_t n = 0;
+    for (size_t i = 0; i < v->count; i++) {
+        double q[3];
+        mf__autorig_voxel_point(v, v->voxels[i], q);
+        if (mf_v3_dot(q, up) <= level || mf_v3_distance(q, neck) > 1.5 * (top - level))
+            continue;
+        mf_v3_add(sum, sum, q);
+        n++;
+    }
+    double axis[3];
+    if (n == 0) {
+        mf_v3_scale(axis, up, top - level);
+        mf_v3_add(out, neck, axis);
+        return;
+    }
+    mf_v3_scale(sum, sum, 1.0 / n);
+    mf_v3_sub(axis, sum, neck);
+    if (mf_v3_normalize(axis) == 0)
+        mf_v3_copy(axis, up);
+    double reach = 0;
+    for (size_t i = 0; i < v->count; i++) {
+        double q[3], rel[3];
+        mf__autorig_voxel_point(v, v->voxels[i], q);
+        if (mf_v3_dot(q, up) <= level || mf_v3_distance(q, neck) > 1.5 * (top - level))
+            continue;
+        mf_v3_sub(rel, q, neck);
+        reach = fmax(reach, mf_v3_dot(rel, axis));
+    }
+    mf_v3_scale(axis, axis, HEAD_TOP_SHARE * reach);
+    mf_v3_add(out, neck, axis);
+}
+
 static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
 {
     limb_path *path = malloc(sizeof *path);
@@ -742,8 +903,7 @@ static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
     double top = mf_v3_dot(path->points[0], b->up);
     double shoulders = 0.5 * (mf_v3_dot(b->arms[0].root, b->up) + mf_v3_dot(b->arms[1].root, b->up));
     point_at_height(path, b->up, shoulders + NECK_SHARE * (top - shoulders), b->neck);
-    double neck = mf_v3_dot(b->neck, b->up);
-    point_at_height(path, b->up, neck + HEAD_TOP_SHARE * (top - neck), b->head_top);
+    place_head_top(st->v, b->neck, b->up, top, b->head_top);
     double hips[3];
     mf_v3_lerp(hips, b->legs[0].root, b->legs[1].root, 0.5);
     mf_v3_lerp(b->pelvis, hips, b->neck, PELVIS_SHARE);
@@ -921,7 +1081,8 @@ static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_
     s = check_limbs(st, err);
     if (s != MF_OK)
         return s;
-    assign_extremities(st);
+    if (!assign_by_tree(st))
+        assign_extremities(st);
     body_joints b;
     memset(&b, 0, sizeof b);
     find_up(st, o, &b);
