@@ -304,10 +304,20 @@ typedef struct mf_rig_preview {
 } mf_rig_preview;
 
 /* Draws front and side views of the mesh in the rig's own frame (seen
- * from result->facing and from the subject's left, result->up at the top),
- * with the bones, the joints labelled (the subject's left and right in two
- * colours), the up and facing arrows, and every unsure joint or end ringed.
- * size: pixels of one view's side, 64..4096. out_image: owned by the caller. */
+ * from result->facing and from the subject's left, result->up at the top;
+ * the left is up x facing), both at one scale, with the bones, the joints
+ * labelled (the subject's left and right in two colours), the up and facing
+ * arrows, and every unsure joint or end ringed; below them a caption (the
+ * legend, preview->caption, the height, axes and facing cue, the unsure
+ * points). When failed: the mesh and result->extremities numbered, no bones,
+ * "no person found" in the caption; the frame is result->up and facing
+ * where they are set, else the mesh's own axes.
+ * Image: 2 * size wide, size plus the caption high.
+ * size: pixels of one view's side, 64..4096, else MF_ERROR_INVALID; also
+ * MF_ERROR_INVALID for a non-finite joint, end (with has_end) or extremity,
+ * an extremity_count outside 0..MF_AUTORIG_MAX_EXTREMITIES when failed, or
+ * up and facing that are zero or nearly parallel when not failed.
+ * out_image: owned by the caller; NULL on failure. */
 MF_API
 mf_status mf_render_rig_preview(const mf_rig_preview *preview, int32_t size, mf_image **out_image,
                                 mf_error *err);

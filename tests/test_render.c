@@ -3,6 +3,8 @@
  * pixels (decoded with stb_image and giflib), not at file bytes. */
 #include "test_support.h"
 #include "tools/render_internal.h"
+#include "tools/synth_internal.h"
+#include "base/mathx.h"
 
 #include <dirent.h>
 #include <math.h>
@@ -812,6 +814,259 @@ static void test_walking_figure_shows_every_segment(void **state)
     mf_motion_free(joints);
 }
 
+/* ---- the rig preview (render_rig.c) ---- */
+
+enum { PREVIEW_SIZE = 256 };
+
+/* A synthetic body (y up, facing +z, its left +x) and a result filled by
+ * hand with its true rig, as mf_autorig would fill it. */
+static mf_mesh *preview_body(mf_autorig_result *result)
+{
+    mf_synth_options options;
+    mf_synth_options_default(&options);
+    options.frames = 1;
+    options.resolution = 64;
+    mf_synth *synth = NULL;
+    assert_int_equal(mf_synth_create(&options, &synth, NULL), MF_OK);
+    mf_mesh *mesh = NULL;
+    assert_int_equal(mf_synth_frame(synth, 0, &mesh, NULL, NULL), MF_OK);
+    memset(result, 0, sizeof *result);
+    mf_synth_rest_rig(synth, &result->rig);
+    result->up[1] = 1.0;
+    result->facing[2] = 1.0;
+    result->height = options.height;
+    result->facing_cue = MF_FACING_CUE_FEET;
+    mf_synth_free(synth);
+    return mesh;
+}
+
+static mf_image *render_preview(const mf_mesh *mesh, const mf_autorig_result *result, int failed)
+{
+    mf_rig_preview preview = {.mesh = mesh, .result = result, .failed = failed, .caption = "test body"};
+    mf_image *image = NULL;
+    mf_error err;
+    if (mf_render_rig_preview(&preview, PREVIEW_SIZE, &image, &err) != MF_OK)
+        fail_msg("mf_render_rig_preview: %s", err.message);
+    return image;
+}
+
+/* Pixels of one mark's colour (within 6 a channel) in a region, and their mean x. */
+static long count_ink(const mf_image *image, mf__rig_ink ink, int x0, int y0, int x1, int y1, double *out_mean_x)
+{
+    uint8_t rgb[3];
+    mf__rig_preview_get_color(ink, rgb);
+    long n = 0;
+    double sum = 0;
+    for (int y = y0; y < y1; y++)
+        for (int x = x0; x < x1; x++) {
+            const uint8_t *p = pixel_at(image->pixels, image->width, x, y);
+            if (abs(p[0] - rgb[0]) <= 6 && abs(p[1] - rgb[1]) <= 6 && abs(p[2] - rgb[2]) <= 6) {
+                n++;
+                sum += x;
+            }
+        }
+    if (out_mean_x)
+        *out_mean_x = n ? sum / (double)n : -1.0;
+    return n;
+}
+
+/* Front and side views side by side with a caption below; in the front view
+ * the subject faces us, so its left is on the image's right. */
+static void test_rig_preview_shows_left_on_the_right_of_the_front_view(void **state)
+{
+    (void)state;
+    mf_autorig_result result;
+    mf_mesh *mesh = preview_body(&result);
+    mf_image *image = render_preview(mesh, &result, 0);
+    assert_int_equal(image->width, 2 * PREVIEW_SIZE);
+    assert_true(image->height > PREVIEW_SIZE + 2 * mf__text_height(1));
+    double left_x, right_x, centre_x;
+    long left = count_ink(image, MF__RIG_INK_LEFT, 0, 0, PREVIEW_SIZE, PREVIEW_SIZE, &left_x);
+    long right = count_ink(image, MF__RIG_INK_RIGHT, 0, 0, PREVIEW_SIZE, PREVIEW_SIZE, &right_x);
+    long centre = count_ink(image, MF__RIG_INK_CENTRE, 0, 0, PREVIEW_SIZE, PREVIEW_SIZE, &centre_x);
+    assert_true(left > 50 && right > 50 && centre > 20);
+    assert_true(left_x > PREVIEW_SIZE / 2 + 10);
+    assert_true(right_x < PREVIEW_SIZE / 2 - 10);
+    assert_true(fabs(centre_x - PREVIEW_SIZE / 2) < 30);
+    /* The side view has both sides' joints, and no ring: nothing is unsure. */
+    assert_true(count_ink(image, MF__RIG_INK_LEFT, PREVIEW_SIZE, 0, 2 * PREVIEW_SIZE, PREVIEW_SIZE, NULL) > 20);
+    assert_int_equal(count_ink(image, MF__RIG_INK_RING, 0, 0, 2 * PREVIEW_SIZE, PREVIEW_SIZE, NULL), 0);
+    /* The mesh is drawn too: the views are far from blank. */
+    pixel_box drawn = covered(image->pixels, image->width, 0, 0, PREVIEW_SIZE, PREVIEW_SIZE, WHITE);
+    assert_true(drawn.count > PREVIEW_SIZE * PREVIEW_SIZE / 20);
+    mf_image_free(image);
+    mf_mesh_free(mesh);
+}
+
+static void rotate_point(const double m[9], const double shift[3], double p[3])
+{
+    double q[3] = {p[0], p[1], p[2]};
+    for (int a = 0; a < 3; a++)
+        p[a] = m[3 * a] * q[0] + m[3 * a + 1] * q[1] + m[3 * a + 2] * q[2] + shift[a];
+}
+
+/* The views are in the rig's own frame: the body turned (up along a slanted
+ * axis) and moved, with its rig, up and facing turned alike, looks the same. */
+static void test_rig_preview_is_drawn_in_the_rig_frame(void **state)
+{
+    (void)state;
+    mf_autorig_result upright, turned;
+    mf_mesh *mesh = preview_body(&upright);
+    mf_image *reference = render_preview(mesh, &upright, 0);
+    /* A rotation about a slanted axis: no coordinate axis stays up. */
+    double axis[3] = {0.3, -0.8, 0.52}, q[4], m[9];
+    const double shift[3] = {4.0, -7.5, 2.25};
+    mf_v3_normalize(axis);
+    mf_quat_from_axis_angle(q, axis, 2.1);
+    mf_quat_to_matrix(q, m);
+    turned = upright;
+    for (int j = 0; j < MF_JOINT_COUNT; j++)
+        rotate_point(m, shift, turned.rig.joints[j]);
+    for (int e = 0; e < MF_END_COUNT; e++)
+        rotate_point(m, shift, turned.rig.ends[e]);
+    const double none[3] = {0, 0, 0};
+    rotate_point(m, none, turned.up);
+    rotate_point(m, none, turned.facing);
+    for (uint32_t v = 0; v < mesh->vertex_count; v++) {
+        double p[3] = {mesh->positions[3 * v], mesh->positions[3 * v + 1], mesh->positions[3 * v + 2]};
+        rotate_point(m, shift, p);
+        for (int a = 0; a < 3; a++)
+            mesh->positions[3 * v + a] = (float)p[a];
+    }
+    mf_image *image = render_preview(mesh, &turned, 0);
+    assert_int_equal(image->width, reference->width);
+    /* The views only: the caption names the (turned) axes. */
+    long different = 0;
+    for (int y = 0; y < PREVIEW_SIZE; y++)
+        for (int x = 0; x < image->width; x++) {
+            const uint8_t *a = pixel_at(image->pixels, image->width, x, y);
+            const uint8_t *b = pixel_at(reference->pixels, image->width, x, y);
+            different += abs(a[0] - b[0]) > 48 || abs(a[1] - b[1]) > 48 || abs(a[2] - b[2]) > 48;
+        }
+    if (different > 2 * PREVIEW_SIZE * PREVIEW_SIZE / 200)
+        fail_msg("%ld of %d pixels differ from the upright body's preview", different, 2 * PREVIEW_SIZE * PREVIEW_SIZE);
+    mf_image_free(image);
+    mf_image_free(reference);
+    mf_mesh_free(mesh);
+}
+
+/* An unsure joint or end is ringed, in both views. */
+static void test_rig_preview_rings_unsure_points(void **state)
+{
+    (void)state;
+    mf_autorig_result result;
+    mf_mesh *mesh = preview_body(&result);
+    result.joint_unsure[MF_JOINT_LEFT_KNEE] = 1;
+    mf_image *knee = render_preview(mesh, &result, 0);
+    long front = count_ink(knee, MF__RIG_INK_RING, 0, 0, PREVIEW_SIZE, PREVIEW_SIZE, NULL);
+    long side = count_ink(knee, MF__RIG_INK_RING, PREVIEW_SIZE, 0, 2 * PREVIEW_SIZE, PREVIEW_SIZE, NULL);
+    assert_true(front > 10 && side > 10);
+    result.end_unsure[MF_END_HEAD_TOP] = 1;
+    mf_image *both = render_preview(mesh, &result, 0);
+    assert_true(count_ink(both, MF__RIG_INK_RING, 0, 0, PREVIEW_SIZE, PREVIEW_SIZE, NULL) > front + 10);
+    mf_image_free(knee);
+    mf_image_free(both);
+    mf_mesh_free(mesh);
+}
+
+/* No person found: the mesh and the extremities as dots, no bones; up and
+ * facing may be unset (then the mesh's own axes). */
+static void test_rig_preview_of_a_failure_draws_the_extremities(void **state)
+{
+    (void)state;
+    mf_autorig_result result;
+    mf_mesh *mesh = preview_body(&result);
+    result.extremity_count = 0;
+    memset(result.up, 0, sizeof result.up);
+    memset(result.facing, 0, sizeof result.facing);
+    mf_image *none = render_preview(mesh, &result, 1);
+    assert_int_equal(count_ink(none, MF__RIG_INK_EXTREMITY, 0, 0, 2 * PREVIEW_SIZE, PREVIEW_SIZE, NULL), 0);
+    result.extremity_count = 3;
+    memcpy(result.extremities[0], result.rig.ends[MF_END_HEAD_TOP], sizeof result.extremities[0]);
+    memcpy(result.extremities[1], result.rig.ends[MF_END_LEFT_HAND], sizeof result.extremities[0]);
+    memcpy(result.extremities[2], result.rig.ends[MF_END_RIGHT_FOOT], sizeof result.extremities[0]);
+    mf_image *three = render_preview(mesh, &result, 1);
+    double front_x;
+    assert_true(count_ink(three, MF__RIG_INK_EXTREMITY, 0, 0, PREVIEW_SIZE, PREVIEW_SIZE, &front_x) > 60);
+    assert_true(count_ink(three, MF__RIG_INK_EXTREMITY, PREVIEW_SIZE, 0, 2 * PREVIEW_SIZE, PREVIEW_SIZE, NULL) > 60);
+    /* Head and left hand (+x, the image's right) outweigh the right foot. */
+    assert_true(front_x > PREVIEW_SIZE / 2);
+    for (int ink = MF__RIG_INK_LEFT; ink <= MF__RIG_INK_RING; ink++)
+        assert_int_equal(count_ink(three, (mf__rig_ink)ink, 0, 0, 2 * PREVIEW_SIZE, PREVIEW_SIZE, NULL), 0);
+    mf_image_free(none);
+    mf_image_free(three);
+    mf_mesh_free(mesh);
+}
+
+static void expect_refusal(const mf_mesh *mesh, const mf_autorig_result *result, int failed, int32_t size,
+                           const char *message)
+{
+    mf_rig_preview preview = {.mesh = mesh, .result = result, .failed = failed};
+    mf_image *image = (mf_image *)&preview; /* not NULL: the call must clear it */
+    mf_error err;
+    assert_int_equal(mf_render_rig_preview(&preview, size, &image, &err), MF_ERROR_INVALID);
+    assert_null(image);
+    if (!strstr(err.message, message))
+        fail_msg("\"%s\" does not say \"%s\"", err.message, message);
+}
+
+static void test_rig_preview_refuses_bad_results_and_sizes(void **state)
+{
+    (void)state;
+    mf_autorig_result result;
+    mf_mesh *mesh = preview_body(&result);
+    expect_refusal(mesh, &result, 0, 63, "63 pixels");
+    expect_refusal(mesh, &result, 0, 4097, "4097 pixels");
+    mf_autorig_result bad = result;
+    bad.rig.joints[MF_JOINT_RIGHT_ELBOW][1] = NAN;
+    expect_refusal(mesh, &bad, 0, 64, "right_elbow");
+    bad = result;
+    bad.rig.ends[MF_END_LEFT_FOOT][2] = INFINITY;
+    expect_refusal(mesh, &bad, 0, 64, "left_foot");
+    bad = result;
+    memset(bad.facing, 0, sizeof bad.facing);
+    expect_refusal(mesh, &bad, 0, 64, "facing");
+    bad = result;
+    bad.extremity_count = 2;
+    bad.extremities[1][0] = NAN;
+    expect_refusal(mesh, &bad, 1, 64, "extremity 2");
+    bad.extremity_count = MF_AUTORIG_MAX_EXTREMITIES + 1;
+    expect_refusal(mesh, &bad, 1, 64, "extremities");
+    /* The smallest and largest sizes are taken. */
+    mf_rig_preview preview = {.mesh = mesh, .result = &result};
+    mf_image *image = NULL;
+    assert_int_equal(mf_render_rig_preview(&preview, 64, &image, NULL), MF_OK);
+    assert_int_equal(image->width, 128);
+    mf_image_free(image);
+    mf_mesh_free(mesh);
+}
+
+/* The file: 512-pixel views, a PNG, written atomically. */
+static void test_rig_preview_file_is_a_png_of_512_pixel_views(void **state)
+{
+    (void)state;
+    mf_autorig_result result;
+    mf_mesh *mesh = preview_body(&result);
+    const char *dir = mf_test_make_tmpdir("rig-preview");
+    char path[1024];
+    snprintf(path, sizeof path, "%s/rig.png", dir);
+    mf_rig_preview preview = {.mesh = mesh, .result = &result};
+    mf_error err;
+    assert_int_equal(mf_render_write_rig_preview(path, &preview, &err), MF_OK);
+    int w, h, channels;
+    uint8_t *decoded = stbi_load(path, &w, &h, &channels, 3);
+    assert_non_null(decoded);
+    assert_int_equal(w, 1024);
+    assert_true(h > 512);
+    stbi_image_free(decoded);
+    assert_int_equal((int)mf_test_count_entries(dir), 1);
+    snprintf(path, sizeof path, "%s/missing/rig.png", dir);
+    assert_int_equal(mf_render_write_rig_preview(path, &preview, &err), MF_ERROR_IO);
+    assert_non_null(strstr(err.message, "missing/rig.png"));
+    assert_int_equal((int)mf_test_count_entries(dir), 1);
+    mf_mesh_free(mesh);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -828,6 +1083,12 @@ int main(void)
         cmocka_unit_test(test_gif_compare_repeats_originals),
         cmocka_unit_test(test_output_is_deterministic),
         cmocka_unit_test(test_walking_figure_shows_every_segment),
+        cmocka_unit_test(test_rig_preview_shows_left_on_the_right_of_the_front_view),
+        cmocka_unit_test(test_rig_preview_is_drawn_in_the_rig_frame),
+        cmocka_unit_test(test_rig_preview_rings_unsure_points),
+        cmocka_unit_test(test_rig_preview_of_a_failure_draws_the_extremities),
+        cmocka_unit_test(test_rig_preview_refuses_bad_results_and_sizes),
+        cmocka_unit_test(test_rig_preview_file_is_a_png_of_512_pixel_views),
     };
     return MF_TEST_RUN(tests);
 }

@@ -273,15 +273,9 @@ mf_status mf_render_fit_camera(const double bounds_min[3], const double bounds_m
  * Rasterizer
  * ------------------------------------------------------------------- */
 
-/* The supersampled frame being drawn: s x s samples per output pixel. */
-typedef struct raster {
-    int width, height, samples;
-    uint8_t *color; /* 3 bytes a sample */
-    float *depth;   /* larger is nearer */
-} raster;
+typedef mf__raster raster;
 
-/* Projection into sample coordinates: sample (i, j) has its centre at (i + 0.5, j + 0.5). */
-static void project(const mf_render_camera *cam, int samples, const double p[3], double out[3])
+void mf__render_project(const mf_render_camera *cam, int samples, const double p[3], double out[3])
 {
     double d[3];
     mf_v3_sub(d, p, cam->center);
@@ -360,7 +354,7 @@ static void draw_mesh(raster *r, const mf_render_frame *frame, const mf_render_c
         for (int k = 0; k < 3; k++) {
             const float *p = mesh->positions + 3 * (size_t)tri[k];
             mf_v3_set(world[k], p[0], p[1], p[2]);
-            project(cam, r->samples, world[k], screen[k]);
+            mf__render_project(cam, r->samples, world[k], screen[k]);
         }
         double e1[3], e2[3], normal[3];
         mf_v3_sub(e1, world[1], world[0]);
@@ -377,8 +371,7 @@ static void draw_mesh(raster *r, const mf_render_frame *frame, const mf_render_c
     }
 }
 
-/* Sets every sample within radius of the segment a-b (a disc when a == b). */
-static void fill_capsule(raster *r, const double a[3], const double b[3], double radius, const uint8_t rgb[3])
+void mf__raster_fill_capsule(raster *r, const double a[3], const double b[3], double radius, const uint8_t rgb[3])
 {
     if (!isfinite(a[0]) || !isfinite(a[1]) || !isfinite(b[0]) || !isfinite(b[1]))
         return;
@@ -402,10 +395,10 @@ static void fill_capsule(raster *r, const double a[3], const double b[3], double
     }
 }
 
-static void draw_dot(raster *r, const double at[3], double radius, const uint8_t rgb[3])
+void mf__raster_draw_dot(raster *r, const double at[3], double radius, const uint8_t rgb[3])
 {
-    fill_capsule(r, at, at, radius * r->samples, BONE_COLOR);
-    fill_capsule(r, at, at, (radius - DOT_OUTLINE) * r->samples, rgb);
+    mf__raster_fill_capsule(r, at, at, radius * r->samples, BONE_COLOR);
+    mf__raster_fill_capsule(r, at, at, (radius - DOT_OUTLINE) * r->samples, rgb);
 }
 
 /* Bones run from each segment's joint to its children's joints and to its
@@ -414,23 +407,23 @@ static void draw_skeleton(raster *r, const mf_rig *rig, const mf_render_camera *
 {
     double joints[MF_JOINT_COUNT][3], ends[MF_END_COUNT][3];
     for (int j = 0; j < MF_JOINT_COUNT; j++)
-        project(cam, r->samples, rig->joints[j], joints[j]);
+        mf__render_project(cam, r->samples, rig->joints[j], joints[j]);
     for (int e = 0; e < MF_END_COUNT; e++)
-        project(cam, r->samples, rig->ends[e], ends[e]);
+        mf__render_project(cam, r->samples, rig->ends[e], ends[e]);
     double bone = BONE_RADIUS * r->samples;
     for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
         int parent = mf_segment_parent(s);
         if (parent >= 0)
-            fill_capsule(r, joints[parent], joints[s], bone, BONE_COLOR);
+            mf__raster_fill_capsule(r, joints[parent], joints[s], bone, BONE_COLOR);
     }
     for (int e = 0; e < MF_END_COUNT; e++)
         if (rig->has_end[e])
-            fill_capsule(r, joints[mf_end_segment(e)], ends[e], bone, BONE_COLOR);
+            mf__raster_fill_capsule(r, joints[mf_end_segment(e)], ends[e], bone, BONE_COLOR);
     for (int e = 0; e < MF_END_COUNT; e++)
         if (rig->has_end[e])
-            draw_dot(r, ends[e], END_RADIUS, END_COLOR);
+            mf__raster_draw_dot(r, ends[e], END_RADIUS, END_COLOR);
     for (int j = 0; j < MF_JOINT_COUNT; j++)
-        draw_dot(r, joints[j], JOINT_RADIUS, JOINT_COLOR);
+        mf__raster_draw_dot(r, joints[j], JOINT_RADIUS, JOINT_COLOR);
 }
 
 /* Averages each s x s block of samples into one output pixel. */
@@ -462,7 +455,8 @@ static mf_status check_frame(const mf_render_frame *frame, const mf_render_optio
 }
 
 static mf_status render_with(const mf_render_frame *frame, const mf_render_camera *cam,
-                             const mf_render_options *opts, mf_image **out_image, mf_error *err)
+                             const mf_render_options *opts, mf__render_overlay_fn overlay, void *user,
+                             mf_image **out_image, mf_error *err)
 {
     *out_image = NULL;
     mf_status status = check_frame(frame, opts, err);
@@ -505,6 +499,8 @@ static mf_status render_with(const mf_render_frame *frame, const mf_render_camer
     draw_mesh(&r, frame, cam, opts->color, light);
     if (frame->skeleton)
         draw_skeleton(&r, frame->skeleton, cam);
+    if (overlay)
+        overlay(&r, cam, user);
     resolve_samples(&r, image);
     *out_image = image;
     image = NULL;
@@ -518,6 +514,13 @@ cleanup:
 mf_status mf_render_image(const mf_render_frame *frame, const mf_render_camera *camera,
                           const mf_render_options *options, mf_image **out_image, mf_error *err)
 {
+    return mf__render_image_overlay(frame, camera, options, NULL, NULL, out_image, err);
+}
+
+mf_status mf__render_image_overlay(const mf_render_frame *frame, const mf_render_camera *camera,
+                                   const mf_render_options *options, mf__render_overlay_fn overlay, void *user,
+                                   mf_image **out_image, mf_error *err)
+{
     *out_image = NULL;
     mf_render_options opts;
     mf_status status = resolve_options(options, &opts, err);
@@ -527,7 +530,7 @@ mf_status mf_render_image(const mf_render_frame *frame, const mf_render_camera *
         camera->height > MAX_CELL_SIDE)
         return mf__error_set(err, MF_ERROR_INVALID, "render: camera size %dx%d is not within 1..%d a side",
                              (int)camera->width, (int)camera->height, MAX_CELL_SIDE);
-    return render_with(frame, camera, &opts, out_image, err);
+    return render_with(frame, camera, &opts, overlay, user, out_image, err);
 }
 
 /* ---------------------------------------------------------------------
@@ -569,8 +572,7 @@ static void caption_text(const mf_render_frame *frame, char out[CAPTION_SIZE])
     snprintf(out, CAPTION_SIZE, "frame %d%s", (int)frame->number, suffix[kind]);
 }
 
-/* Copies src into dst with its top-left corner at (x, y); src must fit. */
-static void blit(mf_image *dst, const mf_image *src, int x, int y)
+void mf__image_blit(mf_image *dst, const mf_image *src, int x, int y)
 {
     assert(x >= 0 && y >= 0 && x + src->width <= dst->width && y + src->height <= dst->height);
     for (int row = 0; row < src->height; row++)
@@ -584,7 +586,7 @@ static mf_status render_cell(const mf_render_frame *frame, const mf_render_camer
 {
     *out_cell = NULL;
     mf_image *picture = NULL, *cell = NULL;
-    mf_status status = render_with(frame, cam, opts, &picture, err);
+    mf_status status = render_with(frame, cam, opts, NULL, NULL, &picture, err);
     if (status != MF_OK || scale == 0) {
         *out_cell = picture;
         return status;
@@ -595,7 +597,7 @@ static mf_status render_cell(const mf_render_frame *frame, const mf_render_camer
         mf_image_free(picture);
         return status;
     }
-    blit(cell, picture, 0, 0);
+    mf__image_blit(cell, picture, 0, 0);
     mf_image_free(picture);
     char text[CAPTION_SIZE];
     caption_text(frame, text);
@@ -684,7 +686,7 @@ mf_status mf_render_sheet(const mf_render_frame *frames, size_t count, const mf_
     status = render_cells(frames, count, &cam, &opts, scale, cells, err);
     if (status == MF_OK) {
         for (size_t i = 0; i < count; i++)
-            blit(sheet, cells[i], (int)(i % columns) * opts.width, (int)(i / columns) * cell_height);
+            mf__image_blit(sheet, cells[i], (int)(i % columns) * opts.width, (int)(i / columns) * cell_height);
         *out_sheet = sheet;
         sheet = NULL;
     }
@@ -750,8 +752,8 @@ mf_status mf_render_write_gif(const char *path, const mf_render_frame *frames, s
         const mf_image *left = cells[k], *right = cells[count + original_for(k, count, original_count)];
         status = mf_image_create(left->width + right->width, left->height, opts.background, &panels[k], err);
         if (status == MF_OK) {
-            blit(panels[k], left, 0, 0);
-            blit(panels[k], right, left->width, 0);
+            mf__image_blit(panels[k], left, 0, 0);
+            mf__image_blit(panels[k], right, left->width, 0);
         }
     }
     if (status == MF_OK)
