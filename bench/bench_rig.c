@@ -22,7 +22,7 @@
  * Markdown tables; figures only, nothing here passes or fails on them.
  *
  *   bench_rig [--quick] [--data DIR] [--case NAME] [--rotations N] [--jobs N] [--csv FILE]
- *   bench_rig --write-rig MESH OUT.json
+ *   bench_rig --write-rig MESH OUT.json [--preview PNG]
  *   bench_rig --rotate-seq IN_DIR OUT_DIR [--rotation z-up|oblique]
  *
  * --quick: frame 0 of every data set, 4 rotations (the first 4 of the 24), and
@@ -33,8 +33,9 @@
  * speed). --rotations: the first N of the 24 (0 to 24). --jobs: N rigs at a
  * time, each on one thread (default 1; the errors do not change, the ms/rig
  * are then under load; the speed section always runs alone). --csv: one row
- * per rig and point. --write-rig: mf_autorig on one
- * mesh, written as midframe-rig/1 (exit 2 when no person is found).
+ * per rig and point. --write-rig: mf_autorig on one mesh, written as
+ * midframe-rig/1 (exit 2 when no person is found), and with --preview its
+ * preview (mf_render_write_rig_preview; also when no person is found).
  * --rotate-seq: every .ply of IN_DIR rotated by one fixed rotation (z-up: +90
  * degrees about x, so y-up becomes z-up; oblique: the bench's first random
  * rotation) and moved by (0.5, -1, 2), written as binary PLY to OUT_DIR under
@@ -885,7 +886,22 @@ static void bench_speed(const bench *b)
 
 /* ---- The modes for rig_e2e.sh --------------------------------------------------------------- */
 
-static int write_rig(const char *mesh_path, const char *out_path)
+/* The preview of a rig (also of a failed search), when preview_path is set. */
+static int write_preview(const char *preview_path, const char *mesh_path, const mf_mesh *mesh,
+                         const mf_autorig_result *result, int failed)
+{
+    if (!preview_path)
+        return 0;
+    mf_rig_preview preview = {.mesh = mesh, .result = result, .failed = failed, .caption = mesh_path};
+    mf_error err;
+    if (mf_render_write_rig_preview(preview_path, &preview, &err) != MF_OK) {
+        fprintf(stderr, "bench_rig: %s\n", err.message);
+        return 3;
+    }
+    return 0;
+}
+
+static int write_rig(const char *mesh_path, const char *out_path, const char *preview_path)
 {
     mf_mesh *mesh = NULL;
     mf_autorig_result result;
@@ -894,9 +910,11 @@ static int write_rig(const char *mesh_path, const char *out_path)
         fprintf(stderr, "bench_rig: %s\n", err.message);
         return 2;
     }
+    memset(&result, 0, sizeof result);
     double start = now_ms();
     mf_status status = mf_autorig(mesh, NULL, &result, &err);
     double ms = now_ms() - start;
+    int rc = write_preview(preview_path, mesh_path, mesh, &result, status != MF_OK);
     mf_mesh_free(mesh);
     if (status != MF_OK) {
         fprintf(stderr, "bench_rig: %s: %s\n", mesh_path, err.message);
@@ -906,10 +924,11 @@ static int write_rig(const char *mesh_path, const char *out_path)
         fprintf(stderr, "bench_rig: %s\n", err.message);
         return 3;
     }
-    fprintf(stderr, "bench_rig: %s: rig of height %.4g, up (%.3f, %.3f, %.3f), facing cue %s, %.0f ms -> %s\n",
+    fprintf(stderr, "bench_rig: %s: rig of height %.4g, up (%.3f, %.3f, %.3f), facing cue %s%s%s, %.0f ms -> %s\n",
             mesh_path, result.height, result.up[0], result.up[1], result.up[2],
-            mf_facing_cue_name(result.facing_cue), ms, out_path);
-    return 0;
+            mf_facing_cue_name(result.facing_cue), result.cues_disagree ? " (cues disagree)" : "",
+            result.headless ? ", headless" : "", ms, out_path);
+    return rc;
 }
 
 static int is_ply(const struct dirent *entry)
@@ -965,7 +984,7 @@ static int rotate_sequence(const char *in_dir, const char *out_dir, const char *
 static void usage(void)
 {
     fprintf(stderr, "usage: bench_rig [--quick] [--data DIR] [--case NAME] [--rotations N] [--jobs N] [--csv FILE]\n"
-                    "       bench_rig --write-rig MESH OUT.json\n"
+                    "       bench_rig --write-rig MESH OUT.json [--preview PNG]\n"
                     "       bench_rig --rotate-seq IN_DIR OUT_DIR [--rotation z-up|oblique]\n");
     exit(1);
 }
@@ -1001,7 +1020,8 @@ int main(int argc, char **argv)
     const char *csv = NULL, *rotation = "z-up";
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--write-rig") == 0 && i + 2 < argc)
-            return write_rig(argv[i + 1], argv[i + 2]);
+            return write_rig(argv[i + 1], argv[i + 2],
+                             i + 4 < argc && strcmp(argv[i + 3], "--preview") == 0 ? argv[i + 4] : NULL);
         if (strcmp(argv[i], "--rotate-seq") == 0 && i + 2 < argc) {
             if (i + 4 < argc && strcmp(argv[i + 3], "--rotation") == 0)
                 rotation = argv[i + 4];

@@ -21,12 +21,13 @@
 # and a summary table. A missing data set is skipped with a line saying so.
 # About 2 minutes on 2 cores (pjump-72 is most of it).
 #
-# Usage: bench/rig_e2e.sh [--build DIR] [--data DIR] [--work DIR] [--samples N] [--oblique]
+# Usage: bench/rig_e2e.sh [--build DIR] [--data DIR] [--work DIR] [--samples N] [--oblique] [--previews DIR]
 #   --build    build folder with midframe and bench_rig (default build)
 #   --data     the shared data folder (default ../shared/data beside the repo, or $MF_SHARED_DATA)
 #   --work     scratch folder (default: a fresh one under $TMPDIR, removed afterwards)
 #   --samples  eval's samples a surface (default 20000)
 #   --oblique  also the oblique rotation in step 3
+#   --previews keep the automatic rigs' previews (PNG, one per run) in DIR, to look at
 set -eu
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 build="$repo/build"
@@ -34,6 +35,7 @@ data="${MF_SHARED_DATA:-$repo/../shared/data}"
 work=""
 samples=20000
 oblique=0
+previews=""
 while [ $# -gt 0 ]; do
     case "$1" in
     --build) build="$2"; shift ;;
@@ -41,6 +43,7 @@ while [ $# -gt 0 ]; do
     --work) work="$2"; shift ;;
     --samples) samples="$2"; shift ;;
     --oblique) oblique=1 ;;
+    --previews) previews="$2"; shift ;;
     -h | --help) sed -n '2,/^set -eu/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) echo "rig_e2e.sh: unknown argument $1" >&2; exit 1 ;;
     esac
@@ -56,6 +59,7 @@ if [ -z "$work" ]; then
     trap 'rm -rf "$work"' EXIT
 fi
 mkdir -p "$work"
+if [ -n "$previews" ]; then mkdir -p "$previews"; fi
 
 # The CLI's own automatic rig, or bench_rig's stand-in for it.
 if "$midframe" run --help 2>&1 | grep -qi automatic; then
@@ -98,14 +102,17 @@ run_eval() {
     ref+labels) rig_args=(--rig "$data/cesiumman-walk/rig.json" --labels "$data/cesiumman-walk/labels.txt") ;;
     auto)
         if [ "$auto_mode" = bench_rig ]; then
-            show "$build/bench_rig" --write-rig "${inputs[0]}" "$work/$name.rig.json"
+            show "$build/bench_rig" --write-rig "${inputs[0]}" "$work/$name.rig.json" --preview "$work/$name.rig.png"
             local said
-            if ! said=$("$build/bench_rig" --write-rig "${inputs[0]}" "$work/$name.rig.json" 2>&1); then
+            if ! said=$("$build/bench_rig" --write-rig "${inputs[0]}" "$work/$name.rig.json" \
+                --preview "$work/$name.rig.png" 2>&1); then
+                keep_preview "$work/$name.rig.png" "$name"
                 echo "  $name: no rig: $said"
                 ratio=-
                 return
             fi
             echo "    $said"
+            keep_preview "$work/$name.rig.png" "$name"
             rig_args=(--rig "$work/$name.rig.json")
         fi ;;
     esac
@@ -114,16 +121,26 @@ run_eval() {
     local start=$SECONDS
     if ! "${command[@]}" >"$out.log" 2>&1; then
         echo "  $name: run failed: $(grep -m1 'error:' "$out.log" || tail -1 "$out.log")"
+        if [ "$rig" = auto ]; then keep_preview "$out/rig.png" "$name"; fi
         ratio=-
         return
     fi
     if [ "$rig" = auto ] && [ "$auto_mode" = cli ]; then
         sed "s|$work|WORK|g" "$out.log" | grep -i 'rig' | head -2 | sed 's/^/    /'
+        keep_preview "$out/rig.png" "$name"
     fi
     show "$midframe" eval -q --samples "$samples" --step "$step" --result "$out" "${truth[@]}"
     "$midframe" eval -q --samples "$samples" --step "$step" --result "$out" "${truth[@]}"
     ratio=$(jq -r '.summary.ratio_chamfer * 10000 | round / 10000' "$out/eval.json")
     echo "  $name: ratio to repeat $ratio ($((SECONDS - start)) s)"
+}
+
+# keep_preview PNG NAME: copies an automatic rig's preview to --previews DIR as NAME.png.
+keep_preview() {
+    if [ -n "$previews" ] && [ -f "$1" ]; then
+        cp "$1" "$previews/$2.png"
+        echo "    preview: $previews/$2.png"
+    fi
 }
 
 # quotient A B: A / B to 3 decimals, or - when either is missing.
