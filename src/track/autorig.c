@@ -126,6 +126,7 @@ typedef struct extremity {
     uint32_t voxel;
     double reach;        /* geodesic distance from the deepest voxel */
     double radius;       /* median depth along the limb's distal half */
+    double prominence;   /* geodesic distance to the centre and the extremities before it */
 } extremity;
 
 typedef struct rig_state {
@@ -186,6 +187,7 @@ static mf_status find_extremities(rig_state *st, mf_error *err)
             break;
         st->ext[st->count].voxel = e;
         st->ext[st->count].reach = st->plain[e];
+        st->ext[st->count].prominence = to_set[e];
         st->count++;
         s = mf__autorig_paths(v, e, 0, to_set, NULL, err);
         if (s != MF_OK)
@@ -356,8 +358,8 @@ static void assign_extremities(rig_state *st)
 }
 
 /* In the upper body's trio, the arms are the most alike pair and the head
- * the one left over. */
-static void choose_head(rig_state *st, const int trio[3])
+ * the one left over; returns how unlike the arms are. */
+static double choose_head(const rig_state *st, const int trio[3], int *head, int hands[2])
 {
     double reach = 0, radius = 0, best = DBL_MAX;
     for (int i = 0; i < 3; i++) {
@@ -369,50 +371,74 @@ static void choose_head(rig_state *st, const int trio[3])
         double d = unlike(&st->ext[a], &st->ext[b], reach, radius);
         if (d < best) {
             best = d;
-            st->head = trio[i];
-            st->hands[0] = a < b ? a : b;
-            st->hands[1] = a < b ? b : a;
+            *head = trio[i];
+            hands[0] = a < b ? a : b;
+            hands[1] = a < b ? b : a;
         }
     }
+    return best;
 }
 
-/* The same by the medial tree: from the body's centre (between the pelvis
- * and the chest) the legs share the path up from the crotch, and the arms
- * and the head the path down from the upper chest, while an arm and a leg
- * part at once. So the split of the five into a pair and a trio that
- * share the most within and the least across is legs and upper body; in
- * the trio, the head is the one nearest the centre. Returns 0 (nothing
- * set) when no split shares more within than across. */
+/* Candidates for the five: the most prominent extremities. Letting in the
+ * sixth and seventh (to pass over an extra object such as a ball held in
+ * both hands) chose elbows and heels over hands and feet in the measured
+ * cases, so only five are tried for now. */
+#define MAX_CANDIDATES 5
+/* How much alike arms weigh against the split (shares of the longest reach). */
+#define ALIKE_WEIGHT 0.1
+
+/* The legs, the arms and the head by the medial tree: from the body's
+ * centre (between the pelvis and the chest) the legs share the path up
+ * from the crotch, and the arms and the head the path down from the upper
+ * chest, while an arm and a leg part at once. So among the candidates, the
+ * pair and trio that share the most within and the least across (with the
+ * most alike arms) are the legs and the upper body; in the trio, the arms
+ * are the most alike pair. Returns 0 (nothing set) when no split shares
+ * more within than across. */
 static int assign_by_tree(rig_state *st)
 {
-    double shared[5][5];
-    for (int a = 0; a < 5; a++)
-        for (int b = a + 1; b < 5; b++)
+    int n = st->count < MAX_CANDIDATES ? st->count : MAX_CANDIDATES;
+    double shared[MAX_CANDIDATES][MAX_CANDIDATES], reach = 0;
+    for (int a = 0; a < n; a++) {
+        reach = fmax(reach, st->ext[a].reach);
+        for (int b = a + 1; b < n; b++)
             shared[a][b] = shared[b][a] = st->plain[meeting_voxel(st, st->ext[a].voxel, st->ext[b].voxel)];
-    double best = 0;
+    }
+    double best = -DBL_MAX;
     int found = 0;
-    for (int a = 0; a < 5; a++)
-        for (int b = a + 1; b < 5; b++) {
-            int trio[3], n = 0;
-            for (int i = 0; i < 5; i++)
-                if (i != a && i != b)
-                    trio[n++] = i;
-            /* The legs may part right at the centre (sharing nothing); the
-             * trio must share. */
-            double within = DBL_MAX, across = 0;
-            for (int i = 0; i < 3; i++) {
-                within = fmin(within, shared[trio[i]][trio[(i + 1) % 3]]);
-                across = fmax(across, fmax(shared[a][trio[i]], shared[b][trio[i]]));
-            }
-            double score = within - across + 0.5 * shared[a][b];
-            if (within > across && score > best) {
-                best = score;
-                found = 1;
-                st->feet[0] = a;
-                st->feet[1] = b;
-                choose_head(st, trio);
-            }
-        }
+    /* Every pair (a, b) of legs and trio (c, d, e) of distinct candidates. */
+    for (int a = 0; a < n; a++)
+        for (int b = a + 1; b < n; b++)
+            for (int c = 0; c < n; c++)
+                for (int d = c + 1; d < n; d++)
+                    for (int e = d + 1; e < n; e++) {
+                        if (c == a || c == b || d == a || d == b || e == a || e == b)
+                            continue;
+                        const int trio[3] = {c, d, e};
+                        double within = DBL_MAX, across = 0;
+                        for (int i = 0; i < 3; i++) {
+                            within = fmin(within, shared[trio[i]][trio[(i + 1) % 3]]);
+                            across = fmax(across, fmax(shared[a][trio[i]], shared[b][trio[i]]));
+                        }
+                        if (!(within > across))
+                            continue;
+                        int head = c, hands[2] = {d, e};
+                        double arms = choose_head(st, trio, &head, hands);
+                        /* The legs may part right at the centre, sharing nothing;
+                         * the more prominent candidates are the likelier limbs. */
+                        double score = within - across + 0.5 * shared[a][b] - ALIKE_WEIGHT * reach * arms +
+                                       st->ext[a].prominence + st->ext[b].prominence + st->ext[c].prominence +
+                                       st->ext[d].prominence + st->ext[e].prominence;
+                        if (score > best) {
+                            best = score;
+                            found = 1;
+                            st->feet[0] = a;
+                            st->feet[1] = b;
+                            st->head = head;
+                            st->hands[0] = hands[0];
+                            st->hands[1] = hands[1];
+                        }
+                    }
     return found;
 }
 
@@ -1041,7 +1067,9 @@ cleanup:
 static mf_status check_limbs(const rig_state *st, mf_error *err)
 {
     double centre = st->v->depth[st->root];
-    for (int i = 0; i < 5; i++) {
+    const int chosen[5] = {st->head, st->hands[0], st->hands[1], st->feet[0], st->feet[1]};
+    for (int k = 0; k < 5; k++) {
+        int i = chosen[k];
         const extremity *e = &st->ext[i];
         double elongation = (e->reach - centre) / fmax(e->radius, 1.0);
         if (elongation < MIN_ELONGATION)
@@ -1073,16 +1101,16 @@ static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_
     limb_path *path = malloc(sizeof *path);
     if (!path)
         return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
-    for (int i = 0; i < 5; i++) {
+    for (int i = 0; i < st->count; i++) {
         trace_path(st, st->ext[i].voxel, st->root, path);
         st->ext[i].radius = limb_radius(path);
     }
     free(path);
+    if (!assign_by_tree(st))
+        assign_extremities(st);
     s = check_limbs(st, err);
     if (s != MF_OK)
         return s;
-    if (!assign_by_tree(st))
-        assign_extremities(st);
     body_joints b;
     memset(&b, 0, sizeof b);
     find_up(st, o, &b);
