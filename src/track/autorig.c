@@ -357,26 +357,28 @@ static void assign_extremities(rig_state *st)
     }
 }
 
-/* In the upper body's trio, the arms are the most alike pair and the head
- * the one left over; returns how unlike the arms are. */
-static double choose_head(const rig_state *st, const int trio[3], int *head, int hands[2])
+/* What a person's extremities look like, as a score for one labelling:
+ * the head thicker than the hands, the legs thicker than the arms and
+ * reaching farther from the centre, the two arms alike. Shares of the
+ * largest radius and reach; it breaks the medial tree's ties and its
+ * mistakes where a hand touches a thigh (the hand's path then runs down
+ * the leg). */
+#define HEAD_WEIGHT 0.5
+#define LEGS_WEIGHT 0.3
+#define REACH_WEIGHT 0.3
+#define ALIKE_WEIGHT 0.3
+static double body_prior(const rig_state *st, int head, const int hands[2], int foot_a, int foot_b, double reach)
 {
-    double reach = 0, radius = 0, best = DBL_MAX;
-    for (int i = 0; i < 3; i++) {
-        reach = fmax(reach, st->ext[trio[i]].reach);
-        radius = fmax(radius, st->ext[trio[i]].radius);
-    }
-    for (int i = 0; i < 3; i++) {
-        int a = trio[(i + 1) % 3], b = trio[(i + 2) % 3];
-        double d = unlike(&st->ext[a], &st->ext[b], reach, radius);
-        if (d < best) {
-            best = d;
-            *head = trio[i];
-            hands[0] = a < b ? a : b;
-            hands[1] = a < b ? b : a;
-        }
-    }
-    return best;
+    const extremity *e = st->ext;
+    double radius = 0;
+    for (int i = 0; i < st->count && i < 5; i++)
+        radius = fmax(radius, e[i].radius);
+    radius = fmax(radius, 1.0);
+    double head_term = (e[head].radius - fmax(e[hands[0]].radius, e[hands[1]].radius)) / radius;
+    double legs_term = (e[foot_a].radius + e[foot_b].radius - e[hands[0]].radius - e[hands[1]].radius) / (2 * radius);
+    double reach_term = (e[foot_a].reach + e[foot_b].reach - e[hands[0]].reach - e[hands[1]].reach) / (2 * reach);
+    double arms = unlike(&e[hands[0]], &e[hands[1]], reach, radius);
+    return HEAD_WEIGHT * head_term + LEGS_WEIGHT * legs_term + REACH_WEIGHT * reach_term - ALIKE_WEIGHT * arms;
 }
 
 /* Candidates for the five: the most prominent extremities. Letting in the
@@ -384,8 +386,6 @@ static double choose_head(const rig_state *st, const int trio[3], int *head, int
  * both hands) chose elbows and heels over hands and feet in the measured
  * cases, so only five are tried for now. */
 #define MAX_CANDIDATES 5
-/* How much alike arms weigh against the split (shares of the longest reach). */
-#define ALIKE_WEIGHT 0.1
 
 /* The legs, the arms and the head by the medial tree: from the body's
  * centre (between the pelvis and the chest) the legs share the path up
@@ -420,23 +420,19 @@ static int assign_by_tree(rig_state *st)
                             within = fmin(within, shared[trio[i]][trio[(i + 1) % 3]]);
                             across = fmax(across, fmax(shared[a][trio[i]], shared[b][trio[i]]));
                         }
-                        if (!(within > across))
-                            continue;
-                        int head = c, hands[2] = {d, e};
-                        double arms = choose_head(st, trio, &head, hands);
-                        /* The legs may part right at the centre, sharing nothing;
-                         * the more prominent candidates are the likelier limbs. */
-                        double score = within - across + 0.5 * shared[a][b] - ALIKE_WEIGHT * reach * arms +
-                                       st->ext[a].prominence + st->ext[b].prominence + st->ext[c].prominence +
-                                       st->ext[d].prominence + st->ext[e].prominence;
-                        if (score > best) {
-                            best = score;
-                            found = 1;
-                            st->feet[0] = a;
-                            st->feet[1] = b;
-                            st->head = head;
-                            st->hands[0] = hands[0];
-                            st->hands[1] = hands[1];
+                        for (int h = 0; h < 3; h++) {
+                            int head = trio[h], hands[2] = {trio[(h + 1) % 3], trio[(h + 2) % 3]};
+                            double score = (within - across + 0.5 * shared[a][b]) / reach +
+                                           body_prior(st, head, hands, a, b, reach);
+                            if (score > best) {
+                                best = score;
+                                found = 1;
+                                st->feet[0] = a;
+                                st->feet[1] = b;
+                                st->head = head;
+                                st->hands[0] = hands[0] < hands[1] ? hands[0] : hands[1];
+                                st->hands[1] = hands[0] < hands[1] ? hands[1] : hands[0];
+                            }
                         }
                     }
     return found;
@@ -1018,6 +1014,7 @@ static mf_status no_person(const rig_state *st, mf_error *err)
                          "no person found: %d extremit%s (a person has 5: the head, the hands and the feet)",
                          st->count, st->count == 1 ? "y" : "ies");
 }
+
 
 /* The body's geodesic centre: the middle of its longest path (from the
  * farthest voxel from the deepest one, to the farthest from that), so
