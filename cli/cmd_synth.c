@@ -32,6 +32,19 @@ static void print_usage(FILE *out)
             "  -n, --frames N          frames; the motion plays once over them (default: 60)\n"
             "      --fps F             frames per second written to joints.json (default: 30)\n"
             "      --height M          body height in metres (default: 1.7)\n"
+            "  -p, --pose NAME         frame 0's pose; the motion plays from it (default: stand)\n"
+            "                            stand:    arms 20 deg out, legs slightly apart\n"
+            "                            a-pose:   arms 45 deg out;  t-pose: arms level\n"
+            "                            thighs:   arms straight down, hands on the thighs\n"
+            "                            hips:     hands on the hips, elbows out\n"
+            "                            crossed:  forearms crossed in front of the chest\n"
+            "                            together: legs together, touching\n"
+            "                            step:     a stride, one thigh forward, one back\n"
+            "                            crouch:   hips and knees bent, torso leaning forward\n"
+            "      --outfit NAME       none, dress or coat (default: none); part of the\n"
+            "                          surface, the true joints are the body's\n"
+            "                            dress: a skirt from the hips to below the knees\n"
+            "                            coat:  a loose jacket over the torso and arms\n"
             "      --build NAME        slim, average or broad (default: average)\n"
             "      --amplitude A       scales every angle and the travel, 0.01..2 (default: 1)\n"
             "      --resolution N      grid cells along the height (default: 160)\n"
@@ -100,6 +113,28 @@ static int parse_motion(const char *command, const cli_option *option, const cha
     return 0;
 }
 
+static int parse_pose(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)option;
+    int value = mf_synth_start_pose_from_name(text);
+    if (value < 0)
+        return cli_usage_error(command,
+                               "unknown pose '%s' (stand, a-pose, t-pose, thighs, hips, crossed, together, step, "
+                               "crouch)", text);
+    *(mf_synth_start_pose *)field = (mf_synth_start_pose)value;
+    return 0;
+}
+
+static int parse_outfit(const char *command, const cli_option *option, const char *text, void *field)
+{
+    (void)option;
+    int value = mf_synth_outfit_from_name(text);
+    if (value < 0)
+        return cli_usage_error(command, "unknown outfit '%s' (none, dress, coat)", text);
+    *(mf_synth_outfit *)field = (mf_synth_outfit)value;
+    return 0;
+}
+
 static int parse_build(const char *command, const cli_option *option, const char *text, void *field)
 {
     (void)option;
@@ -127,6 +162,8 @@ static const cli_option synth_options[] = {
     {"frames", 'n', "N", CLI_INT, ARG(synth.frames), 1, 1000000, NULL, NULL, NULL, NULL},
     {"fps", 0, "F", CLI_DOUBLE, ARG(synth.fps), 0.001, 1e6, NULL, NULL, NULL, NULL},
     {"height", 0, "M", CLI_DOUBLE, ARG(synth.height), 0.01, 1000, NULL, NULL, NULL, NULL},
+    {"pose", 'p', "NAME", CLI_CUSTOM, ARG(synth.start_pose), 0, 0, NULL, NULL, parse_pose, NULL},
+    {"outfit", 0, "NAME", CLI_CUSTOM, ARG(synth.outfit), 0, 0, NULL, NULL, parse_outfit, NULL},
     {"build", 0, "NAME", CLI_CUSTOM, ARG(synth.build), 0, 0, NULL, NULL, parse_build, NULL},
     {"amplitude", 0, "A", CLI_DOUBLE, ARG(synth.amplitude), 0.01, 2, NULL, NULL, NULL, NULL},
     {"resolution", 0, "N", CLI_INT, ARG(synth.resolution), 8, 2048, NULL, NULL, NULL, NULL},
@@ -174,8 +211,9 @@ int cmd_synth(int argc, char **argv)
     mf_synth_free(synth);
     if (status != MF_OK)
         return cli_fail_output(&err);
-    cli_log(1, "wrote %d frames (%s, %s build, %.2f m, %d cells along the height) to %s in %.2f s", so.frames,
-            mf_synth_motion_name(so.motion), mf_synth_build_name(so.build), so.height, so.resolution, dir,
+    cli_log(1, "wrote %d frames (%s from %s, outfit %s, %s build, %.2f m, %d cells along the height) to %s in %.2f s",
+            so.frames, mf_synth_motion_name(so.motion), mf_synth_start_pose_name(so.start_pose),
+            mf_synth_outfit_name(so.outfit), mf_synth_build_name(so.build), so.height, so.resolution, dir,
             cli_now_seconds() - start);
     return CLI_EXIT_OK;
 }

@@ -534,6 +534,408 @@ static void test_builds_and_heights_scale_the_body(void **state)
     mf_synth_free(tall);
 }
 
+
+/* ---------------------------------------------------------------- start poses and outfits */
+
+static mf_synth *make_dressed(mf_synth_motion motion, mf_synth_start_pose pose, mf_synth_outfit outfit, int frames,
+                              int resolution, mf_synth_build build)
+{
+    mf_synth_options o;
+    mf_synth_options_default(&o);
+    o.motion = motion;
+    o.start_pose = pose;
+    o.outfit = outfit;
+    o.frames = frames;
+    o.resolution = resolution;
+    o.build = build;
+    mf_synth *synth = NULL;
+    mf_error err;
+    if (mf_synth_create(&o, &synth, &err) != MF_OK)
+        fail_msg("mf_synth_create: %s", err.message);
+    return synth;
+}
+
+/* The largest field value along the segment a-b (21 samples): < 0 when the
+ * straight path between them stays inside the body. */
+static double field_along(const mf_synth *synth, int frame, const double a[3], const double b[3])
+{
+    double worst = -HUGE_VAL;
+    for (int i = 0; i <= 20; i++) {
+        double p[3];
+        mf_v3_lerp(p, a, b, i / 20.0);
+        worst = fmax(worst, mf_synth_field(synth, frame, p, NULL));
+    }
+    return worst;
+}
+
+static double angle_between(const double a[3], const double b[3])
+{
+    return acos(fmax(-1, fmin(1, mf_v3_dot(a, b) / (mf_v3_length(a) * mf_v3_length(b))))) * 180 / MF_PI;
+}
+
+/* The unit-length bone from joint or end p to q. */
+static void bone(double out[3], const double p[3], const double q[3])
+{
+    mf_v3_sub(out, q, p);
+    mf_v3_normalize(out);
+}
+
+/* The hand's centre: a quarter forearm beyond the wrist (the hand primitive sits there). */
+static void hand_centre(const mf_rig *rig, int side, double out[3])
+{
+    const double *elbow = rig->joints[side > 0 ? MF_JOINT_LEFT_ELBOW : MF_JOINT_RIGHT_ELBOW];
+    const double *wrist = rig->ends[side > 0 ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND];
+    for (int a = 0; a < 3; a++)
+        out[a] = wrist[a] + 0.25 * (wrist[a] - elbow[a]);
+}
+
+/* The nearest point to p on the segment a-b. */
+static void nearest_on_segment(const double a[3], const double b[3], const double p[3], double out[3])
+{
+    double ab[3], ap[3];
+    mf_v3_sub(ab, b, a);
+    mf_v3_sub(ap, p, a);
+    double t = fmax(0, fmin(1, mf_v3_dot(ap, ab) / mf_v3_dot(ab, ab)));
+    mf_v3_lerp(out, a, b, t);
+}
+
+/* Frame 0's rig is the construction rig moved by rigid segments: every bone and the torso's joints
+ * keep their lengths (the construction rig is the stand pose's, where the arms motion starts at rest). */
+static void assert_rigid_fk(const mf_rig *construction, const mf_rig *rig, const char *what)
+{
+    static const int bones[][2] = {{MF_JOINT_TORSO_CENTER, MF_JOINT_NECK}, {MF_JOINT_NECK, MF_JOINT_LEFT_SHOULDER},
+                                   {MF_JOINT_TORSO_CENTER, MF_JOINT_LEFT_HIP}, {MF_JOINT_LEFT_HIP, MF_JOINT_RIGHT_HIP},
+                                   {MF_JOINT_LEFT_SHOULDER, MF_JOINT_LEFT_ELBOW}, {MF_JOINT_RIGHT_SHOULDER, MF_JOINT_RIGHT_ELBOW},
+                                   {MF_JOINT_LEFT_HIP, MF_JOINT_LEFT_KNEE}, {MF_JOINT_RIGHT_HIP, MF_JOINT_RIGHT_KNEE}};
+    for (size_t i = 0; i < sizeof bones / sizeof bones[0]; i++) {
+        double a = mf_v3_distance(construction->joints[bones[i][0]], construction->joints[bones[i][1]]);
+        double b = mf_v3_distance(rig->joints[bones[i][0]], rig->joints[bones[i][1]]);
+        if (fabs(a - b) > 1e-9)
+            fail_msg("%s: bone %zu is %.6f m long, %.6f in the construction", what, i, b, a);
+    }
+    static const int ends[][2] = {{MF_JOINT_LEFT_ELBOW, MF_END_LEFT_HAND}, {MF_JOINT_RIGHT_ELBOW, MF_END_RIGHT_HAND},
+                                  {MF_JOINT_LEFT_KNEE, MF_END_LEFT_FOOT}, {MF_JOINT_RIGHT_KNEE, MF_END_RIGHT_FOOT},
+                                  {MF_JOINT_NECK, MF_END_HEAD_TOP}};
+    for (size_t i = 0; i < sizeof ends / sizeof ends[0]; i++) {
+        double a = mf_v3_distance(construction->joints[ends[i][0]], construction->ends[ends[i][1]]);
+        double b = mf_v3_distance(rig->joints[ends[i][0]], rig->ends[ends[i][1]]);
+        if (fabs(a - b) > 1e-9)
+            fail_msg("%s: end %zu is %.6f m from its joint, %.6f in the construction", what, i, b, a);
+    }
+}
+
+/* Every joint and end inside the body (the field negative there). */
+static void assert_joints_inside(const mf_synth *synth, int frame, const mf_rig *rig, const char *what)
+{
+    for (int j = 0; j < MF_JOINT_COUNT; j++)
+        if (!(mf_synth_field(synth, frame, rig->joints[j], NULL) < 0))
+            fail_msg("%s: joint %s outside the body", what, mf_joint_name(j));
+    for (int e = 0; e < MF_END_COUNT; e++)
+        if (!(mf_synth_field(synth, frame, rig->ends[e], NULL) < 0))
+            fail_msg("%s: end %s outside the body", what, mf_end_name(e));
+}
+
+/* What each pose promises, on frame 0's rig (H = 1.7 m). */
+static void assert_pose_shape(const mf_synth *synth, mf_synth_start_pose pose, const mf_rig *r, const char *what)
+{
+    const double H = 1.7, down[3] = {0, -1, 0};
+    double upper[3], fore[3], thigh[3], shin[3], hand[3], near[3], mid[3], back[3];
+    bone(upper, r->joints[MF_JOINT_LEFT_SHOULDER], r->joints[MF_JOINT_LEFT_ELBOW]);
+    bone(fore, r->joints[MF_JOINT_LEFT_ELBOW], r->ends[MF_END_LEFT_HAND]);
+    switch (pose) {
+    case MF_SYNTH_START_A:
+        assert_true(fabs(angle_between(upper, down) - 45) < 0.5 && angle_between(upper, fore) < 0.5);
+        break;
+    case MF_SYNTH_START_T:
+        for (int side = 0; side < 2; side++)
+            assert_true(fabs(r->ends[side ? MF_END_RIGHT_HAND : MF_END_LEFT_HAND][1] -
+                             r->joints[side ? MF_JOINT_RIGHT_SHOULDER : MF_JOINT_LEFT_SHOULDER][1]) < 0.005 * H);
+        break;
+    case MF_SYNTH_START_THIGHS:
+        assert_true(angle_between(upper, down) < 5 && angle_between(upper, fore) < 0.5);
+        for (int side = 1; side >= -1; side -= 2) {
+            /* The wrist within 1.5 hip radii of the thigh's axis; the hand's centre joined to it. */
+            const double *hip = r->joints[side > 0 ? MF_JOINT_LEFT_HIP : MF_JOINT_RIGHT_HIP];
+            const double *knee = r->joints[side > 0 ? MF_JOINT_LEFT_KNEE : MF_JOINT_RIGHT_KNEE];
+            nearest_on_segment(hip, knee, r->ends[side > 0 ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND], near);
+            assert_true(mf_v3_distance(near, r->ends[side > 0 ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND]) < 1.5 * 0.045 * H);
+            hand_centre(r, side, hand);
+            nearest_on_segment(hip, knee, hand, near);
+            if (!(field_along(synth, 0, hand, near) < 0))
+                fail_msg("%s: the hand does not touch the thigh (%g)", what, field_along(synth, 0, hand, near));
+        }
+        break;
+    case MF_SYNTH_START_HIPS:
+        for (int side = 1; side >= -1; side -= 2) {
+            const double *shoulder = r->joints[side > 0 ? MF_JOINT_LEFT_SHOULDER : MF_JOINT_RIGHT_SHOULDER];
+            const double *elbow = r->joints[side > 0 ? MF_JOINT_LEFT_ELBOW : MF_JOINT_RIGHT_ELBOW];
+            const double *wrist = r->ends[side > 0 ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND];
+            assert_true(side * (elbow[0] - shoulder[0]) > 0.06 * H); /* elbows out */
+            hand_centre(r, side, hand);
+            double centre[3] = {0, hand[1], hand[2]};
+            if (!(field_along(synth, 0, hand, centre) < 0)) /* the hand on the body */
+                fail_msg("%s: the hand is off the hip (%g)", what, field_along(synth, 0, hand, centre));
+            /* A hole inside the loop of upper arm, forearm and torso. */
+            for (int a = 0; a < 3; a++)
+                mid[a] = (shoulder[a] + elbow[a] + wrist[a]) / 3;
+            assert_true(mf_synth_field(synth, 0, mid, NULL) > 0);
+        }
+        break;
+    case MF_SYNTH_START_CROSSED: {
+        /* Each wrist past the midline, in front of the chest; the forearms touch where they cross. */
+        assert_true(r->ends[MF_END_LEFT_HAND][0] < 0 && r->ends[MF_END_RIGHT_HAND][0] > 0);
+        double best = HUGE_VAL, a_best[3] = {0}, b_best[3] = {0};
+        for (int i = 0; i <= 50; i++) {
+            double a[3], b[3];
+            mf_v3_lerp(a, r->joints[MF_JOINT_LEFT_ELBOW], r->ends[MF_END_LEFT_HAND], i / 50.0);
+            nearest_on_segment(r->joints[MF_JOINT_RIGHT_ELBOW], r->ends[MF_END_RIGHT_HAND], a, b);
+            if (mf_v3_distance(a, b) < best) {
+                best = mf_v3_distance(a, b);
+                mf_v3_copy(a_best, a);
+                mf_v3_copy(b_best, b);
+            }
+        }
+        assert_true(best < 2 * 0.018 * H);
+        mf_v3_lerp(mid, a_best, b_best, 0.5);
+        assert_true(mf_synth_field(synth, 0, mid, NULL) < 0);
+        assert_true(a_best[2] > 0.06 * H && b_best[2] > 0.06 * H);
+        break;
+    }
+    case MF_SYNTH_START_TOGETHER:
+        assert_true(mf_v3_distance(r->ends[MF_END_LEFT_FOOT], r->ends[MF_END_RIGHT_FOOT]) < 2 * 0.020 * H);
+        /* Joined between the legs from half way down the thighs to the ankles. */
+        for (int i = 0; i <= 10; i++) {
+            double t = i / 10.0, left[3], right[3];
+            if (t < 0.5) {
+                mf_v3_lerp(left, r->joints[MF_JOINT_LEFT_HIP], r->joints[MF_JOINT_LEFT_KNEE], 0.5 + t);
+                mf_v3_lerp(right, r->joints[MF_JOINT_RIGHT_HIP], r->joints[MF_JOINT_RIGHT_KNEE], 0.5 + t);
+            } else {
+                mf_v3_lerp(left, r->joints[MF_JOINT_LEFT_KNEE], r->ends[MF_END_LEFT_FOOT], 2 * (t - 0.5));
+                mf_v3_lerp(right, r->joints[MF_JOINT_RIGHT_KNEE], r->ends[MF_END_RIGHT_FOOT], 2 * (t - 0.5));
+            }
+            mf_v3_lerp(mid, left, right, 0.5);
+            if (!(mf_synth_field(synth, 0, mid, NULL) < 0))
+                fail_msg("%s: a gap between the legs at %d/10", what, i);
+        }
+        break;
+    case MF_SYNTH_START_STEP:
+        bone(thigh, r->joints[MF_JOINT_LEFT_HIP], r->joints[MF_JOINT_LEFT_KNEE]);
+        bone(back, r->joints[MF_JOINT_RIGHT_HIP], r->joints[MF_JOINT_RIGHT_KNEE]);
+        assert_true(thigh[2] > 0 && fabs(angle_between(thigh, down) - 25) < 3);
+        assert_true(back[2] < 0 && fabs(angle_between(back, down) - 20) < 3);
+        bone(shin, r->joints[MF_JOINT_LEFT_KNEE], r->ends[MF_END_LEFT_FOOT]);
+        assert_true(angle_between(thigh, shin) > 5 && angle_between(thigh, shin) < 20);
+        break;
+    case MF_SYNTH_START_CROUCH: {
+        bone(thigh, r->joints[MF_JOINT_LEFT_HIP], r->joints[MF_JOINT_LEFT_KNEE]);
+        bone(shin, r->joints[MF_JOINT_LEFT_KNEE], r->ends[MF_END_LEFT_FOOT]);
+        double knee_bend = angle_between(thigh, shin), spine[3], up[3] = {0, 1, 0};
+        assert_true(knee_bend > 60 && knee_bend < 90);
+        bone(spine, r->joints[MF_JOINT_TORSO_CENTER], r->joints[MF_JOINT_NECK]);
+        assert_true(spine[2] > 0 && fabs(angle_between(spine, up) - 30) < 3);
+        /* Feet on the ground: the ankles as high as standing (0.039 H). */
+        assert_true(fabs(fmin(r->ends[MF_END_LEFT_FOOT][1], r->ends[MF_END_RIGHT_FOOT][1]) - 0.039 * H) < 0.003 * H);
+        break;
+    }
+    default: break;
+    }
+}
+
+static void test_start_poses_are_what_they_say(void **state)
+{
+    (void)state;
+    mf_synth *stand = make_dressed(MF_SYNTH_MOTION_ARMS, MF_SYNTH_START_STAND, MF_SYNTH_OUTFIT_NONE, 8, 160,
+                                   MF_SYNTH_BUILD_AVERAGE);
+    mf_rig construction;
+    mf_synth_rest_rig(stand, &construction);
+    for (int p = 0; p < MF_SYNTH_START_COUNT; p++) {
+        const char *what = mf_synth_start_pose_name((mf_synth_start_pose)p);
+        assert_int_equal(mf_synth_start_pose_from_name(what), p);
+        mf_synth *synth = make_dressed(MF_SYNTH_MOTION_ARMS, (mf_synth_start_pose)p, MF_SYNTH_OUTFIT_NONE, 8, 160,
+                                       MF_SYNTH_BUILD_AVERAGE);
+        mf_rig rig;
+        mf_synth_rest_rig(synth, &rig);
+        assert_rigid_fk(&construction, &rig, what);
+        assert_joints_inside(synth, 0, &rig, what);
+        assert_pose_shape(synth, (mf_synth_start_pose)p, &rig, what);
+        mf_mesh *mesh = make_frame(synth, 0, NULL);
+        assert_closed_oriented(mesh, what, 0);
+        mf_mesh_free(mesh);
+        /* Frame 0 is the start pose itself; the motion plays from it (the wrists rise). */
+        mf_pose pose;
+        mf_synth_pose(synth, 0, &pose);
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+            assert_true(mf_quat_angle(pose.rotations[s]) < 1e-9);
+        mf_synth_pose(synth, 4, &pose);
+        mf_rig moved;
+        mf_pose_apply_rig(&rig, &pose, &moved);
+        assert_true(mf_v3_distance(moved.ends[MF_END_LEFT_HAND], rig.ends[MF_END_LEFT_HAND]) > 0.2);
+        assert_joints_inside(synth, 4, &moved, what);
+        mf_synth_free(synth);
+    }
+    mf_synth_free(stand);
+}
+
+/* The contacts hold for every build (the aim comes from the body's sizes). */
+static void test_start_pose_contacts_hold_for_every_build(void **state)
+{
+    (void)state;
+    const mf_synth_start_pose touching[] = {MF_SYNTH_START_THIGHS, MF_SYNTH_START_HIPS, MF_SYNTH_START_CROSSED,
+                                            MF_SYNTH_START_TOGETHER};
+    for (int b = 0; b < MF_SYNTH_BUILD_COUNT; b++)
+        for (size_t i = 0; i < sizeof touching / sizeof touching[0]; i++) {
+            mf_synth *synth = make_dressed(MF_SYNTH_MOTION_ARMS, touching[i], MF_SYNTH_OUTFIT_NONE, 2, 96,
+                                           (mf_synth_build)b);
+            mf_rig rig;
+            mf_synth_rest_rig(synth, &rig);
+            char what[64];
+            snprintf(what, sizeof what, "%s, %s build", mf_synth_start_pose_name(touching[i]),
+                     mf_synth_build_name((mf_synth_build)b));
+            if (touching[i] != MF_SYNTH_START_CROSSED) /* the crossing's depth is for the average build */
+                assert_pose_shape(synth, touching[i], &rig, what);
+            mf_mesh *mesh = make_frame(synth, 0, NULL);
+            assert_closed_oriented(mesh, what, 0);
+            mf_mesh_free(mesh);
+            mf_synth_free(synth);
+        }
+}
+
+/* Without the pose the same probes find gaps: the checks above are not vacuous. */
+static void test_the_stand_pose_has_the_gaps_the_others_close(void **state)
+{
+    (void)state;
+    mf_synth *stand = make_dressed(MF_SYNTH_MOTION_ARMS, MF_SYNTH_START_STAND, MF_SYNTH_OUTFIT_NONE, 2, 64,
+                                   MF_SYNTH_BUILD_AVERAGE);
+    mf_rig r;
+    mf_synth_rest_rig(stand, &r);
+    double hand[3], near[3], left[3], right[3], mid[3];
+    hand_centre(&r, 1, hand);
+    nearest_on_segment(r.joints[MF_JOINT_LEFT_HIP], r.joints[MF_JOINT_LEFT_KNEE], hand, near);
+    assert_true(field_along(stand, 0, hand, near) > 0);
+    mf_v3_lerp(left, r.joints[MF_JOINT_LEFT_KNEE], r.ends[MF_END_LEFT_FOOT], 0.5);
+    mf_v3_lerp(right, r.joints[MF_JOINT_RIGHT_KNEE], r.ends[MF_END_RIGHT_FOOT], 0.5);
+    mf_v3_lerp(mid, left, right, 0.5);
+    assert_true(mf_synth_field(stand, 0, mid, NULL) > 0);
+    mf_synth_free(stand);
+}
+
+/* The motion's local turns act in the start pose's frame: in the walk from a T-pose the level arms
+ * swing forward and back (they would only spin about themselves if turned about the world's x). */
+static void test_motions_play_from_the_start_pose(void **state)
+{
+    (void)state;
+    mf_synth *synth = make_dressed(MF_SYNTH_MOTION_WALK, MF_SYNTH_START_T, MF_SYNTH_OUTFIT_NONE, 20, 64,
+                                   MF_SYNTH_BUILD_AVERAGE);
+    mf_rig rig, moved;
+    mf_synth_rest_rig(synth, &rig);
+    mf_pose pose;
+    mf_synth_pose(synth, 5, &pose);
+    mf_pose_apply_rig(&rig, &pose, &moved);
+    double before[3], after[3];
+    mf_v3_sub(before, rig.ends[MF_END_LEFT_HAND], rig.joints[MF_JOINT_LEFT_SHOULDER]);
+    mf_v3_sub(after, moved.ends[MF_END_LEFT_HAND], moved.joints[MF_JOINT_LEFT_SHOULDER]);
+    assert_true(fabs(after[2] - before[2]) > 0.1);   /* swung by ~20 deg: some 0.2 m at the wrist */
+    assert_true(fabs(after[1] - before[1]) < 0.05);  /* still about level */
+    /* The crouch walks crouched: the knees stay bent through the clip. */
+    mf_synth *crouch = make_dressed(MF_SYNTH_MOTION_WALK, MF_SYNTH_START_CROUCH, MF_SYNTH_OUTFIT_NONE, 20, 64,
+                                    MF_SYNTH_BUILD_AVERAGE);
+    mf_synth_rest_rig(crouch, &rig);
+    for (int f = 0; f < 20; f += 3) {
+        mf_synth_pose(crouch, f, &pose);
+        mf_pose_apply_rig(&rig, &pose, &moved);
+        double thigh[3], shin[3];
+        bone(thigh, moved.joints[MF_JOINT_RIGHT_HIP], moved.joints[MF_JOINT_RIGHT_KNEE]);
+        bone(shin, moved.joints[MF_JOINT_RIGHT_KNEE], moved.ends[MF_END_RIGHT_FOOT]);
+        assert_true(angle_between(thigh, shin) > 45);
+    }
+    mf_synth_free(crouch);
+    mf_synth_free(synth);
+}
+
+static void assert_one_closed_surface(const mf_mesh *mesh, const char *what, int frame)
+{
+    mf_mesh_stats stats;
+    assert_int_equal(mf_mesh_compute_stats(mesh, &stats, NULL), MF_OK);
+    if (!stats.is_closed || stats.boundary_edge_count || stats.nonmanifold_edge_count ||
+        stats.misoriented_edge_count || stats.component_count != 1)
+        fail_msg("%s frame %d: closed %d, %u components", what, frame, stats.is_closed, stats.component_count);
+    assert_true(signed_volume(mesh) > 0.03);
+}
+
+static void test_outfits_cover_the_body(void **state)
+{
+    (void)state;
+    /* The arms motion starts at the construction pose, so its points are known. */
+    mf_synth *outfits[MF_SYNTH_OUTFIT_COUNT];
+    for (int o = 0; o < MF_SYNTH_OUTFIT_COUNT; o++)
+        outfits[o] = make_dressed(MF_SYNTH_MOTION_ARMS, MF_SYNTH_START_STAND, (mf_synth_outfit)o, 4, 64,
+                                  MF_SYNTH_BUILD_AVERAGE);
+    mf_rig rig;
+    mf_synth_rest_rig(outfits[0], &rig);
+    /* The dress closes the space between the knees; the coat thickens the chest (1.5 cm in front of it). */
+    double knees[3], chest[3] = {0, 0.735 * 1.7, 0.066 * 1.7 + 0.015};
+    mf_v3_lerp(knees, rig.joints[MF_JOINT_LEFT_KNEE], rig.joints[MF_JOINT_RIGHT_KNEE], 0.5);
+    knees[1] += 0.02; /* just above the knees */
+    assert_true(mf_synth_field(outfits[MF_SYNTH_OUTFIT_NONE], 0, knees, NULL) > 0);
+    assert_true(mf_synth_field(outfits[MF_SYNTH_OUTFIT_DRESS], 0, knees, NULL) < 0);
+    assert_true(mf_synth_field(outfits[MF_SYNTH_OUTFIT_COAT], 0, knees, NULL) > 0);
+    assert_true(mf_synth_field(outfits[MF_SYNTH_OUTFIT_NONE], 0, chest, NULL) > 0);
+    assert_true(mf_synth_field(outfits[MF_SYNTH_OUTFIT_COAT], 0, chest, NULL) < 0);
+    /* The truth is the body's: the same joints with or without clothes. */
+    for (int o = 1; o < MF_SYNTH_OUTFIT_COUNT; o++) {
+        mf_motion *a = NULL, *b = NULL;
+        assert_int_equal(mf_synth_truth(outfits[0], &a, NULL), MF_OK);
+        assert_int_equal(mf_synth_truth(outfits[o], &b, NULL), MF_OK);
+        assert_memory_equal(a->frames[3].posed.joints, b->frames[3].posed.joints, sizeof a->frames[3].posed.joints);
+        mf_motion_free(a);
+        mf_motion_free(b);
+    }
+    for (int o = 0; o < MF_SYNTH_OUTFIT_COUNT; o++)
+        mf_synth_free(outfits[o]);
+    /* In the walk: one closed surface; the labels are the body part underneath (the skirt's: torso or legs). */
+    for (int o = MF_SYNTH_OUTFIT_DRESS; o < MF_SYNTH_OUTFIT_COUNT; o++) {
+        mf_synth *walk = make_dressed(MF_SYNTH_MOTION_WALK, MF_SYNTH_START_STAND, (mf_synth_outfit)o, 12, 96,
+                                      MF_SYNTH_BUILD_AVERAGE);
+        const char *what = mf_synth_outfit_name((mf_synth_outfit)o);
+        for (int f = 0; f < 12; f += 5) {
+            uint8_t *labels = NULL;
+            mf_mesh *mesh = make_frame(walk, f, &labels);
+            assert_one_closed_surface(mesh, what, f);
+            for (uint32_t v = 0; v < mesh->vertex_count; v += 53) {
+                const float *p = mesh->positions + 3 * v;
+                const double q[3] = {p[0], p[1], p[2]};
+                int segment = -1;
+                mf_synth_field(walk, f, q, &segment);
+                assert_int_equal(segment, labels[v]);
+                if (o == MF_SYNTH_OUTFIT_DRESS && p[1] < 0.36 * 1.7 && p[1] > 0.25 * 1.7) /* below the hands */
+                    assert_true(labels[v] == MF_SEGMENT_TORSO || labels[v] >= MF_SEGMENT_LEFT_THIGH);
+            }
+            free(labels);
+            mf_mesh_free(mesh);
+        }
+        mf_synth_free(walk);
+    }
+}
+
+/* The skirt swings with a lag: in the dance its axis follows the raised thigh some frames later, so
+ * the same point in front of the knees is inside the skirt at a later frame than the knee comes up. */
+static void test_the_skirt_follows_the_thighs_late(void **state)
+{
+    (void)state;
+    mf_synth *dress = make_dressed(MF_SYNTH_MOTION_DANCE, MF_SYNTH_START_STAND, MF_SYNTH_OUTFIT_DRESS, 40, 64,
+                                   MF_SYNTH_BUILD_AVERAGE);
+    /* Half way up the skirt's hem region, far forward: reached only when the skirt tilts forward. */
+    int first_inside = -1;
+    for (int f = 0; f < 20 && first_inside < 0; f++) {
+        double p[3] = {0, 0.33 * 1.7, 0.22 * 1.7};
+        if (mf_synth_field(dress, f, p, NULL) < 0)
+            first_inside = f;
+    }
+    /* The left thigh is most raised at a quarter of the clip (frame 10); the skirt trails it. */
+    assert_true(first_inside > 2);
+    mf_synth_free(dress);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -547,6 +949,12 @@ int main(void)
         cmocka_unit_test(test_motions_do_what_they_say),
         cmocka_unit_test(test_options_defaults_and_errors),
         cmocka_unit_test(test_builds_and_heights_scale_the_body),
+        cmocka_unit_test(test_start_poses_are_what_they_say),
+        cmocka_unit_test(test_start_pose_contacts_hold_for_every_build),
+        cmocka_unit_test(test_the_stand_pose_has_the_gaps_the_others_close),
+        cmocka_unit_test(test_motions_play_from_the_start_pose),
+        cmocka_unit_test(test_outfits_cover_the_body),
+        cmocka_unit_test(test_the_skirt_follows_the_thighs_late),
     };
     return MF_TEST_RUN(tests);
 }

@@ -43,6 +43,17 @@
 #define DEFAULT_AMPLITUDE 1.0
 #define MAX_FRAMES 1000000
 #define MAX_PRIMITIVES 32
+/* The dress: a skirt from the hips (its top inside the pelvis) to below the
+ * knees, wide enough at the hem for both legs in a stride; its axis follows
+ * the thighs' mean direction a twentieth of the clip earlier (the lag of the
+ * cloth). Fractions of the height. */
+#define SKIRT_TOP_HEIGHT 0.560
+#define SKIRT_LENGTH 0.340
+#define SKIRT_TOP_RADIUS 0.075
+#define SKIRT_HEM_RADIUS 0.220
+#define SKIRT_LAG 0.05
+/* The coat: this much thicker than the torso and the arms it covers. */
+#define COAT_THICKNESS 0.025
 
 static const char *const motion_names[MF_SYNTH_MOTION_COUNT] = {"arms", "walk", "turn", "dance"};
 static const char *const build_names[MF_SYNTH_BUILD_COUNT] = {"average", "slim", "broad"};
@@ -81,14 +92,19 @@ int mf_synth_build_from_name(const char *name)
 
 /* ---------------------------------------------------------------- the body */
 
-typedef enum primitive_kind { PRIMITIVE_ROUND_CONE, PRIMITIVE_ELLIPSOID } primitive_kind;
+typedef enum primitive_kind { PRIMITIVE_ROUND_CONE, PRIMITIVE_ELLIPSOID, PRIMITIVE_CAPPED_CONE } primitive_kind;
 
 /* A piece of the body. Round cone: spheres of radius ra at a and rb at b and
- * the cone tangent to both. Ellipsoid: centre a, semi-axes along the rows of
- * axes_frame (unit world vectors). */
+ * the cone tangent to both. Capped cone (the skirt): the frustum between the
+ * discs of radius ra at a and rb at b, flat ends. Ellipsoid: centre a,
+ * semi-axes along the rows of axes_frame (unit world vectors). outfit: a
+ * piece of clothing, part of the surface but never a vertex's label; covers:
+ * the segments under it (bit s for segment s), the labels its surface takes. */
 typedef struct primitive {
     primitive_kind kind;
     int segment;
+    int outfit;
+    unsigned covers;
     double a[3], b[3];
     double ra, rb;
     double semi_axes[3], inverse_semi_axes[3];
@@ -112,6 +128,8 @@ struct mf_synth {
     primitive rest_primitives[MAX_PRIMITIVES]; /* frame 0 */
     pattern patterns[MF_SEGMENT_COUNT];
     mf_pose *poses;                      /* per frame, relative to frame 0 */
+    double (*skirt_axes)[3];             /* dress: per frame, the skirt's axis (world, unit); else NULL */
+    double skirt_top[3];                 /* dress: the centre of the skirt's top, frame 0 */
     mf__marching_cubes *cubes;           /* the surface extractor's case tables */
 };
 
@@ -165,11 +183,26 @@ static void hang(double out[3], const double point[3], double length, double ang
     mf_v3_set(out, point[0] + side * length * sin(angle), point[1] - length * cos(angle), point[2]);
 }
 
+/* The sizes the start poses aim with, written once here for build_body too. */
+static void body_sizes(double H, double w, mf__synth_sizes *z)
+{
+    z->hand_reach = 0.040 * H;
+    z->hand_half_width = 0.014 * H * w;
+    z->thigh_radius_hip = 0.045 * H * w;
+    z->thigh_radius_knee = 0.032 * H * w;
+    z->ankle_radius = 0.020 * H * w;
+    z->wrist_radius = 0.015 * H * w;
+    z->pelvis_height = 0.540 * H;
+    z->pelvis_half_width = 0.094 * H * w;
+}
+
 /* The standing construction pose: arms 20 deg out from the sides (average build), legs 3 deg
  * apart, facing +z, feet on y = 0. Fractions of the height H. */
-static void build_body(double height, double thickness, mf_rig *rig, primitive *list, int *count)
+static void build_body(double height, double thickness, mf_rig *rig, primitive *list, int *count,
+                       mf__synth_sizes *z)
 {
     const double H = height, w = thickness, head_w = sqrt(thickness);
+    body_sizes(H, w, z);
     /* Broader arms hang farther out so that they stay clear of a broader chest. */
     const double arm_out = (20 + 40 * (thickness - 1)) * MF_PI / 180, leg_out = 3 * MF_PI / 180;
     memset(rig, 0, sizeof *rig);
@@ -197,8 +230,8 @@ static void build_body(double height, double thickness, mf_rig *rig, primitive *
     /* Torso: pelvis, abdomen, chest and the shoulder girdle. */
     const double up[3] = {0, 1, 0};
     double c[3], d[3];
-    mf_v3_set(c, 0, 0.540 * H, -0.005 * H);
-    add_ellipsoid(list, count, MF_SEGMENT_TORSO, c, up, 0.094 * H * w, 0.058 * H, 0.064 * H * w);
+    mf_v3_set(c, 0, z->pelvis_height, -0.005 * H);
+    add_ellipsoid(list, count, MF_SEGMENT_TORSO, c, up, z->pelvis_half_width, 0.058 * H, 0.064 * H * w);
     mf_v3_set(c, 0, 0.635 * H, -0.005 * H);
     add_ellipsoid(list, count, MF_SEGMENT_TORSO, c, up, 0.083 * H * w, 0.075 * H, 0.060 * H * w);
     mf_v3_set(c, 0, 0.735 * H, 0);
@@ -225,20 +258,55 @@ static void build_body(double height, double thickness, mf_rig *rig, primitive *
         int thigh = left ? MF_SEGMENT_LEFT_THIGH : MF_SEGMENT_RIGHT_THIGH;
         int shin = left ? MF_SEGMENT_LEFT_SHIN : MF_SEGMENT_RIGHT_SHIN;
         add_round_cone(list, count, upper, shoulder, elbow, 0.027 * H * w, 0.021 * H * w);
-        add_round_cone(list, count, forearm, elbow, wrist, 0.021 * H * w, 0.015 * H * w);
+        add_round_cone(list, count, forearm, elbow, wrist, 0.021 * H * w, z->wrist_radius);
         double arm_dir[3];
         mf_v3_sub(arm_dir, wrist, elbow);
         mf_v3_normalize(arm_dir);
         /* The hand overlaps the wrist sphere so that it stays attached on coarse grids. */
-        mf_v3_set(c, wrist[0] + 0.040 * H * arm_dir[0], wrist[1] + 0.040 * H * arm_dir[1], wrist[2]);
-        add_ellipsoid(list, count, forearm, c, arm_dir, 0.014 * H * w, 0.052 * H, 0.026 * H * w);
-        add_round_cone(list, count, thigh, hip, knee, 0.045 * H * w, 0.032 * H * w);
-        add_round_cone(list, count, shin, knee, ankle, 0.032 * H * w, 0.020 * H * w);
+        mf_v3_set(c, wrist[0] + z->hand_reach * arm_dir[0], wrist[1] + z->hand_reach * arm_dir[1], wrist[2]);
+        add_ellipsoid(list, count, forearm, c, arm_dir, z->hand_half_width, 0.052 * H, 0.026 * H * w);
+        add_round_cone(list, count, thigh, hip, knee, z->thigh_radius_hip, z->thigh_radius_knee);
+        add_round_cone(list, count, shin, knee, ankle, z->thigh_radius_knee, z->ankle_radius);
         mf_v3_set(c, knee[0], knee[1] - 0.075 * H, knee[2] - 0.008 * H);
         add_ellipsoid(list, count, shin, c, up, 0.032 * H * w, 0.075 * H, 0.035 * H * w);
         mf_v3_set(c, ankle[0], 0.022 * H, ankle[2] - 0.025 * H);
         mf_v3_set(d, ankle[0], 0.014 * H, ankle[2] + 0.091 * H);
         add_round_cone(list, count, shin, c, d, 0.022 * H * w, 0.014 * H * w);
+    }
+}
+
+/* The coat: the torso from the neck to a hem below the hips and the arms to
+ * near the wrists, COAT_THICKNESS thicker (the sleeves taper to a cuff), each
+ * piece fixed to the segment it covers. */
+static void add_coat(double H, double w, const mf_rig *rig, primitive *list, int *count)
+{
+    const double up[3] = {0, 1, 0}, t = COAT_THICKNESS * H;
+    double c[3], d[3];
+    mf_v3_set(c, 0, 0.735 * H, 0);
+    add_ellipsoid(list, count, MF_SEGMENT_TORSO, c, up, 0.096 * H * w + t, 0.090 * H, 0.066 * H * w + t);
+    mf_v3_set(c, 0, 0.635 * H, -0.005 * H);
+    add_ellipsoid(list, count, MF_SEGMENT_TORSO, c, up, 0.083 * H * w + t, 0.075 * H, 0.060 * H * w + t);
+    mf_v3_set(c, 0, 0.525 * H, -0.005 * H);
+    add_ellipsoid(list, count, MF_SEGMENT_TORSO, c, up, 0.094 * H * w + t, 0.065 * H, 0.064 * H * w + t);
+    mf_v3_set(c, 0.095 * H, 0.805 * H, -0.005 * H);
+    mf_v3_set(d, -0.095 * H, 0.805 * H, -0.005 * H);
+    add_round_cone(list, count, MF_SEGMENT_TORSO, c, d, 0.034 * H * w + t, 0.034 * H * w + t);
+    for (int side = 1; side >= -1; side -= 2) {
+        int left = side > 0;
+        const double *shoulder = rig->joints[left ? MF_JOINT_LEFT_SHOULDER : MF_JOINT_RIGHT_SHOULDER];
+        const double *elbow = rig->joints[left ? MF_JOINT_LEFT_ELBOW : MF_JOINT_RIGHT_ELBOW];
+        double cuff[3];
+        mf_v3_lerp(cuff, elbow, rig->ends[left ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND], 0.85);
+        add_round_cone(list, count, left ? MF_SEGMENT_LEFT_UPPER_ARM : MF_SEGMENT_RIGHT_UPPER_ARM, shoulder, elbow,
+                       0.027 * H * w + t, 0.021 * H * w + 0.8 * t);
+        add_round_cone(list, count, left ? MF_SEGMENT_LEFT_FOREARM : MF_SEGMENT_RIGHT_FOREARM, elbow, cuff,
+                       0.021 * H * w + 0.8 * t, 0.015 * H * w + 0.6 * t);
+    }
+    const unsigned arms = 1u << MF_SEGMENT_LEFT_UPPER_ARM | 1u << MF_SEGMENT_LEFT_FOREARM |
+                          1u << MF_SEGMENT_RIGHT_UPPER_ARM | 1u << MF_SEGMENT_RIGHT_FOREARM;
+    for (int i = *count - 8; i < *count; i++) {
+        list[i].outfit = 1;
+        list[i].covers = 1u << MF_SEGMENT_TORSO | arms;
     }
 }
 
@@ -313,9 +381,30 @@ static double ellipsoid_distance(const primitive *p, const double q[3])
     return k0 * (k0 - 1.0) / k1;
 }
 
+/* Exact distance to a capped cone (Quilez). */
+static double capped_cone_distance(const primitive *p, const double q[3])
+{
+    double ba[3], pa[3];
+    mf_v3_sub(ba, p->b, p->a);
+    mf_v3_sub(pa, q, p->a);
+    double rba = p->rb - p->ra, baba = mf_v3_dot(ba, ba), papa = mf_v3_dot(pa, pa);
+    double paba = mf_v3_dot(pa, ba) / baba;
+    double x = sqrt(fmax(papa - paba * paba * baba, 0));
+    double cax = fmax(0, x - (paba < 0.5 ? p->ra : p->rb)), cay = fabs(paba - 0.5) - 0.5;
+    double f = (rba * (x - p->ra) + paba * baba) / (rba * rba + baba);
+    f = f < 0 ? 0 : f > 1 ? 1 : f;
+    double cbx = x - p->ra - f * rba, cby = paba - f;
+    double sign = cbx < 0 && cay < 0 ? -1 : 1;
+    return sign * sqrt(fmin(cax * cax + cay * cay * baba, cbx * cbx + cby * cby * baba));
+}
+
 static double primitive_distance(const primitive *p, const double q[3])
 {
-    return p->kind == PRIMITIVE_ROUND_CONE ? round_cone_distance(p, q) : ellipsoid_distance(p, q);
+    switch (p->kind) {
+    case PRIMITIVE_ROUND_CONE: return round_cone_distance(p, q);
+    case PRIMITIVE_CAPPED_CONE: return capped_cone_distance(p, q);
+    default: return ellipsoid_distance(p, q);
+    }
 }
 
 /* Polynomial smooth minimum of width k: equals min(a, b) when |a - b| >= k. */
@@ -331,7 +420,7 @@ static double smooth_min(double a, double b, double k)
 static void primitive_bounds(const primitive *p, double lo[3], double hi[3])
 {
     for (int i = 0; i < 3; i++) {
-        if (p->kind == PRIMITIVE_ROUND_CONE) {
+        if (p->kind != PRIMITIVE_ELLIPSOID) { /* a capped cone lies inside the round one */
             lo[i] = fmin(p->a[i] - p->ra, p->b[i] - p->rb);
             hi[i] = fmax(p->a[i] + p->ra, p->b[i] + p->rb);
         } else {
@@ -349,7 +438,7 @@ static void primitive_bounds(const primitive *p, double lo[3], double hi[3])
 
 static void enclose(primitive *p)
 {
-    if (p->kind == PRIMITIVE_ROUND_CONE) {
+    if (p->kind != PRIMITIVE_ELLIPSOID) {
         mf_v3_lerp(p->centre, p->a, p->b, 0.5);
         p->radius = 0.5 * mf_v3_distance(p->a, p->b) + fmax(p->ra, p->rb);
     } else {
@@ -366,6 +455,23 @@ typedef struct posed_body {
     double lo[MAX_PRIMITIVES][3], hi[MAX_PRIMITIVES][3];
 } posed_body;
 
+/* The skirt of a frame: its top carried by the torso, its axis the lagging one. */
+static void pose_skirt(const mf_synth *synth, int frame, const segment_transforms *t, primitive *out)
+{
+    const double H = synth->options.height;
+    memset(out, 0, sizeof *out);
+    out->kind = PRIMITIVE_CAPPED_CONE;
+    out->segment = MF_SEGMENT_TORSO;
+    out->outfit = 1;
+    out->covers = 1u << MF_SEGMENT_TORSO | 1u << MF_SEGMENT_LEFT_THIGH | 1u << MF_SEGMENT_LEFT_SHIN |
+                  1u << MF_SEGMENT_RIGHT_THIGH | 1u << MF_SEGMENT_RIGHT_SHIN;
+    transform_point(t->rotation[MF_SEGMENT_TORSO], t->translation[MF_SEGMENT_TORSO], synth->skirt_top, out->a);
+    for (int a = 0; a < 3; a++)
+        out->b[a] = out->a[a] + SKIRT_LENGTH * H * synth->skirt_axes[frame][a];
+    out->ra = SKIRT_TOP_RADIUS * H * build_thickness[synth->options.build];
+    out->rb = SKIRT_HEM_RADIUS * H * build_thickness[synth->options.build];
+}
+
 static void pose_body(const mf_synth *synth, int frame, posed_body *out)
 {
     compute_transforms(&synth->rest_rig, &synth->poses[frame], &out->transforms);
@@ -374,26 +480,69 @@ static void pose_body(const mf_synth *synth, int frame, posed_body *out)
         const primitive *rest = &synth->rest_primitives[i];
         pose_primitive(rest, out->transforms.rotation[rest->segment], out->transforms.translation[rest->segment],
                        &out->primitives[i]);
+    }
+    if (synth->skirt_axes)
+        pose_skirt(synth, frame, &out->transforms, &out->primitives[out->count++]);
+    for (int i = 0; i < out->count; i++) {
         primitive_bounds(&out->primitives[i], out->lo[i], out->hi[i]);
         enclose(&out->primitives[i]);
     }
 }
 
-/* Field value at a point, and the segment of its nearest primitive. */
+/* The label rule, fed one primitive's distance at a time: the segment of the
+ * nearest primitive; where that is clothing, the nearest of the segments it
+ * covers (the body part underneath: a skirt's surface is torso or leg, never
+ * the hand beside it). */
+typedef struct nearest_part {
+    double nearest;                   /* of all primitives */
+    const primitive *closest;
+    double segment[MF_SEGMENT_COUNT]; /* per segment, of its body primitives */
+} nearest_part;
+
+static void nearest_begin(nearest_part *n)
+{
+    n->nearest = HUGE_VAL;
+    n->closest = NULL;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        n->segment[s] = HUGE_VAL;
+}
+
+static void nearest_add(nearest_part *n, const primitive *p, double d)
+{
+    if (d < n->nearest) {
+        n->nearest = d;
+        n->closest = p;
+    }
+    if (!p->outfit && d < n->segment[p->segment])
+        n->segment[p->segment] = d;
+}
+
+static int nearest_label(const nearest_part *n)
+{
+    if (!n->closest)
+        return 0;
+    if (!n->closest->outfit)
+        return n->closest->segment;
+    int best = MF_SEGMENT_TORSO;
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        if ((n->closest->covers >> s & 1u) && n->segment[s] < n->segment[best])
+            best = s;
+    return best;
+}
+
+/* Field value at a point, and its label (nearest_label). */
 static double body_field(const posed_body *body, double blend, const double q[3], int *out_segment)
 {
-    double value = HUGE_VAL, nearest = HUGE_VAL;
-    int segment = 0;
+    double value = HUGE_VAL;
+    nearest_part n;
+    nearest_begin(&n);
     for (int i = 0; i < body->count; i++) {
         double d = primitive_distance(&body->primitives[i], q);
         value = i == 0 ? d : smooth_min(value, d, blend);
-        if (d < nearest) {
-            nearest = d;
-            segment = body->primitives[i].segment;
-        }
+        nearest_add(&n, &body->primitives[i], d);
     }
     if (out_segment)
-        *out_segment = segment;
+        *out_segment = nearest_label(&n);
     return value;
 }
 
@@ -441,6 +590,8 @@ void mf_synth_options_default(mf_synth_options *options)
         .amplitude = DEFAULT_AMPLITUDE,
         .resolution = DEFAULT_RESOLUTION,
         .seed = 0,
+        .start_pose = MF_SYNTH_START_STAND,
+        .outfit = MF_SYNTH_OUTFIT_NONE,
     };
 }
 
@@ -456,6 +607,10 @@ static mf_status resolve_options(const mf_synth_options *given, mf_synth_options
         return mf__error_set(err, MF_ERROR_INVALID, "synth: unknown motion %d", (int)o.motion);
     if ((int)o.build < 0 || o.build >= MF_SYNTH_BUILD_COUNT)
         return mf__error_set(err, MF_ERROR_INVALID, "synth: unknown build %d", (int)o.build);
+    if ((int)o.start_pose < 0 || o.start_pose >= MF_SYNTH_START_COUNT)
+        return mf__error_set(err, MF_ERROR_INVALID, "synth: unknown start pose %d", (int)o.start_pose);
+    if ((int)o.outfit < 0 || o.outfit >= MF_SYNTH_OUTFIT_COUNT)
+        return mf__error_set(err, MF_ERROR_INVALID, "synth: unknown outfit %d", (int)o.outfit);
     if (o.frames < 1 || o.frames > MAX_FRAMES)
         return mf__error_set(err, MF_ERROR_INVALID, "synth: frames must be 1..%d (got %d)", MAX_FRAMES, o.frames);
     if (!(o.fps > 0) || !isfinite(o.fps))
@@ -468,6 +623,89 @@ static mf_status resolve_options(const mf_synth_options *given, mf_synth_options
     if (o.resolution < 8 || o.resolution > 2048)
         return mf__error_set(err, MF_ERROR_INVALID, "synth: resolution must be 8..2048 (got %d)", o.resolution);
     *out = o;
+    return MF_OK;
+}
+
+/* The pose of the clip at phase u relative to the construction pose: the
+ * motion played from the start pose. Stand is the construction pose, so
+ * there the motion is used as it is (the same numbers as before start poses
+ * existed). */
+static void clip_pose(const mf_synth_options *o, const mf__synth_global_pose *start, double u,
+                      mf__synth_global_pose *out)
+{
+    if (o->start_pose == MF_SYNTH_START_STAND) {
+        mf__synth_motion_evaluate(o->motion, u, o->amplitude, o->height, out);
+        return;
+    }
+    mf__synth_global_pose motion;
+    mf__synth_motion_evaluate(o->motion, u, o->amplitude, o->height, &motion);
+    mf__synth_compose(start, &motion, out);
+}
+
+/* The skirt's axis in each frame: the mean direction of the two thighs
+ * SKIRT_LAG of the clip earlier (looping for the periodic motions, held at
+ * the start for the turn), in the world. */
+static mf_status place_skirt(mf_synth *synth, const mf_rig *construction, const mf__synth_global_pose *start,
+                             const segment_transforms *to_rest, mf_error *err)
+{
+    const mf_synth_options *o = &synth->options;
+    synth->skirt_axes = malloc((size_t)o->frames * sizeof *synth->skirt_axes);
+    if (!synth->skirt_axes)
+        return mf__error_set(err, MF_ERROR_NOMEM, "synth: out of memory for %d frames", o->frames);
+    double top[3] = {0, SKIRT_TOP_HEIGHT * o->height, -0.005 * o->height};
+    transform_point(to_rest->rotation[MF_SEGMENT_TORSO], to_rest->translation[MF_SEGMENT_TORSO], top,
+                    synth->skirt_top);
+    for (int f = 0; f < o->frames; f++) {
+        double u = mf__synth_clip_phase(o->motion, f, o->frames) - SKIRT_LAG;
+        if (u < 0)
+            u = o->motion == MF_SYNTH_MOTION_TURN ? 0 : u + 1;
+        mf__synth_global_pose g;
+        clip_pose(o, start, u, &g);
+        double *axis = synth->skirt_axes[f];
+        mf_v3_set(axis, 0, 0, 0);
+        for (int thigh = MF_SEGMENT_LEFT_THIGH; thigh <= MF_SEGMENT_RIGHT_THIGH; thigh += 2) {
+            double bone[3], turned[3];
+            mf_v3_sub(bone, construction->joints[thigh + 1], construction->joints[thigh]);
+            mf_quat_rotate(g.rotations[thigh], bone, turned);
+            mf_v3_add(axis, axis, turned);
+        }
+        mf_v3_normalize(axis);
+    }
+    return MF_OK;
+}
+
+/* The construction pose, moved to the clip's first frame, is the rest
+ * (frame 0); every frame's pose is relative to it. */
+static mf_status place_body(mf_synth *synth, const mf_rig *construction, const primitive *parts, int count,
+                            const mf__synth_global_pose *start, mf_error *err)
+{
+    const mf_synth_options *o = &synth->options;
+    mf__synth_global_pose first, current;
+    clip_pose(o, start, mf__synth_clip_phase(o->motion, 0, o->frames), &first);
+    mf_pose first_pose;
+    mf__synth_global_to_pose(&first, &first_pose);
+    mf_pose_apply_rig(construction, &first_pose, &synth->rest_rig);
+    segment_transforms to_rest;
+    compute_transforms(construction, &first_pose, &to_rest);
+    synth->primitive_count = count;
+    for (int i = 0; i < count; i++)
+        pose_primitive(&parts[i], to_rest.rotation[parts[i].segment], to_rest.translation[parts[i].segment],
+                       &synth->rest_primitives[i]);
+    build_patterns(synth);
+    for (int f = 0; f < o->frames; f++) {
+        clip_pose(o, start, mf__synth_clip_phase(o->motion, f, o->frames), &current);
+        mf_pose *pose = &synth->poses[f];
+        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
+            double inverse_first[4];
+            mf_quat_conjugate(inverse_first, first.rotations[s]);
+            mf_quat_multiply(pose->rotations[s], current.rotations[s], inverse_first);
+            mf_quat_normalize(pose->rotations[s]);
+            mf_quat_canonicalize(pose->rotations[s]);
+        }
+        mf_v3_sub(pose->translation, current.translation, first.translation);
+    }
+    if (o->outfit == MF_SYNTH_OUTFIT_DRESS)
+        return place_skirt(synth, construction, start, &to_rest, err);
     return MF_OK;
 }
 
@@ -496,35 +734,19 @@ mf_status mf_synth_create(const mf_synth_options *options, mf_synth **out_synth,
         return status;
     }
 
-    /* The construction pose, moved to the motion's first frame, is the rest (frame 0). */
     mf_rig construction;
     primitive parts[MAX_PRIMITIVES];
     int count = 0;
-    build_body(o.height, build_thickness[o.build], &construction, parts, &count);
-    mf__synth_global_pose first, current;
-    mf__synth_motion_evaluate(o.motion, mf__synth_clip_phase(o.motion, 0, o.frames), o.amplitude, o.height, &first);
-    mf_pose first_pose;
-    mf__synth_global_to_pose(&first, &first_pose);
-    mf_pose_apply_rig(&construction, &first_pose, &synth->rest_rig);
-    segment_transforms to_rest;
-    compute_transforms(&construction, &first_pose, &to_rest);
-    synth->primitive_count = count;
-    for (int i = 0; i < count; i++)
-        pose_primitive(&parts[i], to_rest.rotation[parts[i].segment], to_rest.translation[parts[i].segment],
-                       &synth->rest_primitives[i]);
-    build_patterns(synth);
-    for (int f = 0; f < o.frames; f++) {
-        double phase = mf__synth_clip_phase(o.motion, f, o.frames);
-        mf__synth_motion_evaluate(o.motion, phase, o.amplitude, o.height, &current);
-        mf_pose *pose = &synth->poses[f];
-        for (int s = 0; s < MF_SEGMENT_COUNT; s++) {
-            double inverse_first[4];
-            mf_quat_conjugate(inverse_first, first.rotations[s]);
-            mf_quat_multiply(pose->rotations[s], current.rotations[s], inverse_first);
-            mf_quat_normalize(pose->rotations[s]);
-            mf_quat_canonicalize(pose->rotations[s]);
-        }
-        mf_v3_sub(pose->translation, current.translation, first.translation);
+    mf__synth_sizes sizes;
+    build_body(o.height, build_thickness[o.build], &construction, parts, &count, &sizes);
+    if (o.outfit == MF_SYNTH_OUTFIT_COAT)
+        add_coat(o.height, build_thickness[o.build], &construction, parts, &count);
+    mf__synth_global_pose start;
+    mf__synth_start_evaluate(o.start_pose, &construction, &sizes, o.height, &start);
+    status = place_body(synth, &construction, parts, count, &start, err);
+    if (status != MF_OK) {
+        mf_synth_free(synth);
+        return status;
     }
     *out_synth = synth;
     return MF_OK;
@@ -535,6 +757,7 @@ void mf_synth_free(mf_synth *synth)
     if (!synth)
         return;
     free(synth->poses);
+    free(synth->skirt_axes);
     mf__marching_cubes_free(synth->cubes);
     free(synth);
 }
@@ -671,32 +894,40 @@ static void pattern_color(const pattern *p, double period, const double rest_poi
     hsv_to_rgb(p->hue, light ? 0.45 : 0.85, light ? 0.95 : 0.6, out);
 }
 
-/* Label = segment of the nearest primitive; colour from the point's position
- * in that segment's frame-0 pose. */
+/* The hue of each outfit's cloth. */
+static const double outfit_hues[MF_SYNTH_OUTFIT_COUNT] = {0, 330, 20};
+
+/* Label by nearest_label; colour from the point's position in the label's
+ * segment's frame-0 pose, in the cloth's hue where the nearest primitive is
+ * clothing. */
 static void color_vertices(const mf_synth *synth, const posed_body *body, mf_mesh *mesh, uint8_t *labels)
 {
     const double period = 0.06 * synth->options.height;
     for (uint32_t v = 0; v < mesh->vertex_count; v++) {
         const float *p = mesh->positions + 3 * v;
-        double q[3] = {p[0], p[1], p[2]}, nearest = HUGE_VAL;
-        int segment = 0;
+        double q[3] = {p[0], p[1], p[2]};
+        nearest_part n;
+        nearest_begin(&n);
         for (int i = 0; i < body->count; i++) {
             const primitive *prim = &body->primitives[i];
-            /* A primitive whose enclosing sphere is farther than the nearest so far cannot be nearer. */
-            if (mf_v3_distance(q, prim->centre) - prim->radius > nearest)
+            /* A primitive whose enclosing sphere is farther than the nearest so far cannot be nearer,
+             * on the body's surface. Clothing puts vertices farther out, where the ellipsoid's distance
+             * is only a bound, and needs every segment's distance: there every primitive is measured,
+             * as mf_synth_field does. */
+            if (!synth->options.outfit && mf_v3_distance(q, prim->centre) - prim->radius > n.nearest)
                 continue;
-            double d = primitive_distance(prim, q);
-            if (d < nearest) {
-                nearest = d;
-                segment = prim->segment;
-            }
+            nearest_add(&n, prim, primitive_distance(prim, q));
         }
+        int segment = nearest_label(&n), cloth = n.closest && n.closest->outfit;
         const double *r = body->transforms.rotation[segment], *t = body->transforms.translation[segment];
         double local[3], rest[3];
         mf_v3_sub(local, q, t);
         for (int a = 0; a < 3; a++) /* R^T (q - t) */
             rest[a] = r[a] * local[0] + r[3 + a] * local[1] + r[6 + a] * local[2];
-        pattern_color(&synth->patterns[segment], period, rest, mesh->colors + 3 * v);
+        pattern fabric = synth->patterns[segment];
+        if (cloth)
+            fabric.hue = outfit_hues[synth->options.outfit];
+        pattern_color(&fabric, period, rest, mesh->colors + 3 * v);
         if (labels)
             labels[v] = (uint8_t)segment;
     }

@@ -22,6 +22,29 @@ void mf__synth_motion_evaluate(mf_synth_motion motion, double u, double A, doubl
  * 0 again); the turn goes from start to end. */
 double mf__synth_clip_phase(mf_synth_motion motion, int frame, int frames);
 
+/* The body sizes the start poses aim with (synth.c's build_body fills them;
+ * metres): the hand's centre beyond the wrist and its half width across the
+ * palm, the thigh's radius at the hip and at the knee, the ankle's radius, the
+ * forearm's at the wrist, and the pelvis (its centre's height, half width). */
+typedef struct mf__synth_sizes {
+    double hand_reach, hand_half_width;
+    double thigh_radius_hip, thigh_radius_knee, ankle_radius, wrist_radius;
+    double pelvis_height, pelvis_half_width;
+} mf__synth_sizes;
+
+/* The start pose, as rotations of each segment and the torso translation
+ * relative to the construction pose (construction: its rig; H: the height).
+ * Stand is the identity. */
+void mf__synth_start_evaluate(mf_synth_start_pose pose, const mf_rig *construction, const mf__synth_sizes *sizes,
+                              double H, mf__synth_global_pose *g);
+
+/* A motion played from a start pose: each segment's motion rotation relative
+ * to its parent (its local turn) applied in the start pose's frame, the
+ * torso's motion turning the whole start pose about the world's axes, the
+ * translations added. out may not alias start or motion. */
+void mf__synth_compose(const mf__synth_global_pose *start, const mf__synth_global_pose *motion,
+                       mf__synth_global_pose *out);
+
 /* The same pose as an mf_pose (rotations and translation copied). */
 void mf__synth_global_to_pose(const mf__synth_global_pose *g, mf_pose *pose);
 

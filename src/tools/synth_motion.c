@@ -177,3 +177,255 @@ void mf__synth_global_to_pose(const mf__synth_global_pose *g, mf_pose *pose)
     mf_v3_copy(pose->translation, g->translation);
 }
 
+
+/* ---------------------------------------------------------------- start poses
+ *
+ * A start pose is given like a motion: each segment's rotation and the torso
+ * translation relative to the construction pose. Limbs are aimed at target
+ * directions (the smallest turn from the construction bone); where a hand
+ * must touch the body, the target comes from the body's sizes, so that the
+ * hand's surface overlaps the other part by a fraction of the hand's width
+ * whatever the build; the arm of the hands-on-hips pose is a two-bone chain
+ * solved in the frontal plane (law of cosines), elbow out. */
+
+/* The smallest turn taking unit vector from to unit vector to. */
+static void turn_between(double out[4], const double from[3], const double to[3])
+{
+    double axis[3];
+    mf_v3_cross(axis, from, to);
+    double s = mf_v3_length(axis), c = mf_v3_dot(from, to);
+    if (s < 1e-12) {
+        mf_quat_identity(out); /* the limbs here never turn by 180 deg */
+        return;
+    }
+    mf_v3_scale(axis, axis, 1 / s);
+    mf_quat_from_axis_angle(out, axis, atan2(s, c));
+}
+
+/* The construction rig's points of one limb: root (shoulder, hip), middle
+ * (elbow, knee) and end (wrist, ankle). */
+typedef struct limb_points {
+    int upper, lower;
+    double root[3], middle[3], end[3];
+    double upper_length, lower_length;
+} limb_points;
+
+static limb_points limb_of(const mf_rig *rig, int arm, int side)
+{
+    limb_points p;
+    p.upper = arm ? (side > 0 ? MF_SEGMENT_LEFT_UPPER_ARM : MF_SEGMENT_RIGHT_UPPER_ARM)
+                  : (side > 0 ? MF_SEGMENT_LEFT_THIGH : MF_SEGMENT_RIGHT_THIGH);
+    p.lower = p.upper + 1; /* forearm after upper arm, shin after thigh; joint j pivots segment j */
+    int end = arm ? (side > 0 ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND) : (side > 0 ? MF_END_LEFT_FOOT : MF_END_RIGHT_FOOT);
+    mf_v3_copy(p.root, rig->joints[p.upper]);
+    mf_v3_copy(p.middle, rig->joints[p.lower]);
+    mf_v3_copy(p.end, rig->ends[end]);
+    p.upper_length = mf_v3_distance(p.root, p.middle);
+    p.lower_length = mf_v3_distance(p.middle, p.end);
+    return p;
+}
+
+/* Turns both bones of a limb so that they point along the unit directions
+ * upper_dir and lower_dir. */
+static void aim_limb(const limb_points *p, const double upper_dir[3], const double lower_dir[3],
+                     mf__synth_global_pose *g)
+{
+    double rest[3];
+    mf_v3_sub(rest, p->middle, p->root);
+    mf_v3_normalize(rest);
+    turn_between(g->rotations[p->upper], rest, upper_dir);
+    mf_v3_sub(rest, p->end, p->middle);
+    mf_v3_normalize(rest);
+    turn_between(g->rotations[p->lower], rest, lower_dir);
+}
+
+/* A straight arm in the frontal plane, degrees out from hanging down. */
+static void arm_out(const limb_points *p, int side, double degrees, mf__synth_global_pose *g)
+{
+    double a = degrees * MF_PI / 180, d[3] = {side * sin(a), -cos(a), 0};
+    aim_limb(p, d, d, g);
+}
+
+/* Arms straight down, the hand's flat side pressed on the outside of the
+ * thigh: the angle that puts the hand's centre at the thigh's surface plus
+ * the hand's half width less an overlap of 40 % of it (two passes: the
+ * thigh's width depends on the height the hand reaches). */
+static double thigh_touching_angle(const mf_rig *rig, const mf__synth_sizes *z, int side)
+{
+    limb_points arm = limb_of(rig, 1, side), leg = limb_of(rig, 0, side);
+    double reach = arm.upper_length + arm.lower_length + z->hand_reach, angle = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        double hand_y = arm.root[1] - reach * cos(angle);
+        double t = (leg.root[1] - hand_y) / (leg.root[1] - leg.middle[1]);
+        double axis_x = side * (leg.root[0] + t * (leg.middle[0] - leg.root[0]));
+        double radius = z->thigh_radius_hip + t * (z->thigh_radius_knee - z->thigh_radius_hip);
+        double target = axis_x + radius + 0.6 * z->hand_half_width;
+        angle = asin((target - side * arm.root[0]) / reach);
+    }
+    return angle * 180 / MF_PI;
+}
+
+/* Hands on the hips: the hand's centre just outside the widest part of the
+ * pelvis (overlapping it by 40 % of the hand's half width), the elbow out
+ * to the side, so arm and torso close a loop. */
+static void hands_on_hips(const mf_rig *rig, const mf__synth_sizes *z, double H, int side, mf__synth_global_pose *g)
+{
+    limb_points arm = limb_of(rig, 1, side);
+    double hand[3] = {side * (z->pelvis_half_width + 0.6 * z->hand_half_width), z->pelvis_height + 0.02 * H,
+                      arm.root[2]};
+    double l1 = arm.upper_length, l2 = arm.lower_length + z->hand_reach, u[3];
+    mf_v3_sub(u, hand, arm.root);
+    double d = mf_v3_normalize(u);
+    double c = (l1 * l1 + d * d - l2 * l2) / (2 * l1 * d);
+    double gamma = acos(c > 1 ? 1 : c < -1 ? -1 : c);
+    /* The perpendicular in the frontal plane that points away from the body. */
+    double n[3] = {-u[1], u[0], 0};
+    if (side * n[0] < 0)
+        mf_v3_scale(n, n, -1);
+    double upper_dir[3], elbow[3], lower_dir[3];
+    for (int a = 0; a < 3; a++)
+        upper_dir[a] = cos(gamma) * u[a] + sin(gamma) * n[a];
+    for (int a = 0; a < 3; a++)
+        elbow[a] = arm.root[a] + l1 * upper_dir[a];
+    mf_v3_sub(lower_dir, hand, elbow);
+    mf_v3_normalize(lower_dir);
+    aim_limb(&arm, upper_dir, lower_dir, g);
+}
+
+/* Forearms crossed in front of the chest, the left one in front: the elbows
+ * forward and down, each forearm rising across the midline, where the two
+ * pass each other at a distance of their radii less an overlap, so that
+ * they touch. */
+static void arms_crossed(const mf_rig *rig, const mf__synth_sizes *z, int side, mf__synth_global_pose *g)
+{
+    limb_points arm = limb_of(rig, 1, side);
+    double upper_dir[3] = {side * 0.02, -0.16, 0.11}, lower_dir[3] = {-side * 0.90, 0.22, 0.05};
+    mf_v3_normalize(upper_dir);
+    mf_v3_normalize(lower_dir);
+    /* Where the forearm crosses x = 0, and its offset in depth there. */
+    double elbow_x = side * (arm.root[0] + arm.upper_length * upper_dir[0]);
+    double t = elbow_x / fabs(lower_dir[0]);
+    double separation = 1.1 * z->wrist_radius - 0.25 * z->wrist_radius;
+    double lower[3];
+    mf_v3_scale(lower, lower_dir, t);
+    lower[2] += side * separation;
+    mf_v3_normalize(lower);
+    aim_limb(&arm, upper_dir, lower, g);
+}
+
+/* Legs together: each thigh turned in until the two meet from half way
+ * down (the thigh's surface at half its length reaches the midline, less a
+ * small overlap), then each shin so that the ankles touch too. The thighs
+ * are cones that taper from the hip, so the crotch keeps a narrow slit above
+ * the contact, which the smooth union fills where it is under its width. */
+static void legs_together(const mf_rig *rig, const mf__synth_sizes *z, int side, mf__synth_global_pose *g)
+{
+    limb_points leg = limb_of(rig, 0, side);
+    const double contact = 0.5, overlap = 0.25 * z->ankle_radius;
+    double radius = z->thigh_radius_hip + contact * (z->thigh_radius_knee - z->thigh_radius_hip);
+    double s = (side * leg.root[0] - radius + overlap) / (contact * leg.upper_length);
+    double upper_dir[3] = {-side * s, -sqrt(1 - s * s), 0};
+    double knee_x = side * leg.root[0] - leg.upper_length * s;
+    double e = (knee_x - (z->ankle_radius - overlap)) / leg.lower_length;
+    double lower_dir[3] = {-side * e, -sqrt(1 - e * e), 0};
+    aim_limb(&leg, upper_dir, lower_dir, g);
+}
+
+/* Lowers the body so that the lower ankle keeps its construction height
+ * (the feet stay on the ground). */
+static void keep_feet_down(const mf_rig *construction, mf__synth_global_pose *g)
+{
+    mf_pose pose;
+    mf_rig posed;
+    mf__synth_global_to_pose(g, &pose);
+    mf_pose_apply_rig(construction, &pose, &posed);
+    double rise = HUGE_VAL;
+    for (int e = MF_END_LEFT_FOOT; e <= MF_END_RIGHT_FOOT; e++)
+        rise = fmin(rise, posed.ends[e][1] - construction->ends[e][1]);
+    g->translation[1] -= rise;
+}
+
+/* A stride: the left thigh 25 deg forward, the right 20 deg back, each knee
+ * bent 10 deg; the arms swing against the legs. */
+static void step_pose(mf__synth_global_pose *g)
+{
+    double identity[4];
+    mf_quat_identity(identity);
+    limb(g->rotations[MF_SEGMENT_LEFT_THIGH], identity, 25);
+    knee(g->rotations[MF_SEGMENT_LEFT_SHIN], g->rotations[MF_SEGMENT_LEFT_THIGH], 10);
+    limb(g->rotations[MF_SEGMENT_RIGHT_THIGH], identity, -20);
+    knee(g->rotations[MF_SEGMENT_RIGHT_SHIN], g->rotations[MF_SEGMENT_RIGHT_THIGH], 10);
+    limb(g->rotations[MF_SEGMENT_LEFT_UPPER_ARM], identity, -15);
+    limb(g->rotations[MF_SEGMENT_LEFT_FOREARM], g->rotations[MF_SEGMENT_LEFT_UPPER_ARM], 10);
+    limb(g->rotations[MF_SEGMENT_RIGHT_UPPER_ARM], identity, 15);
+    limb(g->rotations[MF_SEGMENT_RIGHT_FOREARM], g->rotations[MF_SEGMENT_RIGHT_UPPER_ARM], 15);
+}
+
+/* A crouch: the torso leans 30 deg forward, the thighs flex 65 deg, the
+ * knees bend 75 deg (the shins lean back 10 deg, so the feet stay nearly
+ * flat: the foot is part of the shin), the arms reach forward. */
+static void crouch_pose(mf__synth_global_pose *g)
+{
+    double identity[4];
+    mf_quat_identity(identity);
+    then_turn(g->rotations[MF_SEGMENT_TORSO], identity, AXIS_X, 30);
+    then_turn(g->rotations[MF_SEGMENT_HEAD], identity, AXIS_X, 15);
+    for (int side = 0; side < 2; side++) {
+        int thigh = side ? MF_SEGMENT_RIGHT_THIGH : MF_SEGMENT_LEFT_THIGH;
+        int upper = side ? MF_SEGMENT_RIGHT_UPPER_ARM : MF_SEGMENT_LEFT_UPPER_ARM;
+        limb(g->rotations[thigh], identity, 65);
+        knee(g->rotations[thigh + 1], g->rotations[thigh], 75);
+        limb(g->rotations[upper], identity, 40);
+        limb(g->rotations[upper + 1], g->rotations[upper], 20);
+    }
+}
+
+void mf__synth_start_evaluate(mf_synth_start_pose pose, const mf_rig *construction, const mf__synth_sizes *sizes,
+                              double H, mf__synth_global_pose *g)
+{
+    assert(construction && sizes && g);
+    for (int s = 0; s < MF_SEGMENT_COUNT; s++)
+        mf_quat_identity(g->rotations[s]);
+    mf_v3_set(g->translation, 0, 0, 0);
+    for (int side = 1; side >= -1; side -= 2) {
+        limb_points arm = limb_of(construction, 1, side);
+        switch (pose) {
+        case MF_SYNTH_START_STAND: break;
+        case MF_SYNTH_START_A: arm_out(&arm, side, 45, g); break;
+        case MF_SYNTH_START_T: arm_out(&arm, side, 90, g); break;
+        case MF_SYNTH_START_THIGHS: arm_out(&arm, side, thigh_touching_angle(construction, sizes, side), g); break;
+        case MF_SYNTH_START_HIPS: hands_on_hips(construction, sizes, H, side, g); break;
+        case MF_SYNTH_START_CROSSED: arms_crossed(construction, sizes, side, g); break;
+        case MF_SYNTH_START_TOGETHER: legs_together(construction, sizes, side, g); break;
+        case MF_SYNTH_START_STEP:
+        case MF_SYNTH_START_CROUCH: break; /* both sides at once, below */
+        default: assert(0 && "unknown start pose");
+        }
+    }
+    if (pose == MF_SYNTH_START_STEP)
+        step_pose(g);
+    if (pose == MF_SYNTH_START_CROUCH)
+        crouch_pose(g);
+    keep_feet_down(construction, g);
+}
+
+void mf__synth_compose(const mf__synth_global_pose *start, const mf__synth_global_pose *motion,
+                       mf__synth_global_pose *out)
+{
+    assert(start && motion && out && out != start && out != motion);
+    mf_quat_multiply(out->rotations[MF_SEGMENT_TORSO], motion->rotations[MF_SEGMENT_TORSO],
+                     start->rotations[MF_SEGMENT_TORSO]);
+    /* Parents come before their children in the segment order. */
+    for (int s = 1; s < MF_SEGMENT_COUNT; s++) {
+        int p = mf_segment_parent(s);
+        double inverse[4], start_local[4], motion_local[4], r[4];
+        mf_quat_conjugate(inverse, start->rotations[p]);
+        mf_quat_multiply(start_local, inverse, start->rotations[s]);
+        mf_quat_conjugate(inverse, motion->rotations[p]);
+        mf_quat_multiply(motion_local, inverse, motion->rotations[s]);
+        mf_quat_multiply(r, out->rotations[p], start_local);
+        mf_quat_multiply(out->rotations[s], r, motion_local);
+        mf_quat_normalize(out->rotations[s]);
+    }
+    mf_v3_add(out->translation, motion->translation, start->translation);
+}
