@@ -917,22 +917,36 @@ static void test_outfits_cover_the_body(void **state)
     }
 }
 
-/* The skirt swings with a lag: in the dance its axis follows the raised thigh some frames later, so
- * the same point in front of the knees is inside the skirt at a later frame than the knee comes up. */
+/* The skirt swings with a lag: in the dance the left thigh comes up to its highest at a quarter of
+ * the clip (frame 10 of 40) and down again, symmetrically; the skirt's axis follows the thighs' mean
+ * direction two frames late, so its back edge (behind the legs, where only the skirt is) comes
+ * farthest forward after frame 10, not at it. */
 static void test_the_skirt_follows_the_thighs_late(void **state)
 {
     (void)state;
     mf_synth *dress = make_dressed(MF_SYNTH_MOTION_DANCE, MF_SYNTH_START_STAND, MF_SYNTH_OUTFIT_DRESS, 40, 64,
                                    MF_SYNTH_BUILD_AVERAGE);
-    /* Half way up the skirt's hem region, far forward: reached only when the skirt tilts forward. */
-    int first_inside = -1;
-    for (int f = 0; f < 20 && first_inside < 0; f++) {
-        double p[3] = {0, 0.33 * 1.7, 0.22 * 1.7};
-        if (mf_synth_field(dress, f, p, NULL) < 0)
-            first_inside = f;
+    int latest = -1;
+    double most_forward = -HUGE_VAL;
+    for (int f = 4; f <= 16; f++) {
+        /* The back edge along the midline at 0.26 H, walking back from z = 0 (beyond the front when
+         * the skirt has swung off that point altogether). */
+        double z = 0, p[3] = {0, 0.26 * 1.7, 0};
+        if (mf_synth_field(dress, f, p, NULL) > 0)
+            z = 1;
+        else
+            for (; z > -0.5; z -= 0.002) {
+                p[2] = z;
+                if (mf_synth_field(dress, f, p, NULL) > 0)
+                    break;
+            }
+        if (z > most_forward) {
+            most_forward = z;
+            latest = f;
+        }
     }
-    /* The left thigh is most raised at a quarter of the clip (frame 10); the skirt trails it. */
-    assert_true(first_inside > 2);
+    if (latest < 11 || latest > 13)
+        fail_msg("the skirt's back edge comes farthest forward at frame %d, not 11..13", latest);
     mf_synth_free(dress);
 }
 

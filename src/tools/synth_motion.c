@@ -418,13 +418,15 @@ void mf__synth_compose(const mf__synth_global_pose *start, const mf__synth_globa
     /* Parents come before their children in the segment order. */
     for (int s = 1; s < MF_SEGMENT_COUNT; s++) {
         int p = mf_segment_parent(s);
-        double inverse[4], start_local[4], motion_local[4], r[4];
+        double inverse[4], start_local[4], motion_local[4], local[4];
         mf_quat_conjugate(inverse, start->rotations[p]);
         mf_quat_multiply(start_local, inverse, start->rotations[s]);
         mf_quat_conjugate(inverse, motion->rotations[p]);
         mf_quat_multiply(motion_local, inverse, motion->rotations[s]);
-        mf_quat_multiply(r, out->rotations[p], start_local);
-        mf_quat_multiply(out->rotations[s], r, motion_local);
+        /* The motion's turn first, in the construction frame (a flexion stays a flexion of the
+         * posed limb), then the start pose's. */
+        mf_quat_multiply(local, start_local, motion_local);
+        mf_quat_multiply(out->rotations[s], out->rotations[p], local);
         mf_quat_normalize(out->rotations[s]);
     }
     mf_v3_add(out->translation, motion->translation, start->translation);

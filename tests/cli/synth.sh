@@ -43,6 +43,33 @@ grep -q "the earlier sequence there is replaced" "$tmp/err" || fail "no word tha
     fail "a shorter sequence left the earlier one's frames: $(cd "$tmp/a" && echo frame_*.ply)"
 [ "$(jq '.frames | length' "$tmp/a/joints.json")" -eq 2 ] || fail "joints.json is not the new sequence's"
 
+# A start pose and an outfit: frame 0 in the pose (a T-pose: the wrists level with the
+# shoulders in rig.json), the dress part of one closed surface, the truth the body's.
+expect 0 "t-pose in a dress" "$cli" synth --pose t-pose --outfit dress --frames 3 --resolution 48 -o "$tmp/t"
+for f in frame_0000.ply frame_0002.ply rig.json labels.txt joints.json; do
+    [ -s "$tmp/t/$f" ] || fail "t-pose: $f missing"
+done
+[ -s "$tmp/out" ] && fail "t-pose: something on stdout without -v"
+level=$(jq '(.joints.left_shoulder[1] - .ends.left_hand[1]) | fabs < 0.01' "$tmp/t/rig.json" 2>/dev/null)
+[ "$level" = "true" ] || fail "t-pose: the left wrist is not level with the shoulder in rig.json: $(cat "$tmp/t/rig.json")"
+cmp -s "$tmp/t/rig.json" "$tmp/a/rig.json" && fail "t-pose: the same rig as the default pose"
+expect 0 "info on the dressed frames" "$cli" info "$tmp/t"/frame_000*.ply
+[ "$(grep -c 'closed          yes' "$tmp/out")" -eq 3 ] || fail "every dressed frame is closed"
+[ "$(grep -c 'components      1$' "$tmp/out")" -eq 3 ] || fail "every dressed frame is one component"
+expect 0 "t-pose bare" "$cli" synth -q --pose t-pose --frames 3 --resolution 48 -o "$tmp/tb"
+cmp -s "$tmp/t/joints.json" "$tmp/tb/joints.json" || fail "the dress changes the true joints"
+cmp -s "$tmp/t/frame_0001.ply" "$tmp/tb/frame_0001.ply" && fail "the dress does not change the surface"
+expect 0 "help lists the poses and outfits" "$cli" synth --help
+grep -q -- "--pose NAME .*default: stand" "$tmp/out" || fail "help gives --pose and its default"
+grep -q -- "--outfit NAME .*default: none" "$tmp/out" || fail "help gives --outfit and its default"
+grep -q "crouch" "$tmp/out" || fail "help lists the pose names"
+expect 1 "unknown pose" "$cli" synth --pose sitting -o "$tmp/x"
+grep -q "midframe: error: unknown pose 'sitting' (stand, a-pose, t-pose, thighs, hips, crossed, together, step, crouch)" \
+    "$tmp/err" || fail "unknown pose message: $(cat "$tmp/err")"
+expect 1 "unknown outfit" "$cli" synth --outfit kilt -o "$tmp/x"
+grep -q "midframe: error: unknown outfit 'kilt' (none, dress, coat)" "$tmp/err" || fail "unknown outfit message"
+[ -e "$tmp/x" ] && fail "a usage error created the output folder"
+
 expect 1 "unknown motion" "$cli" synth --motion jump -o "$tmp/x"
 grep -q "midframe: error: unknown motion 'jump'" "$tmp/err" || fail "unknown motion message"
 expect 1 "bad build" "$cli" synth --build fat -o "$tmp/x"
