@@ -299,7 +299,7 @@ static void hands_on_hips(const mf_rig *rig, const mf__synth_sizes *z, double H,
 static void arms_crossed(const mf_rig *rig, const mf__synth_sizes *z, int side, mf__synth_global_pose *g)
 {
     limb_points arm = limb_of(rig, 1, side);
-    double upper_dir[3] = {side * 0.02, -0.16, 0.11}, lower_dir[3] = {-side * 0.90, 0.22, 0.05};
+    double upper_dir[3] = {side * 0.02, -0.13, 0.17}, lower_dir[3] = {-side * 0.90, 0.22, 0.05};
     mf_v3_normalize(upper_dir);
     mf_v3_normalize(lower_dir);
     /* Where the forearm crosses x = 0, and its offset in depth there. */
