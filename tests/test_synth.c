@@ -635,11 +635,112 @@ static void assert_joints_inside(const mf_synth *synth, int frame, const mf_rig 
             fail_msg("%s: end %s outside the body", what, mf_end_name(e));
 }
 
+/* Hands on the hips: elbows out, each hand joined to the body, a hole inside each arm's loop. */
+static void assert_hands_on_hips(const mf_synth *synth, const mf_rig *r, const char *what)
+{
+    const double H = 1.7;
+    for (int side = 1; side >= -1; side -= 2) {
+        const double *shoulder = r->joints[side > 0 ? MF_JOINT_LEFT_SHOULDER : MF_JOINT_RIGHT_SHOULDER];
+        const double *elbow = r->joints[side > 0 ? MF_JOINT_LEFT_ELBOW : MF_JOINT_RIGHT_ELBOW];
+        const double *wrist = r->ends[side > 0 ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND];
+        assert_true(side * (elbow[0] - shoulder[0]) > 0.06 * H);
+        double hand[3], mid[3];
+        hand_centre(r, side, hand);
+        double centre[3] = {0, hand[1], hand[2]};
+        if (!(field_along(synth, 0, hand, centre) < 0))
+            fail_msg("%s: the hand is off the hip (%g)", what, field_along(synth, 0, hand, centre));
+        for (int a = 0; a < 3; a++)
+            mid[a] = (shoulder[a] + elbow[a] + wrist[a]) / 3;
+        assert_true(mf_synth_field(synth, 0, mid, NULL) > 0);
+    }
+}
+
+/* Arms straight down, each wrist within 1.5 hip radii of its thigh's axis, the hand joined to it. */
+static void assert_hands_on_thighs(const mf_synth *synth, const mf_rig *r, const char *what)
+{
+    const double H = 1.7;
+    for (int side = 1; side >= -1; side -= 2) {
+        const double *hip = r->joints[side > 0 ? MF_JOINT_LEFT_HIP : MF_JOINT_RIGHT_HIP];
+        const double *knee = r->joints[side > 0 ? MF_JOINT_LEFT_KNEE : MF_JOINT_RIGHT_KNEE];
+        const double *wrist = r->ends[side > 0 ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND];
+        double hand[3], near[3];
+        nearest_on_segment(hip, knee, wrist, near);
+        assert_true(mf_v3_distance(near, wrist) < 1.5 * 0.045 * H);
+        hand_centre(r, side, hand);
+        nearest_on_segment(hip, knee, hand, near);
+        if (!(field_along(synth, 0, hand, near) < 0))
+            fail_msg("%s: the hand does not touch the thigh (%g)", what, field_along(synth, 0, hand, near));
+    }
+}
+
+/* Each wrist past the midline; the forearms touch where they cross, in front of the chest. */
+static void assert_forearms_crossed(const mf_synth *synth, const mf_rig *r)
+{
+    const double H = 1.7;
+    assert_true(r->ends[MF_END_LEFT_HAND][0] < 0 && r->ends[MF_END_RIGHT_HAND][0] > 0);
+    double best = HUGE_VAL, a_best[3] = {0}, b_best[3] = {0}, mid[3];
+    for (int i = 0; i <= 50; i++) {
+        double a[3], b[3];
+        mf_v3_lerp(a, r->joints[MF_JOINT_LEFT_ELBOW], r->ends[MF_END_LEFT_HAND], i / 50.0);
+        nearest_on_segment(r->joints[MF_JOINT_RIGHT_ELBOW], r->ends[MF_END_RIGHT_HAND], a, b);
+        if (mf_v3_distance(a, b) < best) {
+            best = mf_v3_distance(a, b);
+            mf_v3_copy(a_best, a);
+            mf_v3_copy(b_best, b);
+        }
+    }
+    assert_true(best < 2 * 0.018 * H);
+    mf_v3_lerp(mid, a_best, b_best, 0.5);
+    assert_true(mf_synth_field(synth, 0, mid, NULL) < 0);
+    assert_true(a_best[2] > 0.06 * H && b_best[2] > 0.06 * H);
+}
+
+/* Legs together: the ankles close, joined between the legs from half way down the thighs to them. */
+static void assert_legs_together(const mf_synth *synth, const mf_rig *r, const char *what)
+{
+    assert_true(mf_v3_distance(r->ends[MF_END_LEFT_FOOT], r->ends[MF_END_RIGHT_FOOT]) < 2 * 0.020 * 1.7);
+    for (int i = 0; i <= 10; i++) {
+        double t = i / 10.0, left[3], right[3], mid[3];
+        if (t < 0.5) {
+            mf_v3_lerp(left, r->joints[MF_JOINT_LEFT_HIP], r->joints[MF_JOINT_LEFT_KNEE], 0.5 + t);
+            mf_v3_lerp(right, r->joints[MF_JOINT_RIGHT_HIP], r->joints[MF_JOINT_RIGHT_KNEE], 0.5 + t);
+        } else {
+            mf_v3_lerp(left, r->joints[MF_JOINT_LEFT_KNEE], r->ends[MF_END_LEFT_FOOT], 2 * (t - 0.5));
+            mf_v3_lerp(right, r->joints[MF_JOINT_RIGHT_KNEE], r->ends[MF_END_RIGHT_FOOT], 2 * (t - 0.5));
+        }
+        mf_v3_lerp(mid, left, right, 0.5);
+        if (!(mf_synth_field(synth, 0, mid, NULL) < 0))
+            fail_msg("%s: a gap between the legs at %d/10", what, i);
+    }
+}
+
+/* The step's and the crouch's angles; the crouch's feet on the ground. */
+static void assert_leg_angles(mf_synth_start_pose pose, const mf_rig *r)
+{
+    const double H = 1.7, down[3] = {0, -1, 0}, up[3] = {0, 1, 0};
+    double thigh[3], shin[3], back[3], spine[3];
+    bone(thigh, r->joints[MF_JOINT_LEFT_HIP], r->joints[MF_JOINT_LEFT_KNEE]);
+    bone(shin, r->joints[MF_JOINT_LEFT_KNEE], r->ends[MF_END_LEFT_FOOT]);
+    if (pose == MF_SYNTH_START_STEP) {
+        bone(back, r->joints[MF_JOINT_RIGHT_HIP], r->joints[MF_JOINT_RIGHT_KNEE]);
+        assert_true(thigh[2] > 0 && fabs(angle_between(thigh, down) - 25) < 3);
+        assert_true(back[2] < 0 && fabs(angle_between(back, down) - 20) < 3);
+        assert_true(angle_between(thigh, shin) > 5 && angle_between(thigh, shin) < 20);
+        return;
+    }
+    double knee_bend = angle_between(thigh, shin);
+    assert_true(knee_bend > 60 && knee_bend < 90);
+    bone(spine, r->joints[MF_JOINT_TORSO_CENTER], r->joints[MF_JOINT_NECK]);
+    assert_true(spine[2] > 0 && fabs(angle_between(spine, up) - 30) < 3);
+    /* Feet on the ground: the ankles as high as standing (0.039 H). */
+    assert_true(fabs(fmin(r->ends[MF_END_LEFT_FOOT][1], r->ends[MF_END_RIGHT_FOOT][1]) - 0.039 * H) < 0.003 * H);
+}
+
 /* What each pose promises, on frame 0's rig (H = 1.7 m). */
 static void assert_pose_shape(const mf_synth *synth, mf_synth_start_pose pose, const mf_rig *r, const char *what)
 {
     const double H = 1.7, down[3] = {0, -1, 0};
-    double upper[3], fore[3], thigh[3], shin[3], hand[3], near[3], mid[3], back[3];
+    double upper[3], fore[3];
     bone(upper, r->joints[MF_JOINT_LEFT_SHOULDER], r->joints[MF_JOINT_LEFT_ELBOW]);
     bone(fore, r->joints[MF_JOINT_LEFT_ELBOW], r->ends[MF_END_LEFT_HAND]);
     switch (pose) {
@@ -653,90 +754,13 @@ static void assert_pose_shape(const mf_synth *synth, mf_synth_start_pose pose, c
         break;
     case MF_SYNTH_START_THIGHS:
         assert_true(angle_between(upper, down) < 5 && angle_between(upper, fore) < 0.5);
-        for (int side = 1; side >= -1; side -= 2) {
-            /* The wrist within 1.5 hip radii of the thigh's axis; the hand's centre joined to it. */
-            const double *hip = r->joints[side > 0 ? MF_JOINT_LEFT_HIP : MF_JOINT_RIGHT_HIP];
-            const double *knee = r->joints[side > 0 ? MF_JOINT_LEFT_KNEE : MF_JOINT_RIGHT_KNEE];
-            nearest_on_segment(hip, knee, r->ends[side > 0 ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND], near);
-            assert_true(mf_v3_distance(near, r->ends[side > 0 ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND]) < 1.5 * 0.045 * H);
-            hand_centre(r, side, hand);
-            nearest_on_segment(hip, knee, hand, near);
-            if (!(field_along(synth, 0, hand, near) < 0))
-                fail_msg("%s: the hand does not touch the thigh (%g)", what, field_along(synth, 0, hand, near));
-        }
+        assert_hands_on_thighs(synth, r, what);
         break;
-    case MF_SYNTH_START_HIPS:
-        for (int side = 1; side >= -1; side -= 2) {
-            const double *shoulder = r->joints[side > 0 ? MF_JOINT_LEFT_SHOULDER : MF_JOINT_RIGHT_SHOULDER];
-            const double *elbow = r->joints[side > 0 ? MF_JOINT_LEFT_ELBOW : MF_JOINT_RIGHT_ELBOW];
-            const double *wrist = r->ends[side > 0 ? MF_END_LEFT_HAND : MF_END_RIGHT_HAND];
-            assert_true(side * (elbow[0] - shoulder[0]) > 0.06 * H); /* elbows out */
-            hand_centre(r, side, hand);
-            double centre[3] = {0, hand[1], hand[2]};
-            if (!(field_along(synth, 0, hand, centre) < 0)) /* the hand on the body */
-                fail_msg("%s: the hand is off the hip (%g)", what, field_along(synth, 0, hand, centre));
-            /* A hole inside the loop of upper arm, forearm and torso. */
-            for (int a = 0; a < 3; a++)
-                mid[a] = (shoulder[a] + elbow[a] + wrist[a]) / 3;
-            assert_true(mf_synth_field(synth, 0, mid, NULL) > 0);
-        }
-        break;
-    case MF_SYNTH_START_CROSSED: {
-        /* Each wrist past the midline, in front of the chest; the forearms touch where they cross. */
-        assert_true(r->ends[MF_END_LEFT_HAND][0] < 0 && r->ends[MF_END_RIGHT_HAND][0] > 0);
-        double best = HUGE_VAL, a_best[3] = {0}, b_best[3] = {0};
-        for (int i = 0; i <= 50; i++) {
-            double a[3], b[3];
-            mf_v3_lerp(a, r->joints[MF_JOINT_LEFT_ELBOW], r->ends[MF_END_LEFT_HAND], i / 50.0);
-            nearest_on_segment(r->joints[MF_JOINT_RIGHT_ELBOW], r->ends[MF_END_RIGHT_HAND], a, b);
-            if (mf_v3_distance(a, b) < best) {
-                best = mf_v3_distance(a, b);
-                mf_v3_copy(a_best, a);
-                mf_v3_copy(b_best, b);
-            }
-        }
-        assert_true(best < 2 * 0.018 * H);
-        mf_v3_lerp(mid, a_best, b_best, 0.5);
-        assert_true(mf_synth_field(synth, 0, mid, NULL) < 0);
-        assert_true(a_best[2] > 0.06 * H && b_best[2] > 0.06 * H);
-        break;
-    }
-    case MF_SYNTH_START_TOGETHER:
-        assert_true(mf_v3_distance(r->ends[MF_END_LEFT_FOOT], r->ends[MF_END_RIGHT_FOOT]) < 2 * 0.020 * H);
-        /* Joined between the legs from half way down the thighs to the ankles. */
-        for (int i = 0; i <= 10; i++) {
-            double t = i / 10.0, left[3], right[3];
-            if (t < 0.5) {
-                mf_v3_lerp(left, r->joints[MF_JOINT_LEFT_HIP], r->joints[MF_JOINT_LEFT_KNEE], 0.5 + t);
-                mf_v3_lerp(right, r->joints[MF_JOINT_RIGHT_HIP], r->joints[MF_JOINT_RIGHT_KNEE], 0.5 + t);
-            } else {
-                mf_v3_lerp(left, r->joints[MF_JOINT_LEFT_KNEE], r->ends[MF_END_LEFT_FOOT], 2 * (t - 0.5));
-                mf_v3_lerp(right, r->joints[MF_JOINT_RIGHT_KNEE], r->ends[MF_END_RIGHT_FOOT], 2 * (t - 0.5));
-            }
-            mf_v3_lerp(mid, left, right, 0.5);
-            if (!(mf_synth_field(synth, 0, mid, NULL) < 0))
-                fail_msg("%s: a gap between the legs at %d/10", what, i);
-        }
-        break;
+    case MF_SYNTH_START_HIPS: assert_hands_on_hips(synth, r, what); break;
+    case MF_SYNTH_START_CROSSED: assert_forearms_crossed(synth, r); break;
+    case MF_SYNTH_START_TOGETHER: assert_legs_together(synth, r, what); break;
     case MF_SYNTH_START_STEP:
-        bone(thigh, r->joints[MF_JOINT_LEFT_HIP], r->joints[MF_JOINT_LEFT_KNEE]);
-        bone(back, r->joints[MF_JOINT_RIGHT_HIP], r->joints[MF_JOINT_RIGHT_KNEE]);
-        assert_true(thigh[2] > 0 && fabs(angle_between(thigh, down) - 25) < 3);
-        assert_true(back[2] < 0 && fabs(angle_between(back, down) - 20) < 3);
-        bone(shin, r->joints[MF_JOINT_LEFT_KNEE], r->ends[MF_END_LEFT_FOOT]);
-        assert_true(angle_between(thigh, shin) > 5 && angle_between(thigh, shin) < 20);
-        break;
-    case MF_SYNTH_START_CROUCH: {
-        bone(thigh, r->joints[MF_JOINT_LEFT_HIP], r->joints[MF_JOINT_LEFT_KNEE]);
-        bone(shin, r->joints[MF_JOINT_LEFT_KNEE], r->ends[MF_END_LEFT_FOOT]);
-        double knee_bend = angle_between(thigh, shin), spine[3], up[3] = {0, 1, 0};
-        assert_true(knee_bend > 60 && knee_bend < 90);
-        bone(spine, r->joints[MF_JOINT_TORSO_CENTER], r->joints[MF_JOINT_NECK]);
-        assert_true(spine[2] > 0 && fabs(angle_between(spine, up) - 30) < 3);
-        /* Feet on the ground: the ankles as high as standing (0.039 H). */
-        assert_true(fabs(fmin(r->ends[MF_END_LEFT_FOOT][1], r->ends[MF_END_RIGHT_FOOT][1]) - 0.039 * H) < 0.003 * H);
-        break;
-    }
+    case MF_SYNTH_START_CROUCH: assert_leg_angles(pose, r); break;
     default: break;
     }
 }
@@ -791,8 +815,7 @@ static void test_start_pose_contacts_hold_for_every_build(void **state)
             char what[64];
             snprintf(what, sizeof what, "%s, %s build", mf_synth_start_pose_name(touching[i]),
                      mf_synth_build_name((mf_synth_build)b));
-            if (touching[i] != MF_SYNTH_START_CROSSED) /* the crossing's depth is for the average build */
-                assert_pose_shape(synth, touching[i], &rig, what);
+            assert_pose_shape(synth, touching[i], &rig, what);
             mf_mesh *mesh = make_frame(synth, 0, NULL);
             assert_closed_oriented(mesh, what, 0);
             mf_mesh_free(mesh);

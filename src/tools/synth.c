@@ -11,7 +11,14 @@
  *   0.285 H, ankle 0.039 H, biacromial width 0.259 H, foot 0.152 H). Limb
  *   pieces meet in spheres centred on the joints, so a bent limb stays closed.
  * - Kinematics: exactly the tracker's (body.c, Eq. 1 of the paper), 33 DOF;
- *   the motions are in synth_motion.c.
+ *   the motions and the start poses are in synth_motion.c: frame 0 is the
+ *   start pose, and the motion plays from it.
+ * - Clothing: more implicit pieces in the same smooth union, so the surface
+ *   stays one closed mesh: a coat (thicker copies of the torso and arm
+ *   pieces, fixed to their segments) or a dress (a capped cone, Quilez's
+ *   exact distance, hanging from the pelvis along the thighs' mean direction
+ *   of a moment earlier: cloth lags the legs). Clothing never changes the
+ *   true joints, and never labels a vertex: the body part under it does.
  * - Surface: marching cubes (marching_cubes.c) on a grid of H / resolution
  *   cells, shifted by a random sub-cell offset per frame. Ambiguous faces
  *   are resolved by the asymptotic decider (Nielson and Hamann 1991), so the

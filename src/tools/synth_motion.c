@@ -2,7 +2,11 @@
  * on the spot and a dance, each a closed-form function of the clip's phase
  * giving every segment's global rotation and the torso translation relative
  * to the construction pose (the arms, for one, rise 120 degrees from the
- * sides). */
+ * sides); and the start poses (frame 0's pose: A, T, arms on the thighs, hands
+ * on hips, arms crossed, legs together, a step, a crouch), with the rule that
+ * plays a motion from one: the motion's turn of each segment relative to its
+ * parent is applied in the start pose's frame, as a joint's angles are in a
+ * skeleton's forward kinematics. */
 #include <assert.h>
 #include <math.h>
 #include <string.h>
