@@ -43,7 +43,7 @@ typedef enum mf_synth_start_pose {
     MF_SYNTH_START_THIGHS,       /* arms straight down, hands touching the thighs */
     MF_SYNTH_START_HIPS,         /* hands on the hips, elbows out (arm and torso form a loop) */
     MF_SYNTH_START_CROSSED,      /* forearms crossed in front of the chest */
-    MF_SYNTH_START_TOGETHER,     /* legs together, touching from hip to ankle */
+    MF_SYNTH_START_TOGETHER,     /* legs together, touching from half way down the thighs to the ankles */
     MF_SYNTH_START_STEP,         /* one leg forward, one back, as in a stride */
     MF_SYNTH_START_CROUCH,       /* knees and hips bent, torso leaning forward */
     MF_SYNTH_START_COUNT
