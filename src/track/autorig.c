@@ -540,6 +540,8 @@ static void point_at_share(const limb_path *p, double t, double out[3])
 #define NECK_SHARE 0.145
 #define HEAD_TOP_SHARE 0.9
 #define PELVIS_SHARE 0.12
+/* Below this share of the trunk above the shoulders, there is no head. */
+#define HEADLESS_SHARE 0.3
 
 typedef struct limb_joints {
     double end[3], middle[3], root[3]; /* wrist/ankle, elbow/knee, shoulder/hip (voxels) */
@@ -726,16 +728,37 @@ static void place_arm(const mf__autorig_volume *v, const limb_path *p, limb_join
     find_shoulder(v, p, out->middle, entry, out->root);
 }
 
-static void place_leg(const limb_path *p, limb_joints *out)
+/* The hip's corner: the last of the best four-chord fit (foot, shin,
+ * thigh, and the turn in towards the other leg). */
+static int hip_corner(const limb_path *p)
+{
+    int c[3];
+    fit_polyline(p, 4, 4, c);
+    return c[2];
+}
+
+/* The index of the leg's path whose height along up is nearest `level`,
+ * in its upper part (the thigh). */
+static int index_at_level(const limb_path *p, const double up[3], double level)
+{
+    int best = p->count - 1;
+    double best_d = DBL_MAX;
+    for (int k = (int)lround(0.4 * (p->count - 1)); k < p->count; k++) {
+        double d = fabs(mf_v3_dot(p->points[k], up) - level);
+        if (d < best_d) {
+            best_d = d;
+            best = k;
+        }
+    }
+    return best;
+}
+
+/* A leg, with its hip at index hip of the path. */
+static void place_leg(const limb_path *p, int hip, limb_joints *out)
 {
     double turn;
     memset(out, 0, sizeof *out);
     mf_v3_copy(out->tip, p->points[0]);
-    /* The hip: the last corner of the best four-chord fit (foot, shin,
-     * thigh, and the turn in towards the other leg). */
-    int c[3];
-    fit_polyline(p, 4, 4, c);
-    int hip = c[2];
     mf_v3_copy(out->root, p->points[hip]);
     /* The ankle: where the foot turns into the shin. */
     int ankle = corner_between(p, 0, (int)lround(0.5 * hip), MIN_ANKLE_TURN, &turn);
@@ -745,6 +768,17 @@ static void place_leg(const limb_path *p, limb_joints *out)
     }
     mf_v3_copy(out->end, p->points[ankle]);
     out->middle_unsure = place_middle(p, ankle, hip, KNEE_SHARE, MIN_KNEE_TURN, out->middle, &out->bend);
+}
+
+/* Both legs: the hips level with each other (the pelvis is one rigid
+ * piece) at the mean height of the two legs' hip corners. */
+static void place_legs(const limb_path legs[2], const double up[3], limb_joints out[2])
+{
+    double level = 0;
+    for (int i = 0; i < 2; i++)
+        level += 0.5 * mf_v3_dot(legs[i].points[hip_corner(&legs[i])], up);
+    for (int i = 0; i < 2; i++)
+        place_leg(&legs[i], index_at_level(&legs[i], up, level), &out[i]);
 }
 
 /* The point of a path (from its tip down) at a height along up: the first
@@ -908,26 +942,33 @@ static void place_head_top(const mf__autorig_volume *v, const double neck[3], co
 
 static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
 {
-    limb_path *path = malloc(sizeof *path);
+    limb_path *path = malloc(3 * sizeof *path), *legs = path + 1;
     if (!path)
         return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
     uint32_t legs_meet = meeting_voxel(st, st->ext[st->feet[0]].voxel, st->ext[st->feet[1]].voxel);
     uint32_t arms_meet = meeting_voxel(st, st->ext[st->hands[0]].voxel, st->ext[st->hands[1]].voxel);
     for (int i = 0; i < 2; i++) {
-        trace_path(st, st->ext[st->feet[i]].voxel, legs_meet, path);
-        place_leg(path, &b->legs[i]);
+        trace_path(st, st->ext[st->feet[i]].voxel, legs_meet, &legs[i]);
         trace_path(st, st->ext[st->hands[i]].voxel, arms_meet, path);
         place_arm(st->v, path, &b->arms[i]);
     }
+    place_legs(legs, b->up, b->legs);
     b->radius = 0.5 * (st->ext[st->feet[0]].radius + st->ext[st->feet[1]].radius);
     /* The neck and the head: along the head's path, by height. */
     trace_path(st, st->ext[st->head].voxel, st->root, path);
     double top = mf_v3_dot(path->points[0], b->up);
     double shoulders = 0.5 * (mf_v3_dot(b->arms[0].root, b->up) + mf_v3_dot(b->arms[1].root, b->up));
     point_at_height(path, b->up, shoulders + NECK_SHARE * (top - shoulders), b->neck);
-    place_head_top(st->v, b->neck, b->up, top, b->head_top);
     double hips[3];
     mf_v3_lerp(hips, b->legs[0].root, b->legs[1].root, 0.5);
+    /* A head rises 0.45 to 1.2 trunks above the shoulders (the synthetic
+     * body 0.5, CesiumMan's large one 1.15); a body cut at the neck, 0.2. */
+    double trunk = shoulders - mf_v3_dot(hips, b->up);
+    b->headless = trunk > 0 && top - shoulders < HEADLESS_SHARE * trunk;
+    if (b->headless)
+        point_at_share(path, 1.0 / (path->count - 1), b->head_top); /* the neck's end */
+    else
+        place_head_top(st->v, b->neck, b->up, top, b->head_top);
     mf_v3_lerp(b->pelvis, hips, b->neck, PELVIS_SHARE);
     free(path);
     return MF_OK;
@@ -1006,6 +1047,7 @@ static void write_result(const rig_state *st, const body_joints *b, int left_fir
     mf_v3_copy(out->facing, b->front);
     out->height = extent_along(v, b->up);
     out->headless = b->headless;
+    out->end_unsure[MF_END_HEAD_TOP] = (uint8_t)b->headless;
 }
 
 static mf_status no_person(const rig_state *st, mf_error *err)
