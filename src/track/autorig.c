@@ -126,6 +126,7 @@ typedef struct extremity {
     uint32_t voxel;
     double reach;        /* geodesic distance from the deepest voxel */
     double radius;       /* median depth along the limb's distal half */
+    double prominence;   /* geodesic distance to the centre and the extremities before it */
 } extremity;
 
 typedef struct rig_state {
@@ -186,6 +187,7 @@ static mf_status find_extremities(rig_state *st, mf_error *err)
             break;
         st->ext[st->count].voxel = e;
         st->ext[st->count].reach = st->plain[e];
+        st->ext[st->count].prominence = to_set[e];
         st->count++;
         s = mf__autorig_paths(v, e, 0, to_set, NULL, err);
         if (s != MF_OK)
@@ -355,64 +357,84 @@ static void assign_extremities(rig_state *st)
     }
 }
 
-/* In the upper body's trio, the arms are the most alike pair and the head
- * the one left over. */
-static void choose_head(rig_state *st, const int trio[3])
+/* What a person's extremities look like, as a score for one labelling:
+ * the head thicker than the hands, the legs thicker than the arms and
+ * reaching farther from the centre, the two arms alike. Shares of the
+ * largest radius and reach; it breaks the medial tree's ties and its
+ * mistakes where a hand touches a thigh (the hand's path then runs down
+ * the leg). */
+#define HEAD_WEIGHT 0.5
+#define LEGS_WEIGHT 0.3
+#define REACH_WEIGHT 0.3
+#define ALIKE_WEIGHT 0.3
+static double body_prior(const rig_state *st, int head, const int hands[2], int foot_a, int foot_b, double reach)
 {
-    double reach = 0, radius = 0, best = DBL_MAX;
-    for (int i = 0; i < 3; i++) {
-        reach = fmax(reach, st->ext[trio[i]].reach);
-        radius = fmax(radius, st->ext[trio[i]].radius);
-    }
-    for (int i = 0; i < 3; i++) {
-        int a = trio[(i + 1) % 3], b = trio[(i + 2) % 3];
-        double d = unlike(&st->ext[a], &st->ext[b], reach, radius);
-        if (d < best) {
-            best = d;
-            st->head = trio[i];
-            st->hands[0] = a < b ? a : b;
-            st->hands[1] = a < b ? b : a;
-        }
-    }
+    const extremity *e = st->ext;
+    double radius = 0;
+    for (int i = 0; i < st->count && i < 5; i++)
+        radius = fmax(radius, e[i].radius);
+    radius = fmax(radius, 1.0);
+    double head_term = (e[head].radius - fmax(e[hands[0]].radius, e[hands[1]].radius)) / radius;
+    double legs_term = (e[foot_a].radius + e[foot_b].radius - e[hands[0]].radius - e[hands[1]].radius) / (2 * radius);
+    double reach_term = (e[foot_a].reach + e[foot_b].reach - e[hands[0]].reach - e[hands[1]].reach) / (2 * reach);
+    double arms = unlike(&e[hands[0]], &e[hands[1]], reach, radius);
+    return HEAD_WEIGHT * head_term + LEGS_WEIGHT * legs_term + REACH_WEIGHT * reach_term - ALIKE_WEIGHT * arms;
 }
 
-/* The same by the medial tree: from the body's centre (between the pelvis
- * and the chest) the legs share the path up from the crotch, and the arms
- * and the head the path down from the upper chest, while an arm and a leg
- * part at once. So the split of the five into a pair and a trio that
- * share the most within and the least across is legs and upper body; in
- * the trio, the head is the one nearest the centre. Returns 0 (nothing
- * set) when no split shares more within than across. */
+/* Candidates for the five: the most prominent extremities. Letting in the
+ * sixth and seventh (to pass over an extra object such as a ball held in
+ * both hands) chose elbows and heels over hands and feet in the measured
+ * cases, so only five are tried for now. */
+#define MAX_CANDIDATES 5
+
+/* The legs, the arms and the head by the medial tree: from the body's
+ * centre (between the pelvis and the chest) the legs share the path up
+ * from the crotch, and the arms and the head the path down from the upper
+ * chest, while an arm and a leg part at once. So among the candidates, the
+ * pair and trio that share the most within and the least across (with the
+ * most alike arms) are the legs and the upper body; in the trio, the arms
+ * are the most alike pair. Returns 0 (nothing set) when no split shares
+ * more within than across. */
 static int assign_by_tree(rig_state *st)
 {
-    double shared[5][5];
-    for (int a = 0; a < 5; a++)
-        for (int b = a + 1; b < 5; b++)
+    int n = st->count < MAX_CANDIDATES ? st->count : MAX_CANDIDATES;
+    double shared[MAX_CANDIDATES][MAX_CANDIDATES], reach = 0;
+    for (int a = 0; a < n; a++) {
+        reach = fmax(reach, st->ext[a].reach);
+        for (int b = a + 1; b < n; b++)
             shared[a][b] = shared[b][a] = st->plain[meeting_voxel(st, st->ext[a].voxel, st->ext[b].voxel)];
-    double best = 0;
+    }
+    double best = -DBL_MAX;
     int found = 0;
-    for (int a = 0; a < 5; a++)
-        for (int b = a + 1; b < 5; b++) {
-            int trio[3], n = 0;
-            for (int i = 0; i < 5; i++)
-                if (i != a && i != b)
-                    trio[n++] = i;
-            /* The legs may part right at the centre (sharing nothing); the
-             * trio must share. */
-            double within = DBL_MAX, across = 0;
-            for (int i = 0; i < 3; i++) {
-                within = fmin(within, shared[trio[i]][trio[(i + 1) % 3]]);
-                across = fmax(across, fmax(shared[a][trio[i]], shared[b][trio[i]]));
-            }
-            double score = within - across + 0.5 * shared[a][b];
-            if (within > across && score > best) {
-                best = score;
-                found = 1;
-                st->feet[0] = a;
-                st->feet[1] = b;
-                choose_head(st, trio);
-            }
-        }
+    /* Every pair (a, b) of legs and trio (c, d, e) of distinct candidates. */
+    for (int a = 0; a < n; a++)
+        for (int b = a + 1; b < n; b++)
+            for (int c = 0; c < n; c++)
+                for (int d = c + 1; d < n; d++)
+                    for (int e = d + 1; e < n; e++) {
+                        if (c == a || c == b || d == a || d == b || e == a || e == b)
+                            continue;
+                        const int trio[3] = {c, d, e};
+                        double within = DBL_MAX, across = 0;
+                        for (int i = 0; i < 3; i++) {
+                            within = fmin(within, shared[trio[i]][trio[(i + 1) % 3]]);
+                            across = fmax(across, fmax(shared[a][trio[i]], shared[b][trio[i]]));
+                        }
+                        for (int h = 0; h < 3; h++) {
+                            int head = trio[h], hands[2] = {trio[(h + 1) % 3], trio[(h + 2) % 3]};
+                            double score = (within - across + 0.5 * shared[a][b]) / reach +
+                                           body_prior(st, head, hands, a, b, reach);
+                            if (score > best) {
+                                best = score;
+                                found = 1;
+                                st->feet[0] = a;
+                                st->feet[1] = b;
+                                st->head = head;
+                                st->hands[0] = hands[0] < hands[1] ? hands[0] : hands[1];
+                                st->hands[1] = hands[0] < hands[1] ? hands[1] : hands[0];
+                            }
+                        }
+                    }
     return found;
 }
 
@@ -518,6 +540,8 @@ static void point_at_share(const limb_path *p, double t, double out[3])
 #define NECK_SHARE 0.145
 #define HEAD_TOP_SHARE 0.9
 #define PELVIS_SHARE 0.12
+/* Below this share of the trunk above the shoulders, there is no head. */
+#define HEADLESS_SHARE 0.3
 
 typedef struct limb_joints {
     double end[3], middle[3], root[3]; /* wrist/ankle, elbow/knee, shoulder/hip (voxels) */
@@ -704,16 +728,37 @@ static void place_arm(const mf__autorig_volume *v, const limb_path *p, limb_join
     find_shoulder(v, p, out->middle, entry, out->root);
 }
 
-static void place_leg(const limb_path *p, limb_joints *out)
+/* The hip's corner: the last of the best four-chord fit (foot, shin,
+ * thigh, and the turn in towards the other leg). */
+static int hip_corner(const limb_path *p)
+{
+    int c[3];
+    fit_polyline(p, 4, 4, c);
+    return c[2];
+}
+
+/* The index of the leg's path whose height along up is nearest `level`,
+ * in its upper part (the thigh). */
+static int index_at_level(const limb_path *p, const double up[3], double level)
+{
+    int best = p->count - 1;
+    double best_d = DBL_MAX;
+    for (int k = (int)lround(0.4 * (p->count - 1)); k < p->count; k++) {
+        double d = fabs(mf_v3_dot(p->points[k], up) - level);
+        if (d < best_d) {
+            best_d = d;
+            best = k;
+        }
+    }
+    return best;
+}
+
+/* A leg, with its hip at index hip of the path. */
+static void place_leg(const limb_path *p, int hip, limb_joints *out)
 {
     double turn;
     memset(out, 0, sizeof *out);
     mf_v3_copy(out->tip, p->points[0]);
-    /* The hip: the last corner of the best four-chord fit (foot, shin,
-     * thigh, and the turn in towards the other leg). */
-    int c[3];
-    fit_polyline(p, 4, 4, c);
-    int hip = c[2];
     mf_v3_copy(out->root, p->points[hip]);
     /* The ankle: where the foot turns into the shin. */
     int ankle = corner_between(p, 0, (int)lround(0.5 * hip), MIN_ANKLE_TURN, &turn);
@@ -723,6 +768,17 @@ static void place_leg(const limb_path *p, limb_joints *out)
     }
     mf_v3_copy(out->end, p->points[ankle]);
     out->middle_unsure = place_middle(p, ankle, hip, KNEE_SHARE, MIN_KNEE_TURN, out->middle, &out->bend);
+}
+
+/* Both legs: the hips level with each other (the pelvis is one rigid
+ * piece) at the mean height of the two legs' hip corners. */
+static void place_legs(const limb_path legs[2], const double up[3], limb_joints out[2])
+{
+    double level = 0;
+    for (int i = 0; i < 2; i++)
+        level += 0.5 * mf_v3_dot(legs[i].points[hip_corner(&legs[i])], up);
+    for (int i = 0; i < 2; i++)
+        place_leg(&legs[i], index_at_level(&legs[i], up, level), &out[i]);
 }
 
 /* The point of a path (from its tip down) at a height along up: the first
@@ -886,26 +942,33 @@ static void place_head_top(const mf__autorig_volume *v, const double neck[3], co
 
 static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
 {
-    limb_path *path = malloc(sizeof *path);
+    limb_path *path = malloc(3 * sizeof *path), *legs = path + 1;
     if (!path)
         return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
     uint32_t legs_meet = meeting_voxel(st, st->ext[st->feet[0]].voxel, st->ext[st->feet[1]].voxel);
     uint32_t arms_meet = meeting_voxel(st, st->ext[st->hands[0]].voxel, st->ext[st->hands[1]].voxel);
     for (int i = 0; i < 2; i++) {
-        trace_path(st, st->ext[st->feet[i]].voxel, legs_meet, path);
-        place_leg(path, &b->legs[i]);
+        trace_path(st, st->ext[st->feet[i]].voxel, legs_meet, &legs[i]);
         trace_path(st, st->ext[st->hands[i]].voxel, arms_meet, path);
         place_arm(st->v, path, &b->arms[i]);
     }
+    place_legs(legs, b->up, b->legs);
     b->radius = 0.5 * (st->ext[st->feet[0]].radius + st->ext[st->feet[1]].radius);
     /* The neck and the head: along the head's path, by height. */
     trace_path(st, st->ext[st->head].voxel, st->root, path);
     double top = mf_v3_dot(path->points[0], b->up);
     double shoulders = 0.5 * (mf_v3_dot(b->arms[0].root, b->up) + mf_v3_dot(b->arms[1].root, b->up));
     point_at_height(path, b->up, shoulders + NECK_SHARE * (top - shoulders), b->neck);
-    place_head_top(st->v, b->neck, b->up, top, b->head_top);
     double hips[3];
     mf_v3_lerp(hips, b->legs[0].root, b->legs[1].root, 0.5);
+    /* A head rises 0.45 to 1.2 trunks above the shoulders (the synthetic
+     * body 0.5, CesiumMan's large one 1.15); a body cut at the neck, 0.2. */
+    double trunk = shoulders - mf_v3_dot(hips, b->up);
+    b->headless = trunk > 0 && top - shoulders < HEADLESS_SHARE * trunk;
+    if (b->headless)
+        point_at_share(path, 1.0 / (path->count - 1), b->head_top); /* the neck's end */
+    else
+        place_head_top(st->v, b->neck, b->up, top, b->head_top);
     mf_v3_lerp(b->pelvis, hips, b->neck, PELVIS_SHARE);
     free(path);
     return MF_OK;
@@ -984,6 +1047,7 @@ static void write_result(const rig_state *st, const body_joints *b, int left_fir
     mf_v3_copy(out->facing, b->front);
     out->height = extent_along(v, b->up);
     out->headless = b->headless;
+    out->end_unsure[MF_END_HEAD_TOP] = (uint8_t)b->headless;
 }
 
 static mf_status no_person(const rig_state *st, mf_error *err)
@@ -992,6 +1056,7 @@ static mf_status no_person(const rig_state *st, mf_error *err)
                          "no person found: %d extremit%s (a person has 5: the head, the hands and the feet)",
                          st->count, st->count == 1 ? "y" : "ies");
 }
+
 
 /* The body's geodesic centre: the middle of its longest path (from the
  * farthest voxel from the deepest one, to the farthest from that), so
@@ -1041,7 +1106,9 @@ cleanup:
 static mf_status check_limbs(const rig_state *st, mf_error *err)
 {
     double centre = st->v->depth[st->root];
-    for (int i = 0; i < 5; i++) {
+    const int chosen[5] = {st->head, st->hands[0], st->hands[1], st->feet[0], st->feet[1]};
+    for (int k = 0; k < 5; k++) {
+        int i = chosen[k];
         const extremity *e = &st->ext[i];
         double elongation = (e->reach - centre) / fmax(e->radius, 1.0);
         if (elongation < MIN_ELONGATION)
@@ -1073,16 +1140,16 @@ static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_
     limb_path *path = malloc(sizeof *path);
     if (!path)
         return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
-    for (int i = 0; i < 5; i++) {
+    for (int i = 0; i < st->count; i++) {
         trace_path(st, st->ext[i].voxel, st->root, path);
         st->ext[i].radius = limb_radius(path);
     }
     free(path);
+    if (!assign_by_tree(st))
+        assign_extremities(st);
     s = check_limbs(st, err);
     if (s != MF_OK)
         return s;
-    if (!assign_by_tree(st))
-        assign_extremities(st);
     body_joints b;
     memset(&b, 0, sizeof b);
     find_up(st, o, &b);
