@@ -528,6 +528,14 @@ mf_status mf_rig_read_memory(const void *data, size_t size, const char *name, mf
 MF_API
 mf_status mf_rig_write(const char *path, const mf_rig *rig, mf_error *err);
 
+/* Rounds every joint and end (the ends it has; the others become 0) to what a
+ * midframe-rig/1 file written by mf_rig_write holds, so that a rig found in
+ * memory (mf_autorig) and the one read back from its file are the same
+ * numbers: a run with the automatic rig equals a run given its rig.json.
+ * rig: not NULL. */
+MF_API
+void mf_rig_round(mf_rig *rig);
+
 /* Reads a labels file: one segment index (0..9) per line, one line per vertex.
  * out_labels: receives out_count bytes, owned by the caller (free()). */
 MF_API
@@ -1462,7 +1470,10 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
  * the earlier input's colours, blended by s towards the later input's under
  * each vertex unless options->color is MF_COLOR_KEEP) and output_dir/motion.json
  * (midframe-motion/1, one record per input frame), every file atomically.
- * Before the first write, the plan (input 0 written in options->format times
+ * output_dir/rig.json holds rest, the rig the run used (left as it is when it
+ * already reads as rest: it may be the rig file given), written after the run
+ * marker; a fresh run removes an earlier run's rig.png (the preview of an
+ * automatic rig, which the caller draws). Before the first write, the plan (input 0 written in options->format times
  * the output count) is checked against the output file system's free space
  * (MF_ERROR_IO with both figures, summary.failed_writing set).
  * The bounds pass reads every frame first, so an unreadable frame or one
@@ -1474,7 +1485,7 @@ mf_status mf_sequence_check_output(const char *output_dir, const char *const *in
  * records carry no wall-clock times (ms null), so equal inputs and options
  * give equal bytes. Before the first frame the run marker
  * output_dir/.midframe-run.json (identity, writer, state) is written and an
- * earlier run's files (motion.json, frames, checkpoint; the temporaries of
+ * earlier run's files (motion.json, frames, checkpoint, rig.png; the temporaries of
  * writers that are gone) are removed: the folder never mixes two runs, even
  * when the process is killed. Every options->checkpoint_every inputs the
  * state to resume from goes to output_dir/.midframe-checkpoint; with

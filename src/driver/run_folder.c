@@ -76,6 +76,39 @@ mf_status mf__run_folder_remove(const char *output_dir, const char *name, mf_err
     return status;
 }
 
+/* ------------------------------------------------------------ the rig */
+
+/* Equal as a rig file holds them (mf_rig_round): a file of more decimals
+ * is this rig too. */
+static int same_rig(mf_rig a_copy, mf_rig b_copy)
+{
+    const mf_rig *a = &a_copy, *b = &b_copy;
+    mf_rig_round(&a_copy);
+    mf_rig_round(&b_copy);
+    if (memcmp(a->joints, b->joints, sizeof a->joints) != 0 || memcmp(a->has_end, b->has_end, sizeof a->has_end))
+        return 0;
+    for (int e = 0; e < MF_END_COUNT; e++)
+        if (a->has_end[e] && memcmp(a->ends[e], b->ends[e], sizeof a->ends[e]) != 0)
+            return 0;
+    return 1;
+}
+
+mf_status mf__run_folder_write_rig(const char *output_dir, const mf_rig *rest, int *out_wrote, mf_error *err)
+{
+    *out_wrote = 0;
+    char *path = join_path(output_dir, MF__RIG_FILE_NAME);
+    if (!path)
+        return mf__error_set(err, MF_ERROR_NOMEM, "out of memory");
+    mf_rig there;
+    mf_status status = MF_OK;
+    if (mf_rig_read(path, &there, NULL) != MF_OK || !same_rig(there, *rest)) {
+        status = mf_rig_write(path, rest, err);
+        *out_wrote = status == MF_OK;
+    }
+    free(path);
+    return status;
+}
+
 /* ------------------------------------------------------------ the marker */
 
 /* Reads the marker's head (state, writer); 0 when it is not one of ours. */

@@ -12,6 +12,8 @@
 #define MF__MOTION_FILE_NAME "motion.json"
 #define MF__MARKER_FILE_NAME ".midframe-run.json"
 #define MF__CHECKPOINT_FILE_NAME ".midframe-checkpoint"
+#define MF__RIG_FILE_NAME "rig.json"          /* the rig the run used (midframe-rig/1) */
+#define MF__RIG_PREVIEW_FILE_NAME "rig.png"   /* the automatic rig's preview (the CLI draws it) */
 
 /* What an output folder holds, as far as runs go. */
 typedef struct mf__run_folder {
@@ -48,6 +50,11 @@ mf_status mf__run_marker_match(const char *output_dir, const char *identity, mf_
  * are gone (mf__temp_owner_gone). A live writer's temporary stays. */
 mf_status mf__run_folder_clear(const char *output_dir, uint64_t keep_count, mf_mesh_format keep_format,
                                mf_error *err);
+
+/* Writes rest to output_dir/rig.json (atomically), unless the file there
+ * already reads as this rig (it may be the rig file the run was given, which
+ * is then left as it is). *out_wrote: whether it was written. */
+mf_status mf__run_folder_write_rig(const char *output_dir, const mf_rig *rest, int *out_wrote, mf_error *err);
 
 /* Removes output_dir/name; a missing file is no error. */
 mf_status mf__run_folder_remove(const char *output_dir, const char *name, mf_error *err);

@@ -166,6 +166,7 @@ typedef struct run_state {
 
     size_t inputs_done;        /* input frames tracked and reported */
     size_t first_input;        /* where run_frames starts: 0, or after a checkpoint */
+    int wrote_rig;             /* OUT/rig.json is this run's (not the rig file it was given) */
     char *identity;            /* the run's identity (run_folder.c), in its marker */
     uint64_t identity_hash;
     mf_sequence_summary summary;
@@ -835,7 +836,8 @@ static int frames_present(run_state *run, uint64_t count)
 }
 
 /* Before the first frame: the folder is made this run's. A fresh run drops
- * the earlier run's checkpoint and motion.json, marks the folder, then
+ * the earlier run's checkpoint, motion.json and rig preview, marks the folder,
+ * writes the rig it uses (rig.json), then
  * removes every earlier frame: whenever it is killed, the folder holds one
  * run (an unfinished one has a marker and no motion.json). A resume with a
  * usable checkpoint keeps the frames before the checkpoint's next output.
@@ -856,8 +858,12 @@ static mf_status prepare_folder(run_state *run, mf__checkpoint *checkpoint, int 
         status = mf__run_folder_remove(dir, MF__CHECKPOINT_FILE_NAME, err);
     if (status == MF_OK && !*out_resumed)
         status = mf__run_folder_remove(dir, MOTION_FILE_NAME, err);
+    if (status == MF_OK && !*out_resumed) /* an earlier automatic rig's preview */
+        status = mf__run_folder_remove(dir, MF__RIG_PREVIEW_FILE_NAME, err);
     if (status == MF_OK)
         status = mf__run_marker_write(dir, run->identity, "running", err);
+    if (status == MF_OK) /* after the marker: the folder is this run's */
+        status = mf__run_folder_write_rig(dir, run->rest, &run->wrote_rig, err);
     if (status == MF_OK)
         status = mf__run_folder_clear(dir, checkpoint->next_output, run->options.format, err);
     return status;
@@ -883,13 +889,17 @@ static mf_status finish_folder(run_state *run, mf_error *err)
 
 /* A run that failed or was stopped: the frames so far stay (all complete)
  * under a "stopped" marker; with none written the folder holds no run at
- * all (e.g. a rig refused at frame 0), so the marker and any checkpoint go
- * too and a plain rerun needs no --force. */
+ * all (e.g. a rig refused at frame 0), so the marker, any checkpoint, the
+ * rig.json it wrote and the rig preview go too and a plain rerun needs no
+ * --force. */
 static void stop_folder(const run_state *run)
 {
     if (run->next_output == 0) {
         mf__run_folder_remove(run->output_dir, MF__CHECKPOINT_FILE_NAME, NULL);
         mf__run_folder_remove(run->output_dir, MF__MARKER_FILE_NAME, NULL);
+        if (run->wrote_rig) /* never the rig file the run was given */
+            mf__run_folder_remove(run->output_dir, MF__RIG_FILE_NAME, NULL);
+        mf__run_folder_remove(run->output_dir, MF__RIG_PREVIEW_FILE_NAME, NULL);
     }
     else
         mf__run_marker_write(run->output_dir, run->identity, "stopped", NULL);

@@ -471,12 +471,39 @@ mf_status mf_labels_read(const char *path, uint8_t **out_labels, size_t *out_cou
 
 /* ---------------------------------------------------------------- writing */
 
-/* 6 decimals like the shared files, never "-0.000000". */
-static void put_number(FILE *file, double value)
+/* A rig or motion number as the files hold it: 6 decimals like the shared
+ * files, never "-0.000000". */
+static void format_number(double value, char text[48])
 {
     if (fabs(value) < 5e-7)
         value = 0;
-    fprintf(file, "%.6f", value);
+    snprintf(text, 48, "%.6f", value);
+}
+
+static void put_number(FILE *file, double value)
+{
+    char text[48];
+    format_number(value, text);
+    fputs(text, file);
+}
+
+/* The value a file gives back for value: its text, read again. */
+static double as_written(double value)
+{
+    char text[48];
+    format_number(value, text);
+    return strtod(text, NULL);
+}
+
+void mf_rig_round(mf_rig *rig)
+{
+    assert(rig);
+    for (int j = 0; j < MF_JOINT_COUNT; j++)
+        for (int k = 0; k < 3; k++)
+            rig->joints[j][k] = as_written(rig->joints[j][k]);
+    for (int e = 0; e < MF_END_COUNT; e++)
+        for (int k = 0; k < 3; k++)
+            rig->ends[e][k] = rig->has_end[e] ? as_written(rig->ends[e][k]) : 0.0;
 }
 
 static void put_vector(FILE *file, const double *values, int count)
