@@ -80,6 +80,39 @@ void cli_progress_end(cli_progress *progress);
  * the fit found far from its neighbours. names: the frame paths. */
 void cli_report_grid(const mf_sequence_grid *grid, const char *const *names);
 
+/* Whether a and b name one file (the same path, or by device and inode). */
+int cli_same_file(const char *a, const char *b);
+
+/* The automatic rig of one frame (rigging.c), the one way rig, run and
+ * track find it. */
+typedef struct cli_autorig {
+    mf_mesh *mesh;            /* the frame, once read */
+    mf_autorig_result result; /* what mf_autorig found (as far as it got, on failure) */
+    mf_rig rig;               /* result.rig as its rig.json holds it (mf_rig_round): the rig used */
+} cli_autorig;
+
+/* Reads the frame at path and rigs it. Returns 0, or prints the error
+ * ("NAME: ..." and, when no person was found, the hint) and returns its
+ * exit code (2 for the file or no person, 4 internal); out->mesh stays set
+ * when the frame was read, for a preview of what was found. out: released
+ * with cli_autorig_release whatever the result. */
+int cli_autorig_frame(const char *path, const char *name, const mf_autorig_options *options, const char *hint,
+                      cli_autorig *out);
+void cli_autorig_release(cli_autorig *rig);
+
+/* The one-line summary: "height H, up +y, facing +z (cue: feet)", then
+ * "; cues disagree", "; headless" and "; unsure: JOINT, ..." where they apply. */
+void cli_autorig_describe(const mf_autorig_result *result, char *out, size_t size);
+
+/* At verbosity level: every joint and end with its coordinates. */
+void cli_autorig_list_points(int level, const mf_autorig_result *result);
+
+/* Draws the preview to path (mf_render_write_rig_preview; failed: no person
+ * was found). Returns 0, or 3 (4 internal) with the message in err, which
+ * the caller prints (an error, or for run a warning). */
+int cli_autorig_write_preview(const char *path, const cli_autorig *rig, int failed, const char *caption,
+                              mf_error *err);
+
 /* Monotonic wall-clock seconds. */
 double cli_now_seconds(void);
 

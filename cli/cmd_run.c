@@ -4,6 +4,7 @@
  * blending of refine.c by default; --refine off --color keep and the paper's
  * search and interpolation options give the paper's method); optionally a
  * contact sheet preview. */
+#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <signal.h>
@@ -11,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "cli.h"
 #include "options.h"
@@ -21,6 +23,7 @@ typedef struct run_args {
     int factor;
     double fps_out;
     mf_sequence_options options;
+    mf_autorig_options autorig; /* without --rig */
 } run_args;
 
 #define ARG(field) CLI_TARGET_COMMAND, offsetof(run_args, field)
@@ -28,7 +31,10 @@ typedef struct run_args {
 
 static const cli_option run_body[] = {
     {"rig", 'r', "FILE", CLI_STRING, ARG(rig_path), 0, 0, NULL, NULL, NULL,
-     "frame 0's joints (midframe-rig/1), required"},
+     "frame 0's joints (midframe-rig/1), copied to\n"
+     "OUTDIR/rig.json; default: found automatically from\n"
+     "input 0 (see midframe rig), written to OUTDIR/rig.json\n"
+     "with its preview OUTDIR/rig.png"},
     {"labels", 'l', "FILE", CLI_STRING, ARG(labels_path), 0, 0, NULL, NULL, NULL,
      "frame 0's segment per vertex; default: from the rig's bones"},
     CLI_OPTION_END,
@@ -115,15 +121,17 @@ static const cli_option run_outputs[] = {
 };
 
 static const cli_option *const run_tables[] = {
-    run_body, run_timing, run_midframes, cli_grid_options, cli_track_options, run_outputs, NULL,
+    run_body, cli_autorig_options, run_timing, run_midframes, cli_grid_options, cli_track_options, run_outputs, NULL,
 };
-static const char *const run_sections[] = {"body", "timing", "mid-frames", "volume", "search", "output"};
+static const char *const run_sections[] = {"body",   "automatic rig (without --rig)", "timing", "mid-frames",
+                                           "volume", "search",                        "output"};
 
 /* The library's defaults, and the factor they mean. */
 static void default_args(run_args *args)
 {
     memset(args, 0, sizeof *args);
     mf_sequence_options_default(&args->options);
+    mf_autorig_options_default(&args->autorig);
     const mf_rate *rate = &args->options.rate;
     args->factor = rate->step_num == 1 ? (int)rate->step_den : 0;
 }
@@ -131,7 +139,7 @@ static void default_args(run_args *args)
 static cli_targets targets_of(run_args *args)
 {
     mf_sequence_options *o = &args->options;
-    return (cli_targets){{&o->grid, &o->metric, &o->track, o, args}};
+    return (cli_targets){{&o->grid, &o->metric, &o->track, o, args, &args->autorig}};
 }
 
 static void print_usage(FILE *out)
@@ -140,13 +148,15 @@ static void print_usage(FILE *out)
     default_args(&defaults);
     cli_targets shown = targets_of(&defaults);
     fprintf(out,
-            "usage: midframe run --rig RIG [OPTIONS] INPUT... -o OUTDIR\n"
+            "usage: midframe run [--rig RIG] [OPTIONS] INPUT... -o OUTDIR\n"
             "\n"
             "Raises the frame rate of a time-varying mesh: tracks the 10-segment body model\n"
             "through the INPUT frames (files in time order, or one directory taken in\n"
             "natural order) and writes OUTDIR/frame_000000.ply ... (frames at input times\n"
             "are the inputs themselves, the others are mid-frames built from the earlier\n"
-            "input of their pair) and OUTDIR/motion.json (the tracked motion).\n"
+            "input of their pair), OUTDIR/motion.json (the tracked motion) and\n"
+            "OUTDIR/rig.json (frame 0's rig: --rig, or the one found automatically, then\n"
+            "drawn to OUTDIR/rig.png for a person to check).\n"
             "\n");
     for (size_t t = 0; run_tables[t]; t++) {
         fprintf(out, "%s:\n", run_sections[t]);
@@ -186,8 +196,10 @@ static int finish_options(run_args *args, const cli_parsed *parsed)
         code = cli_finish_track_options("run", run_tables, &o->grid, &o->track);
     if (code)
         return code;
-    if (!args->rig_path)
-        return cli_usage_error("run", "--rig is required");
+    if (args->rig_path && (cli_option_given(parsed, run_tables, "up") || cli_option_given(parsed, run_tables, "facing")))
+        return cli_usage_error("run", "--up and --facing steer the automatic rig: give them without --rig");
+    if ((code = cli_finish_autorig_options("run", &args->autorig)) != 0)
+        return code;
     if (!args->output_dir)
         return cli_usage_error("run", "-o OUTDIR is required");
     if (o->resume && o->force)
@@ -203,13 +215,32 @@ static int finish_options(run_args *args, const cli_parsed *parsed)
 typedef struct progress_state {
     cli_progress bar;
     size_t crowded_frames; /* frames with a segment mostly inside another */
+    const cli_autorig *autorig; /* without --rig: its preview is drawn at the first report */
+    const char *rig_preview;    /* OUTDIR/rig.png */
+    const char *rig_caption;    /* input 0 */
 } progress_state;
+
+/* The automatic rig's preview, once the folder is this run's (the first
+ * report comes after input 0, past the run's clearing of an earlier one). A
+ * preview that cannot be drawn costs the run nothing: a warning. */
+static void draw_rig_preview(progress_state *state)
+{
+    mf_error err = {0};
+    if (cli_autorig_write_preview(state->rig_preview, state->autorig, 0, state->rig_caption, &err)) {
+        if (state->bar.enabled)
+            fputs("\r\033[K", stderr);
+        cli_warning("%s (the run goes on)", err.message);
+    }
+    state->autorig = NULL;
+}
 
 #define INSIDE_SHARE_WARNING 0.3
 
 static int on_progress(void *user, const mf_sequence_progress *p)
 {
     progress_state *state = user;
+    if (state->autorig)
+        draw_rig_preview(state);
     const mf_motion_frame *frame = p->frame;
     int crowded = 0;
     for (int s = 0; s < MF_SEGMENT_COUNT; s++)
@@ -438,6 +469,65 @@ static int write_preview(const run_args *args, const mf_rig *rest, const mf_sequ
     return code;
 }
 
+/* ------------------------------------------------------------- the rig */
+
+#define AUTOMATIC " (automatic)"
+
+static char *folder_file(const char *dir, const char *name)
+{
+    size_t length = strlen(dir) + strlen(name) + 2;
+    char *path = malloc(length);
+    if (path)
+        snprintf(path, length, "%s/%s", dir, name);
+    return path;
+}
+
+/* No person in input 0: what was found is drawn to OUTDIR/rig.png, unless
+ * the folder holds a run (even one --force would replace: this run never
+ * starts) or cannot be made. */
+static void preview_failed_rig(const run_args *args, char **inputs, size_t input_count, const char *png,
+                               const cli_autorig *rig)
+{
+    mf_error err = {0};
+    const char *dir = args->output_dir;
+    if (mf_sequence_check_output(dir, (const char *const *)inputs, input_count, 0, &err) != MF_OK) {
+        cli_error("%s: the preview of what was found is not written there: %s", png, err.message);
+        return;
+    }
+    if (mkdir(dir, 0755) != 0 && errno != EEXIST) {
+        cli_error("%s: the preview of what was found is not written: cannot create %s: %s", png, dir,
+                  strerror(errno));
+        return;
+    }
+    if (cli_autorig_write_preview(png, rig, 1, inputs[0], &err) != CLI_EXIT_OK)
+        cli_error("%s", err.message);
+    else
+        cli_log(1, "midframe: what was found is drawn in %s", png);
+}
+
+/* Without --rig: input 0's rig, found as 'midframe rig' finds it, said in
+ * one line. */
+static int rig_automatically(const run_args *args, char **inputs, size_t input_count, const char *json,
+                             const char *png, cli_autorig *out)
+{
+    char name[4200];
+    snprintf(name, sizeof name, "input 0 (%s)", inputs[0]);
+    int code = cli_autorig_frame(inputs[0], name, &args->autorig,
+                                 "give frame 0's joints with --rig FILE instead (midframe-rig/1: edit the one "
+                                 "'midframe rig' writes, or write one by hand; see README, 'Rigging')",
+                                 out);
+    if (code == CLI_EXIT_INPUT && out->mesh)
+        preview_failed_rig(args, inputs, input_count, png, out);
+    if (code != CLI_EXIT_OK)
+        return code;
+    char line[1024];
+    cli_autorig_describe(&out->result, line, sizeof line);
+    cli_log(1, "midframe: no --rig: input 0 rigged automatically: %s; the rig goes to %s, its preview to %s", line,
+            json, png);
+    cli_autorig_list_points(2, &out->result);
+    return CLI_EXIT_OK;
+}
+
 /* ------------------------------------------------------------- command */
 
 int cmd_run(int argc, char **argv); /* called from main.c */
@@ -466,13 +556,22 @@ int cmd_run(int argc, char **argv)
     mf_error err = {0};
     uint8_t *labels = NULL;
     size_t label_count = 0;
+    cli_autorig autorig;
+    memset(&autorig, 0, sizeof autorig);
+    char *rig_json = folder_file(args.output_dir, "rig.json"), *rig_png = folder_file(args.output_dir, "rig.png");
+    char *rig_name = rig_json ? malloc(strlen(rig_json) + sizeof AUTOMATIC) : NULL;
+    if (!rig_json || !rig_png || !rig_name) {
+        cli_error("out of memory");
+        code = CLI_EXIT_INTERNAL;
+        goto cleanup;
+    }
     /* The plan as a whole (the output count of these inputs), before any file is read. */
     if (mf_sequence_options_check(&args.options, input_count, &err) != MF_OK) {
         code = cli_options_refused("run", run_tables, &err);
         goto cleanup;
     }
     mf_rig rest;
-    if (mf_rig_read(args.rig_path, &rest, &err) != MF_OK ||
+    if ((args.rig_path && mf_rig_read(args.rig_path, &rest, &err) != MF_OK) ||
         (args.labels_path && mf_labels_read(args.labels_path, &labels, &label_count, &err) != MF_OK)) {
         code = cli_fail_input(&err);
         goto cleanup;
@@ -483,12 +582,19 @@ int cmd_run(int argc, char **argv)
         code = cli_fail_output(&err);
         goto cleanup;
     }
-    progress_state progress = {{0}, 0};
+    if (!args.rig_path) {
+        code = rig_automatically(&args, inputs, input_count, rig_json, rig_png, &autorig);
+        if (code != CLI_EXIT_OK)
+            goto cleanup;
+        rest = autorig.rig;
+        sprintf(rig_name, "%s" AUTOMATIC, rig_json); /* messages name the rig's file */
+    }
+    progress_state progress = {{0}, 0, args.rig_path ? NULL : &autorig, rig_png, inputs[0]};
     cli_progress_begin(&progress.bar, "run");
     args.options.progress = on_progress;
     args.options.progress_user = &progress;
     args.options.cancel = run_cancelled;
-    args.options.rig_name = args.rig_path;
+    args.options.rig_name = args.rig_path ? args.rig_path : rig_name;
     args.options.labels_name = args.labels_path;
     saved_signals saved;
     catch_stop_signals(&saved);
@@ -514,6 +620,10 @@ int cmd_run(int argc, char **argv)
     if (args.preview_path)
         code = write_preview(&args, &rest, &summary);
 cleanup:
+    cli_autorig_release(&autorig);
+    free(rig_name);
+    free(rig_png);
+    free(rig_json);
     free(labels);
     cli_free_paths(inputs, input_count);
     return code;

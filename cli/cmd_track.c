@@ -7,7 +7,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "cli.h"
 #include "options.h"
@@ -18,7 +17,9 @@ int cmd_track(int argc, char **argv); /* called from main.c */
 #define JOINT_OFF_BODY_WARNING 2.0 /* voxels */
 
 typedef struct track_args {
-    const char *rig_path;
+    const char *rig_path;     /* NULL: the automatic rig of frame 0 */
+    const char *rig_name;     /* the rig in messages */
+    char *rig_output;         /* beside the motion: the rig it was tracked with */
     const char *labels_path;
     const char *output_path;
     const char *truth_path;
@@ -27,6 +28,7 @@ typedef struct track_args {
     mf_grid_options grid;
     mf_distance_metric metric;
     mf_track_options track;
+    mf_autorig_options autorig;
     char **frames;
     size_t frame_count;
 } track_args;
@@ -35,7 +37,10 @@ typedef struct track_args {
 
 static const cli_option track_inputs[] = {
     {"rig", 'r', "FILE", CLI_STRING, ARG(rig_path), 0, 0, NULL, NULL, NULL,
-     "frame 0's joints and ends (midframe-rig/1); required"},
+     "frame 0's joints and ends (midframe-rig/1); default:\n"
+     "found automatically from frame 0 (see midframe rig);\n"
+     "either way written beside MOTION (motion.json:\n"
+     "motion.rig.json)"},
     {"labels", 'l', "FILE", CLI_STRING, ARG(labels_path), 0, 0, NULL, NULL, NULL,
      "frame 0's segment per vertex (one 0..9 a line);\n"
      "default: label voxels by the nearest bone of RIG"},
@@ -70,7 +75,7 @@ static const cli_option track_outputs[] = {
 };
 
 static const cli_option *const track_tables[] = {
-    track_inputs, cli_grid_options, track_paper, cli_track_options, track_outputs, NULL,
+    track_inputs, cli_autorig_options, cli_grid_options, track_paper, cli_track_options, track_outputs, NULL,
 };
 
 static void print_usage(FILE *out)
@@ -78,15 +83,18 @@ static void print_usage(FILE *out)
     track_args defaults;
     memset(&defaults, 0, sizeof defaults);
     cli_default_pipeline(&defaults.grid, &defaults.metric, &defaults.track);
-    cli_targets shown = {{&defaults.grid, &defaults.metric, &defaults.track, NULL, &defaults}};
+    mf_autorig_options_default(&defaults.autorig);
+    cli_targets shown = {{&defaults.grid, &defaults.metric, &defaults.track, NULL, &defaults, &defaults.autorig}};
     fprintf(out,
-            "usage: midframe track --rig RIG [OPTIONS] FRAME... -o MOTION\n"
+            "usage: midframe track [--rig RIG] [OPTIONS] FRAME... -o MOTION\n"
             "\n"
             "Tracks the 10-segment human model through the frames (mesh files, or one\n"
             "directory of them taken in natural order) and writes its pose in every frame\n"
             "to MOTION (midframe-motion/1: joints, ends and rotations relative to frame 0,\n"
             "with per-segment cost, inside share, evaluations and ms per frame).\n"
-            "Frame 0 is segmented by --labels, or by the nearest bone of RIG without them.\n"
+            "Frame 0 is segmented by --labels, or by the nearest bone of RIG without them;\n"
+            "without --rig, RIG is found from frame 0 as 'midframe rig' finds it. The rig\n"
+            "used goes beside MOTION (motion.json: motion.rig.json).\n"
             "A frame far off the others in size or place (other units?) is refused by name;\n"
             "a segment none of whose voxels lies on a frame's body is held at its last\n"
             "motion, with a warning.\n"
@@ -101,14 +109,17 @@ static void print_usage(FILE *out)
 static int parse_args(int argc, char **argv, track_args *a, int *done)
 {
     cli_default_pipeline(&a->grid, &a->metric, &a->track);
-    cli_targets targets = {{&a->grid, &a->metric, &a->track, NULL, a}};
+    mf_autorig_options_default(&a->autorig);
+    cli_targets targets = {{&a->grid, &a->metric, &a->track, NULL, a, &a->autorig}};
     cli_parsed parsed;
     int code = cli_parse_options("track", argc, argv, track_tables, NULL, &targets, print_usage, &parsed);
     *done = parsed.help;
     if (code != CLI_EXIT_OK || parsed.help)
         return code;
-    if (!a->rig_path)
-        return cli_usage_error("track", "--rig is required");
+    if (a->rig_path && (cli_option_given(&parsed, track_tables, "up") || cli_option_given(&parsed, track_tables, "facing")))
+        return cli_usage_error("track", "--up and --facing steer the automatic rig: give them without --rig");
+    if ((code = cli_finish_autorig_options("track", &a->autorig)) != CLI_EXIT_OK)
+        return code;
     if (!a->output_path && !a->truth_path)
         return cli_usage_error("track", "-o MOTION is required (it may be left out with --truth)");
     if ((code = cli_finish_grid_options("track", &parsed, track_tables, &a->grid)) != CLI_EXIT_OK ||
@@ -120,28 +131,99 @@ static int parse_args(int argc, char **argv, track_args *a, int *done)
                               &a->frame_count);
 }
 
-static int same_file(const char *a, const char *b)
+/* The input that output would overwrite, or NULL (the rig given may be the
+ * rig written beside the motion: it is then left as it is). */
+static const char *overwritten_input(const track_args *a, const char *output, int rig_allowed)
 {
-    if (strcmp(a, b) == 0)
-        return 1;
-    struct stat sa, sb;
-    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
-}
-
-static int output_overwrites_input(const track_args *a)
-{
-    if (!a->output_path)
-        return 0;
-    const char *others[] = {a->rig_path, a->labels_path, a->truth_path};
+    const char *others[] = {rig_allowed ? NULL : a->rig_path, a->labels_path, a->truth_path};
     for (size_t i = 0; i < 3; i++) {
-        if (others[i] && same_file(a->output_path, others[i]))
-            return 1;
+        if (others[i] && cli_same_file(output, others[i]))
+            return others[i];
     }
     for (size_t i = 0; i < a->frame_count; i++) {
-        if (same_file(a->output_path, a->frames[i]))
-            return 1;
+        if (cli_same_file(output, a->frames[i]))
+            return a->frames[i];
     }
-    return 0;
+    return NULL;
+}
+
+/* -o motion.json: motion.rig.json beside it (any other name: NAME.rig.json). */
+static char *rig_beside(const char *motion)
+{
+    size_t length = strlen(motion);
+    size_t stem = length >= 5 && strcmp(motion + length - 5, ".json") == 0 ? length - 5 : length;
+    char *path = malloc(stem + sizeof ".rig.json");
+    if (path) {
+        memcpy(path, motion, stem);
+        memcpy(path + stem, ".rig.json", sizeof ".rig.json");
+    }
+    return path;
+}
+
+/* The outputs over no input; the rig's name beside the motion. */
+static int check_outputs(track_args *a)
+{
+    if (!a->output_path)
+        return CLI_EXIT_OK;
+    if (overwritten_input(a, a->output_path, 0))
+        return cli_usage_error("track", "-o %s is one of the inputs; refusing to overwrite it", a->output_path);
+    a->rig_output = rig_beside(a->output_path);
+    if (!a->rig_output) {
+        cli_error("out of memory");
+        return CLI_EXIT_INTERNAL;
+    }
+    const char *input = overwritten_input(a, a->rig_output, 1);
+    if (input)
+        return cli_usage_error("track", "the rig beside -o %s would be written over the input %s; choose another "
+                               "-o", a->output_path, input);
+    return CLI_EXIT_OK;
+}
+
+/* Frame 0's rig: --rig, or found from frame 0 (said in one line). */
+static int find_rig(track_args *a, mf_rig *out_rig)
+{
+    mf_error err = {0};
+    if (a->rig_path) {
+        a->rig_name = a->rig_path;
+        if (mf_rig_read(a->rig_path, out_rig, &err) != MF_OK)
+            return cli_fail_input(&err);
+        return CLI_EXIT_OK;
+    }
+    cli_autorig rig;
+    char name[4200];
+    snprintf(name, sizeof name, "frame 0 (%s)", a->frames[0]);
+    int code = cli_autorig_frame(a->frames[0], name, &a->autorig,
+                                 "give frame 0's joints with --rig FILE instead (midframe-rig/1: edit the one "
+                                 "'midframe rig' writes, or write one by hand; see README, 'Rigging')",
+                                 &rig);
+    if (code == CLI_EXIT_OK) {
+        char line[1024];
+        cli_autorig_describe(&rig.result, line, sizeof line);
+        cli_log(1, "midframe: no --rig: frame 0 rigged automatically: %s%s%s", line,
+                a->rig_output ? "; the rig goes to " : "", a->rig_output ? a->rig_output : "");
+        cli_autorig_list_points(2, &rig.result);
+        *out_rig = rig.rig;
+        a->rig_name = "the automatic rig of frame 0";
+    }
+    cli_autorig_release(&rig);
+    return code;
+}
+
+/* The rig beside the motion, then the motion (last: both there means the
+ * track finished); a motion that cannot be written takes its rig along. */
+static int write_outputs(const track_args *a, const mf_rig *rig, const mf_motion *motion)
+{
+    mf_error err = {0};
+    int wrote_rig = !a->rig_path || !cli_same_file(a->rig_path, a->rig_output);
+    if (wrote_rig && mf_rig_write(a->rig_output, rig, &err) != MF_OK)
+        return cli_fail_output(&err);
+    if (mf_motion_write(a->output_path, motion, &err) != MF_OK) {
+        if (wrote_rig)
+            remove(a->rig_output);
+        return cli_fail_output(&err);
+    }
+    cli_log(2, "wrote %s (%zu frames) and its rig %s", a->output_path, motion->frame_count, a->rig_output);
+    return CLI_EXIT_OK;
 }
 
 static int draw_bounds_progress(void *user, size_t done, size_t total)
@@ -176,7 +258,7 @@ static int build_reference(const track_args *a, const mf_rig *rig, const mf_mesh
     size_t count = 0;
     if (a->labels_path && mf_labels_read(a->labels_path, &labels, &count, &err) != MF_OK)
         return cli_fail_input(&err);
-    mf_reference_source source = {volume0, mesh0, rig, labels, count, a->frames[0], a->rig_path, a->labels_path};
+    mf_reference_source source = {volume0, mesh0, rig, labels, count, a->frames[0], a->rig_name, a->labels_path};
     mf_status status = mf_reference_build(&source, out_body, &err);
     free(labels);
     if (status != MF_OK)
@@ -199,7 +281,7 @@ static void warn_joints_off_body(const track_args *a, const mf_rig *rig, const m
         mf_grid_world_to_voxel(&field0->grid, rig->joints[j], voxel);
         double distance = mf_distance_sample_nearest(field0, voxel, INFINITY);
         if (distance > JOINT_OFF_BODY_WARNING && isfinite(distance))
-            cli_warning("%s: joint %s at (%g, %g, %g) lies %.0f voxels outside the body of %s", a->rig_path,
+            cli_warning("%s: joint %s at (%g, %g, %g) lies %.0f voxels outside the body of %s", a->rig_name,
                         mf_joint_name(j), rig->joints[j][0], rig->joints[j][1], rig->joints[j][2], distance,
                         a->frames[0]);
     }
@@ -370,14 +452,8 @@ int cmd_track(int argc, char **argv)
     mf_error err = {0};
     mf_rig rig;
     mf_sequence_grid grid;
-    if (output_overwrites_input(&a)) {
-        code = cli_usage_error("track", "-o %s is one of the inputs; refusing to overwrite it", a.output_path);
+    if ((code = check_outputs(&a)) != CLI_EXIT_OK || (code = find_rig(&a, &rig)) != CLI_EXIT_OK)
         goto cleanup;
-    }
-    if (mf_rig_read(a.rig_path, &rig, &err) != MF_OK) {
-        code = cli_fail_input(&err);
-        goto cleanup;
-    }
     if (a.truth_path) {
         if (mf_motion_read(a.truth_path, &truth, &err) != MF_OK) {
             code = cli_fail_input(&err);
@@ -398,13 +474,8 @@ int cmd_track(int argc, char **argv)
     motion->fps = a.fps;
     if ((code = track_frames(&a, &grid.lattice, &rig, motion)) != CLI_EXIT_OK)
         goto cleanup;
-    if (a.output_path) {
-        if (mf_motion_write(a.output_path, motion, &err) != MF_OK) {
-            code = cli_fail_output(&err);
-            goto cleanup;
-        }
-        cli_log(2, "wrote %s (%zu frames)", a.output_path, motion->frame_count);
-    }
+    if (a.output_path && (code = write_outputs(&a, &rig, motion)) != CLI_EXIT_OK)
+        goto cleanup;
     if (a.frame_count == 1)
         cli_log(1, "midframe: 1 frame: only the reference pose (frame 0's, the identity); nothing was tracked "
                 "and nothing is interpolated");
@@ -417,5 +488,6 @@ cleanup:
     mf_motion_free(motion);
     mf_motion_free(truth);
     cli_free_paths(a.frames, a.frame_count);
+    free(a.rig_output);
     return code;
 }

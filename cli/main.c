@@ -14,6 +14,7 @@ int cmd_track(int argc, char **argv);
 int cmd_run(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
 int cmd_render(int argc, char **argv);
+int cmd_rig(int argc, char **argv);
 
 typedef struct cli_command {
     const char *name;
@@ -25,6 +26,7 @@ typedef struct cli_command {
 static const cli_command commands[] = {
     {"info", cmd_info, "print format, size, bounds and edge topology of mesh files"},
     {"convert", cmd_convert, "convert a mesh between PLY, OBJ and OFF"},
+    {"rig", cmd_rig, "find frame 0's joints automatically (midframe-rig/1, a preview to check it)"},
     {"track", cmd_track, "estimate the body model's pose in every frame (motion.json)"},
     {"run", cmd_run, "the whole job: track the body and write the up-converted sequence"},
     {"eval", cmd_eval, "score a run's frames against the true frames and the repeat baseline"},

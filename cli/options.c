@@ -125,6 +125,32 @@ const cli_option cli_grid_options[] = {
     CLI_OPTION_END,
 };
 
+#define AUTORIG(field) CLI_TARGET_AUTORIG, offsetof(mf_autorig_options, field)
+
+const cli_option cli_autorig_options[] = {
+    {"up", 0, "AXIS", CLI_AXIS, AUTORIG(up), 0, 0, NULL, NULL, NULL,
+     "the body's up direction for the automatic rig: x, y,\n"
+     "z (or +x ... -z), or auto (found from the body);\n"
+     "default %s"},
+    {"facing", 0, "AXIS", CLI_AXIS, AUTORIG(facing), 0, 0, NULL, NULL, NULL,
+     "the direction the subject faces (its front), not\n"
+     "along --up, or auto (from the feet, knees, elbows or\n"
+     "face); default %s"},
+    CLI_OPTION_END,
+};
+
+int cli_finish_autorig_options(const char *command, const mf_autorig_options *options)
+{
+    double up[3], facing[3];
+    mf_axis_vector(options->up, up);
+    mf_axis_vector(options->facing, facing);
+    double along = up[0] * facing[0] + up[1] * facing[1] + up[2] * facing[2];
+    if (along != 0)
+        return cli_usage_error(command, "--up %s and --facing %s lie along one axis; the facing must be "
+                               "perpendicular to up", mf_axis_name(options->up), mf_axis_name(options->facing));
+    return 0;
+}
+
 /* --threads N: the tracker's threads, and the program's (cli_finish_track_options). */
 const cli_option cli_track_options[] = {
     {"cost", 0, "COST", CLI_CHOICE, TRACK(cost), 0, 0, cli_cost_names, NULL, NULL,
@@ -230,6 +256,24 @@ static int parse_choice(const char *command, const cli_option *option, const cha
     return 1;
 }
 
+/* An axis by the library's names ("y", "+y", "-z", "auto"; any case). */
+static int parse_axis(const char *command, const cli_option *option, const char *text, mf_axis *out)
+{
+    int axis = mf_axis_from_name(text);
+    if (axis >= 0) {
+        *out = (mf_axis)axis;
+        return 0;
+    }
+    char expected[128] = "x, y, z";
+    for (int a = MF_AXIS_POS_X; a <= MF_AXIS_NEG_Z; a++) {
+        strncat(expected, ", ", sizeof expected - strlen(expected) - 1);
+        strncat(expected, mf_axis_name((mf_axis)a), sizeof expected - strlen(expected) - 1);
+    }
+    cli_usage_error(command, "--%s expects %s or %s, not '%s'", option->name, expected,
+                    mf_axis_name(MF_AXIS_AUTO), text);
+    return 1;
+}
+
 static int parse_value(const char *command, const cli_option *option, const char *text, void *field)
 {
     char flag[64];
@@ -246,6 +290,7 @@ static int parse_value(const char *command, const cli_option *option, const char
     case CLI_CHOICE: return parse_choice(command, option, text, field);
     case CLI_FLAG: *(int *)field = 1; return 0;
     case CLI_STRING: *(const char **)field = text; return 0;
+    case CLI_AXIS: return parse_axis(command, option, text, field);
     case CLI_CUSTOM: return option->parse(command, option, text, field);
     }
     return 1;
@@ -471,6 +516,7 @@ static void format_default(const cli_option *option, const cli_targets *defaults
             snprintf(out, size, "%g", *(const double *)field);
         break;
     case CLI_CHOICE: snprintf(out, size, "%s", cli_choice_name(option->choices, *(const int *)field)); break;
+    case CLI_AXIS: snprintf(out, size, "%s", mf_axis_name(*(const mf_axis *)field)); break;
     default: snprintf(out, size, "?"); break;
     }
 }

@@ -19,6 +19,7 @@ typedef enum cli_target {
     CLI_TARGET_TRACK,    /* mf_track_options */
     CLI_TARGET_SEQUENCE, /* mf_sequence_options */
     CLI_TARGET_COMMAND,  /* the command's own arguments */
+    CLI_TARGET_AUTORIG,  /* mf_autorig_options */
     CLI_TARGET_COUNT
 } cli_target;
 
@@ -28,6 +29,7 @@ typedef enum cli_kind {
     CLI_CHOICE, /* enum field, one of choices */
     CLI_FLAG,   /* int field set to 1 */
     CLI_STRING, /* const char * field, the argument itself */
+    CLI_AXIS,   /* mf_axis field, by mf_axis_from_name */
     CLI_CUSTOM  /* parse() does it */
 } cli_kind;
 
@@ -82,6 +84,8 @@ const char *cli_choice_name(const cli_choice *choices, int value);
  * options (run, track). */
 extern const cli_option cli_grid_options[];
 extern const cli_option cli_track_options[];
+/* The automatic rig's --up and --facing (rig, run, track). */
+extern const cli_option cli_autorig_options[];
 /* -q, -v, -h ("print errors only", "more messages on stderr"). */
 extern const cli_option cli_common_options[];
 
@@ -139,6 +143,10 @@ int cli_finish_grid_options(const char *command, const cli_parsed *parsed, const
                             const mf_grid_options *grid);
 int cli_finish_track_options(const char *command, const cli_option *const *tables, const mf_grid_options *grid,
                              mf_track_options *track);
+
+/* The automatic rig's options once every option is known: --up and
+ * --facing not along one axis. Returns 0 or a usage exit code. */
+int cli_finish_autorig_options(const char *command, const mf_autorig_options *options);
 
 /* Prints a library check's refusal (err) as a usage error, each `field` of
  * its message named as the option of tables that sets it; returns

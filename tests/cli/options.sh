@@ -16,7 +16,7 @@ grid_options="resolution voxel-size margin distance max-memory"
 track_options="cost reverse-weight cap sample search step range max-iterations voxels passes recover
     recover-range recover-step refit poor-fit reanchor predict threads"
 
-for command in run track voxelize; do
+for command in run track voxelize rig; do
     "$cli" "$command" --help >"$tmp/help-$command" || fail "$command --help failed"
 done
 
@@ -49,6 +49,9 @@ for option in $grid_options; do
 done
 for option in $track_options; do
     same_help "$option" run track
+done
+for option in up facing; do # the automatic rig's (cli_autorig_options)
+    same_help "$option" run track rig
 done
 
 # Defaults come from the library, so the help shows real values.

@@ -43,8 +43,9 @@ for option in --rig --labels --factor --fps-in --fps-out --interp --blend --refi
     --format --force --preview --quiet --verbose; do
     grep -q -- "$option" "$tmp/stdout" || fail "run --help does not list $option"
 done
-expect 1 "$midframe" run -o "$tmp/x" a.ply
-grep -q -- "--rig is required" "$tmp/stderr" || fail "missing --rig not explained"
+# Without --rig, input 0 is rigged automatically (tests/cli/rig.sh): here it is missing.
+expect 2 "$midframe" run -o "$tmp/x" a.ply
+grep -q -- "a.ply" "$tmp/stderr" || fail "a missing input 0 without --rig is not named"
 expect 1 "$midframe" run --rig r.json --factor 3 --fps-out 24 a.ply -o "$tmp/x"
 expect 1 "$midframe" run --rig r.json --fps-out 24 a.ply -o "$tmp/x"
 expect 1 "$midframe" run --rig r.json --interp cubic a.ply -o "$tmp/x"

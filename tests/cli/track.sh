@@ -35,7 +35,7 @@ mesh="$tmp/box.ply" out="$tmp/out.json" rig="$tmp/rig.json"
     printf '}}\n'
 } >"$rig"
 expect 0 "track --help" "$cli" track --help
-expect 1 "no --rig" "$cli" track "$mesh" -o "$out"
+expect 1 "--up with --rig (it steers the automatic rig, tests/cli/rig.sh)" "$cli" track --rig "$rig" --up y "$mesh" -o "$out"
 expect 1 "no -o" "$cli" track --rig "$rig" "$mesh"
 expect 1 "--cost both" "$cli" track --rig "$rig" --cost both "$mesh" -o "$out"
 expect 1 "the output over the input" "$cli" track --rig "$rig" "$mesh" -o "$mesh"
