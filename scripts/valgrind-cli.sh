@@ -92,9 +92,13 @@ vg 0 render -q --size 48 "$tmp/seq/frame_0000.ply" "$tmp/seq/frame_0002.ply" -o 
 inputs=("$tmp/seq/frame_0000.ply" "$tmp/seq/frame_0002.ply")
 rig=(--rig "$tmp/seq/rig.json" --labels "$tmp/seq/labels.txt")
 # Every command must be there: a missing one fails here, it is not skipped.
-for command in track run eval; do
+for command in track run eval rig; do
     "$cli" "$command" --help >/dev/null 2>&1 || { echo "FAIL: midframe $command --help" >&2; failures=$((failures + 1)); }
 done
+# The automatic rig: a frame rigged, its labels; a frame that cannot be read; a run without --rig.
+vg 0 rig -q --resolution 32 --labels-out "$tmp/auto-labels.txt" "$tmp/seq/frame_0000.ply" -o "$tmp/auto-rig.json"
+vg 2 rig -q "$tmp/nan.obj" -o "$tmp/nan-rig.json"
+vg 0 run -q --resolution 32 --factor 2 --threads 1 "${inputs[@]}" -o "$tmp/run-auto"
 vg 0 track -q "${rig[@]}" --resolution 32 --threads 1 "${inputs[@]}" -o "$tmp/motion.json"
 vg 0 run -q "${rig[@]}" --resolution 32 --factor 2 --threads 1 "${inputs[@]}" -o "$tmp/run"
 vg 2 run -q --rig "$tmp/seq/rig.json" "$tmp/seq/frame_0000.ply" "$tmp/nan.obj" -o "$tmp/run-bad"
