@@ -130,6 +130,7 @@ probe() {
     run) "$cli" run -q --rig "$tmp/no-rig.json" "$@" "$tmp/no.ply" -o "$tmp/out" ;;
     track) "$cli" track -q --rig "$tmp/no-rig.json" "$@" "$tmp/no.ply" -o "$tmp/m.json" ;;
     voxelize) "$cli" voxelize -q "$@" "$tmp/no.ply" -o "$tmp/vox" ;;
+    rig) "$cli" rig -q "$@" "$tmp/no.ply" -o "$tmp/r.json" ;;
     synth) "$cli" synth -q "$@" -o "$tmp/a-file/x" ;;
     render) "$cli" render -q "$@" "$tmp/no.ply" -o "$tmp/x.png" ;;
     eval) "$cli" eval -q -k 1 "$@" -r "$tmp/no-dir" "$tmp/no.ply" ;;
@@ -151,7 +152,7 @@ companions() {
     esac
 }
 
-for command in run track voxelize synth render eval; do
+for command in run track voxelize rig synth render eval; do
     "$cli" "$command" --help >"$tmp/help-$command" 2>&1
     options=$(grep -oE '^  (-., |    )--[a-z-]+ [A-Z]' "$tmp/help-$command" | grep -oE -- '--[a-z-]+' | sed 's/^--//')
     for option in $options; do
@@ -214,7 +215,7 @@ expect 2 "--recover-step 3 with --recover off --refit off" "$cli" run -q --rig "
     "$tmp/no.ply" -o "$tmp/out"
 
 # A repeated option takes its last value, and every command's help says so.
-for command in info convert track run eval render synth voxelize; do
+for command in info convert track run eval render synth voxelize rig; do
     "$cli" "$command" --help >"$tmp/help" 2>&1
     grep -qF "An option given more than once takes its last value" "$tmp/help" ||
         fail "$command --help does not say that a repeated option takes its last value"
