@@ -9,6 +9,8 @@
  *    what the run carries between inputs and cannot recompute from the files:
  *    the tracker's state, the motion records so far (full precision: the
  *    smooth timing and the binding use them) and the output counter.
+ *  - rig.json holds the rig the run used (so every run folder says which rig
+ *    made it); rig.png, the preview of an automatic rig, is the caller's.
  *  - Clearing removes the earlier run's frames before this run writes its
  *    first one, and the temporaries of writers that are provably gone. */
 #include <dirent.h>
