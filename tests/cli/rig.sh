@@ -12,10 +12,8 @@
 # rig.json of its own (and never removes the rig file it was given); a
 # resume of an automatic run resumes, also given its rig.json; `track`
 # writes the rig it used beside its motion (motion.json -> motion.rig.json).
-# Two parts wait for the work of others and are skipped (exit 77) until then:
-# the preview checks while mf_render_rig_preview is the placeholder ("not
-# built yet"), and the checks that need the real shape analysis (no person
-# found; another --facing gives another rig) unless MF_AUTORIG_REAL=1.
+# A cube and two spheres are no person: exit 2 naming the file and --rig,
+# no rig written, the preview of what was found written anyway.
 # usage: rig.sh /path/to/midframe /path/to/repo
 set -u
 cli="$(cd "$(dirname "$1")" && pwd)/$(basename "$1")"
@@ -115,43 +113,27 @@ cmp -s copy.ply "$frame" || fail "rig -o FRAME changed the frame"
 expect 1 "--labels-out over -o" "$cli" rig "$frame" -o same.txt --labels-out same.txt
 [ -e x.json ] && fail "a refused rig wrote x.json"
 
-# The preview: the placeholder of mf_render_rig_preview says "not built yet".
-"$cli" rig "$frame" -o rig-p.json --preview preview.png >"$tmp/out" 2>"$tmp/err"
-code=$?
-if [ "$code" = 4 ] && grep -qF "not built yet" "$tmp/err"; then
-    preview=0
-    echo "skipped: the rig preview checks (mf_render_rig_preview is the placeholder)"
-    skipped=1
-    says err "preview.png" "a failed preview names its file"
-    [ -s rig-p.json ] || fail "the rig was not written before the preview failed"
-else
-    preview=1
-    [ "$code" = 0 ] || fail "rig --preview: exit $code"
-    is_png preview.png || fail "rig --preview wrote no PNG"
-fi
+# The preview.
+expect 0 "rig --preview" "$cli" rig "$frame" -o rig-p.json --preview preview.png
+is_png preview.png || fail "rig --preview wrote no PNG"
 
 # --- no person: a cube, two spheres (needs the real shape analysis) ----------------
 box_obj cube.obj closed 0 0 0 1 1 1
 { sphere_obj 0 0 0 0.5 0; sphere_obj 3 0 0 0.5 86; } >spheres.obj
-if [ "${MF_AUTORIG_REAL:-0}" = 1 ]; then
-    for shape in cube spheres; do
-        expect 2 "rig of $shape.obj" "$cli" rig "$shape.obj" -o "$shape-rig.json" --preview "$shape.png"
-        says err "midframe: error: $shape.obj: " "$shape: the error names the file"
-        says err "--rig" "$shape: the error points to --rig"
-        [ -e "$shape-rig.json" ] && fail "$shape: a rig was written for no person"
-        [ "$preview" = 0 ] || is_png "$shape.png" || fail "$shape: no preview of what was found"
-    done
-    expect 2 "run of the cube" "$cli" run "${body[@]}" cube.obj -o cube-run
-    says err "input 0 (cube.obj)" "run: the error names input 0"
-    says err "--rig" "run: the error points to --rig"
-    [ -e cube-run/.midframe-run.json ] && fail "run of the cube: a run marker"
-    [ "$preview" = 0 ] || is_png cube-run/rig.png || fail "run of the cube: no OUT/rig.png"
-    expect 2 "track of the cube" "$cli" track "${body[@]}" cube.obj -o cube-motion.json
-    says err "--rig" "track: the error points to --rig"
-else
-    echo "skipped: no person found (the placeholder rig finds one in anything; MF_AUTORIG_REAL=1 runs them)"
-    skipped=1
-fi
+for shape in cube spheres; do
+    expect 2 "rig of $shape.obj" "$cli" rig "$shape.obj" -o "$shape-rig.json" --preview "$shape.png"
+    says err "midframe: error: $shape.obj: " "$shape: the error names the file"
+    says err "--rig" "$shape: the error points to --rig"
+    [ -e "$shape-rig.json" ] && fail "$shape: a rig was written for no person"
+    is_png "$shape.png" || fail "$shape: no preview of what was found"
+done
+expect 2 "run of the cube" "$cli" run "${body[@]}" cube.obj -o cube-run
+says err "input 0 (cube.obj)" "run: the error names input 0"
+says err "--rig" "run: the error points to --rig"
+[ -e cube-run/.midframe-run.json ] && fail "run of the cube: a run marker"
+is_png cube-run/rig.png || fail "run of the cube: no OUT/rig.png"
+expect 2 "track of the cube" "$cli" track "${body[@]}" cube.obj -o cube-motion.json
+says err "--rig" "track: the error points to --rig"
 
 # --- run without --rig ---------------------------------------------------------------
 expect 0 "run without --rig" "$cli" run "${body[@]}" seq -o auto
@@ -160,7 +142,7 @@ cmp -s auto/rig.json rig.json || fail "OUT/rig.json is not what 'midframe rig' g
 for text in "height " ", up " ", facing " "(cue: " "auto/rig.json" "auto/rig.png"; do
     says err "$text" "run's automatic rig line"
 done
-[ "$preview" = 0 ] || is_png auto/rig.png || fail "run without --rig wrote no OUT/rig.png"
+is_png auto/rig.png || fail "run without --rig wrote no OUT/rig.png"
 [ -e auto/motion.json ] || fail "run without --rig wrote no motion.json"
 expect 0 "run -q without --rig" "$cli" run -q "${body[@]}" seq -o auto-q
 [ -s "$tmp/err" ] && fail "run -q printed: $(head -2 "$tmp/err")"
@@ -210,10 +192,8 @@ expect 0 "resume of an automatic run, given its rig.json" "$cli" run -q "${body[
 interrupted resumed
 expect 2 "resume with another rig" "$cli" run -q "${body[@]}" --rig edited.json --resume seq -o resumed
 says err "rig: the run has '" "another rig: named"
-if [ "${MF_AUTORIG_REAL:-0}" = 1 ]; then
-    expect 2 "resume with another --facing" "$cli" run -q "${body[@]}" --facing -z --resume seq -o resumed
-    says err "cannot resume" "another --facing: refused"
-fi
+expect 2 "resume with another --facing" "$cli" run -q "${body[@]}" --facing -z --resume seq -o resumed
+says err "cannot resume" "another --facing: refused"
 
 # --- track ------------------------------------------------------------------------
 expect 0 "track without --rig" "$cli" track "${body[@]}" seq -o motion.json
