@@ -750,7 +750,7 @@ typedef enum mf_facing_cue {
     MF_FACING_CUE_FEET,     /* the feet point forward */
     MF_FACING_CUE_KNEES,    /* the knees bend forward */
     MF_FACING_CUE_ELBOWS,   /* the elbows bend backward */
-    MF_FACING_CUE_FACE      /* the nose and face */
+    MF_FACING_CUE_FACE      /* the nose and face (not yet used: no face cue is read yet) */
 } mf_facing_cue;
 
 /* "none", "given", "feet", "knees", "elbows", "face". */

@@ -138,7 +138,8 @@ static void test_synth_rig_in_any_orientation(void **state)
     (void)state;
     mf_rig truth0;
     mf_mesh *mesh = synth_frame0(MF_SYNTH_MOTION_WALK, &truth0);
-    const double turns[][3] = {{0, 0, 0}, {90, 0, 0}, {-90, 0, 0}, {0, 0, 90}, {180, 0, 0}, {33, 71, 12}, {-90, 20, 45}};
+    const double turns[][3] = {{0, 0, 0},    {90, 0, 0},    {-90, 0, 0},          {0, 0, 90},
+                               {180, 0, 0}, {33, 71, 12}, {-90, 20, 45}, {-63.4, -62.8, 54.3}};
     for (size_t t = 0; t < sizeof turns / sizeof turns[0]; t++) {
         double q[4], m[9];
         mf_quat_from_euler_xyz(q, turns[t][0] * MF_PI / 180, turns[t][1] * MF_PI / 180, turns[t][2] * MF_PI / 180);
@@ -324,6 +325,36 @@ static void test_cesiumman_front_and_sides(void **state)
     mf_mesh_free(mesh);
 }
 
+/* pjump-72 is cut at the neck: rigged all the same, said to be headless,
+ * its head top at the neck's end and marked unsure. */
+static void test_headless_body(void **state)
+{
+    (void)state;
+    const char *frame = mf_test_shared("pjump-72/frames/frame_000.ply");
+    MF_TEST_SKIP_UNLESS(frame != NULL);
+    mf_mesh *mesh = NULL;
+    mf_error err;
+    assert_int_equal(mf_mesh_read(frame, &mesh, NULL, &err), MF_OK);
+    mf_autorig_result r;
+    assert_int_equal(mf_autorig(mesh, NULL, &r, &err), MF_OK);
+    assert_true(r.headless);
+    assert_true(r.end_unsure[MF_END_HEAD_TOP]);
+    const double up[3] = {0, 1, 0};
+    assert_true(degrees_between(r.up, up) < 10);
+    /* The neck's end lies within a tenth of the height of the body's top. */
+    float lo[3], hi[3];
+    mf_mesh_compute_bounds(mesh, lo, hi);
+    assert_true(r.rig.ends[MF_END_HEAD_TOP][1] > hi[1] - 0.1 * r.height);
+    mf_mesh_free(mesh);
+    /* A body with a head is not headless. */
+    mf_rig truth;
+    mesh = synth_frame0(MF_SYNTH_MOTION_WALK, &truth);
+    assert_int_equal(mf_autorig(mesh, NULL, &r, &err), MF_OK);
+    assert_false(r.headless);
+    assert_false(r.end_unsure[MF_END_HEAD_TOP]);
+    mf_mesh_free(mesh);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -336,6 +367,7 @@ int main(void)
         cmocka_unit_test(test_labels_from_the_rig),
         cmocka_unit_test(test_rig_is_deterministic),
         cmocka_unit_test(test_cesiumman_front_and_sides),
+        cmocka_unit_test(test_headless_body),
     };
     return MF_TEST_RUN(tests);
 }
