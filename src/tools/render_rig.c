@@ -441,7 +441,7 @@ static void draw_point_labels(mf_image *image, const mf_render_camera *cam, cons
     for (int p = 0; p < s->count; p++) {
         if (!s->present[p] || (!s->failed && !label_names))
             continue;
-        char number[8];
+        char number[16];
         snprintf(number, sizeof number, "%d", p + 1);
         const char *text = s->failed ? number : POINTS[p].label;
         int side = s->failed ? 0 : POINTS[p].side;
