@@ -2,20 +2,28 @@
  *
  * 1. The body's volume (autorig_volume.c): voxels, the largest part, depth.
  * 2. Extremities: the farthest points by geodesic distance inside the body,
- *    one at a time from the deepest voxel and the extremities found so far
- *    (farthest-point sampling; Katz and Tal 2003, Xiao, Siebert and Werghi
- *    2003 on body scans): for a person the head, the hands and the feet.
- * 3. Which is which: the two most alike pairs are the arms and the legs
- *    (the legs the thicker), the one left over is the head.
+ *    one at a time from the body's geodesic centre (the middle of its
+ *    longest path) and the extremities found so far (farthest-point
+ *    sampling; Katz and Tal 2003, Xiao, Siebert and Werghi 2003 on body
+ *    scans): for a person the head, the hands and the feet. A shape whose
+ *    extremities do not stick out far beyond their thickness is no person.
+ * 3. Which is which: by the medial tree (the legs share the path up from
+ *    the crotch, the arms and the head the path down from the chest) and a
+ *    prior on what a person's extremities look like (the head thicker than
+ *    the hands, the legs thicker and longer than the arms, the arms alike).
  * 4. Each limb's medial path (Dijkstra weighted by 1 / depth^2) to the torso,
  *    split into straight pieces by dynamic programming (the best polyline of
  *    k chords, as in Pinocchio's bone fitting, Baran and Popovic 2007): the
- *    corners are the ankle, the knee and the hip, the elbow and the shoulder.
- *    Where a limb is too straight to show its bend, the joint goes where the
- *    body's proportions put it (Drillis and Contini) and is marked unsure.
- * 5. The neck, head top and pelvis from the shoulders' and hips' heights.
+ *    corners are the ankle, the knee and the hip (the hips level with each
+ *    other), and the elbow; the wrist at the narrowest cross-section, the
+ *    shoulder on the upper arm's axis where it enters the torso. Where a
+ *    limb is too straight to show its bend, the joint goes where the body's
+ *    proportions put it (Drillis and Contini) and is marked unsure.
+ * 5. The neck, head top and pelvis from the shoulders' and hips' heights;
+ *    a head too short above the shoulders is none (a body cut at the neck).
  * 6. The front from the body's cues (the feet point forward, the knees bend
- *    forward, the elbows backward), which also names left and right. */
+ *    forward, the elbows backward), which also names left and right.
+ * Not yet handled: limbs that touch the body or each other (see README). */
 #include <assert.h>
 #include <ctype.h>
 #include <float.h>
