@@ -541,7 +541,7 @@ static void point_at_share(const limb_path *p, double t, double out[3])
 #define KNEE_SHARE 0.5        /* of the ankle-to-hip path */
 /* Below these turns (degrees) a corner is not a bend of the limb. */
 #define MIN_ELBOW_TURN 12.0
-#define MIN_KNEE_TURN 12.0
+#define MIN_KNEE_TURN 20.0
 #define MIN_ANKLE_TURN 35.0
 /* The neck's base above the shoulders, and the pelvis above the hips, as
  * shares of the head's and the trunk's height. */
