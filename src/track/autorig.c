@@ -778,17 +778,6 @@ static void place_leg(const limb_path *p, int hip, limb_joints *out)
     out->middle_unsure = place_middle(p, ankle, hip, KNEE_SHARE, MIN_KNEE_TURN, out->middle, &out->bend);
 }
 
-/* Both legs: the hips level with each other (the pelvis is one rigid
- * piece) at the mean height of the two legs' hip corners. */
-static void place_legs(const limb_path legs[2], const double up[3], limb_joints out[2])
-{
-    double level = 0;
-    for (int i = 0; i < 2; i++)
-        level += 0.5 * mf_v3_dot(legs[i].points[hip_corner(&legs[i])], up);
-    for (int i = 0; i < 2; i++)
-        place_leg(&legs[i], index_at_level(&legs[i], up, level), &out[i]);
-}
-
 /* The point of a path (from its tip down) at a height along up: the first
  * crossing, interpolated; the last point when it never gets that low. */
 static void point_at_height(const limb_path *p, const double up[3], double height, double out[3])
@@ -802,6 +791,79 @@ static void point_at_height(const limb_path *p, const double up[3], double heigh
     }
     mf_v3_copy(out, p->points[p->count - 1]);
 }
+
+static int inside_all_along(const mf__autorig_volume *v, const double a[3], const double b[3])
+{
+    double length = mf_v3_distance(a, b);
+    int steps = (int)ceil(2 * length) + 1;
+    for (int i = 0; i <= steps; i++) {
+        double q[3];
+        mf_v3_lerp(q, a, b, (double)i / steps);
+        if (depth_at(v, q) == 0)
+            return 0;
+    }
+    return 1;
+}
+
+/* The crotch: going up from the feet, the first height at which the line
+ * across from one leg's path to the other's runs inside the body all along
+ * after it has not; NAN when the legs never stand apart (legs together, a
+ * dress). */
+static double crotch_level(const mf__autorig_volume *v, const limb_path legs[2], const double up[3])
+{
+    double lo = -DBL_MAX, hi = DBL_MAX;
+    for (int i = 0; i < 2; i++) {
+        double a = DBL_MAX, b = -DBL_MAX;
+        for (int k = 0; k < legs[i].count; k++) {
+            double h = mf_v3_dot(legs[i].points[k], up);
+            a = fmin(a, h);
+            b = fmax(b, h);
+        }
+        lo = fmax(lo, a);
+        hi = fmin(hi, b);
+    }
+    int apart = 0;
+    for (double h = lo; h <= hi; h += 0.5) {
+        double a[3], b[3];
+        point_at_height(&legs[0], up, h, a);
+        point_at_height(&legs[1], up, h, b);
+        if (!inside_all_along(v, a, b))
+            apart = 1;
+        else if (apart)
+            return h;
+    }
+    return NAN;
+}
+
+/* Both legs: the hips level with each other (the pelvis is one rigid
+ * piece), HIP_OVER_CROTCH thigh radii above the crotch (on the synthetic
+ * bodies; CesiumMan's hips sit at its crotch); at the mean height of the
+ * two legs' hip corners where the legs never stand apart or part far below
+ * the corners (MAX_CROTCH_DROP of the leg: the hem of a dress). */
+#define HIP_OVER_CROTCH 0.8
+#define MAX_CROTCH_DROP 0.25
+static void place_legs(const mf__autorig_volume *v, const limb_path legs[2], const double up[3],
+                       limb_joints out[2])
+{
+    double corners = 0, crotch = crotch_level(v, legs, up), level;
+    for (int i = 0; i < 2; i++)
+        corners += 0.5 * mf_v3_dot(legs[i].points[hip_corner(&legs[i])], up);
+    level = corners;
+    if (isfinite(crotch) && crotch > corners - MAX_CROTCH_DROP * 0.5 * (legs[0].length + legs[1].length)) {
+        double a[3], b[3];
+        point_at_height(&legs[0], up, crotch, a);
+        point_at_height(&legs[1], up, crotch, b);
+        level = crotch + HIP_OVER_CROTCH * 0.5 * (depth_at(v, a) + depth_at(v, b));
+        /* Above where the two legs' paths run together, the crotch misled. */
+        const limb_path *l0 = &legs[0], *l1 = &legs[1];
+        const double *h0 = l0->points[index_at_level(l0, up, level)], *h1 = l1->points[index_at_level(l1, up, level)];
+        if (mf_v3_distance(h0, h1) < 0.5 * (depth_at(v, a) + depth_at(v, b)))
+            level = corners;
+    }
+    for (int i = 0; i < 2; i++)
+        place_leg(&legs[i], index_at_level(&legs[i], up, level), &out[i]);
+}
+
 
 /* -------------------------------------------------------------- the front */
 
@@ -960,7 +1022,7 @@ static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
         trace_path(st, st->ext[st->hands[i]].voxel, arms_meet, path);
         place_arm(st->v, path, &b->arms[i]);
     }
-    place_legs(legs, b->up, b->legs);
+    place_legs(st->v, legs, b->up, b->legs);
     b->radius = 0.5 * (st->ext[st->feet[0]].radius + st->ext[st->feet[1]].radius);
     /* The neck and the head: along the head's path, by height. */
     trace_path(st, st->ext[st->head].voxel, st->root, path);
