@@ -325,6 +325,39 @@ static void test_cesiumman_front_and_sides(void **state)
     mf_mesh_free(mesh);
 }
 
+/* Start poses without contact, upright: within bounds measured with margin
+ * (the T-pose's hips need the crotch: by the legs' corners alone they sit
+ * 16 cm low, 4.9 voxels on average). */
+static void test_start_poses(void **state)
+{
+    (void)state;
+    const mf_synth_start_pose poses[] = {MF_SYNTH_START_STAND, MF_SYNTH_START_A, MF_SYNTH_START_T,
+                                         MF_SYNTH_START_STEP, MF_SYNTH_START_CROUCH};
+    for (size_t k = 0; k < sizeof poses / sizeof poses[0]; k++) {
+        mf_synth_options o;
+        mf_synth_options_default(&o);
+        o.frames = 2;
+        o.start_pose = poses[k];
+        mf_synth *synth = NULL;
+        mf_mesh *mesh = NULL;
+        mf_error err;
+        assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
+        assert_int_equal(mf_synth_frame(synth, 0, &mesh, NULL, &err), MF_OK);
+        mf_rig truth;
+        mf_synth_rest_rig(synth, &truth);
+        mf_autorig_result r;
+        assert_int_equal(mf_autorig(mesh, NULL, &r, &err), MF_OK);
+        double mean, max, swapped_mean, swapped_max;
+        rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 0, &mean, &max);
+        rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 1, &swapped_mean, &swapped_max);
+        if (mean > 3.0 || max > 14.0 || swapped_mean < mean)
+            fail_msg("pose %s: mean %.2f max %.2f voxels (swapped %.2f)", mf_synth_start_pose_name(poses[k]), mean,
+                     max, swapped_mean);
+        mf_mesh_free(mesh);
+        mf_synth_free(synth);
+    }
+}
+
 /* pjump-72 is cut at the neck: rigged all the same, said to be headless,
  * its head top at the neck's end and marked unsure. */
 static void test_headless_body(void **state)
@@ -368,6 +401,7 @@ int main(void)
         cmocka_unit_test(test_rig_is_deterministic),
         cmocka_unit_test(test_cesiumman_front_and_sides),
         cmocka_unit_test(test_headless_body),
+        cmocka_unit_test(test_start_poses),
     };
     return MF_TEST_RUN(tests);
 }
