@@ -207,46 +207,12 @@ static mf_status find_extremities(rig_state *st, mf_error *err)
 
 /* ------------------------------------------------------------------ paths */
 
-/* The medial path from an extremity towards the root, stopping at voxel
- * `stop` (or at the root), resampled to PATH_SAMPLES points by arc length. */
-static void trace_path(const rig_state *st, uint32_t from, uint32_t stop, limb_path *out)
+/* Resamples a traced path (steps points and their depths) to PATH_SAMPLES
+ * points by arc length, then smooths the voxel staircase out of it. */
+static void resample_path(const double (*raw)[3], const double *raw_depth, const double *arc, size_t steps,
+                          limb_path *out)
 {
-    const mf__autorig_volume *v = st->v;
-    size_t steps = 0, capacity = 0;
-    double(*raw)[3] = NULL;
-    double *raw_depth = NULL;
-    for (int32_t at = (int32_t)from; at >= 0; at = st->parent[at]) {
-        if (steps == capacity) {
-            capacity = capacity ? 2 * capacity : 256;
-            void *p = realloc(raw, capacity * sizeof *raw), *q = realloc(raw_depth, capacity * sizeof *raw_depth);
-            if (p)
-                raw = p;
-            if (q)
-                raw_depth = q;
-            if (!p || !q)
-                break;
-        }
-        mf__autorig_voxel_point(v, (uint32_t)at, raw[steps]);
-        raw_depth[steps] = v->depth[at];
-        steps++;
-        if ((uint32_t)at == stop)
-            break;
-    }
     memset(out, 0, sizeof *out);
-    if (steps == 0) {
-        free(raw);
-        free(raw_depth);
-        return;
-    }
-    double *arc = malloc(steps * sizeof *arc);
-    if (!arc) {
-        free(raw);
-        free(raw_depth);
-        return;
-    }
-    arc[0] = 0;
-    for (size_t i = 1; i < steps; i++)
-        arc[i] = arc[i - 1] + mf_v3_distance(raw[i - 1], raw[i]);
     out->length = arc[steps - 1];
     out->count = steps < 2 ? 1 : PATH_SAMPLES;
     size_t j = 0;
@@ -260,7 +226,6 @@ static void trace_path(const rig_state *st, uint32_t from, uint32_t stop, limb_p
         mf_v3_lerp(out->points[k], raw[j], raw[next], t);
         out->depth[k] = raw_depth[j] + t * (raw_depth[next] - raw_depth[j]);
     }
-    /* A light smoothing takes the voxel staircase out of the path. */
     double smooth[PATH_SAMPLES][3];
     for (int k = 0; k < out->count; k++) {
         double sum[3] = {0, 0, 0};
@@ -276,9 +241,38 @@ static void trace_path(const rig_state *st, uint32_t from, uint32_t stop, limb_p
     }
     for (int k = 1; k + 1 < out->count; k++)
         mf_v3_copy(out->points[k], smooth[k]);
-    free(arc);
+}
+
+/* The medial path from an extremity towards the root, stopping at voxel
+ * `stop` (or at the root), resampled to PATH_SAMPLES points by arc length. */
+static mf_status trace_path(const rig_state *st, uint32_t from, uint32_t stop, limb_path *out, mf_error *err)
+{
+    const mf__autorig_volume *v = st->v;
+    size_t steps = 0;
+    for (int32_t at = (int32_t)from; at >= 0; at = st->parent[at]) {
+        steps++;
+        if ((uint32_t)at == stop)
+            break;
+    }
+    double(*raw)[3] = malloc(steps * sizeof *raw);
+    double *raw_depth = malloc(steps * sizeof *raw_depth), *arc = malloc(steps * sizeof *arc);
+    mf_status s = MF_OK;
+    if (!raw || !raw_depth || !arc) {
+        s = mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory for a path of %zu voxels", steps);
+        goto cleanup;
+    }
+    size_t i = 0;
+    for (int32_t at = (int32_t)from; i < steps; at = st->parent[at], i++) {
+        mf__autorig_voxel_point(v, (uint32_t)at, raw[i]);
+        raw_depth[i] = v->depth[at];
+        arc[i] = i ? arc[i - 1] + mf_v3_distance(raw[i - 1], raw[i]) : 0;
+    }
+    resample_path((const double(*)[3])raw, raw_depth, arc, steps, out);
+cleanup:
     free(raw);
     free(raw_depth);
+    free(arc);
+    return s;
 }
 
 /* The first voxel the medial paths of a and b share: where two limbs meet. */
@@ -465,20 +459,21 @@ static double chord_cost(const limb_path *p, int i, int j)
     return cost;
 }
 
-/* The best polyline of `pieces` chords through the path's points (first
- * and last fixed): corners[0..pieces-2] receive the inner vertices' indices. */
-static void fit_polyline(const limb_path *p, int pieces, int min_points, int *corners)
+/* The best polyline of `pieces` chords through the path's points [first,
+ * last] (both ends fixed): corners[0..pieces-2] receive the inner vertices'
+ * indices, as indices of the path. */
+static void fit_polyline(const limb_path *p, int first, int last, int pieces, int min_points, int *corners)
 {
     enum { MAX_PIECES = 4 };
-    assert(pieces >= 2 && pieces <= MAX_PIECES);
-    int n = p->count;
+    assert(pieces >= 2 && pieces <= MAX_PIECES && 0 <= first && first < last && last < p->count);
+    int n = last - first + 1;
     static const double none = DBL_MAX;
     double best[MAX_PIECES + 1][PATH_SAMPLES];
     int from[MAX_PIECES + 1][PATH_SAMPLES];
     double cost[PATH_SAMPLES][PATH_SAMPLES];
     for (int i = 0; i < n; i++)
         for (int j = i + 1; j < n; j++)
-            cost[i][j] = chord_cost(p, i, j);
+            cost[i][j] = chord_cost(p, first + i, first + j);
     for (int s = 0; s <= pieces; s++)
         for (int j = 0; j < n; j++) {
             best[s][j] = none;
@@ -501,7 +496,7 @@ static void fit_polyline(const limb_path *p, int pieces, int min_points, int *co
         at = from[s][at];
         if (at < 0)
             at = (s - 1) * (n - 1) / pieces;
-        corners[s - 2] = at;
+        corners[s - 2] = first + at;
     }
 }
 
@@ -558,6 +553,19 @@ typedef struct limb_joints {
     double bend;                       /* degrees at the middle joint */
 } limb_joints;
 
+/* The body's depth at the voxel nearest p (voxel coordinates); 0 outside
+ * the body or the grid. */
+static double depth_at(const mf__autorig_volume *v, const double p[3])
+{
+    int64_t i[3];
+    for (int a = 0; a < 3; a++) {
+        i[a] = (int64_t)floor(p[a] + 0.5);
+        if (i[a] < 0 || i[a] >= v->grid.dims[a])
+            return 0;
+    }
+    return v->depth[i[0] + (int64_t)v->grid.dims[0] * (i[1] + (int64_t)v->grid.dims[1] * i[2])];
+}
+
 /* Body voxels in the slab one voxel thick across the path at index k,
  * within `reach` voxels of the path: the limb's cross-section area. */
 static double cross_section(const mf__autorig_volume *v, const limb_path *p, int k, double reach)
@@ -576,10 +584,7 @@ static double cross_section(const mf__autorig_volume *v, const limb_path *p, int
                 mf_v3_sub(d, q, c);
                 if (fabs(mf_v3_dot(d, t)) > 0.5 || mf_v3_dot(d, d) > reach * reach)
                     continue;
-                int64_t i = (int64_t)q[0], j = (int64_t)q[1], l = (int64_t)q[2];
-                if (i < 0 || j < 0 || l < 0 || i >= v->grid.dims[0] || j >= v->grid.dims[1] || l >= v->grid.dims[2])
-                    continue;
-                area += v->inside[i + (int64_t)v->grid.dims[0] * (j + (int64_t)v->grid.dims[1] * l)];
+                area += depth_at(v, q) > 0;
             }
     return area;
 }
@@ -620,15 +625,6 @@ static int torso_entry(const limb_path *p)
     return p->count - 1;
 }
 
-/* A sub-path of p: points [a, b]. */
-static void sub_path(const limb_path *p, int a, int b, limb_path *out)
-{
-    out->count = b - a + 1;
-    memcpy(out->points, p->points[a], (size_t)out->count * sizeof p->points[0]);
-    memcpy(out->depth, &p->depth[a], (size_t)out->count * sizeof p->depth[0]);
-    out->length = p->length * (b - a) / (p->count - 1);
-}
-
 /* The corner of the best two-chord fit of p's points [a, b], as an index of
  * p; -1 when it lies outside the middle of the span (no corner there) or
  * turns less than min_turn degrees. */
@@ -637,14 +633,8 @@ static int corner_between(const limb_path *p, int a, int b, double min_turn, dou
     *out_turn = 0;
     if (b - a < 8)
         return -1;
-    limb_path *part = malloc(sizeof *part);
-    if (!part)
-        return -1;
-    sub_path(p, a, b, part);
-    int c[1];
-    fit_polyline(part, 2, 3, c);
-    free(part);
-    int at = a + c[0];
+    int at;
+    fit_polyline(p, a, b, 2, 3, &at);
     double share = (double)(at - a) / (b - a);
     *out_turn = turn_degrees(p, a, at, b);
     return share >= 0.2 && share <= 0.8 && *out_turn >= min_turn ? at : -1;
@@ -663,17 +653,6 @@ static int place_middle(const limb_path *p, int a, int b, double share, double m
     }
     point_at_share(p, (a + share * (b - a)) / (p->count - 1), out);
     return 1;
-}
-
-static double depth_at(const mf__autorig_volume *v, const double p[3])
-{
-    int64_t i[3];
-    for (int a = 0; a < 3; a++) {
-        i[a] = (int64_t)floor(p[a] + 0.5);
-        if (i[a] < 0 || i[a] >= v->grid.dims[a])
-            return 0;
-    }
-    return v->depth[i[0] + (int64_t)v->grid.dims[0] * (i[1] + (int64_t)v->grid.dims[1] * i[2])];
 }
 
 /* The shoulder joint: on the upper arm's axis (the path from the elbow to
@@ -741,7 +720,7 @@ static void place_arm(const mf__autorig_volume *v, const limb_path *p, limb_join
 static int hip_corner(const limb_path *p)
 {
     int c[3];
-    fit_polyline(p, 4, 4, c);
+    fit_polyline(p, 0, p->count - 1, 4, 4, c);
     return c[2];
 }
 
@@ -970,26 +949,34 @@ typedef struct body_joints {
     int headless;
 } body_joints;
 
+/* Whether body voxel q (voxel coordinates) belongs to the head: above the
+ * neck's level and within 1.5 head heights of the neck. */
+static int in_head(const double q[3], const double neck[3], const double up[3], double top)
+{
+    double level = mf_v3_dot(neck, up);
+    return mf_v3_dot(q, up) > level && mf_v3_distance(q, neck) <= 1.5 * (top - level);
+}
+
 /* The head's top: on the head's own axis (from the neck through the
- * centroid of the body above the neck's level), HEAD_TOP_SHARE of the way
- * from the neck to the head's far end along it, so it stays central in a
- * tilted or a large head. */
+ * centroid of the head's voxels), HEAD_TOP_SHARE of the way from the neck
+ * to the head's far end along it, so it stays central in a tilted or a
+ * large head. */
 static void place_head_top(const mf__autorig_volume *v, const double neck[3], const double up[3], double top,
                            double out[3])
 {
-    double level = mf_v3_dot(neck, up), sum[3] = {0, 0, 0};
+    double sum[3] = {0, 0, 0};
     size_t n = 0;
     for (size_t i = 0; i < v->count; i++) {
         double q[3];
         mf__autorig_voxel_point(v, v->voxels[i], q);
-        if (mf_v3_dot(q, up) <= level || mf_v3_distance(q, neck) > 1.5 * (top - level))
+        if (!in_head(q, neck, up, top))
             continue;
         mf_v3_add(sum, sum, q);
         n++;
     }
     double axis[3];
     if (n == 0) {
-        mf_v3_scale(axis, up, top - level);
+        mf_v3_scale(axis, up, top - mf_v3_dot(neck, up));
         mf_v3_add(out, neck, axis);
         return;
     }
@@ -1001,7 +988,7 @@ static void place_head_top(const mf__autorig_volume *v, const double neck[3], co
     for (size_t i = 0; i < v->count; i++) {
         double q[3], rel[3];
         mf__autorig_voxel_point(v, v->voxels[i], q);
-        if (mf_v3_dot(q, up) <= level || mf_v3_distance(q, neck) > 1.5 * (top - level))
+        if (!in_head(q, neck, up, top))
             continue;
         mf_v3_sub(rel, q, neck);
         reach = fmax(reach, mf_v3_dot(rel, axis));
@@ -1017,15 +1004,23 @@ static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
         return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
     uint32_t legs_meet = meeting_voxel(st, st->ext[st->feet[0]].voxel, st->ext[st->feet[1]].voxel);
     uint32_t arms_meet = meeting_voxel(st, st->ext[st->hands[0]].voxel, st->ext[st->hands[1]].voxel);
-    for (int i = 0; i < 2; i++) {
-        trace_path(st, st->ext[st->feet[i]].voxel, legs_meet, &legs[i]);
-        trace_path(st, st->ext[st->hands[i]].voxel, arms_meet, path);
-        place_arm(st->v, path, &b->arms[i]);
+    mf_status s = MF_OK;
+    for (int i = 0; i < 2 && s == MF_OK; i++) {
+        s = trace_path(st, st->ext[st->feet[i]].voxel, legs_meet, &legs[i], err);
+        if (s == MF_OK)
+            s = trace_path(st, st->ext[st->hands[i]].voxel, arms_meet, path, err);
+        if (s == MF_OK)
+            place_arm(st->v, path, &b->arms[i]);
+    }
+    if (s == MF_OK)
+        s = trace_path(st, st->ext[st->head].voxel, st->root, path, err);
+    if (s != MF_OK) {
+        free(path);
+        return s;
     }
     place_legs(st->v, legs, b->up, b->legs);
     b->radius = 0.5 * (st->ext[st->feet[0]].radius + st->ext[st->feet[1]].radius);
     /* The neck and the head: along the head's path, by height. */
-    trace_path(st, st->ext[st->head].voxel, st->root, path);
     double top = mf_v3_dot(path->points[0], b->up);
     double shoulders = 0.5 * (mf_v3_dot(b->arms[0].root, b->up) + mf_v3_dot(b->arms[1].root, b->up));
     point_at_height(path, b->up, shoulders + NECK_SHARE * (top - shoulders), b->neck);
@@ -1210,11 +1205,13 @@ static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_
     limb_path *path = malloc(sizeof *path);
     if (!path)
         return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
-    for (int i = 0; i < st->count; i++) {
-        trace_path(st, st->ext[i].voxel, st->root, path);
+    for (int i = 0; i < st->count && s == MF_OK; i++) {
+        s = trace_path(st, st->ext[i].voxel, st->root, path, err);
         st->ext[i].radius = limb_radius(path);
     }
     free(path);
+    if (s != MF_OK)
+        return s;
     if (!assign_by_tree(st))
         assign_extremities(st);
     s = check_limbs(st, err);

@@ -72,16 +72,15 @@ static void neighbour_steps(const int32_t dims[3], ptrdiff_t offsets[26], float 
 }
 
 /* Marks the largest 26-connected set of occupied voxels in keep (1) and
- * returns its size. The margin keeps every neighbour of an occupied voxel
- * inside the grid. */
-static size_t keep_largest_part(const mf__autorig_volume *v, const uint8_t *occupancy, uint8_t *keep,
-                                uint32_t *queue, mf_error *err)
+ * gives its size (0 when nothing is occupied). The margin keeps every
+ * neighbour of an occupied voxel inside the grid. */
+static mf_status keep_largest_part(const mf__autorig_volume *v, const uint8_t *occupancy, uint8_t *keep,
+                                   uint32_t *queue, size_t *out_size, mf_error *err)
 {
-    (void)err;
     size_t n = mf_grid_voxel_count(&v->grid), best = 0, best_seed = 0;
     int32_t *part = malloc(n * sizeof *part);
     if (!part)
-        return 0;
+        return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory for the body's parts");
     for (size_t i = 0; i < n; i++)
         part[i] = -1;
     int32_t parts = 0;
@@ -111,7 +110,8 @@ static size_t keep_largest_part(const mf__autorig_volume *v, const uint8_t *occu
     for (size_t i = 0; i < n; i++)
         keep[i] = part[i] == chosen && chosen >= 0;
     free(part);
-    return best;
+    *out_size = best;
+    return MF_OK;
 }
 
 static mf_status measure_depth(mf__autorig_volume *v, mf_error *err)
@@ -147,7 +147,9 @@ mf_status mf__autorig_volume_build(const mf_mesh *mesh, int resolution, mf__auto
                           v->grid.dims[0], v->grid.dims[1], v->grid.dims[2]);
         goto cleanup;
     }
-    v->count = keep_largest_part(v, solid->occupancy, v->inside, v->voxels, err);
+    s = keep_largest_part(v, solid->occupancy, v->inside, v->voxels, &v->count, err);
+    if (s != MF_OK)
+        goto cleanup;
     if (v->count == 0) {
         s = mf__error_set(err, MF_ERROR_INVALID, "the mesh encloses no volume: no body to rig");
         goto cleanup;
