@@ -2,7 +2,6 @@
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "cli.h"
 #include "options.h"
@@ -27,15 +26,6 @@ static void print_usage(FILE *out)
             "exit codes: 0 ok, 1 usage, 2 IN cannot be read, 3 OUT cannot be written\n");
 }
 
-/* The same path, or two names of one existing file (links, ./ prefixes). */
-static int same_file(const char *a, const char *b)
-{
-    if (strcmp(a, b) == 0)
-        return 1;
-    struct stat sa, sb;
-    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
-}
-
 int cmd_convert(int argc, char **argv); /* called from main.c */
 
 int cmd_convert(int argc, char **argv)
@@ -58,7 +48,7 @@ int cmd_convert(int argc, char **argv)
         return cli_usage_error("convert", "expected IN and OUT, got %d argument%s", argc - first,
                                argc - first == 1 ? "" : "s");
     const char *in = argv[first], *out = argv[first + 1];
-    if (same_file(in, out))
+    if (cli_same_file(in, out))
         return cli_usage_error("convert", "IN and OUT are the same file (%s); refusing to overwrite the input", in);
     if (write_options.format == MF_MESH_FORMAT_AUTO && mf_mesh_format_from_path(out) == MF_MESH_FORMAT_AUTO)
         return cli_usage_error("convert", "cannot tell the format of '%s' from its extension; use --format", out);
