@@ -358,6 +358,59 @@ static void test_start_poses(void **state)
     }
 }
 
+/* Limbs that touch the body or each other, and a coat over the arms: the
+ * extremities alone label these upside down (15 to 60 voxels off); the
+ * template fit finds them, upright and turned obliquely, within bounds
+ * measured with margin (crossed forearms the loosest: the fit leaves the
+ * forearms hanging, 13 voxels off). */
+static void test_touching_limbs(void **state)
+{
+    (void)state;
+    const struct {
+        int pose, outfit;
+        double mean, max;
+    } cases[] = {{MF_SYNTH_START_THIGHS, MF_SYNTH_OUTFIT_NONE, 3.2, 8.0},
+                 {MF_SYNTH_START_HIPS, MF_SYNTH_OUTFIT_NONE, 3.2, 8.0},
+                 {MF_SYNTH_START_TOGETHER, MF_SYNTH_OUTFIT_NONE, 3.4, 8.0},
+                 {MF_SYNTH_START_STAND, MF_SYNTH_OUTFIT_COAT, 3.4, 9.0},
+                 {MF_SYNTH_START_CROSSED, MF_SYNTH_OUTFIT_NONE, 6.5, 17.0}};
+    const double turns[][3] = {{0, 0, 0}, {33, 71, 12}};
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        mf_synth_options o;
+        mf_synth_options_default(&o);
+        o.frames = 2;
+        o.start_pose = (mf_synth_start_pose)cases[k].pose;
+        o.outfit = (mf_synth_outfit)cases[k].outfit;
+        mf_synth *synth = NULL;
+        mf_mesh *mesh = NULL;
+        mf_error err;
+        assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
+        assert_int_equal(mf_synth_frame(synth, 0, &mesh, NULL, &err), MF_OK);
+        mf_rig truth0;
+        mf_synth_rest_rig(synth, &truth0);
+        for (size_t t = 0; t < sizeof turns / sizeof turns[0]; t++) {
+            double q[4], m[9];
+            mf_quat_from_euler_xyz(q, turns[t][0] * MF_PI / 180, turns[t][1] * MF_PI / 180, turns[t][2] * MF_PI / 180);
+            mf_quat_to_matrix(q, m);
+            mf_mesh *turned = transformed(mesh, m, 1.0);
+            mf_rig truth = truth0;
+            transform_rig(&truth, m, 1.0);
+            mf_autorig_result r;
+            assert_int_equal(mf_autorig(turned, NULL, &r, &err), MF_OK);
+            double mean, max, swapped_mean, swapped_max;
+            rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 0, &mean, &max);
+            rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 1, &swapped_mean, &swapped_max);
+            if (mean > cases[k].mean || max > cases[k].max || swapped_mean < mean)
+                fail_msg("pose %s, outfit %s, turn %g: mean %.2f max %.2f voxels (swapped %.2f)",
+                         mf_synth_start_pose_name(o.start_pose), mf_synth_outfit_name(o.outfit), turns[t][0], mean,
+                         max, swapped_mean);
+            mf_mesh_free(turned);
+        }
+        mf_mesh_free(mesh);
+        mf_synth_free(synth);
+    }
+}
+
 /* pjump-72 is cut at the neck: rigged all the same, said to be headless,
  * its head top at the neck's end and marked unsure. */
 static void test_headless_body(void **state)
@@ -402,6 +455,7 @@ int main(void)
         cmocka_unit_test(test_cesiumman_front_and_sides),
         cmocka_unit_test(test_headless_body),
         cmocka_unit_test(test_start_poses),
+        cmocka_unit_test(test_touching_limbs),
     };
     return MF_TEST_RUN(tests);
 }

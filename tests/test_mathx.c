@@ -117,6 +117,32 @@ static void test_box_helper_is_closed_and_bounded(void **state)
     mf_mesh_free(NULL);
 }
 
+/* A symmetric matrix built as R diag(5, 2, -1) R^T gives back its values,
+ * descending, and R's columns (up to sign) as unit eigenvectors. */
+static void test_symmetric_eigen_recovers_the_axes(void **state)
+{
+    (void)state;
+    double q[4], r[9], rt[9], d[9] = {5, 0, 0, 0, 2, 0, 0, 0, -1}, rd[9], m[9];
+    mf_quat_from_euler_xyz(q, 0.3, -1.1, 2.0);
+    mf_quat_to_matrix(q, r);
+    mf_mat3_transpose(rt, r);
+    mf_mat3_multiply(rd, r, d);
+    mf_mat3_multiply(m, rd, rt);
+    double values[3], vectors[3][3];
+    mf_mat3_symmetric_eigen(m, values, vectors);
+    const double expected[3] = {5, 2, -1};
+    for (int i = 0; i < 3; i++) {
+        assert_true(fabs(values[i] - expected[i]) < 1e-9);
+        double column[3] = {r[i], r[3 + i], r[6 + i]};
+        assert_true(fabs(fabs(mf_v3_dot(column, vectors[i])) - 1) < 1e-9);
+    }
+    /* Already diagonal, out of order. */
+    const double diagonal[9] = {1, 0, 0, 0, 3, 0, 0, 0, 2};
+    mf_mat3_symmetric_eigen(diagonal, values, vectors);
+    assert_true(values[0] == 3 && values[1] == 2 && values[2] == 1);
+    assert_true(fabs(vectors[0][1]) == 1 && fabs(vectors[1][2]) == 1 && fabs(vectors[2][0]) == 1);
+}
+
 static void test_percentile_is_nearest_rank(void **state)
 {
     (void)state;
@@ -141,6 +167,7 @@ int main(void)
         cmocka_unit_test(test_slerp_is_exact_at_a_third_of_a_wide_turn),
         cmocka_unit_test(test_box_helper_is_closed_and_bounded),
         cmocka_unit_test(test_percentile_is_nearest_rank),
+        cmocka_unit_test(test_symmetric_eigen_recovers_the_axes),
     };
     return MF_TEST_RUN(tests);
 }

@@ -208,3 +208,54 @@ void mf_mat3_transpose(double out[9], const double m[9])
             r[3 * j + i] = m[3 * i + j];
     memcpy(out, r, sizeof r);
 }
+
+/* One Jacobi rotation in the (p, q) plane that zeroes a[p][q]. */
+static void jacobi_rotate(double a[9], double v[9], int p, int q)
+{
+    double theta = 0.5 * atan2(2 * a[3 * p + q], a[3 * q + q] - a[3 * p + p]);
+    double c = cos(theta), s = sin(theta);
+    for (int k = 0; k < 3; k++) {
+        double kp = a[3 * k + p], kq = a[3 * k + q];
+        a[3 * k + p] = c * kp - s * kq;
+        a[3 * k + q] = s * kp + c * kq;
+    }
+    for (int k = 0; k < 3; k++) {
+        double pk = a[3 * p + k], qk = a[3 * q + k];
+        a[3 * p + k] = c * pk - s * qk;
+        a[3 * q + k] = s * pk + c * qk;
+    }
+    for (int k = 0; k < 3; k++) {
+        double kp = v[3 * k + p], kq = v[3 * k + q];
+        v[3 * k + p] = c * kp - s * kq;
+        v[3 * k + q] = s * kp + c * kq;
+    }
+}
+
+void mf_mat3_symmetric_eigen(const double m[9], double values[3], double vectors[3][3])
+{
+    double a[9], v[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    memcpy(a, m, sizeof a);
+    double scale = fabs(a[0]) + fabs(a[4]) + fabs(a[8]);
+    for (int sweep = 0; sweep < 32; sweep++) {
+        double off = fabs(a[1]) + fabs(a[2]) + fabs(a[5]);
+        if (!(off > 1e-15 * scale))
+            break;
+        for (int p = 0; p < 2; p++)
+            for (int q = p + 1; q < 3; q++)
+                if (a[3 * p + q] != 0)
+                    jacobi_rotate(a, v, p, q);
+    }
+    int order[3] = {0, 1, 2};
+    for (int i = 0; i < 3; i++)
+        for (int j = i + 1; j < 3; j++)
+            if (a[4 * order[j]] > a[4 * order[i]]) {
+                int t = order[i];
+                order[i] = order[j];
+                order[j] = t;
+            }
+    for (int i = 0; i < 3; i++) {
+        values[i] = a[4 * order[i]];
+        for (int k = 0; k < 3; k++)
+            vectors[i][k] = v[3 * k + order[i]];
+    }
+}

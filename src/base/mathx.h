@@ -59,5 +59,8 @@ void mf_quat_exp(const double r[3], double out[4]);
 void mf_mat3_multiply(double out[9], const double a[9], const double b[9]);
 void mf_mat3_apply(const double m[9], const double v[3], double out[3]);
 void mf_mat3_transpose(double out[9], const double m[9]);
+/* Eigen-decomposition of a symmetric 3x3 matrix (row-major) by cyclic Jacobi
+ * rotations: values descending, vectors[i] the unit eigenvector of values[i]. */
+void mf_mat3_symmetric_eigen(const double m[9], double values[3], double vectors[3][3]);
 
 #endif

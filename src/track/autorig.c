@@ -21,9 +21,15 @@
  *    proportions put it (Drillis and Contini) and is marked unsure.
  * 5. The neck, head top and pelvis from the shoulders' and hips' heights;
  *    a head too short above the shoulders is none (a body cut at the neck).
- * 6. The front from the body's cues (the feet point forward, the knees bend
- *    forward, the elbows backward), which also names left and right.
- * Not yet handled: limbs that touch the body or each other (see README). */
+ * 6. The template fit (autorig_fit.c): the rig fleshed out as capsules and
+ *    tracked to the body confirms the labelling (and moves a limb it finds
+ *    elsewhere); where it does not, a standard human tracked to the body
+ *    along its principal axis labels the extremities again, and stands in
+ *    for the limbs that have none of their own because they touch the body
+ *    or each other (hands on the thighs or the hips, arms crossed, legs
+ *    together, a coat), as in template embedding (Baran and Popovic 2007).
+ * 7. The front from the body's cues (the feet point forward, the knees bend
+ *    forward, the elbows backward), which also names left and right. */
 #include <assert.h>
 #include <ctype.h>
 #include <float.h>
@@ -145,6 +151,7 @@ typedef struct rig_state {
     int count;
     extremity ext[MF_AUTORIG_MAX_EXTREMITIES];
     int head, hands[2], feet[2];     /* indices into ext; hands/feet not yet left/right */
+    int medial;                      /* the medial tree and the extremities' radii are set */
 } rig_state;
 
 static uint32_t deepest_voxel(const mf__autorig_volume *v)
@@ -997,35 +1004,59 @@ static void place_head_top(const mf__autorig_volume *v, const double neck[3], co
     mf_v3_add(out, neck, axis);
 }
 
-static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
+/* The limbs along their paths, then the neck, head top and pelvis. A limb
+ * whose extremity is not known (label -1: a hand on the thigh, feet
+ * together) comes from given (not NULL then): a hand's arm alone, both legs
+ * for either foot, the neck and head top for the head. */
+static mf_status trace_limbs(rig_state *st, body_joints *b, const body_joints *given, mf_error *err)
 {
     limb_path *path = malloc(3 * sizeof *path), *legs = path + 1;
     if (!path)
         return mf__error_set(err, MF_ERROR_NOMEM, "automatic rig: out of memory");
-    uint32_t legs_meet = meeting_voxel(st, st->ext[st->feet[0]].voxel, st->ext[st->feet[1]].voxel);
-    uint32_t arms_meet = meeting_voxel(st, st->ext[st->hands[0]].voxel, st->ext[st->hands[1]].voxel);
+    int have_feet = st->feet[0] >= 0 && st->feet[1] >= 0, have_hands = st->hands[0] >= 0 && st->hands[1] >= 0;
+    assert(given || (have_feet && have_hands && st->head >= 0));
+    uint32_t legs_meet = have_feet ? meeting_voxel(st, st->ext[st->feet[0]].voxel, st->ext[st->feet[1]].voxel) : 0;
+    uint32_t arms_meet =
+        have_hands ? meeting_voxel(st, st->ext[st->hands[0]].voxel, st->ext[st->hands[1]].voxel) : st->root;
     mf_status s = MF_OK;
     for (int i = 0; i < 2 && s == MF_OK; i++) {
-        s = trace_path(st, st->ext[st->feet[i]].voxel, legs_meet, &legs[i], err);
+        if (have_feet)
+            s = trace_path(st, st->ext[st->feet[i]].voxel, legs_meet, &legs[i], err);
+        if (st->hands[i] < 0) {
+            b->arms[i] = given->arms[i];
+            continue;
+        }
         if (s == MF_OK)
             s = trace_path(st, st->ext[st->hands[i]].voxel, arms_meet, path, err);
         if (s == MF_OK)
             place_arm(st->v, path, &b->arms[i]);
     }
-    if (s == MF_OK)
+    if (s == MF_OK && st->head >= 0)
         s = trace_path(st, st->ext[st->head].voxel, st->root, path, err);
     if (s != MF_OK) {
         free(path);
         return s;
     }
-    place_legs(st->v, legs, b->up, b->legs);
-    b->radius = 0.5 * (st->ext[st->feet[0]].radius + st->ext[st->feet[1]].radius);
+    if (have_feet) {
+        place_legs(st->v, legs, b->up, b->legs);
+        b->radius = 0.5 * (st->ext[st->feet[0]].radius + st->ext[st->feet[1]].radius);
+    } else {
+        memcpy(b->legs, given->legs, sizeof b->legs);
+        b->radius = given->radius;
+    }
+    double hips[3];
+    mf_v3_lerp(hips, b->legs[0].root, b->legs[1].root, 0.5);
+    if (st->head < 0) {
+        mf_v3_copy(b->neck, given->neck);
+        mf_v3_copy(b->head_top, given->head_top);
+        mf_v3_lerp(b->pelvis, hips, b->neck, PELVIS_SHARE);
+        free(path);
+        return MF_OK;
+    }
     /* The neck and the head: along the head's path, by height. */
     double top = mf_v3_dot(path->points[0], b->up);
     double shoulders = 0.5 * (mf_v3_dot(b->arms[0].root, b->up) + mf_v3_dot(b->arms[1].root, b->up));
     point_at_height(path, b->up, shoulders + NECK_SHARE * (top - shoulders), b->neck);
-    double hips[3];
-    mf_v3_lerp(hips, b->legs[0].root, b->legs[1].root, 0.5);
     /* A head rises 0.45 to 1.2 trunks above the shoulders (the synthetic
      * body 0.5, CesiumMan's large one 1.15); a body cut at the neck, 0.2. */
     double trunk = shoulders - mf_v3_dot(hips, b->up);
@@ -1186,7 +1217,10 @@ static mf_status check_limbs(const rig_state *st, mf_error *err)
     return MF_OK;
 }
 
-static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_result *out, mf_error *err)
+/* Steps 1 to 5 from the shape: the extremities, which is which, the limbs'
+ * paths and the joints on them (voxel coordinates, sides not yet known). */
+static mf_status find_by_shape(rig_state *st, const mf_autorig_options *o, mf_autorig_result *out, body_joints *b,
+                               mf_error *err)
 {
     const mf__autorig_volume *v = st->v;
     mf_status s = find_centre(st, err);
@@ -1197,8 +1231,8 @@ static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_
     out->extremity_count = st->count;
     for (int i = 0; i < st->count; i++)
         voxel_world(v, st->ext[i].voxel, out->extremities[i]);
-    if (st->count < 5)
-        return no_person(st, err);
+    /* The medial tree and the limbs' thickness, also for the template fit
+     * when the shape alone finds no person. */
     s = mf__autorig_paths(v, st->root, 1, st->centred, st->parent, err);
     if (s != MF_OK)
         return s;
@@ -1210,19 +1244,354 @@ static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_
         st->ext[i].radius = limb_radius(path);
     }
     free(path);
+    st->medial = s == MF_OK;
     if (s != MF_OK)
         return s;
+    if (st->count < 5)
+        return no_person(st, err);
     if (!assign_by_tree(st))
         assign_extremities(st);
     s = check_limbs(st, err);
     if (s != MF_OK)
         return s;
-    body_joints b;
-    memset(&b, 0, sizeof b);
-    find_up(st, o, &b);
-    s = trace_limbs(st, &b, err);
-    if (s != MF_OK)
+    memset(b, 0, sizeof *b);
+    find_up(st, o, b);
+    return trace_limbs(st, b, NULL, err);
+}
+
+/* ------------------------------------------------------- the template fit */
+
+/* A fit explains the body when the template's surface leaves at most this
+ * share of the body's surface unexplained, at this cost per voxel of the
+ * fit's grid (synthetic bodies upright 0.005 to 0.08 and 1.0 to 1.4;
+ * upside down 0.14 to 0.49, 2.9 to 5.6; CesiumMan, whose head is a fifth of
+ * its height, 0.12 to 0.23 and 2.5 to 3.5). A fit from the shape's own rig
+ * confirms it only when it explains the body closely; the standard
+ * template may leave more unexplained (basketball-10: a ball, 0.1 and 2.1). */
+#define CONFIRM_MAX_UNEXPLAINED 0.1
+#define CONFIRM_MAX_COST 1.8
+#define FIT_MAX_UNEXPLAINED 0.15
+#define FIT_MAX_COST 2.5
+/* And when the template, as thick as the body, is a person's build: its
+ * radii 0.6 to 1.6 times a standard person's (synthetic bodies 0.95,
+ * a coat 1.1; a ball 2.6). */
+#define FIT_MIN_THICKNESS 0.6
+#define FIT_MAX_THICKNESS 1.6
+/* A fitted limb is sound when both its segments cost at most this per voxel
+ * (found 0.7 to 1.6; limbs the search missed 1.9 to 10). */
+#define FIT_SOUND_COST 1.8
+/* The shape's point and the fit's agree within this share of the height. */
+#define FIT_AGREE_SHARE 0.08
+/* An extremity is the fit's hand, foot or head top when it lies within this
+ * share of the height of the fit's fingers, toes or head top. */
+#define FIT_MATCH_SHARE 0.08
+
+static int fit_explains(const mf__autorig_fit *f, double max_unexplained, double max_cost)
+{
+    return f->unexplained <= max_unexplained && f->cost <= max_cost && f->thickness >= FIT_MIN_THICKNESS &&
+           f->thickness <= FIT_MAX_THICKNESS;
+}
+
+/* A fitted limb in voxels: root, middle and end from the rig, and the tip
+ * where a person's fingertip or toe lies: a hand length (0.108 of the
+ * height) beyond the wrist along the forearm, a foot's reach (0.11) ahead
+ * of the ankle along the fit's front (Drillis and Contini). */
+#define HAND_LENGTH_SHARE 0.108
+#define FOOT_REACH_SHARE 0.11
+static void fitted_limb(const mf__autorig_volume *v, const mf__autorig_fit *f, int root_joint, int end, int foot,
+                        double height, limb_joints *out)
+{
+    memset(out, 0, sizeof *out);
+    mf_grid_world_to_voxel(&v->grid, f->rig.joints[root_joint], out->root);
+    mf_grid_world_to_voxel(&v->grid, f->rig.joints[root_joint + 1], out->middle);
+    mf_grid_world_to_voxel(&v->grid, f->rig.ends[end], out->end);
+    double ahead[3];
+    if (foot) {
+        mf_v3_copy(ahead, f->front);
+    } else {
+        mf_v3_sub(ahead, out->end, out->middle);
+        mf_v3_normalize(ahead);
+    }
+    double reach = (foot ? FOOT_REACH_SHARE : HAND_LENGTH_SHARE) * height;
+    for (int a = 0; a < 3; a++)
+        out->tip[a] = out->end[a] + reach * ahead[a];
+}
+
+static int limb_sound(const mf__autorig_fit *f, int upper_segment)
+{
+    return f->segment_cost[upper_segment] <= FIT_SOUND_COST && f->segment_cost[upper_segment + 1] <= FIT_SOUND_COST;
+}
+
+/* The body as the fit found it: the template's left limbs first. */
+static void body_from_fit(const mf__autorig_volume *v, const mf__autorig_fit *f, body_joints *b)
+{
+    memset(b, 0, sizeof *b);
+    mf_grid_world_to_voxel(&v->grid, f->rig.joints[MF_JOINT_NECK], b->neck);
+    mf_grid_world_to_voxel(&v->grid, f->rig.joints[MF_JOINT_TORSO_CENTER], b->pelvis);
+    mf_grid_world_to_voxel(&v->grid, f->rig.ends[MF_END_HEAD_TOP], b->head_top);
+    double feet[3], a[3], c[3];
+    mf_grid_world_to_voxel(&v->grid, f->rig.ends[MF_END_LEFT_FOOT], a);
+    mf_grid_world_to_voxel(&v->grid, f->rig.ends[MF_END_RIGHT_FOOT], c);
+    mf_v3_lerp(feet, a, c, 0.5);
+    mf_v3_sub(b->up, b->head_top, feet);
+    double height = mf_v3_normalize(b->up);
+    fitted_limb(v, f, MF_JOINT_LEFT_HIP, MF_END_LEFT_FOOT, 1, height, &b->legs[0]);
+    fitted_limb(v, f, MF_JOINT_RIGHT_HIP, MF_END_RIGHT_FOOT, 1, height, &b->legs[1]);
+    fitted_limb(v, f, MF_JOINT_LEFT_SHOULDER, MF_END_LEFT_HAND, 0, height, &b->arms[0]);
+    fitted_limb(v, f, MF_JOINT_RIGHT_SHOULDER, MF_END_RIGHT_HAND, 0, height, &b->arms[1]);
+    b->radius = 0.04 * height;
+}
+
+/* Whether the shape's pair of limbs (in either order) ends where the fit's
+ * does; swapped: the shape's [0] is the fit's [1]. */
+static int pair_matches(const limb_joints shape[2], const limb_joints fit[2], double tolerance, int *swapped)
+{
+    double straight = mf_v3_distance(shape[0].end, fit[0].end) + mf_v3_distance(shape[1].end, fit[1].end);
+    double crossed = mf_v3_distance(shape[0].end, fit[1].end) + mf_v3_distance(shape[1].end, fit[0].end);
+    *swapped = crossed < straight;
+    return fmin(straight, crossed) <= 2 * tolerance;
+}
+
+static int limb_agrees(const limb_joints *a, const limb_joints *b, double tolerance)
+{
+    return mf_v3_distance(a->root, b->root) <= tolerance && mf_v3_distance(a->middle, b->middle) <= tolerance &&
+           mf_v3_distance(a->end, b->end) <= tolerance;
+}
+
+/* Each of the shape's limbs that the fit does not confirm becomes the
+ * fit's: when the fit found it soundly, or when sound is 0 (the fit
+ * labelled the shape's extremities, and it explains the body). */
+static void merge_pair(limb_joints shape[2], const limb_joints fit[2], const mf__autorig_fit *f, int upper_segment,
+                       double tolerance, int sound)
+{
+    int swapped;
+    pair_matches(shape, fit, tolerance, &swapped);
+    for (int i = 0; i < 2; i++) {
+        int k = swapped ? 1 - i : i, segment = upper_segment + 2 * k;
+        if (!limb_agrees(&shape[i], &fit[k], tolerance) && (!sound || limb_sound(f, segment)))
+            shape[i] = fit[k];
+    }
+}
+
+/* The template fitted with the given up and front, or, with up NULL, the
+ * better of the body's principal axis either way up (each facing either
+ * way). MF_OK with *found 0 when no fit explains the body. */
+static mf_status fit_body(const mf__autorig_volume *v, const double *up, const double *front, mf__autorig_fit *out,
+                          int *found, mf_error *err)
+{
+    *found = 0;
+    if (up) {
+        mf_status s = mf__autorig_fit_template(v, up, front, out, err);
+        *found = s == MF_OK && fit_explains(out, FIT_MAX_UNEXPLAINED, FIT_MAX_COST);
+        return s == MF_ERROR_INVALID ? MF_OK : s;
+    }
+    double centroid[3], axes[3][3], up_axis[3], down_axis[3];
+    mf__autorig_principal_axes(v, centroid, axes);
+    /* Either way up: the way the template overlaps the body more (the fit
+     * from the other way up never explained a body in the measured cases). */
+    mf_v3_copy(up_axis, axes[0]);
+    mf_v3_scale(down_axis, axes[0], -1);
+    double overlap_up = mf__autorig_template_overlap(v, up_axis, err);
+    double overlap_down = mf__autorig_template_overlap(v, down_axis, err);
+    if (overlap_up < 0 || overlap_down < 0)
+        return MF_ERROR_NOMEM;
+    mf_status s = mf__autorig_fit_template(v, overlap_up >= overlap_down ? up_axis : down_axis, NULL, out, err);
+    *found = s == MF_OK && fit_explains(out, FIT_MAX_UNEXPLAINED, FIT_MAX_COST);
+    return s == MF_ERROR_INVALID ? MF_OK : s;
+}
+
+/* The extremity nearest to each of the fit's five tips (head top, fingers,
+ * toes ahead of or behind the ankles), one each, within tolerance
+ * (voxels): closest pairs first. Returns the number matched; labels: ext
+ * index or -1, in the order head, hand, hand, foot, foot. */
+static int match_tips(const rig_state *st, const body_joints *fit, double tolerance, int labels[5])
+{
+    const double *tips[5] = {fit->head_top, fit->arms[0].tip, fit->arms[1].tip, fit->legs[0].tip, fit->legs[1].tip};
+    int used[MF_AUTORIG_MAX_EXTREMITIES] = {0}, matched = 0;
+    for (int k = 0; k < 5; k++)
+        labels[k] = -1;
+    for (int round = 0; round < 5; round++) {
+        double best = tolerance;
+        int bk = -1, be = -1;
+        for (int k = 0; k < 5; k++)
+            for (int e = 0; e < st->count && labels[k] < 0; e++) {
+                double p[3], behind[3];
+                mf__autorig_voxel_point(st->v, st->ext[e].voxel, p);
+                double d = mf_v3_distance(p, tips[k]);
+                if (k >= 3) { /* the fit's facing may be wrong: a toe either way from the ankle */
+                    const double *ankle = fit->legs[k - 3].end;
+                    for (int a = 0; a < 3; a++)
+                        behind[a] = 2 * ankle[a] - tips[k][a];
+                    d = fmin(d, mf_v3_distance(p, behind));
+                }
+                if (!used[e] && d <= best) {
+                    best = d;
+                    bk = k;
+                    be = e;
+                }
+            }
+        if (bk < 0)
+            break;
+        labels[bk] = be;
+        used[be] = 1;
+        matched++;
+    }
+    return matched;
+}
+
+/* The shape's rig again with the fit's labelling of the extremities; the
+ * limbs the fit found no extremity for (a hand on the thigh, feet together)
+ * stay the fit's. *done: 0 when the fit found none of them at an
+ * extremity. */
+static mf_status relabel_by_fit(rig_state *st, const mf_autorig_options *o, const body_joints *fitted,
+                                double tolerance, body_joints *out, int *done, mf_error *err)
+{
+    int labels[5];
+    *done = 0;
+    if (!st->medial || match_tips(st, fitted, tolerance, labels) == 0)
+        return MF_OK;
+    st->head = labels[0];
+    st->hands[0] = labels[1];
+    st->hands[1] = labels[2];
+    st->feet[0] = labels[3];
+    st->feet[1] = labels[4];
+    memset(out, 0, sizeof *out);
+    if (st->head >= 0 && st->feet[0] >= 0 && st->feet[1] >= 0)
+        find_up(st, o, out);
+    else
+        mf_v3_copy(out->up, fitted->up);
+    mf_status s = trace_limbs(st, out, fitted, err);
+    *done = s == MF_OK;
+    return s;
+}
+
+/* A body's joints as a rig in voxel coordinates, legs[0] and arms[0] as
+ * the left (the template fit's start). */
+static void body_rig(const body_joints *b, mf_rig *out)
+{
+    memset(out, 0, sizeof *out);
+    const limb_joints *limbs[4] = {&b->legs[0], &b->legs[1], &b->arms[0], &b->arms[1]};
+    const int roots[4] = {MF_JOINT_LEFT_HIP, MF_JOINT_RIGHT_HIP, MF_JOINT_LEFT_SHOULDER, MF_JOINT_RIGHT_SHOULDER};
+    const int ends[4] = {MF_END_LEFT_FOOT, MF_END_RIGHT_FOOT, MF_END_LEFT_HAND, MF_END_RIGHT_HAND};
+    for (int i = 0; i < 4; i++) {
+        mf_v3_copy(out->joints[roots[i]], limbs[i]->root);
+        mf_v3_copy(out->joints[roots[i] + 1], limbs[i]->middle);
+        mf_v3_copy(out->ends[ends[i]], limbs[i]->end);
+    }
+    mf_v3_copy(out->joints[MF_JOINT_TORSO_CENTER], b->pelvis);
+    mf_v3_copy(out->joints[MF_JOINT_NECK], b->neck);
+    mf_v3_copy(out->ends[MF_END_HEAD_TOP], b->head_top);
+    memset(out->has_end, 1, sizeof out->has_end);
+}
+
+/* A person's arms reach at least this share of the height from shoulder
+ * to wrist (0.33 standing straight), the legs this from hip to ankle
+ * (0.49), the shoulders stand this far apart (0.22; the shape puts the
+ * T-pose's 0.09 apart): less is the shape's
+ * misreading, such as an elbow on the hip taken for a hand. */
+#define MIN_ARM_SHARE 0.2
+#define MIN_LEG_SHARE 0.3
+#define MIN_SHOULDERS_SHARE 0.05
+
+static double limb_length(const limb_joints *l)
+{
+    return mf_v3_distance(l->root, l->middle) + mf_v3_distance(l->middle, l->end);
+}
+
+static int looks_like_a_person(const mf__autorig_volume *v, const body_joints *b)
+{
+    double height = extent_along(v, b->up) / v->grid.voxel_size;
+    for (int i = 0; i < 2; i++)
+        if (limb_length(&b->arms[i]) < MIN_ARM_SHARE * height || limb_length(&b->legs[i]) < MIN_LEG_SHARE * height)
+            return 0;
+    return mf_v3_distance(b->arms[0].root, b->arms[1].root) >= MIN_SHOULDERS_SHARE * height;
+}
+
+/* Step 6: the template fit checks the shape's rig, and stands in for it
+ * where the shape misread the body. First the shape's own rig, fleshed out
+ * as the template, is tracked to the body: where that fit explains the
+ * body and still agrees with the shape on the neck and the feet, it
+ * confirms the shape's labelling, and limbs it moved elsewhere soundly
+ * become its own -- when the limbs then have a person's lengths. Otherwise
+ * the standard template along the body's principal axis, if it explains
+ * the body, relabels the shape's extremities (the limbs it finds no
+ * extremity for, such as a hand on a thigh, and those the shape places
+ * elsewhere, stay its own). *chosen: 0 when neither applies (the shape's
+ * rig, if any, stands). */
+static mf_status check_by_fit(rig_state *st, const mf_autorig_options *o, const body_joints *shape, int have_shape,
+                              body_joints *out, int *chosen, mf_error *err)
+{
+    const mf__autorig_volume *v = st->v;
+    mf__autorig_fit fit;
+    body_joints fitted;
+    int found = 0, swapped;
+    *chosen = 0;
+    if (have_shape) {
+        mf_rig start;
+        body_rig(shape, &start);
+        mf_error refused;
+        mf_status s = mf__autorig_fit_rig(v, &start, shape->up, shape->front, &fit, &refused);
+        if (s != MF_OK && s != MF_ERROR_INVALID) {
+            *err = refused;
+            return s;
+        }
+        /* A rig the tracker refuses (two joints in one place) confirms nothing. */
+        found = s == MF_OK && fit_explains(&fit, CONFIRM_MAX_UNEXPLAINED, CONFIRM_MAX_COST);
+        body_from_fit(v, &fit, &fitted);
+        double tolerance = FIT_AGREE_SHARE * extent_along(v, shape->up) / v->grid.voxel_size;
+        if (found && mf_v3_distance(shape->neck, fitted.neck) <= tolerance &&
+            pair_matches(shape->legs, fitted.legs, tolerance, &swapped)) {
+            *out = *shape;
+            merge_pair(out->legs, fitted.legs, &fit, MF_SEGMENT_LEFT_THIGH, tolerance, 1);
+            merge_pair(out->arms, fitted.arms, &fit, MF_SEGMENT_LEFT_UPPER_ARM, tolerance, 1);
+            *chosen = looks_like_a_person(v, out);
+        }
+    }
+    if (!*chosen) {
+        double given_up[3];
+        mf_axis_vector(o->up, given_up);
+        mf_status s = fit_body(v, o->up != MF_AXIS_AUTO ? given_up : NULL, NULL, &fit, &found, err);
+        if (s != MF_OK || !found)
+            return s;
+        body_from_fit(v, &fit, &fitted);
+        double tolerance = FIT_MATCH_SHARE * extent_along(v, fitted.up) / v->grid.voxel_size;
+        int relabelled;
+        s = relabel_by_fit(st, o, &fitted, tolerance, out, &relabelled, err);
+        if (s != MF_OK)
+            return s;
+        if (!relabelled)
+            *out = fitted;
+        tolerance = FIT_AGREE_SHARE * extent_along(v, out->up) / v->grid.voxel_size;
+        merge_pair(out->legs, fitted.legs, &fit, MF_SEGMENT_LEFT_THIGH, tolerance, 0);
+        merge_pair(out->arms, fitted.arms, &fit, MF_SEGMENT_LEFT_UPPER_ARM, tolerance, 0);
+        *chosen = 1;
+    }
+    return MF_OK;
+}
+
+static mf_status analyse(rig_state *st, const mf_autorig_options *o, mf_autorig_result *out, mf_error *err)
+{
+    body_joints shape, b;
+    mf_error shape_err;
+    memset(&shape_err, 0, sizeof shape_err);
+    mf_status s = find_by_shape(st, o, out, &shape, &shape_err);
+    if (s == MF_ERROR_NOMEM) {
+        *err = shape_err;
         return s;
+    }
+    int have_shape = s == MF_OK, chosen = 0;
+    if (have_shape)
+        find_front(o, &shape, out);
+    mf_status f = check_by_fit(st, o, &shape, have_shape, &b, &chosen, err);
+    if (f != MF_OK)
+        return f;
+    if (!chosen) {
+        if (!have_shape) {
+            *err = shape_err;
+            return s;
+        }
+        b = shape;
+    }
     int left_first = find_front(o, &b, out);
     write_result(st, &b, left_first, out);
     return MF_OK;

@@ -23,6 +23,13 @@ int mf__grid_lattice_offset(const mf_grid *from, const mf_grid *to, double out_o
  * system has them: one page fault per 2 MiB instead of per 4 KiB. */
 void *mf__volume_alloc(size_t size, int zeroed);
 
+/* A volume from an occupancy grid built by hand (non-zero = occupied): the
+ * occupied and surface lists as mf_volume_build makes them, every occupied
+ * voxel counted inside. occupancy: mf_grid_voxel_count(grid) bytes.
+ * out_volume: owned by the caller (mf_volume_free); NULL on failure. */
+mf_status mf__volume_from_occupancy(const mf_grid *grid, const uint8_t *occupancy, mf_volume **out_volume,
+                                    mf_error *err);
+
 /* Upper bound of the bytes one frame's volume and distance field take. */
 double mf__grid_frame_bytes(const int32_t dims[3]);
 

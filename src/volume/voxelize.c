@@ -647,6 +647,38 @@ cleanup:
     return MF_OK;
 }
 
+mf_status mf__volume_from_occupancy(const mf_grid *grid, const uint8_t *occupancy, mf_volume **out_volume,
+                                    mf_error *err)
+{
+    *out_volume = NULL;
+    mf_status status = mf__grid_check(grid, err);
+    if (status != MF_OK)
+        return status;
+    mf_volume *vol = calloc(1, sizeof *vol);
+    const size_t total = mf_grid_voxel_count(grid);
+    if (vol)
+        vol->occupancy = mf__volume_alloc(total, 0);
+    if (!vol || !vol->occupancy) {
+        free(vol);
+        return mf__error_set(err, MF_ERROR_NOMEM, "voxelize: out of memory for %zu voxels", total);
+    }
+    vol->grid = *grid;
+    size_t capacity = 0;
+    for (size_t i = 0; i < total && status == MF_OK; i++) {
+        vol->occupancy[i] = occupancy[i] != 0;
+        if (vol->occupancy[i] && list_push(&vol->occupied, &vol->occupied_count, &capacity, (uint32_t)i) != 0)
+            status = mf__error_set(err, MF_ERROR_NOMEM, "voxelize: out of memory for the voxel list");
+    }
+    vol->inside_count = vol->occupied_count;
+    if (status == MF_OK)
+        status = build_surface_list(vol, err);
+    if (status != MF_OK)
+        mf_volume_free(vol);
+    else
+        *out_volume = vol;
+    return status;
+}
+
 void mf_volume_free(mf_volume *volume)
 {
     if (!volume)
