@@ -771,7 +771,9 @@ typedef struct mf_autorig_result {
     mf_facing_cue facing_cue;         /* the cue that decided the facing */
     int cues_disagree;                /* non-zero: another cue pointed the other way */
     int headless;                     /* non-zero: no head above the neck (head_top at the neck end) */
-    uint8_t joint_unsure[MF_JOINT_COUNT]; /* non-zero: a joint placed by proportion, not by the shape */
+    uint8_t joint_unsure[MF_JOINT_COUNT]; /* non-zero: a joint placed by proportion, not by the shape
+                                           * (also a limb the template fit placed: one that touches the
+                                           * body, with the template's lengths) */
     uint8_t end_unsure[MF_END_COUNT];
     int extremity_count;              /* the body's extremities (5 for a person: head, hands, feet) */
     double extremities[MF_AUTORIG_MAX_EXTREMITIES][3]; /* mesh units, farthest first */

@@ -1315,6 +1315,8 @@ static void fitted_limb(const mf__autorig_volume *v, const mf__autorig_fit *f, i
     double reach = (foot ? FOOT_REACH_SHARE : HAND_LENGTH_SHARE) * height;
     for (int a = 0; a < 3; a++)
         out->tip[a] = out->end[a] + reach * ahead[a];
+    /* Its lengths are the template's, not the body's. */
+    out->middle_unsure = out->end_unsure = 1;
 }
 
 static int limb_sound(const mf__autorig_fit *f, int upper_segment)
