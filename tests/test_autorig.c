@@ -123,11 +123,55 @@ static void rig_error(const mf_rig *got, const mf_rig *truth, double unit, int s
     *max = worst;
 }
 
+/* The largest error (units of `unit`) of the pelvis, the hips and the knees. */
+static double legs_error(const mf_rig *got, const mf_rig *truth, double unit)
+{
+    static const int joints[5] = {MF_JOINT_TORSO_CENTER, MF_JOINT_LEFT_HIP, MF_JOINT_RIGHT_HIP, MF_JOINT_LEFT_KNEE,
+                                  MF_JOINT_RIGHT_KNEE};
+    double worst = 0;
+    for (int k = 0; k < 5; k++)
+        worst = fmax(worst, mf_v3_distance(got->joints[joints[k]], truth->joints[joints[k]]) / unit);
+    return worst;
+}
+
+/* A rig's errors against the truth, in voxels of a 128 grid over the
+ * synthetic body: mean and max of the 15 points, the mean with left and
+ * right exchanged, the largest of the pelvis, hips and knees. */
+typedef struct rig_errors {
+    double mean, max, swapped_mean, legs;
+} rig_errors;
+
+/* The rig of mesh turned by the Euler angles turn (degrees, x y z): the
+ * rotation into m, the rig into r, its errors against truth0 turned. */
+static void rig_turned(const mf_mesh *mesh, const mf_rig *truth0, const double turn[3], double m[9],
+                       mf_autorig_result *r, rig_errors *e)
+{
+    double q[4], unit = 1.05 * 1.7 / 128, swapped_max;
+    mf_quat_from_euler_xyz(q, turn[0] * MF_PI / 180, turn[1] * MF_PI / 180, turn[2] * MF_PI / 180);
+    mf_quat_to_matrix(q, m);
+    mf_mesh *turned = transformed(mesh, m, 1.0);
+    mf_rig truth = *truth0;
+    transform_rig(&truth, m, 1.0);
+    mf_error err;
+    if (mf_autorig(turned, NULL, r, &err) != MF_OK)
+        fail_msg("turn %g %g %g: %s", turn[0], turn[1], turn[2], err.message);
+    rig_error(&r->rig, &truth, unit, 0, &e->mean, &e->max);
+    rig_error(&r->rig, &truth, unit, 1, &e->swapped_mean, &swapped_max);
+    e->legs = legs_error(&r->rig, &truth, unit);
+    mf_mesh_free(turned);
+}
+
 static double degrees_between(const double a[3], const double b[3])
 {
     double c = mf_v3_dot(a, b) / (mf_v3_length(a) * mf_v3_length(b));
     return acos(fmin(fmax(c, -1), 1)) * 180 / MF_PI;
 }
+
+/* The pelvis, hips and knees of the bodies without contact, in voxels of a
+ * 128 grid over the body: within this in every case here (measured up to
+ * 2.5; with the hips on the legs' paths, which turn in towards each other
+ * above the crotch, 3.5 in the crouch and 3.0 in the walk turned). */
+#define LEGS_MAX 2.8
 
 /* The synthetic walk's frame 0 rigged in axis-aligned and oblique
  * orientations: close to the truth (in voxels of a 128 grid over the body),
@@ -141,31 +185,22 @@ static void test_synth_rig_in_any_orientation(void **state)
     const double turns[][3] = {{0, 0, 0},    {90, 0, 0},    {-90, 0, 0},          {0, 0, 90},
                                {180, 0, 0}, {33, 71, 12}, {-90, 20, 45}, {-63.4, -62.8, 54.3}};
     for (size_t t = 0; t < sizeof turns / sizeof turns[0]; t++) {
-        double q[4], m[9];
-        mf_quat_from_euler_xyz(q, turns[t][0] * MF_PI / 180, turns[t][1] * MF_PI / 180, turns[t][2] * MF_PI / 180);
-        mf_quat_to_matrix(q, m);
-        mf_mesh *turned = transformed(mesh, m, 1.0);
-        mf_rig truth = truth0;
-        transform_rig(&truth, m, 1.0);
+        double m[9], up[3] = {0, 1, 0}, front[3] = {0, 0, 1};
         mf_autorig_result r;
-        mf_error err;
-        assert_int_equal(mf_autorig(turned, NULL, &r, &err), MF_OK);
-        double unit = 1.05 * 1.7 / 128, mean, max, swapped_mean, swapped_max;
-        rig_error(&r.rig, &truth, unit, 0, &mean, &max);
-        rig_error(&r.rig, &truth, unit, 1, &swapped_mean, &swapped_max);
-        double up[3] = {0, 1, 0}, front[3] = {0, 0, 1};
+        rig_errors e;
+        rig_turned(mesh, &truth0, turns[t], m, &r, &e);
         rotate(m, up);
         rotate(m, front);
-        if (mean > 4.0 || max > 10.0 || swapped_mean < mean || degrees_between(r.up, up) > 15 ||
-            degrees_between(r.facing, front) > 30)
-            fail_msg("turn %g %g %g: mean %.2f max %.2f voxels (swapped %.2f), up off by %.1f deg, front %.1f deg",
-                     turns[t][0], turns[t][1], turns[t][2], mean, max, swapped_mean, degrees_between(r.up, up),
-                     degrees_between(r.facing, front));
+        if (e.mean > 4.0 || e.max > 10.0 || e.legs > LEGS_MAX || e.swapped_mean < e.mean ||
+            degrees_between(r.up, up) > 15 || degrees_between(r.facing, front) > 30)
+            fail_msg("turn %g %g %g: mean %.2f max %.2f voxels (swapped %.2f, pelvis, hips and knees %.2f), up off "
+                     "by %.1f deg, front %.1f deg",
+                     turns[t][0], turns[t][1], turns[t][2], e.mean, e.max, e.swapped_mean, e.legs,
+                     degrees_between(r.up, up), degrees_between(r.facing, front));
         assert_true(r.height > 1.5 && r.height < 1.9);
         assert_int_equal(r.extremity_count >= 5, 1);
-        for (int e = 0; e < MF_END_COUNT; e++)
-            assert_true(r.rig.has_end[e]);
-        mf_mesh_free(turned);
+        for (int k = 0; k < MF_END_COUNT; k++)
+            assert_true(r.rig.has_end[k]);
     }
     mf_mesh_free(mesh);
 }
@@ -350,9 +385,10 @@ static void test_start_poses(void **state)
         double mean, max, swapped_mean, swapped_max;
         rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 0, &mean, &max);
         rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 1, &swapped_mean, &swapped_max);
-        if (mean > 3.0 || max > 14.0 || swapped_mean < mean)
-            fail_msg("pose %s: mean %.2f max %.2f voxels (swapped %.2f)", mf_synth_start_pose_name(poses[k]), mean,
-                     max, swapped_mean);
+        double legs = legs_error(&r.rig, &truth, 1.05 * 1.7 / 128);
+        if (mean > 3.0 || max > 14.0 || legs > LEGS_MAX || swapped_mean < mean)
+            fail_msg("pose %s: mean %.2f max %.2f voxels (swapped %.2f, pelvis, hips and knees %.2f)",
+                     mf_synth_start_pose_name(poses[k]), mean, max, swapped_mean, legs);
         mf_mesh_free(mesh);
         mf_synth_free(synth);
     }

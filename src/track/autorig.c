@@ -19,6 +19,8 @@
  *    shoulder on the upper arm's axis where it enters the torso. Where a
  *    limb is too straight to show its bend, the joint goes where the body's
  *    proportions put it (Drillis and Contini) and is marked unsure.
+ *    The hips move across onto the thighs' axes (the paths turn in above
+ *    the crotch).
  * 5. The neck, head top and pelvis from the shoulders' and hips' heights;
  *    a head too short above the shoulders is none (a body cut at the neck).
  * 6. The front from the body's cues (the feet point forward, the knees bend
@@ -740,20 +742,73 @@ static int index_at_level(const limb_path *p, const double up[3], double level)
     return best;
 }
 
+/* The ankle: where the foot turns into the shin, the best corner of the
+ * leg's path up to index last; where the foot does not turn enough, at
+ * ANKLE_SHARE of the path up to index hip (*out_unsure then set). */
+static int find_ankle(const limb_path *p, int last, int hip, int *out_unsure)
+{
+    double turn;
+    int ankle = corner_between(p, 0, last, MIN_ANKLE_TURN, &turn);
+    *out_unsure = ankle < 0;
+    return ankle >= 0 ? ankle : (int)lround(ANKLE_SHARE * hip);
+}
+
+/* The thigh's axis at the hip: the point of the line from the knee through
+ * the path's point THIGH_AXIS_SHARE of the way from the knee to the hip
+ * (below where the path turns in towards the other leg) nearest to the
+ * path's point at index hip. knee: the knee's position, on the path below
+ * index hip. */
+#define THIGH_AXIS_SHARE 0.6
+static void thigh_axis_at(const limb_path *p, const double knee[3], int hip, double out[3])
+{
+    int at = 0; /* the knee's index: the path's point nearest to it */
+    for (int k = 1; k <= hip; k++)
+        if (mf_v3_distance(p->points[k], knee) < mf_v3_distance(p->points[at], knee))
+            at = k;
+    int top = at + (int)lround(THIGH_AXIS_SHARE * (hip - at));
+    double axis[3], rel[3];
+    mf_v3_sub(axis, p->points[top], knee);
+    if (top <= at || mf_v3_normalize(axis) == 0) {
+        mf_v3_copy(out, p->points[hip]);
+        return;
+    }
+    mf_v3_sub(rel, p->points[hip], knee);
+    mf_v3_scale(axis, axis, mf_v3_dot(rel, axis));
+    mf_v3_add(out, knee, axis);
+}
+
+static void flatten(double out[3], const double v[3], const double u[3]);
+
+/* The hips spread out to the thighs' axes: each leg's path turns in
+ * towards the other's above the crotch (they meet in the middle of the
+ * pelvis), so its point level with the hip lies inside of the joint by
+ * about a thigh's radius. Only the spread across (perpendicular to up)
+ * moves: along the thigh an axis tilted in a stride would turn an error
+ * of the hips' height into one front to back. hips: the paths' indices. */
+static void spread_hips(const limb_path legs[2], const int hips[2], const double up[3], limb_joints out[2])
+{
+    double across[3], d[3], axis[2][3];
+    for (int i = 0; i < 2; i++)
+        thigh_axis_at(&legs[i], out[i].middle, hips[i], axis[i]);
+    mf_v3_sub(d, out[0].root, out[1].root);
+    flatten(across, d, up);
+    if (mf_v3_normalize(across) == 0)
+        return;
+    for (int i = 0; i < 2; i++) {
+        mf_v3_sub(d, axis[i], out[i].root);
+        mf_v3_scale(d, across, mf_v3_dot(d, across));
+        mf_v3_add(out[i].root, out[i].root, d);
+    }
+}
+
 /* A leg, with its hip at index hip of the path. */
 static void place_leg(const limb_path *p, int hip, limb_joints *out)
 {
-    double turn;
     memset(out, 0, sizeof *out);
     mf_v3_copy(out->tip, p->points[0]);
-    mf_v3_copy(out->root, p->points[hip]);
-    /* The ankle: where the foot turns into the shin. */
-    int ankle = corner_between(p, 0, (int)lround(0.5 * hip), MIN_ANKLE_TURN, &turn);
-    if (ankle < 0) {
-        ankle = (int)lround(ANKLE_SHARE * hip);
-        out->end_unsure = 1;
-    }
+    int ankle = find_ankle(p, (int)lround(0.5 * hip), hip, &out->end_unsure);
     mf_v3_copy(out->end, p->points[ankle]);
+    mf_v3_copy(out->root, p->points[hip]);
     out->middle_unsure = place_middle(p, ankle, hip, KNEE_SHARE, MIN_KNEE_TURN, out->middle, &out->bend);
 }
 
@@ -816,31 +871,50 @@ static double crotch_level(const mf__autorig_volume *v, const limb_path legs[2],
 
 /* Both legs: the hips level with each other (the pelvis is one rigid
  * piece), HIP_OVER_CROTCH thigh radii above the crotch (on the synthetic
- * bodies; CesiumMan's hips sit at its crotch); at the mean height of the
- * two legs' hip corners where the legs never stand apart or part far below
- * the corners (MAX_CROTCH_DROP of the leg: the hem of a dress). */
+ * bodies; CesiumMan's hips sit at its crotch), but not above where the two
+ * legs' paths run together; at the mean height of the two legs' hip
+ * corners where the legs never stand apart or part far below the corners
+ * (MAX_CROTCH_DROP of the leg: the hem of a dress); spread across to the
+ * thighs' axes. */
 #define HIP_OVER_CROTCH 0.8
 #define MAX_CROTCH_DROP 0.25
+/* The distance across between the legs' paths at a height along up. */
+static double legs_apart(const limb_path legs[2], const double up[3], double level)
+{
+    return mf_v3_distance(legs[0].points[index_at_level(&legs[0], up, level)],
+                          legs[1].points[index_at_level(&legs[1], up, level)]);
+}
+
+/* The hips' height along up (see place_legs). */
+static double hip_level(const mf__autorig_volume *v, const limb_path legs[2], const double up[3])
+{
+    double corners = 0, crotch = crotch_level(v, legs, up);
+    for (int i = 0; i < 2; i++)
+        corners += 0.5 * mf_v3_dot(legs[i].points[hip_corner(&legs[i])], up);
+    if (!isfinite(crotch) || crotch <= corners - MAX_CROTCH_DROP * 0.5 * (legs[0].length + legs[1].length))
+        return corners;
+    double a[3], b[3];
+    point_at_height(&legs[0], up, crotch, a);
+    point_at_height(&legs[1], up, crotch, b);
+    double radius = 0.5 * (depth_at(v, a) + depth_at(v, b)), level = crotch + HIP_OVER_CROTCH * radius;
+    /* Not above where the two legs' paths run together (there a path's
+     * point no longer lies on its own leg): down to the last height at which
+     * they still stand a thigh's radius apart, but not below the corners. */
+    while (level > corners && legs_apart(legs, up, level) < radius)
+        level -= 0.5;
+    return fmax(level, corners);
+}
+
 static void place_legs(const mf__autorig_volume *v, const limb_path legs[2], const double up[3],
                        limb_joints out[2])
 {
-    double corners = 0, crotch = crotch_level(v, legs, up), level;
-    for (int i = 0; i < 2; i++)
-        corners += 0.5 * mf_v3_dot(legs[i].points[hip_corner(&legs[i])], up);
-    level = corners;
-    if (isfinite(crotch) && crotch > corners - MAX_CROTCH_DROP * 0.5 * (legs[0].length + legs[1].length)) {
-        double a[3], b[3];
-        point_at_height(&legs[0], up, crotch, a);
-        point_at_height(&legs[1], up, crotch, b);
-        level = crotch + HIP_OVER_CROTCH * 0.5 * (depth_at(v, a) + depth_at(v, b));
-        /* Above where the two legs' paths run together, the crotch misled. */
-        const limb_path *l0 = &legs[0], *l1 = &legs[1];
-        const double *h0 = l0->points[index_at_level(l0, up, level)], *h1 = l1->points[index_at_level(l1, up, level)];
-        if (mf_v3_distance(h0, h1) < 0.5 * (depth_at(v, a) + depth_at(v, b)))
-            level = corners;
+    double level = hip_level(v, legs, up);
+    int hips[2];
+    for (int i = 0; i < 2; i++) {
+        hips[i] = index_at_level(&legs[i], up, level);
+        place_leg(&legs[i], hips[i], &out[i]);
     }
-    for (int i = 0; i < 2; i++)
-        place_leg(&legs[i], index_at_level(&legs[i], up, level), &out[i]);
+    spread_hips(legs, hips, up, out);
 }
 
 
