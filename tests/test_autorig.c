@@ -394,6 +394,44 @@ static void test_start_poses(void **state)
     }
 }
 
+/* Measured up to 2.3 and 3.6 voxels (see test_dress). */
+#define DRESS_MEAN 2.6
+#define DRESS_LEGS_MAX 4.2
+
+/* A dress from the hips to below the knees hides the thighs (the legs'
+ * paths meet at its hem): the knees from the visible shins, the hips and
+ * the pelvis by the proportions, upright and turned. The hips on the
+ * legs' corners inside the skirt (near its hem) were 20 to 34 voxels off,
+ * the rig's mean 5 to 10. */
+static void test_dress(void **state)
+{
+    (void)state;
+    mf_synth_options o;
+    mf_synth_options_default(&o);
+    o.frames = 2;
+    o.outfit = MF_SYNTH_OUTFIT_DRESS;
+    mf_synth *synth = NULL;
+    mf_mesh *mesh = NULL;
+    mf_error err;
+    assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
+    assert_int_equal(mf_synth_frame(synth, 0, &mesh, NULL, &err), MF_OK);
+    mf_rig truth0;
+    mf_synth_rest_rig(synth, &truth0);
+    const double turns[][3] = {{0, 0, 0}, {90, 0, 0}, {33, 71, 12}, {-63.4, -62.8, 54.3}};
+    for (size_t t = 0; t < sizeof turns / sizeof turns[0]; t++) {
+        double m[9];
+        mf_autorig_result r;
+        rig_errors e;
+        rig_turned(mesh, &truth0, turns[t], m, &r, &e);
+        if (e.mean > DRESS_MEAN || e.legs > DRESS_LEGS_MAX || e.swapped_mean < e.mean)
+            fail_msg("dress, turn %g %g %g: mean %.2f voxels (swapped %.2f), pelvis, hips and knees %.2f", turns[t][0],
+                     turns[t][1], turns[t][2], e.mean, e.swapped_mean, e.legs);
+        assert_true(r.joint_unsure[MF_JOINT_LEFT_KNEE] && r.joint_unsure[MF_JOINT_RIGHT_KNEE]);
+    }
+    mf_mesh_free(mesh);
+    mf_synth_free(synth);
+}
+
 /* pjump-72 is cut at the neck: rigged all the same, said to be headless,
  * its head top at the neck's end and marked unsure. */
 static void test_headless_body(void **state)
@@ -438,6 +476,7 @@ int main(void)
         cmocka_unit_test(test_cesiumman_front_and_sides),
         cmocka_unit_test(test_headless_body),
         cmocka_unit_test(test_start_poses),
+        cmocka_unit_test(test_dress),
     };
     return MF_TEST_RUN(tests);
 }

@@ -20,7 +20,9 @@
  *    limb is too straight to show its bend, the joint goes where the body's
  *    proportions put it (Drillis and Contini) and is marked unsure.
  *    The hips move across onto the thighs' axes (the paths turn in above
- *    the crotch).
+ *    the crotch). Legs in a skirt (a leg's path runs into a section many
+ *    times deeper than the leg): the knees on the visible shins' axes and
+ *    the hips above them, at the proportions' lengths.
  * 5. The neck, head top and pelvis from the shoulders' and hips' heights;
  *    a head too short above the shoulders is none (a body cut at the neck).
  * 6. The front from the body's cues (the feet point forward, the knees bend
@@ -869,13 +871,90 @@ static double crotch_level(const mf__autorig_volume *v, const limb_path legs[2],
     return NAN;
 }
 
+/* A long skirt or coat: the leg's path runs up into a section SKIRT_DEPTHS
+ * times deeper than the leg (one wide blob around both legs, where the two
+ * cannot be told apart; the bare legs, a crouch, a step or a coat over the
+ * hips stay below 3 in the measured cases, a dress from the hips to below
+ * the knees reaches 5 to 6). Returns the hem: the first point past the foot
+ * where the body gets TORSO_DEPTHS times deeper than the leg; -1 when the
+ * path never gets SKIRT_DEPTHS times deeper. */
+#define SKIRT_DEPTHS 3.5
+static int skirt_hem(const limb_path *p)
+{
+    double leg = limb_radius(p);
+    int hem = -1;
+    if (!(leg > 0))
+        return -1;
+    for (int k = p->count / 10; k < p->count; k++) {
+        if (hem < 0 && p->depth[k] >= TORSO_DEPTHS * leg)
+            hem = k;
+        if (p->depth[k] >= SKIRT_DEPTHS * leg)
+            return hem;
+    }
+    return -1;
+}
+
+/* Heights of the knee and the hip above the sole, and the ankle's, as
+ * shares of the stature (Drillis and Contini: 0.285 H, 0.53 H, 0.039 H). */
+#define KNEE_HEIGHT_SHARE 0.285
+#define HIP_HEIGHT_SHARE 0.53
+#define ANKLE_HEIGHT_SHARE 0.039
+/* A leg hidden in a skirt above index hem of its path, its ankle at index
+ * ankle: the knee on the shin's axis (the ankle through the hem) carried on
+ * upwards to the shin's length, the hip a thigh's length above the knee
+ * along up (the thigh as long as the shin), the lengths from the stature
+ * (voxels along up). The knee is marked unsure. */
+static void place_leg_in_skirt(const limb_path *p, int ankle, int unsure, int hem, const double up[3],
+                               double stature, limb_joints *out)
+{
+    double axis[3], step[3];
+    memset(out, 0, sizeof *out);
+    mf_v3_copy(out->tip, p->points[0]);
+    mf_v3_copy(out->end, p->points[ankle]);
+    out->end_unsure = unsure;
+    mf_v3_sub(axis, p->points[hem], p->points[ankle]);
+    if (hem <= ankle || mf_v3_normalize(axis) == 0 || mf_v3_dot(axis, up) <= 0)
+        mf_v3_copy(axis, up);
+    mf_v3_scale(step, axis, (KNEE_HEIGHT_SHARE - ANKLE_HEIGHT_SHARE) * stature);
+    mf_v3_add(out->middle, out->end, step);
+    mf_v3_scale(step, up, (HIP_HEIGHT_SHARE - KNEE_HEIGHT_SHARE) * stature);
+    mf_v3_add(out->root, out->middle, step);
+    out->middle_unsure = 1;
+}
+
+/* Both legs in a skirt (the legs cannot be told apart above the hems), as
+ * a standing body's: the ankles where the visible feet turn into the shins,
+ * up for the thighs along the line from the middle of the ankles to the
+ * head's top (head; the body's up runs from the toes, which tilts it back
+ * by the feet's length over the stature, 4 to 7 degrees, and a thigh's
+ * length would carry that into the hips), the stature the head's height
+ * above the soles along it. */
+static void place_legs_in_skirt(const limb_path legs[2], const int hems[2], const double head[3],
+                                limb_joints out[2])
+{
+    double ankles[3] = {0, 0, 0}, axis[3], soles = DBL_MAX;
+    int ankle[2], unsure[2];
+    for (int i = 0; i < 2; i++) {
+        ankle[i] = find_ankle(&legs[i], hems[i], hems[i], &unsure[i]);
+        mf_v3_lerp(ankles, ankles, legs[i].points[ankle[i]], i ? 0.5 : 1.0);
+    }
+    mf_v3_sub(axis, head, ankles);
+    if (mf_v3_normalize(axis) == 0)
+        mf_v3_sub(axis, legs[0].points[hems[0]], legs[0].points[ankle[0]]);
+    for (int i = 0; i < 2; i++)
+        for (int k = 0; k < legs[i].count; k++)
+            soles = fmin(soles, mf_v3_dot(legs[i].points[k], axis));
+    for (int i = 0; i < 2; i++)
+        place_leg_in_skirt(&legs[i], ankle[i], unsure[i], hems[i], axis, mf_v3_dot(head, axis) - soles, &out[i]);
+}
+
 /* Both legs: the hips level with each other (the pelvis is one rigid
  * piece), HIP_OVER_CROTCH thigh radii above the crotch (on the synthetic
  * bodies; CesiumMan's hips sit at its crotch), but not above where the two
  * legs' paths run together; at the mean height of the two legs' hip
  * corners where the legs never stand apart or part far below the corners
- * (MAX_CROTCH_DROP of the leg: the hem of a dress); spread across to the
- * thighs' axes. */
+ * (MAX_CROTCH_DROP of the leg); spread across to the thighs' axes. Legs in
+ * a skirt or a long coat by the visible shins and the body's proportions. */
 #define HIP_OVER_CROTCH 0.8
 #define MAX_CROTCH_DROP 0.25
 /* The distance across between the legs' paths at a height along up. */
@@ -906,8 +985,13 @@ static double hip_level(const mf__autorig_volume *v, const limb_path legs[2], co
 }
 
 static void place_legs(const mf__autorig_volume *v, const limb_path legs[2], const double up[3],
-                       limb_joints out[2])
+                       const double head[3], limb_joints out[2])
 {
+    int hems[2] = {skirt_hem(&legs[0]), skirt_hem(&legs[1])};
+    if (hems[0] >= 0 && hems[1] >= 0) {
+        place_legs_in_skirt(legs, hems, head, out);
+        return;
+    }
     double level = hip_level(v, legs, up);
     int hips[2];
     for (int i = 0; i < 2; i++) {
@@ -1092,7 +1176,7 @@ static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
         free(path);
         return s;
     }
-    place_legs(st->v, legs, b->up, b->legs);
+    place_legs(st->v, legs, b->up, path->points[0], b->legs);
     b->radius = 0.5 * (st->ext[st->feet[0]].radius + st->ext[st->feet[1]].radius);
     /* The neck and the head: along the head's path, by height. */
     double top = mf_v3_dot(path->points[0], b->up);
