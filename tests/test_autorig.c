@@ -141,20 +141,25 @@ typedef struct rig_errors {
     double mean, max, swapped_mean, legs;
 } rig_errors;
 
-/* The rig of mesh turned by the Euler angles turn (degrees, x y z): the
- * rotation into m, the rig into r, its errors against truth0 turned. */
-static void rig_turned(const mf_mesh *mesh, const mf_rig *truth0, const double turn[3], double m[9],
-                       mf_autorig_result *r, rig_errors *e)
+/* The rotation by the Euler angles turn (degrees, x y z). */
+static void euler_matrix(const double turn[3], double m[9])
 {
-    double q[4], unit = 1.05 * 1.7 / 128, swapped_max;
+    double q[4];
     mf_quat_from_euler_xyz(q, turn[0] * MF_PI / 180, turn[1] * MF_PI / 180, turn[2] * MF_PI / 180);
     mf_quat_to_matrix(q, m);
+}
+
+/* The rig of mesh turned by m into r, its errors against truth0 turned. */
+static void rig_turned(const mf_mesh *mesh, const mf_rig *truth0, const double m[9], mf_autorig_result *r,
+                       rig_errors *e)
+{
+    double unit = 1.05 * 1.7 / 128, swapped_max;
     mf_mesh *turned = transformed(mesh, m, 1.0);
     mf_rig truth = *truth0;
     transform_rig(&truth, m, 1.0);
     mf_error err;
     if (mf_autorig(turned, NULL, r, &err) != MF_OK)
-        fail_msg("turn %g %g %g: %s", turn[0], turn[1], turn[2], err.message);
+        fail_msg("turned: %s", err.message);
     rig_error(&r->rig, &truth, unit, 0, &e->mean, &e->max);
     rig_error(&r->rig, &truth, unit, 1, &e->swapped_mean, &swapped_max);
     e->legs = legs_error(&r->rig, &truth, unit);
@@ -188,7 +193,8 @@ static void test_synth_rig_in_any_orientation(void **state)
         double m[9], up[3] = {0, 1, 0}, front[3] = {0, 0, 1};
         mf_autorig_result r;
         rig_errors e;
-        rig_turned(mesh, &truth0, turns[t], m, &r, &e);
+        euler_matrix(turns[t], m);
+        rig_turned(mesh, &truth0, m, &r, &e);
         rotate(m, up);
         rotate(m, front);
         if (e.mean > 4.0 || e.max > 10.0 || e.legs > LEGS_MAX || e.swapped_mean < e.mean ||
@@ -201,6 +207,33 @@ static void test_synth_rig_in_any_orientation(void **state)
         assert_int_equal(r.extremity_count >= 5, 1);
         for (int k = 0; k < MF_END_COUNT; k++)
             assert_true(r.rig.has_end[k]);
+    }
+    mf_mesh_free(mesh);
+}
+
+/* The hips' height where the crotch is found below the legs' corners, and
+ * where the legs' paths run together below the crotch's level: the
+ * standing body turned by bench_rig's rotations 5 and 14 (Shoemake
+ * quaternions w x y z). Before: the legs' left and right swapped (the hips
+ * at the corners, where the paths had run together into one point: 17
+ * voxels off), and the hips low at the legs' corners (8.3 voxels off). */
+#define TURNED_LEGS_MAX 3.8 /* measured up to 3.2 */
+static void test_hips_in_turned_bodies(void **state)
+{
+    (void)state;
+    mf_rig truth0;
+    mf_mesh *mesh = synth_frame0(MF_SYNTH_MOTION_ARMS, &truth0);
+    const double turns[2][4] = {{-0.11041610257679807, 0.1840614907011224, 0.88064436114351186, -0.4223685134083347},
+                                {0.24680987863982545, -0.54699894025408391, -0.79515297024204745, -0.087228419004092048}};
+    for (int t = 0; t < 2; t++) {
+        double m[9];
+        mf_quat_to_matrix(turns[t], m);
+        mf_autorig_result r;
+        rig_errors e;
+        rig_turned(mesh, &truth0, m, &r, &e);
+        if (e.legs > TURNED_LEGS_MAX || e.swapped_mean < e.mean)
+            fail_msg("bench rotation %d: mean %.2f voxels (swapped %.2f), pelvis, hips and knees %.2f", t ? 14 : 5,
+                     e.mean, e.swapped_mean, e.legs);
     }
     mf_mesh_free(mesh);
 }
@@ -422,7 +455,8 @@ static void test_dress(void **state)
         double m[9];
         mf_autorig_result r;
         rig_errors e;
-        rig_turned(mesh, &truth0, turns[t], m, &r, &e);
+        euler_matrix(turns[t], m);
+        rig_turned(mesh, &truth0, m, &r, &e);
         if (e.mean > DRESS_MEAN || e.legs > DRESS_LEGS_MAX || e.swapped_mean < e.mean)
             fail_msg("dress, turn %g %g %g: mean %.2f voxels (swapped %.2f), pelvis, hips and knees %.2f", turns[t][0],
                      turns[t][1], turns[t][2], e.mean, e.swapped_mean, e.legs);
@@ -468,6 +502,7 @@ int main(void)
         cmocka_unit_test(test_axis_names),
         cmocka_unit_test(test_options_refused),
         cmocka_unit_test(test_synth_rig_in_any_orientation),
+        cmocka_unit_test(test_hips_in_turned_bodies),
         cmocka_unit_test(test_rig_follows_the_scale),
         cmocka_unit_test(test_given_axes),
         cmocka_unit_test(test_non_human_shapes_fail),

@@ -979,6 +979,8 @@ static double hip_level(const mf__autorig_volume *v, const limb_path legs[2], co
     /* Not above where the two legs' paths run together (there a path's
      * point no longer lies on its own leg): down to the last height at which
      * they still stand a thigh's radius apart, but not below the corners. */
+    if (legs_apart(legs, up, level) >= radius)
+        return level;
     while (level > corners && legs_apart(legs, up, level) < radius)
         level -= 0.5;
     return fmax(level, corners);
