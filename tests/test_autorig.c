@@ -123,6 +123,14 @@ static void rig_error(const mf_rig *got, const mf_rig *truth, double unit, int s
     *max = worst;
 }
 
+/* The largest error (units of `unit`) of the two knees. */
+static double knees_error(const mf_rig *got, const mf_rig *truth, double unit)
+{
+    return fmax(mf_v3_distance(got->joints[MF_JOINT_LEFT_KNEE], truth->joints[MF_JOINT_LEFT_KNEE]),
+                mf_v3_distance(got->joints[MF_JOINT_RIGHT_KNEE], truth->joints[MF_JOINT_RIGHT_KNEE])) /
+           unit;
+}
+
 /* The largest error (units of `unit`) of the pelvis, the hips and the knees. */
 static double legs_error(const mf_rig *got, const mf_rig *truth, double unit)
 {
@@ -138,7 +146,7 @@ static double legs_error(const mf_rig *got, const mf_rig *truth, double unit)
  * synthetic body: mean and max of the 15 points, the mean with left and
  * right exchanged, the largest of the pelvis, hips and knees. */
 typedef struct rig_errors {
-    double mean, max, swapped_mean, legs;
+    double mean, max, swapped_mean, legs, knees;
 } rig_errors;
 
 /* The rotation by the Euler angles turn (degrees, x y z). */
@@ -163,6 +171,7 @@ static void rig_turned(const mf_mesh *mesh, const mf_rig *truth0, const double m
     rig_error(&r->rig, &truth, unit, 0, &e->mean, &e->max);
     rig_error(&r->rig, &truth, unit, 1, &e->swapped_mean, &swapped_max);
     e->legs = legs_error(&r->rig, &truth, unit);
+    e->knees = knees_error(&r->rig, &truth, unit);
     mf_mesh_free(turned);
 }
 
@@ -177,6 +186,10 @@ static double degrees_between(const double a[3], const double b[3])
  * 2.5; with the hips on the legs' paths, which turn in towards each other
  * above the crotch, 3.5 in the crouch and 3.0 in the walk turned). */
 #define LEGS_MAX 2.8
+/* The knees alone: measured up to 1.0 (at the corners of the legs' paths,
+ * which round a bend off on its inner side, 2.5 in the walk and 2.3 in the
+ * crouch). */
+#define KNEES_MAX 1.4
 
 /* The synthetic walk's frame 0 rigged in axis-aligned and oblique
  * orientations: close to the truth (in voxels of a 128 grid over the body),
@@ -197,11 +210,11 @@ static void test_synth_rig_in_any_orientation(void **state)
         rig_turned(mesh, &truth0, m, &r, &e);
         rotate(m, up);
         rotate(m, front);
-        if (e.mean > 4.0 || e.max > 10.0 || e.legs > LEGS_MAX || e.swapped_mean < e.mean ||
+        if (e.mean > 4.0 || e.max > 10.0 || e.legs > LEGS_MAX || e.knees > KNEES_MAX || e.swapped_mean < e.mean ||
             degrees_between(r.up, up) > 15 || degrees_between(r.facing, front) > 30)
-            fail_msg("turn %g %g %g: mean %.2f max %.2f voxels (swapped %.2f, pelvis, hips and knees %.2f), up off "
-                     "by %.1f deg, front %.1f deg",
-                     turns[t][0], turns[t][1], turns[t][2], e.mean, e.max, e.swapped_mean, e.legs,
+            fail_msg("turn %g %g %g: mean %.2f max %.2f voxels (swapped %.2f, pelvis, hips and knees %.2f, knees "
+                     "%.2f), up off by %.1f deg, front %.1f deg",
+                     turns[t][0], turns[t][1], turns[t][2], e.mean, e.max, e.swapped_mean, e.legs, e.knees,
                      degrees_between(r.up, up), degrees_between(r.facing, front));
         assert_true(r.height > 1.5 && r.height < 1.9);
         assert_int_equal(r.extremity_count >= 5, 1);
@@ -223,8 +236,8 @@ static void test_hips_in_turned_bodies(void **state)
     (void)state;
     mf_rig truth0;
     mf_mesh *mesh = synth_frame0(MF_SYNTH_MOTION_ARMS, &truth0);
-    const double turns[2][4] = {{-0.11041610257679807, 0.1840614907011224, 0.88064436114351186, -0.4223685134083347},
-                                {0.24680987863982545, -0.54699894025408391, -0.79515297024204745, -0.087228419004092048}};
+    const double turns[2][4] = {{-0.110416102576798, 0.184061490701122, 0.880644361143512, -0.422368513408335},
+                                {0.246809878639825, -0.546998940254084, -0.795152970242047, -0.087228419004092}};
     for (int t = 0; t < 2; t++) {
         double m[9];
         mf_quat_to_matrix(turns[t], m);
@@ -388,8 +401,9 @@ static void test_cesiumman_front_and_sides(void **state)
     assert_int_equal(r.facing_cue, MF_FACING_CUE_FEET);
     rig_error(&r.rig, &truth, 0.01326, 0, &mean, &max);
     rig_error(&r.rig, &truth, 0.01326, 1, &swapped_mean, &swapped_max);
-    if (mean > 6.0 || swapped_mean < mean)
-        fail_msg("CesiumMan frame 0: mean %.2f voxels (swapped %.2f)", mean, swapped_mean);
+    double knees = knees_error(&r.rig, &truth, 0.01326);
+    if (mean > 6.0 || knees > 2.4 || swapped_mean < mean) /* knees: measured 1.8, 3.2 at the path's corners */
+        fail_msg("CesiumMan frame 0: mean %.2f voxels (swapped %.2f), knees %.2f", mean, swapped_mean, knees);
     mf_mesh_free(mesh);
 }
 
@@ -416,12 +430,13 @@ static void test_start_poses(void **state)
         mf_autorig_result r;
         assert_int_equal(mf_autorig(mesh, NULL, &r, &err), MF_OK);
         double mean, max, swapped_mean, swapped_max;
-        rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 0, &mean, &max);
-        rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 1, &swapped_mean, &swapped_max);
-        double legs = legs_error(&r.rig, &truth, 1.05 * 1.7 / 128);
-        if (mean > 3.0 || max > 14.0 || legs > LEGS_MAX || swapped_mean < mean)
-            fail_msg("pose %s: mean %.2f max %.2f voxels (swapped %.2f, pelvis, hips and knees %.2f)",
-                     mf_synth_start_pose_name(poses[k]), mean, max, swapped_mean, legs);
+        double unit = 1.05 * 1.7 / 128;
+        rig_error(&r.rig, &truth, unit, 0, &mean, &max);
+        rig_error(&r.rig, &truth, unit, 1, &swapped_mean, &swapped_max);
+        double legs = legs_error(&r.rig, &truth, unit), knees = knees_error(&r.rig, &truth, unit);
+        if (mean > 3.0 || max > 14.0 || legs > LEGS_MAX || knees > KNEES_MAX || swapped_mean < mean)
+            fail_msg("pose %s: mean %.2f max %.2f voxels (swapped %.2f, pelvis, hips and knees %.2f, knees %.2f)",
+                     mf_synth_start_pose_name(poses[k]), mean, max, swapped_mean, legs, knees);
         mf_mesh_free(mesh);
         mf_synth_free(synth);
     }

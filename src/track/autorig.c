@@ -20,7 +20,8 @@
  *    limb is too straight to show its bend, the joint goes where the body's
  *    proportions put it (Drillis and Contini) and is marked unsure.
  *    The hips move across onto the thighs' axes (the paths turn in above
- *    the crotch). Legs in a skirt (a leg's path runs into a section many
+ *    the crotch), a bent knee to where the shin's and the thigh's axes
+ *    meet (the path rounds the bend off). Legs in a skirt (a leg's path runs into a section many
  *    times deeper than the leg): the knees on the visible shins' axes and
  *    the hips above them, at the proportions' lengths.
  * 5. The neck, head top and pelvis from the shoulders' and hips' heights;
@@ -755,6 +756,17 @@ static int find_ankle(const limb_path *p, int last, int hip, int *out_unsure)
     return ankle >= 0 ? ankle : (int)lround(ANKLE_SHARE * hip);
 }
 
+/* The index in [from, to] of the path's point nearest to q (a joint placed
+ * on or near the path). */
+static int nearest_index(const limb_path *p, const double q[3], int from, int to)
+{
+    int at = from;
+    for (int k = from + 1; k <= to; k++)
+        if (mf_v3_distance(p->points[k], q) < mf_v3_distance(p->points[at], q))
+            at = k;
+    return at;
+}
+
 /* The thigh's axis at the hip: the point of the line from the knee through
  * the path's point THIGH_AXIS_SHARE of the way from the knee to the hip
  * (below where the path turns in towards the other leg) nearest to the
@@ -763,10 +775,7 @@ static int find_ankle(const limb_path *p, int last, int hip, int *out_unsure)
 #define THIGH_AXIS_SHARE 0.6
 static void thigh_axis_at(const limb_path *p, const double knee[3], int hip, double out[3])
 {
-    int at = 0; /* the knee's index: the path's point nearest to it */
-    for (int k = 1; k <= hip; k++)
-        if (mf_v3_distance(p->points[k], knee) < mf_v3_distance(p->points[at], knee))
-            at = k;
+    int at = nearest_index(p, knee, 0, hip);
     int top = at + (int)lround(THIGH_AXIS_SHARE * (hip - at));
     double axis[3], rel[3];
     mf_v3_sub(axis, p->points[top], knee);
@@ -803,6 +812,38 @@ static void spread_hips(const limb_path legs[2], const int hips[2], const double
     }
 }
 
+/* The knee of a bent leg where the shin's and the thigh's axes meet: the
+ * medial path rounds the bend off on its inner side, so its corner lies
+ * inside the joint. The axes: chords over the shin and the thigh, a fifth of
+ * each left out at the knee (the rounding) and the thigh's top left out
+ * (where the path turns in towards the other leg); the middle of their
+ * shortest connection, kept within the leg's radius of the corner. */
+static void knee_between_axes(const limb_path *p, int ankle, int hip, double knee[3])
+{
+    int at = nearest_index(p, knee, ankle, hip);
+    int below = (at - ankle) / 5, above = (hip - at) / 5;
+    if (below < 1 || above < 1)
+        return;
+    const double *s0 = p->points[ankle + below], *s1 = p->points[at - below];
+    const double *t0 = p->points[at + above], *t1 = p->points[at + (int)lround(THIGH_AXIS_SHARE * (hip - at))];
+    double u[3], w[3], r[3];
+    mf_v3_sub(u, s1, s0);
+    mf_v3_sub(w, t1, t0);
+    mf_v3_sub(r, s0, t0);
+    double a = mf_v3_dot(u, u), b = mf_v3_dot(u, w), c = mf_v3_dot(w, w), d = mf_v3_dot(u, r), e = mf_v3_dot(w, r);
+    double den = a * c - b * b;
+    if (!(den > 1e-6 * a * c))
+        return;
+    double sc = (b * e - c * d) / den, tc = (a * e - b * d) / den, ps[3], pt[3], mid[3];
+    mf_v3_scale(ps, u, sc);
+    mf_v3_add(ps, ps, s0);
+    mf_v3_scale(pt, w, tc);
+    mf_v3_add(pt, pt, t0);
+    mf_v3_lerp(mid, ps, pt, 0.5);
+    if (mf_v3_distance(mid, knee) <= p->depth[at])
+        mf_v3_copy(knee, mid);
+}
+
 /* A leg, with its hip at index hip of the path. */
 static void place_leg(const limb_path *p, int hip, limb_joints *out)
 {
@@ -812,6 +853,8 @@ static void place_leg(const limb_path *p, int hip, limb_joints *out)
     mf_v3_copy(out->end, p->points[ankle]);
     mf_v3_copy(out->root, p->points[hip]);
     out->middle_unsure = place_middle(p, ankle, hip, KNEE_SHARE, MIN_KNEE_TURN, out->middle, &out->bend);
+    if (!out->middle_unsure)
+        knee_between_axes(p, ankle, hip, out->middle);
 }
 
 /* The point of a path (from its tip down) at a height along up: the first
