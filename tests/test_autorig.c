@@ -123,11 +123,73 @@ static void rig_error(const mf_rig *got, const mf_rig *truth, double unit, int s
     *max = worst;
 }
 
+/* The largest error (units of `unit`) of the two knees. */
+static double knees_error(const mf_rig *got, const mf_rig *truth, double unit)
+{
+    return fmax(mf_v3_distance(got->joints[MF_JOINT_LEFT_KNEE], truth->joints[MF_JOINT_LEFT_KNEE]),
+                mf_v3_distance(got->joints[MF_JOINT_RIGHT_KNEE], truth->joints[MF_JOINT_RIGHT_KNEE])) /
+           unit;
+}
+
+/* The largest error (units of `unit`) of the pelvis, the hips and the knees. */
+static double legs_error(const mf_rig *got, const mf_rig *truth, double unit)
+{
+    static const int joints[5] = {MF_JOINT_TORSO_CENTER, MF_JOINT_LEFT_HIP, MF_JOINT_RIGHT_HIP, MF_JOINT_LEFT_KNEE,
+                                  MF_JOINT_RIGHT_KNEE};
+    double worst = 0;
+    for (int k = 0; k < 5; k++)
+        worst = fmax(worst, mf_v3_distance(got->joints[joints[k]], truth->joints[joints[k]]) / unit);
+    return worst;
+}
+
+/* A rig's errors against the truth, in voxels of a 128 grid over the
+ * synthetic body: mean and max of the 15 points, the mean with left and
+ * right exchanged, the largest of the pelvis, hips and knees. */
+typedef struct rig_errors {
+    double mean, max, swapped_mean, legs, knees;
+} rig_errors;
+
+/* The rotation by the Euler angles turn (degrees, x y z). */
+static void euler_matrix(const double turn[3], double m[9])
+{
+    double q[4];
+    mf_quat_from_euler_xyz(q, turn[0] * MF_PI / 180, turn[1] * MF_PI / 180, turn[2] * MF_PI / 180);
+    mf_quat_to_matrix(q, m);
+}
+
+/* The rig of mesh turned by m into r, its errors against truth0 turned. */
+static void rig_turned(const mf_mesh *mesh, const mf_rig *truth0, const double m[9], mf_autorig_result *r,
+                       rig_errors *e)
+{
+    double unit = 1.05 * 1.7 / 128, swapped_max;
+    mf_mesh *turned = transformed(mesh, m, 1.0);
+    mf_rig truth = *truth0;
+    transform_rig(&truth, m, 1.0);
+    mf_error err;
+    if (mf_autorig(turned, NULL, r, &err) != MF_OK)
+        fail_msg("turned: %s", err.message);
+    rig_error(&r->rig, &truth, unit, 0, &e->mean, &e->max);
+    rig_error(&r->rig, &truth, unit, 1, &e->swapped_mean, &swapped_max);
+    e->legs = legs_error(&r->rig, &truth, unit);
+    e->knees = knees_error(&r->rig, &truth, unit);
+    mf_mesh_free(turned);
+}
+
 static double degrees_between(const double a[3], const double b[3])
 {
     double c = mf_v3_dot(a, b) / (mf_v3_length(a) * mf_v3_length(b));
     return acos(fmin(fmax(c, -1), 1)) * 180 / MF_PI;
 }
+
+/* The pelvis, hips and knees of the bodies without contact, in voxels of a
+ * 128 grid over the body: within this in every case here (measured up to
+ * 2.5; with the hips on the legs' paths, which turn in towards each other
+ * above the crotch, 3.5 in the crouch and 3.0 in the walk turned). */
+#define LEGS_MAX 2.8
+/* The knees alone: measured up to 1.0 (at the corners of the legs' paths,
+ * which round a bend off on its inner side, 2.5 in the walk and 2.3 in the
+ * crouch). */
+#define KNEES_MAX 1.4
 
 /* The synthetic walk's frame 0 rigged in axis-aligned and oblique
  * orientations: close to the truth (in voxels of a 128 grid over the body),
@@ -141,31 +203,50 @@ static void test_synth_rig_in_any_orientation(void **state)
     const double turns[][3] = {{0, 0, 0},    {90, 0, 0},    {-90, 0, 0},          {0, 0, 90},
                                {180, 0, 0}, {33, 71, 12}, {-90, 20, 45}, {-63.4, -62.8, 54.3}};
     for (size_t t = 0; t < sizeof turns / sizeof turns[0]; t++) {
-        double q[4], m[9];
-        mf_quat_from_euler_xyz(q, turns[t][0] * MF_PI / 180, turns[t][1] * MF_PI / 180, turns[t][2] * MF_PI / 180);
-        mf_quat_to_matrix(q, m);
-        mf_mesh *turned = transformed(mesh, m, 1.0);
-        mf_rig truth = truth0;
-        transform_rig(&truth, m, 1.0);
+        double m[9], up[3] = {0, 1, 0}, front[3] = {0, 0, 1};
         mf_autorig_result r;
-        mf_error err;
-        assert_int_equal(mf_autorig(turned, NULL, &r, &err), MF_OK);
-        double unit = 1.05 * 1.7 / 128, mean, max, swapped_mean, swapped_max;
-        rig_error(&r.rig, &truth, unit, 0, &mean, &max);
-        rig_error(&r.rig, &truth, unit, 1, &swapped_mean, &swapped_max);
-        double up[3] = {0, 1, 0}, front[3] = {0, 0, 1};
+        rig_errors e;
+        euler_matrix(turns[t], m);
+        rig_turned(mesh, &truth0, m, &r, &e);
         rotate(m, up);
         rotate(m, front);
-        if (mean > 4.0 || max > 10.0 || swapped_mean < mean || degrees_between(r.up, up) > 15 ||
-            degrees_between(r.facing, front) > 30)
-            fail_msg("turn %g %g %g: mean %.2f max %.2f voxels (swapped %.2f), up off by %.1f deg, front %.1f deg",
-                     turns[t][0], turns[t][1], turns[t][2], mean, max, swapped_mean, degrees_between(r.up, up),
-                     degrees_between(r.facing, front));
+        if (e.mean > 4.0 || e.max > 10.0 || e.legs > LEGS_MAX || e.knees > KNEES_MAX || e.swapped_mean < e.mean ||
+            degrees_between(r.up, up) > 15 || degrees_between(r.facing, front) > 30)
+            fail_msg("turn %g %g %g: mean %.2f max %.2f voxels (swapped %.2f, pelvis, hips and knees %.2f, knees "
+                     "%.2f), up off by %.1f deg, front %.1f deg",
+                     turns[t][0], turns[t][1], turns[t][2], e.mean, e.max, e.swapped_mean, e.legs, e.knees,
+                     degrees_between(r.up, up), degrees_between(r.facing, front));
         assert_true(r.height > 1.5 && r.height < 1.9);
         assert_int_equal(r.extremity_count >= 5, 1);
-        for (int e = 0; e < MF_END_COUNT; e++)
-            assert_true(r.rig.has_end[e]);
-        mf_mesh_free(turned);
+        for (int k = 0; k < MF_END_COUNT; k++)
+            assert_true(r.rig.has_end[k]);
+    }
+    mf_mesh_free(mesh);
+}
+
+/* The hips' height where the crotch is found below the legs' corners, and
+ * where the legs' paths run together below the crotch's level: the
+ * standing body turned by bench_rig's rotations 5 and 14 (Shoemake
+ * quaternions w x y z). Before: the legs' left and right swapped (the hips
+ * at the corners, where the paths had run together into one point: 17
+ * voxels off), and the hips low at the legs' corners (8.3 voxels off). */
+#define TURNED_LEGS_MAX 3.8 /* measured up to 3.2 */
+static void test_hips_in_turned_bodies(void **state)
+{
+    (void)state;
+    mf_rig truth0;
+    mf_mesh *mesh = synth_frame0(MF_SYNTH_MOTION_ARMS, &truth0);
+    const double turns[2][4] = {{-0.110416102576798, 0.184061490701122, 0.880644361143512, -0.422368513408335},
+                                {0.246809878639825, -0.546998940254084, -0.795152970242047, -0.087228419004092}};
+    for (int t = 0; t < 2; t++) {
+        double m[9];
+        mf_quat_to_matrix(turns[t], m);
+        mf_autorig_result r;
+        rig_errors e;
+        rig_turned(mesh, &truth0, m, &r, &e);
+        if (e.legs > TURNED_LEGS_MAX || e.swapped_mean < e.mean)
+            fail_msg("bench rotation %d: mean %.2f voxels (swapped %.2f), pelvis, hips and knees %.2f", t ? 14 : 5,
+                     e.mean, e.swapped_mean, e.legs);
     }
     mf_mesh_free(mesh);
 }
@@ -320,8 +401,9 @@ static void test_cesiumman_front_and_sides(void **state)
     assert_int_equal(r.facing_cue, MF_FACING_CUE_FEET);
     rig_error(&r.rig, &truth, 0.01326, 0, &mean, &max);
     rig_error(&r.rig, &truth, 0.01326, 1, &swapped_mean, &swapped_max);
-    if (mean > 6.0 || swapped_mean < mean)
-        fail_msg("CesiumMan frame 0: mean %.2f voxels (swapped %.2f)", mean, swapped_mean);
+    double knees = knees_error(&r.rig, &truth, 0.01326);
+    if (mean > 6.0 || knees > 2.4 || swapped_mean < mean) /* knees: measured 1.8, 3.2 at the path's corners */
+        fail_msg("CesiumMan frame 0: mean %.2f voxels (swapped %.2f), knees %.2f", mean, swapped_mean, knees);
     mf_mesh_free(mesh);
 }
 
@@ -348,11 +430,13 @@ static void test_start_poses(void **state)
         mf_autorig_result r;
         assert_int_equal(mf_autorig(mesh, NULL, &r, &err), MF_OK);
         double mean, max, swapped_mean, swapped_max;
-        rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 0, &mean, &max);
-        rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 1, &swapped_mean, &swapped_max);
-        if (mean > 3.0 || max > 14.0 || swapped_mean < mean)
-            fail_msg("pose %s: mean %.2f max %.2f voxels (swapped %.2f)", mf_synth_start_pose_name(poses[k]), mean,
-                     max, swapped_mean);
+        double unit = 1.05 * 1.7 / 128;
+        rig_error(&r.rig, &truth, unit, 0, &mean, &max);
+        rig_error(&r.rig, &truth, unit, 1, &swapped_mean, &swapped_max);
+        double legs = legs_error(&r.rig, &truth, unit), knees = knees_error(&r.rig, &truth, unit);
+        if (mean > 3.0 || max > 14.0 || legs > LEGS_MAX || knees > KNEES_MAX || swapped_mean < mean)
+            fail_msg("pose %s: mean %.2f max %.2f voxels (swapped %.2f, pelvis, hips and knees %.2f, knees %.2f)",
+                     mf_synth_start_pose_name(poses[k]), mean, max, swapped_mean, legs, knees);
         mf_mesh_free(mesh);
         mf_synth_free(synth);
     }
@@ -411,6 +495,45 @@ static void test_touching_limbs(void **state)
     }
 }
 
+/* Measured up to 2.3 and 3.6 voxels (see test_dress). */
+#define DRESS_MEAN 2.6
+#define DRESS_LEGS_MAX 4.2
+
+/* A dress from the hips to below the knees hides the thighs (the legs'
+ * paths meet at its hem): the knees from the visible shins, the hips and
+ * the pelvis by the proportions, upright and turned. The hips on the
+ * legs' corners inside the skirt (near its hem) were 20 to 34 voxels off,
+ * the rig's mean 5 to 10. */
+static void test_dress(void **state)
+{
+    (void)state;
+    mf_synth_options o;
+    mf_synth_options_default(&o);
+    o.frames = 2;
+    o.outfit = MF_SYNTH_OUTFIT_DRESS;
+    mf_synth *synth = NULL;
+    mf_mesh *mesh = NULL;
+    mf_error err;
+    assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
+    assert_int_equal(mf_synth_frame(synth, 0, &mesh, NULL, &err), MF_OK);
+    mf_rig truth0;
+    mf_synth_rest_rig(synth, &truth0);
+    const double turns[][3] = {{0, 0, 0}, {90, 0, 0}, {33, 71, 12}, {-63.4, -62.8, 54.3}};
+    for (size_t t = 0; t < sizeof turns / sizeof turns[0]; t++) {
+        double m[9];
+        mf_autorig_result r;
+        rig_errors e;
+        euler_matrix(turns[t], m);
+        rig_turned(mesh, &truth0, m, &r, &e);
+        if (e.mean > DRESS_MEAN || e.legs > DRESS_LEGS_MAX || e.swapped_mean < e.mean)
+            fail_msg("dress, turn %g %g %g: mean %.2f voxels (swapped %.2f), pelvis, hips and knees %.2f", turns[t][0],
+                     turns[t][1], turns[t][2], e.mean, e.swapped_mean, e.legs);
+        assert_true(r.joint_unsure[MF_JOINT_LEFT_KNEE] && r.joint_unsure[MF_JOINT_RIGHT_KNEE]);
+    }
+    mf_mesh_free(mesh);
+    mf_synth_free(synth);
+}
+
 /* pjump-72 is cut at the neck: rigged all the same, said to be headless,
  * its head top at the neck's end and marked unsure. */
 static void test_headless_body(void **state)
@@ -447,6 +570,7 @@ int main(void)
         cmocka_unit_test(test_axis_names),
         cmocka_unit_test(test_options_refused),
         cmocka_unit_test(test_synth_rig_in_any_orientation),
+        cmocka_unit_test(test_hips_in_turned_bodies),
         cmocka_unit_test(test_rig_follows_the_scale),
         cmocka_unit_test(test_given_axes),
         cmocka_unit_test(test_non_human_shapes_fail),
@@ -456,6 +580,7 @@ int main(void)
         cmocka_unit_test(test_headless_body),
         cmocka_unit_test(test_start_poses),
         cmocka_unit_test(test_touching_limbs),
+        cmocka_unit_test(test_dress),
     };
     return MF_TEST_RUN(tests);
 }

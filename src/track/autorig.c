@@ -19,6 +19,11 @@
  *    shoulder on the upper arm's axis where it enters the torso. Where a
  *    limb is too straight to show its bend, the joint goes where the body's
  *    proportions put it (Drillis and Contini) and is marked unsure.
+ *    The hips move across onto the thighs' axes (the paths turn in above
+ *    the crotch), a bent knee to where the shin's and the thigh's axes
+ *    meet (the path rounds the bend off). Legs in a skirt (a leg's path runs into a section many
+ *    times deeper than the leg): the knees on the visible shins' axes and
+ *    the hips above them, at the proportions' lengths.
  * 5. The neck, head top and pelvis from the shoulders' and hips' heights;
  *    a head too short above the shoulders is none (a body cut at the neck).
  * 6. The template fit (autorig_fit.c): the rig fleshed out as capsules and
@@ -747,21 +752,116 @@ static int index_at_level(const limb_path *p, const double up[3], double level)
     return best;
 }
 
+/* The ankle: where the foot turns into the shin, the best corner of the
+ * leg's path up to index last; where the foot does not turn enough, at
+ * ANKLE_SHARE of the path up to index hip (*out_unsure then set). */
+static int find_ankle(const limb_path *p, int last, int hip, int *out_unsure)
+{
+    double turn;
+    int ankle = corner_between(p, 0, last, MIN_ANKLE_TURN, &turn);
+    *out_unsure = ankle < 0;
+    return ankle >= 0 ? ankle : (int)lround(ANKLE_SHARE * hip);
+}
+
+/* The index in [from, to] of the path's point nearest to q (a joint placed
+ * on or near the path). */
+static int nearest_index(const limb_path *p, const double q[3], int from, int to)
+{
+    int at = from;
+    for (int k = from + 1; k <= to; k++)
+        if (mf_v3_distance(p->points[k], q) < mf_v3_distance(p->points[at], q))
+            at = k;
+    return at;
+}
+
+/* The thigh's axis at the hip: the point of the line from the knee through
+ * the path's point THIGH_AXIS_SHARE of the way from the knee to the hip
+ * (below where the path turns in towards the other leg) nearest to the
+ * path's point at index hip. knee: the knee's position, on the path below
+ * index hip. */
+#define THIGH_AXIS_SHARE 0.6
+static void thigh_axis_at(const limb_path *p, const double knee[3], int hip, double out[3])
+{
+    int at = nearest_index(p, knee, 0, hip);
+    int top = at + (int)lround(THIGH_AXIS_SHARE * (hip - at));
+    double axis[3], rel[3];
+    mf_v3_sub(axis, p->points[top], knee);
+    if (top <= at || mf_v3_normalize(axis) == 0) {
+        mf_v3_copy(out, p->points[hip]);
+        return;
+    }
+    mf_v3_sub(rel, p->points[hip], knee);
+    mf_v3_scale(axis, axis, mf_v3_dot(rel, axis));
+    mf_v3_add(out, knee, axis);
+}
+
+static void flatten(double out[3], const double v[3], const double u[3]);
+
+/* The hips spread out to the thighs' axes: each leg's path turns in
+ * towards the other's above the crotch (they meet in the middle of the
+ * pelvis), so its point level with the hip lies inside of the joint by
+ * about a thigh's radius. Only the spread across (perpendicular to up)
+ * moves: along the thigh an axis tilted in a stride would turn an error
+ * of the hips' height into one front to back. hips: the paths' indices. */
+static void spread_hips(const limb_path legs[2], const int hips[2], const double up[3], limb_joints out[2])
+{
+    double across[3], d[3], axis[2][3];
+    for (int i = 0; i < 2; i++)
+        thigh_axis_at(&legs[i], out[i].middle, hips[i], axis[i]);
+    mf_v3_sub(d, out[0].root, out[1].root);
+    flatten(across, d, up);
+    if (mf_v3_normalize(across) == 0)
+        return;
+    for (int i = 0; i < 2; i++) {
+        mf_v3_sub(d, axis[i], out[i].root);
+        mf_v3_scale(d, across, mf_v3_dot(d, across));
+        mf_v3_add(out[i].root, out[i].root, d);
+    }
+}
+
+/* The knee of a bent leg where the shin's and the thigh's axes meet: the
+ * medial path rounds the bend off on its inner side, so its corner lies
+ * inside the joint. The axes: chords over the shin and the thigh, a fifth of
+ * each left out at the knee (the rounding) and the thigh's top left out
+ * (where the path turns in towards the other leg); the middle of their
+ * shortest connection, kept within the leg's radius of the corner. */
+static void knee_between_axes(const limb_path *p, int ankle, int hip, double knee[3])
+{
+    int at = nearest_index(p, knee, ankle, hip);
+    int below = (at - ankle) / 5, above = (hip - at) / 5;
+    if (below < 1 || above < 1)
+        return;
+    const double *s0 = p->points[ankle + below], *s1 = p->points[at - below];
+    const double *t0 = p->points[at + above], *t1 = p->points[at + (int)lround(THIGH_AXIS_SHARE * (hip - at))];
+    double u[3], w[3], r[3];
+    mf_v3_sub(u, s1, s0);
+    mf_v3_sub(w, t1, t0);
+    mf_v3_sub(r, s0, t0);
+    double a = mf_v3_dot(u, u), b = mf_v3_dot(u, w), c = mf_v3_dot(w, w), d = mf_v3_dot(u, r), e = mf_v3_dot(w, r);
+    double den = a * c - b * b;
+    if (!(den > 1e-6 * a * c))
+        return;
+    double sc = (b * e - c * d) / den, tc = (a * e - b * d) / den, ps[3], pt[3], mid[3];
+    mf_v3_scale(ps, u, sc);
+    mf_v3_add(ps, ps, s0);
+    mf_v3_scale(pt, w, tc);
+    mf_v3_add(pt, pt, t0);
+    mf_v3_lerp(mid, ps, pt, 0.5);
+    if (mf_v3_distance(mid, knee) <= p->depth[at])
+        mf_v3_copy(knee, mid);
+}
+
 /* A leg, with its hip at index hip of the path. */
 static void place_leg(const limb_path *p, int hip, limb_joints *out)
 {
-    double turn;
     memset(out, 0, sizeof *out);
     mf_v3_copy(out->tip, p->points[0]);
-    mf_v3_copy(out->root, p->points[hip]);
-    /* The ankle: where the foot turns into the shin. */
-    int ankle = corner_between(p, 0, (int)lround(0.5 * hip), MIN_ANKLE_TURN, &turn);
-    if (ankle < 0) {
-        ankle = (int)lround(ANKLE_SHARE * hip);
-        out->end_unsure = 1;
-    }
+    int ankle = find_ankle(p, (int)lround(0.5 * hip), hip, &out->end_unsure);
     mf_v3_copy(out->end, p->points[ankle]);
+    mf_v3_copy(out->root, p->points[hip]);
     out->middle_unsure = place_middle(p, ankle, hip, KNEE_SHARE, MIN_KNEE_TURN, out->middle, &out->bend);
+    if (!out->middle_unsure)
+        knee_between_axes(p, ankle, hip, out->middle);
 }
 
 /* The point of a path (from its tip down) at a height along up: the first
@@ -821,33 +921,136 @@ static double crotch_level(const mf__autorig_volume *v, const limb_path legs[2],
     return NAN;
 }
 
+/* A long skirt or coat: the leg's path runs up into a section SKIRT_DEPTHS
+ * times deeper than the leg (one wide blob around both legs, where the two
+ * cannot be told apart; the bare legs, a crouch, a step or a coat over the
+ * hips stay below 3 in the measured cases, a dress from the hips to below
+ * the knees reaches 5 to 6). Returns the hem: the first point past the foot
+ * where the body gets TORSO_DEPTHS times deeper than the leg; -1 when the
+ * path never gets SKIRT_DEPTHS times deeper. */
+#define SKIRT_DEPTHS 3.5
+static int skirt_hem(const limb_path *p)
+{
+    double leg = limb_radius(p);
+    int hem = -1;
+    if (!(leg > 0))
+        return -1;
+    for (int k = p->count / 10; k < p->count; k++) {
+        if (hem < 0 && p->depth[k] >= TORSO_DEPTHS * leg)
+            hem = k;
+        if (p->depth[k] >= SKIRT_DEPTHS * leg)
+            return hem;
+    }
+    return -1;
+}
+
+/* Heights of the knee and the hip above the sole, and the ankle's, as
+ * shares of the stature (Drillis and Contini: 0.285 H, 0.53 H, 0.039 H). */
+#define KNEE_HEIGHT_SHARE 0.285
+#define HIP_HEIGHT_SHARE 0.53
+#define ANKLE_HEIGHT_SHARE 0.039
+/* A leg hidden in a skirt above index hem of its path, its ankle at index
+ * ankle: the knee on the shin's axis (the ankle through the hem) carried on
+ * upwards to the shin's length, the hip a thigh's length above the knee
+ * along up (the thigh as long as the shin), the lengths from the stature
+ * (voxels along up). The knee is marked unsure. */
+static void place_leg_in_skirt(const limb_path *p, int ankle, int unsure, int hem, const double up[3],
+                               double stature, limb_joints *out)
+{
+    double axis[3], step[3];
+    memset(out, 0, sizeof *out);
+    mf_v3_copy(out->tip, p->points[0]);
+    mf_v3_copy(out->end, p->points[ankle]);
+    out->end_unsure = unsure;
+    mf_v3_sub(axis, p->points[hem], p->points[ankle]);
+    if (hem <= ankle || mf_v3_normalize(axis) == 0 || mf_v3_dot(axis, up) <= 0)
+        mf_v3_copy(axis, up);
+    mf_v3_scale(step, axis, (KNEE_HEIGHT_SHARE - ANKLE_HEIGHT_SHARE) * stature);
+    mf_v3_add(out->middle, out->end, step);
+    mf_v3_scale(step, up, (HIP_HEIGHT_SHARE - KNEE_HEIGHT_SHARE) * stature);
+    mf_v3_add(out->root, out->middle, step);
+    out->middle_unsure = 1;
+}
+
+/* Both legs in a skirt (the legs cannot be told apart above the hems), as
+ * a standing body's: the ankles where the visible feet turn into the shins,
+ * up for the thighs along the line from the middle of the ankles to the
+ * head's top (head; the body's up runs from the toes, which tilts it back
+ * by the feet's length over the stature, 4 to 7 degrees, and a thigh's
+ * length would carry that into the hips), the stature the head's height
+ * above the soles along it. */
+static void place_legs_in_skirt(const limb_path legs[2], const int hems[2], const double head[3],
+                                limb_joints out[2])
+{
+    double ankles[3] = {0, 0, 0}, axis[3], soles = DBL_MAX;
+    int ankle[2], unsure[2];
+    for (int i = 0; i < 2; i++) {
+        ankle[i] = find_ankle(&legs[i], hems[i], hems[i], &unsure[i]);
+        mf_v3_lerp(ankles, ankles, legs[i].points[ankle[i]], i ? 0.5 : 1.0);
+    }
+    mf_v3_sub(axis, head, ankles);
+    if (mf_v3_normalize(axis) == 0)
+        mf_v3_sub(axis, legs[0].points[hems[0]], legs[0].points[ankle[0]]);
+    for (int i = 0; i < 2; i++)
+        for (int k = 0; k < legs[i].count; k++)
+            soles = fmin(soles, mf_v3_dot(legs[i].points[k], axis));
+    for (int i = 0; i < 2; i++)
+        place_leg_in_skirt(&legs[i], ankle[i], unsure[i], hems[i], axis, mf_v3_dot(head, axis) - soles, &out[i]);
+}
+
 /* Both legs: the hips level with each other (the pelvis is one rigid
  * piece), HIP_OVER_CROTCH thigh radii above the crotch (on the synthetic
- * bodies; CesiumMan's hips sit at its crotch); at the mean height of the
- * two legs' hip corners where the legs never stand apart or part far below
- * the corners (MAX_CROTCH_DROP of the leg: the hem of a dress). */
+ * bodies; CesiumMan's hips sit at its crotch), but not above where the two
+ * legs' paths run together; at the mean height of the two legs' hip
+ * corners where the legs never stand apart or part far below the corners
+ * (MAX_CROTCH_DROP of the leg); spread across to the thighs' axes. Legs in
+ * a skirt or a long coat by the visible shins and the body's proportions. */
 #define HIP_OVER_CROTCH 0.8
 #define MAX_CROTCH_DROP 0.25
-static void place_legs(const mf__autorig_volume *v, const limb_path legs[2], const double up[3],
-                       limb_joints out[2])
+/* The distance across between the legs' paths at a height along up. */
+static double legs_apart(const limb_path legs[2], const double up[3], double level)
 {
-    double corners = 0, crotch = crotch_level(v, legs, up), level;
+    return mf_v3_distance(legs[0].points[index_at_level(&legs[0], up, level)],
+                          legs[1].points[index_at_level(&legs[1], up, level)]);
+}
+
+/* The hips' height along up (see place_legs). */
+static double hip_level(const mf__autorig_volume *v, const limb_path legs[2], const double up[3])
+{
+    double corners = 0, crotch = crotch_level(v, legs, up);
     for (int i = 0; i < 2; i++)
         corners += 0.5 * mf_v3_dot(legs[i].points[hip_corner(&legs[i])], up);
-    level = corners;
-    if (isfinite(crotch) && crotch > corners - MAX_CROTCH_DROP * 0.5 * (legs[0].length + legs[1].length)) {
-        double a[3], b[3];
-        point_at_height(&legs[0], up, crotch, a);
-        point_at_height(&legs[1], up, crotch, b);
-        level = crotch + HIP_OVER_CROTCH * 0.5 * (depth_at(v, a) + depth_at(v, b));
-        /* Above where the two legs' paths run together, the crotch misled. */
-        const limb_path *l0 = &legs[0], *l1 = &legs[1];
-        const double *h0 = l0->points[index_at_level(l0, up, level)], *h1 = l1->points[index_at_level(l1, up, level)];
-        if (mf_v3_distance(h0, h1) < 0.5 * (depth_at(v, a) + depth_at(v, b)))
-            level = corners;
+    if (!isfinite(crotch) || crotch <= corners - MAX_CROTCH_DROP * 0.5 * (legs[0].length + legs[1].length))
+        return corners;
+    double a[3], b[3];
+    point_at_height(&legs[0], up, crotch, a);
+    point_at_height(&legs[1], up, crotch, b);
+    double radius = 0.5 * (depth_at(v, a) + depth_at(v, b)), level = crotch + HIP_OVER_CROTCH * radius;
+    /* Not above where the two legs' paths run together (there a path's
+     * point no longer lies on its own leg): down to the last height at which
+     * they still stand a thigh's radius apart, but not below the corners. */
+    if (legs_apart(legs, up, level) >= radius)
+        return level;
+    while (level > corners && legs_apart(legs, up, level) < radius)
+        level -= 0.5;
+    return fmax(level, corners);
+}
+
+static void place_legs(const mf__autorig_volume *v, const limb_path legs[2], const double up[3],
+                       const double head[3], limb_joints out[2])
+{
+    int hems[2] = {skirt_hem(&legs[0]), skirt_hem(&legs[1])};
+    if (hems[0] >= 0 && hems[1] >= 0) {
+        place_legs_in_skirt(legs, hems, head, out);
+        return;
     }
-    for (int i = 0; i < 2; i++)
-        place_leg(&legs[i], index_at_level(&legs[i], up, level), &out[i]);
+    double level = hip_level(v, legs, up);
+    int hips[2];
+    for (int i = 0; i < 2; i++) {
+        hips[i] = index_at_level(&legs[i], up, level);
+        place_leg(&legs[i], hips[i], &out[i]);
+    }
+    spread_hips(legs, hips, up, out);
 }
 
 
@@ -1038,7 +1241,8 @@ static mf_status trace_limbs(rig_state *st, body_joints *b, const body_joints *g
         return s;
     }
     if (have_feet) {
-        place_legs(st->v, legs, b->up, b->legs);
+        /* The head's extremity, or the fit's head top without one. */
+        place_legs(st->v, legs, b->up, st->head >= 0 ? path->points[0] : given->head_top, b->legs);
         b->radius = 0.5 * (st->ext[st->feet[0]].radius + st->ext[st->feet[1]].radius);
     } else {
         memcpy(b->legs, given->legs, sizeof b->legs);
