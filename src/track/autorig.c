@@ -1695,7 +1695,7 @@ static void body_rig(const body_joints *b, mf_rig *out)
  * (0.49), the shoulders stand this far apart (0.22; the shape puts the
  * T-pose's 0.09 apart): less is the shape's
  * misreading, such as an elbow on the hip taken for a hand. */
-#define MIN_ARM_SHARE 0.2
+#define MIN_ARM_SHARE 0.25
 #define MIN_LEG_SHARE 0.3
 #define MIN_SHOULDERS_SHARE 0.05
 
