@@ -450,14 +450,16 @@ static void test_start_poses(void **state)
 static void test_touching_limbs(void **state)
 {
     (void)state;
+    /* feet: the ankles' bound where the fit relabels the toes (found 0.7 to
+     * 1.6 voxels; the template's own ankles 4 to 5.6). */
     const struct {
         int pose, outfit;
-        double mean, max;
-    } cases[] = {{MF_SYNTH_START_THIGHS, MF_SYNTH_OUTFIT_NONE, 3.2, 8.0},
-                 {MF_SYNTH_START_HIPS, MF_SYNTH_OUTFIT_NONE, 3.2, 8.0},
-                 {MF_SYNTH_START_TOGETHER, MF_SYNTH_OUTFIT_NONE, 3.4, 8.0},
-                 {MF_SYNTH_START_STAND, MF_SYNTH_OUTFIT_COAT, 3.4, 9.0},
-                 {MF_SYNTH_START_CROSSED, MF_SYNTH_OUTFIT_NONE, 6.5, 17.0}};
+        double mean, max, feet;
+    } cases[] = {{MF_SYNTH_START_THIGHS, MF_SYNTH_OUTFIT_NONE, 3.0, 7.0, 2.5},
+                 {MF_SYNTH_START_HIPS, MF_SYNTH_OUTFIT_NONE, 3.0, 7.0, 2.5},
+                 {MF_SYNTH_START_TOGETHER, MF_SYNTH_OUTFIT_NONE, 3.4, 8.0, 8.0},
+                 {MF_SYNTH_START_STAND, MF_SYNTH_OUTFIT_COAT, 3.2, 8.0, 2.5},
+                 {MF_SYNTH_START_CROSSED, MF_SYNTH_OUTFIT_NONE, 6.5, 17.0, 2.5}};
     const double turns[][3] = {{0, 0, 0}, {33, 71, 12}};
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         mf_synth_options o;
@@ -484,10 +486,14 @@ static void test_touching_limbs(void **state)
             double mean, max, swapped_mean, swapped_max;
             rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 0, &mean, &max);
             rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 1, &swapped_mean, &swapped_max);
-            if (mean > cases[k].mean || max > cases[k].max || swapped_mean < mean)
-                fail_msg("pose %s, outfit %s, turn %g: mean %.2f max %.2f voxels (swapped %.2f)",
+            double unit = 1.05 * 1.7 / 128;
+            double feet = fmax(mf_v3_distance(r.rig.ends[MF_END_LEFT_FOOT], truth.ends[MF_END_LEFT_FOOT]),
+                               mf_v3_distance(r.rig.ends[MF_END_RIGHT_FOOT], truth.ends[MF_END_RIGHT_FOOT])) /
+                          unit;
+            if (mean > cases[k].mean || max > cases[k].max || swapped_mean < mean || feet > cases[k].feet)
+                fail_msg("pose %s, outfit %s, turn %g: mean %.2f max %.2f voxels (swapped %.2f), feet %.2f",
                          mf_synth_start_pose_name(o.start_pose), mf_synth_outfit_name(o.outfit), turns[t][0], mean,
-                         max, swapped_mean);
+                         max, swapped_mean, feet);
             mf_mesh_free(turned);
         }
         mf_mesh_free(mesh);
