@@ -333,6 +333,7 @@ static void test_start_poses(void **state)
     (void)state;
     const mf_synth_start_pose poses[] = {MF_SYNTH_START_STAND, MF_SYNTH_START_A, MF_SYNTH_START_T,
                                          MF_SYNTH_START_STEP, MF_SYNTH_START_CROUCH};
+    const double shoulder_bounds[] = {2.0, 2.0, 2.5, 5.5, 4.5};
     for (size_t k = 0; k < sizeof poses / sizeof poses[0]; k++) {
         mf_synth_options o;
         mf_synth_options_default(&o);
@@ -353,6 +354,18 @@ static void test_start_poses(void **state)
         if (mean > 3.0 || max > 14.0 || swapped_mean < mean)
             fail_msg("pose %s: mean %.2f max %.2f voxels (swapped %.2f)", mf_synth_start_pose_name(poses[k]), mean,
                      max, swapped_mean);
+        /* The shoulders and the neck point by point (measured 0.9-1.8 voxels
+         * standing, A and T, 4.8 the step's right arm, whose elbow is not
+         * found, 3.4 crouching): an arm held out enters the torso at its
+         * shoulder, one by the chest at the armpit, below it. */
+        const int points[] = {MF_JOINT_LEFT_SHOULDER, MF_JOINT_RIGHT_SHOULDER, MF_JOINT_NECK};
+        for (int i = 0; i < 3; i++) {
+            double e = mf_v3_distance(r.rig.joints[points[i]], truth.joints[points[i]]) / (1.05 * 1.7 / 128);
+            double bound = points[i] == MF_JOINT_NECK ? 2.5 : shoulder_bounds[k];
+            if (e > bound)
+                fail_msg("pose %s: %s %.2f voxels off (bound %.1f)", mf_synth_start_pose_name(poses[k]),
+                         mf_joint_name(points[i]), e, bound);
+        }
         mf_mesh_free(mesh);
         mf_synth_free(synth);
     }

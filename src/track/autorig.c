@@ -657,11 +657,17 @@ static int place_middle(const limb_path *p, int a, int b, double share, double m
 
 /* The shoulder joint: on the upper arm's axis (the path from the elbow to
  * where it enters the torso, the last fifth left out, where the path already
- * bends in), carried on beyond the entry until the axis leaves the body
- * over the shoulder (then one arm's radius back) or runs deep into the
- * torso (an arm held out to the side). */
-static void find_shoulder(const mf__autorig_volume *v, const limb_path *p, const double elbow[3], int entry,
-                          double out[3])
+ * bends in), UPPER_ARM_RATIO forearms from the elbow (the upper arm and
+ * forearm of Drillis and Contini): the path of an arm by the chest enters
+ * the torso at the armpit, below the joint, and the path of an arm held out
+ * enters it at the joint. Kept between the axis point level with the entry
+ * and, within SHOULDER_REACH arm radii beyond it, one arm's radius short of
+ * where the axis leaves the body over the shoulder (the humerus' head lies
+ * under the deltoid) or where it runs deep into the torso. */
+#define UPPER_ARM_RATIO (0.186 / 0.146)
+#define SHOULDER_REACH 2.0
+static void find_shoulder(const mf__autorig_volume *v, const limb_path *p, const double elbow[3],
+                          const double wrist[3], int entry, double out[3])
 {
     int from = 0;
     double best = DBL_MAX;
@@ -681,27 +687,21 @@ static void find_shoulder(const mf__autorig_volume *v, const limb_path *p, const
     }
     for (int k = from; k <= to; k++)
         radius += p->depth[k] / (to - from + 1);
-    double at[3], step[3];
-    mf_v3_copy(at, p->points[entry]);
-    /* Start from the axis point level with the entry. */
-    double rel[3];
+    double rel[3], at[3];
     mf_v3_sub(rel, p->points[entry], elbow);
-    mf_v3_scale(step, axis, mf_v3_dot(rel, axis));
-    mf_v3_add(at, elbow, step);
-    mf_v3_scale(step, axis, 0.5);
-    for (double moved = 0; moved < 2 * radius; moved += 0.5) {
+    double lo = mf_v3_dot(rel, axis), hi = lo + SHOULDER_REACH * radius;
+    for (double t = lo; t < hi; t += 0.5) {
+        mf_v3_scale(at, axis, t);
+        mf_v3_add(at, elbow, at);
         double d = depth_at(v, at);
-        if (d == 0) {
-            double back[3];
-            mf_v3_scale(back, axis, -radius);
-            mf_v3_add(at, at, back);
+        if (d == 0 || d > 2 * radius) {
+            hi = d == 0 ? fmax(lo, t - radius) : t;
             break;
         }
-        if (d > 2 * radius)
-            break;
-        mf_v3_add(at, at, step);
     }
-    mf_v3_copy(out, at);
+    double t = fmin(fmax(UPPER_ARM_RATIO * mf_v3_distance(elbow, wrist), lo), hi);
+    mf_v3_scale(at, axis, t);
+    mf_v3_add(out, elbow, at);
 }
 
 static void place_arm(const mf__autorig_volume *v, const limb_path *p, limb_joints *out)
@@ -712,7 +712,7 @@ static void place_arm(const mf__autorig_volume *v, const limb_path *p, limb_join
     int wrist = find_wrist(v, p, entry);
     mf_v3_copy(out->end, p->points[wrist]);
     out->middle_unsure = place_middle(p, wrist, entry, ELBOW_SHARE, MIN_ELBOW_TURN, out->middle, &out->bend);
-    find_shoulder(v, p, out->middle, entry, out->root);
+    find_shoulder(v, p, out->middle, out->end, entry, out->root);
 }
 
 /* The hip's corner: the last of the best four-chord fit (foot, shin,
