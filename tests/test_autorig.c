@@ -298,7 +298,8 @@ static void test_rig_is_deterministic(void **state)
     mf_mesh_free(mesh);
 }
 
-/* CesiumMan (it has a face and feet): up +y, front +z, no left/right swap. */
+/* CesiumMan (it has a face and feet): up +y, front +z, no left/right swap,
+ * within measured bounds (mean 3.6 voxels). */
 static void test_cesiumman_front_and_sides(void **state)
 {
     (void)state;
@@ -320,8 +321,20 @@ static void test_cesiumman_front_and_sides(void **state)
     assert_int_equal(r.facing_cue, MF_FACING_CUE_FEET);
     rig_error(&r.rig, &truth, 0.01326, 0, &mean, &max);
     rig_error(&r.rig, &truth, 0.01326, 1, &swapped_mean, &swapped_max);
-    if (mean > 6.0 || swapped_mean < mean)
+    if (mean > 4.0 || swapped_mean < mean)
         fail_msg("CesiumMan frame 0: mean %.2f voxels (swapped %.2f)", mean, swapped_mean);
+    /* Its large hands end at the wrists, not a hand's length from the
+     * fingertips (measured 1.7 and 1.0 voxels); the neck's base where the
+     * neck widens into the torso (0.8), not a share above the shoulders. */
+    const int ends[] = {MF_END_LEFT_HAND, MF_END_RIGHT_HAND};
+    for (int i = 0; i < 2; i++) {
+        double e = mf_v3_distance(r.rig.ends[ends[i]], truth.ends[ends[i]]) / 0.01326;
+        if (e > 3.0)
+            fail_msg("CesiumMan frame 0: %s %.2f voxels off (bound 3)", mf_end_name(ends[i]), e);
+    }
+    double neck = mf_v3_distance(r.rig.joints[MF_JOINT_NECK], truth.joints[MF_JOINT_NECK]) / 0.01326;
+    if (neck > 2.0)
+        fail_msg("CesiumMan frame 0: neck %.2f voxels off (bound 2)", neck);
     mf_mesh_free(mesh);
 }
 
@@ -333,7 +346,7 @@ static void test_start_poses(void **state)
     (void)state;
     const mf_synth_start_pose poses[] = {MF_SYNTH_START_STAND, MF_SYNTH_START_A, MF_SYNTH_START_T,
                                          MF_SYNTH_START_STEP, MF_SYNTH_START_CROUCH};
-    const double shoulder_bounds[] = {2.0, 2.0, 2.5, 5.5, 4.5};
+    const double shoulder_bounds[] = {1.5, 2.0, 2.5, 5.5, 2.0};
     for (size_t k = 0; k < sizeof poses / sizeof poses[0]; k++) {
         mf_synth_options o;
         mf_synth_options_default(&o);
@@ -354,17 +367,24 @@ static void test_start_poses(void **state)
         if (mean > 3.0 || max > 14.0 || swapped_mean < mean)
             fail_msg("pose %s: mean %.2f max %.2f voxels (swapped %.2f)", mf_synth_start_pose_name(poses[k]), mean,
                      max, swapped_mean);
-        /* The shoulders and the neck point by point (measured 0.9-1.8 voxels
-         * standing, A and T, 4.8 the step's right arm, whose elbow is not
-         * found, 3.4 crouching): an arm held out enters the torso at its
-         * shoulder, one by the chest at the armpit, below it. */
+        /* The shoulders, the neck and the wrists point by point (measured:
+         * shoulders 0.1-1.8 voxels, 4.8 the step's right arm, whose elbow is
+         * not found; the neck 0.3-1.0; the wrists 0.6-2.4): an arm held out
+         * enters the torso at its shoulder, one by the chest at the armpit,
+         * below it; the neck's base is where the neck widens. */
         const int points[] = {MF_JOINT_LEFT_SHOULDER, MF_JOINT_RIGHT_SHOULDER, MF_JOINT_NECK};
         for (int i = 0; i < 3; i++) {
             double e = mf_v3_distance(r.rig.joints[points[i]], truth.joints[points[i]]) / (1.05 * 1.7 / 128);
-            double bound = points[i] == MF_JOINT_NECK ? 2.5 : shoulder_bounds[k];
+            double bound = points[i] == MF_JOINT_NECK ? 1.5 : shoulder_bounds[k];
             if (e > bound)
                 fail_msg("pose %s: %s %.2f voxels off (bound %.1f)", mf_synth_start_pose_name(poses[k]),
                          mf_joint_name(points[i]), e, bound);
+        }
+        for (int end = MF_END_LEFT_HAND; end <= MF_END_RIGHT_HAND; end++) {
+            double e = mf_v3_distance(r.rig.ends[end], truth.ends[end]) / (1.05 * 1.7 / 128);
+            if (e > 2.75)
+                fail_msg("pose %s: %s %.2f voxels off (bound 2.75)", mf_synth_start_pose_name(poses[k]),
+                         mf_end_name(end), e);
         }
         mf_mesh_free(mesh);
         mf_synth_free(synth);

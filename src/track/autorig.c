@@ -15,12 +15,16 @@
  *    split into straight pieces by dynamic programming (the best polyline of
  *    k chords, as in Pinocchio's bone fitting, Baran and Popovic 2007): the
  *    corners are the ankle, the knee and the hip (the hips level with each
- *    other), and the elbow; the wrist at the narrowest cross-section, the
- *    shoulder on the upper arm's axis where it enters the torso. Where a
- *    limb is too straight to show its bend, the joint goes where the body's
- *    proportions put it (Drillis and Contini) and is marked unsure.
- * 5. The neck, head top and pelvis from the shoulders' and hips' heights;
- *    a head too short above the shoulders is none (a body cut at the neck).
+ *    other), and the elbow; the wrist where the hand's wide cross-section
+ *    narrows to the forearm's, the shoulder on the upper arm's axis, the
+ *    upper arm's length from the elbow (within where the axis enters and
+ *    leaves the torso). Where a limb is too straight to show its bend, the
+ *    joint goes where the body's proportions put it (Drillis and Contini)
+ *    and is marked unsure.
+ * 5. The neck's base where the head's path, going down from the neck's
+ *    narrowest cross-section, widens into the torso; the head top and the
+ *    pelvis from it and the hips; a head too short above the shoulders is
+ *    none (a body cut at the neck).
  * 6. The front from the body's cues (the feet point forward, the knees bend
  *    forward, the elbows backward), which also names left and right.
  * Not yet handled: limbs that touch the body or each other (see README). */
@@ -544,7 +548,7 @@ static void point_at_share(const limb_path *p, double t, double out[3])
 #define HEAD_TOP_SHARE 0.9
 #define PELVIS_SHARE 0.12
 /* Below this share of the trunk above the shoulders, there is no head. */
-#define HEADLESS_SHARE 0.3
+#define HEADLESS_SHARE 0.45
 
 typedef struct limb_joints {
     double end[3], middle[3], root[3]; /* wrist/ankle, elbow/knee, shoulder/hip (voxels) */
@@ -566,47 +570,64 @@ static double depth_at(const mf__autorig_volume *v, const double p[3])
     return v->depth[i[0] + (int64_t)v->grid.dims[0] * (i[1] + (int64_t)v->grid.dims[1] * i[2])];
 }
 
-/* Body voxels in the slab one voxel thick across the path at index k,
- * within `reach` voxels of the path: the limb's cross-section area. */
+/* The body's area (voxels) in the plane across the path at index k,
+ * within `reach` voxels of the path: the limb's cross-section, sampled on a
+ * half-voxel grid in the plane so that it does not depend on how the limb
+ * lies in the lattice (a one-voxel slab's count swings by half along a
+ * diagonal). */
+#define SECTION_STEP 0.5
 static double cross_section(const mf__autorig_volume *v, const limb_path *p, int k, double reach)
 {
     int a = k > 1 ? k - 2 : 0, b = k + 2 < p->count ? k + 2 : p->count - 1;
-    double t[3];
+    double t[3], u[3], w[3], e[3] = {0, 0, 0};
     mf_v3_sub(t, p->points[b], p->points[a]);
     if (mf_v3_normalize(t) == 0)
         return 0;
-    const double *c = p->points[k];
-    int r = (int)ceil(reach), area = 0;
-    for (int dz = -r; dz <= r; dz++)
-        for (int dy = -r; dy <= r; dy++)
-            for (int dx = -r; dx <= r; dx++) {
-                double q[3] = {floor(c[0] + 0.5) + dx, floor(c[1] + 0.5) + dy, floor(c[2] + 0.5) + dz}, d[3];
-                mf_v3_sub(d, q, c);
-                if (fabs(mf_v3_dot(d, t)) > 0.5 || mf_v3_dot(d, d) > reach * reach)
-                    continue;
-                area += depth_at(v, q) > 0;
-            }
-    return area;
+    int least = fabs(t[0]) <= fabs(t[1]) && fabs(t[0]) <= fabs(t[2]) ? 0 : fabs(t[1]) <= fabs(t[2]) ? 1 : 2;
+    e[least] = 1;
+    mf_v3_cross(u, t, e);
+    mf_v3_normalize(u);
+    mf_v3_cross(w, t, u);
+    int n = (int)ceil(reach / SECTION_STEP), hits = 0;
+    for (int i = -n; i <= n; i++)
+        for (int j = -n; j <= n; j++) {
+            double x = i * SECTION_STEP, y = j * SECTION_STEP, q[3];
+            if (x * x + y * y > reach * reach)
+                continue;
+            for (int c = 0; c < 3; c++)
+                q[c] = p->points[k][c] + x * u[c] + y * w[c];
+            hits += depth_at(v, q) > 0;
+        }
+    return hits * SECTION_STEP * SECTION_STEP;
 }
 
-/* The wrist: the narrowest cross-section between the hand and the elbow
- * (a hand is flatter and wider than the wrist), searched over the shares
- * of the fingertip-to-shoulder path where a wrist can be. */
+/* The wrist: where the hand's flat, wide section narrows to the forearm's
+ * round one -- past the hand's widest section, the first section within
+ * WRIST_SLACK of the narrowest one before the middle of the forearm (the
+ * forearm tapers to the wrist, so the narrowest lies at or just above it).
+ * Searched over the shares of the fingertip-to-shoulder path where a
+ * palm and a wrist can be (a large hand, as CesiumMan's, reaches 0.3). */
+#define WRIST_SLACK 0.1
 static int find_wrist(const mf__autorig_volume *v, const limb_path *p, int shoulder)
 {
-    double radius = 0;
+    double radius = 0, area[PATH_SAMPLES];
     for (int k = 0; k <= shoulder / 2; k++)
         radius = fmax(radius, p->depth[k]);
-    int lo = (int)lround(0.17 * shoulder), hi = (int)lround(0.3 * shoulder), best = (int)lround(WRIST_SHARE * shoulder);
-    double best_area = DBL_MAX;
-    for (int k = lo; k <= hi; k++) {
-        double area = cross_section(v, p, k, 2.5 * radius + 1);
-        if (area < best_area) {
-            best_area = area;
-            best = k;
-        }
-    }
-    return best;
+    int lo = (int)lround(0.05 * shoulder), hi = (int)lround(0.45 * shoulder), palm = lo, narrowest = -1;
+    if (hi <= lo)
+        return (int)lround(WRIST_SHARE * shoulder);
+    for (int k = lo; k <= hi; k++)
+        area[k] = cross_section(v, p, k, 2.5 * radius + 1);
+    for (int k = lo; k <= (int)lround(0.3 * shoulder); k++)
+        if (area[k] > area[palm])
+            palm = k;
+    for (int k = palm; k <= hi; k++)
+        if (narrowest < 0 || area[k] < area[narrowest])
+            narrowest = k;
+    for (int k = palm; k < narrowest; k++)
+        if (area[k] <= (1 + WRIST_SLACK) * area[narrowest])
+            return k;
+    return narrowest;
 }
 
 /* Where an arm's path enters the torso: the first point past the arm's
@@ -927,6 +948,41 @@ static void voxel_world(const mf__autorig_volume *v, uint32_t index, double out[
     to_world(v, p, out);
 }
 
+/* The neck's base: on the head's medial path, below the skull (the deepest
+ * point of the path's upper half above the shoulders) and above the
+ * shoulders, the narrowest cross-section is the neck; going down from it,
+ * the base is where the section has grown NECK_GROWTH times (the torso's
+ * top; the neck itself narrows only slightly). The cross-section reaches
+ * NECK_REACH times the neck's depth. Where no such growth is found, the
+ * base is NECK_SHARE of the head's height above the shoulders. */
+#define NECK_GROWTH 3.0
+#define NECK_REACH 3.0
+static void place_neck(const mf__autorig_volume *v, const limb_path *p, const double up[3], double shoulders,
+                       double top, double out[3])
+{
+    int skull = -1, low = -1, narrowest = -1;
+    for (int k = 0; k < p->count && mf_v3_dot(p->points[k], up) > shoulders; k++) {
+        low = k;
+        if (mf_v3_dot(p->points[k], up) > 0.5 * (shoulders + top) && (skull < 0 || p->depth[k] > p->depth[skull]))
+            skull = k;
+    }
+    double neck_depth = DBL_MAX, area[PATH_SAMPLES];
+    for (int k = skull + 1; skull >= 0 && k <= low; k++)
+        neck_depth = fmin(neck_depth, p->depth[k]);
+    for (int k = skull + 1; neck_depth < DBL_MAX && k <= low; k++) {
+        area[k] = cross_section(v, p, k, NECK_REACH * neck_depth + 1);
+        if (narrowest < 0 || area[k] < area[narrowest])
+            narrowest = k;
+    }
+    for (int k = narrowest + 1; narrowest >= 0 && area[narrowest] > 0 && k <= low; k++)
+        if (area[k] >= NECK_GROWTH * area[narrowest]) {
+            double want = NECK_GROWTH * area[narrowest], t = (want - area[k - 1]) / (area[k] - area[k - 1]);
+            mf_v3_lerp(out, p->points[k - 1], p->points[k], t);
+            return;
+        }
+    point_at_height(p, up, shoulders + NECK_SHARE * (top - shoulders), out);
+}
+
 /* The body's extent along up (mesh units). */
 static double extent_along(const mf__autorig_volume *v, const double up[3])
 {
@@ -1023,11 +1079,12 @@ static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
     /* The neck and the head: along the head's path, by height. */
     double top = mf_v3_dot(path->points[0], b->up);
     double shoulders = 0.5 * (mf_v3_dot(b->arms[0].root, b->up) + mf_v3_dot(b->arms[1].root, b->up));
-    point_at_height(path, b->up, shoulders + NECK_SHARE * (top - shoulders), b->neck);
+    place_neck(st->v, path, b->up, shoulders, top, b->neck);
     double hips[3];
     mf_v3_lerp(hips, b->legs[0].root, b->legs[1].root, 0.5);
-    /* A head rises 0.45 to 1.2 trunks above the shoulders (the synthetic
-     * body 0.5, CesiumMan's large one 1.15); a body cut at the neck, 0.2. */
+    /* A head rises 0.6 to 2 trunks above the shoulders (the synthetic body
+     * 0.59-0.78, CesiumMan's large one 1.0-1.9); a body cut at the neck,
+     * 0.1-0.44 (pjump-72, its arms raised in the jump). */
     double trunk = shoulders - mf_v3_dot(hips, b->up);
     b->headless = trunk > 0 && top - shoulders < HEADLESS_SHARE * trunk;
     if (b->headless)
@@ -1097,10 +1154,13 @@ static void write_result(const rig_state *st, const body_joints *b, int left_fir
     int l = left_first > 0 ? 0 : 1, r = 1 - l;
     write_limb(v, &b->legs[l], MF_JOINT_LEFT_HIP, MF_JOINT_LEFT_KNEE, MF_END_LEFT_FOOT, out);
     write_limb(v, &b->legs[r], MF_JOINT_RIGHT_HIP, MF_JOINT_RIGHT_KNEE, MF_END_RIGHT_FOOT, out);
-    /* The arms' sides: the arm whose shoulder lies on the left of the body. */
+    /* The arms' sides: the arm whose shoulder and elbow lie on the left of
+     * the body (the elbow too: a shoulder can lie near the body's middle). */
     double left[3], across[3];
     mf_v3_cross(left, b->up, b->front);
     mf_v3_sub(across, b->arms[0].root, b->arms[1].root);
+    mf_v3_add(across, across, b->arms[0].middle);
+    mf_v3_sub(across, across, b->arms[1].middle);
     int al = mf_v3_dot(across, left) >= 0 ? 0 : 1, ar = 1 - al;
     write_limb(v, &b->arms[al], MF_JOINT_LEFT_SHOULDER, MF_JOINT_LEFT_ELBOW, MF_END_LEFT_HAND, out);
     write_limb(v, &b->arms[ar], MF_JOINT_RIGHT_SHOULDER, MF_JOINT_RIGHT_ELBOW, MF_END_RIGHT_HAND, out);
