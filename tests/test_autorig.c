@@ -132,7 +132,8 @@ static double degrees_between(const double a[3], const double b[3])
 /* The synthetic walk's frame 0 rigged in axis-aligned and oblique
  * orientations: close to the truth (in voxels of a 128 grid over the body),
  * the subject's left as the left, up and front found. The bounds are those
- * measured with margin (bench/bench_rig.c reports the figures). */
+ * measured with margin (mean 1.3-1.85 voxels, max 6.0, the right elbow;
+ * bench/bench_rig.c reports the figures). */
 static void test_synth_rig_in_any_orientation(void **state)
 {
     (void)state;
@@ -156,7 +157,7 @@ static void test_synth_rig_in_any_orientation(void **state)
         double up[3] = {0, 1, 0}, front[3] = {0, 0, 1};
         rotate(m, up);
         rotate(m, front);
-        if (mean > 4.0 || max > 10.0 || swapped_mean < mean || degrees_between(r.up, up) > 15 ||
+        if (mean > 2.0 || max > 7.0 || swapped_mean < mean || degrees_between(r.up, up) > 15 ||
             degrees_between(r.facing, front) > 30)
             fail_msg("turn %g %g %g: mean %.2f max %.2f voxels (swapped %.2f), up off by %.1f deg, front %.1f deg",
                      turns[t][0], turns[t][1], turns[t][2], mean, max, swapped_mean, degrees_between(r.up, up),
