@@ -393,7 +393,8 @@ static void test_start_poses(void **state)
 }
 
 /* pjump-72 is cut at the neck: rigged all the same, said to be headless,
- * its head top at the neck's end and marked unsure. */
+ * its head top at the neck's end and marked unsure; bodies with heads are
+ * not. */
 static void test_headless_body(void **state)
 {
     (void)state;
@@ -420,6 +421,20 @@ static void test_headless_body(void **state)
     assert_false(r.headless);
     assert_false(r.end_unsure[MF_END_HEAD_TOP]);
     mf_mesh_free(mesh);
+    /* Nor in a dress, whose hips the skirt puts low, so that the head rises
+     * only 0.36 trunks above the shoulders, as little as a neck's stub: its
+     * skull tells. */
+    mf_synth_options o;
+    mf_synth_options_default(&o);
+    o.frames = 2;
+    o.outfit = MF_SYNTH_OUTFIT_DRESS;
+    mf_synth *synth = NULL;
+    assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
+    assert_int_equal(mf_synth_frame(synth, 0, &mesh, NULL, &err), MF_OK);
+    assert_int_equal(mf_autorig(mesh, NULL, &r, &err), MF_OK);
+    assert_false(r.headless);
+    mf_mesh_free(mesh);
+    mf_synth_free(synth);
 }
 
 int main(void)

@@ -954,11 +954,14 @@ static void voxel_world(const mf__autorig_volume *v, uint32_t index, double out[
  * the base is where the section has grown NECK_GROWTH times (the torso's
  * top; the neck itself narrows only slightly). The cross-section reaches
  * NECK_REACH times the neck's depth. Where no such growth is found, the
- * base is NECK_SHARE of the head's height above the shoulders. */
+ * base is NECK_SHARE of the head's height above the shoulders. Returns 1
+ * when there is a skull: SKULL_DEPTHS times deeper than the neck below it
+ * (a body cut at the neck has none: its path only gets deeper downwards). */
 #define NECK_GROWTH 3.0
 #define NECK_REACH 3.0
-static void place_neck(const mf__autorig_volume *v, const limb_path *p, const double up[3], double shoulders,
-                       double top, double out[3])
+#define SKULL_DEPTHS 1.3
+static int place_neck(const mf__autorig_volume *v, const limb_path *p, const double up[3], double shoulders,
+                      double top, double out[3])
 {
     int skull = -1, low = -1, narrowest = -1;
     for (int k = 0; k < p->count && mf_v3_dot(p->points[k], up) > shoulders; k++) {
@@ -974,13 +977,15 @@ static void place_neck(const mf__autorig_volume *v, const limb_path *p, const do
         if (narrowest < 0 || area[k] < area[narrowest])
             narrowest = k;
     }
+    int skull_found = narrowest >= 0 && p->depth[skull] >= SKULL_DEPTHS * neck_depth;
     for (int k = narrowest + 1; narrowest >= 0 && area[narrowest] > 0 && k <= low; k++)
         if (area[k] >= NECK_GROWTH * area[narrowest]) {
             double want = NECK_GROWTH * area[narrowest], t = (want - area[k - 1]) / (area[k] - area[k - 1]);
             mf_v3_lerp(out, p->points[k - 1], p->points[k], t);
-            return;
+            return skull_found;
         }
     point_at_height(p, up, shoulders + NECK_SHARE * (top - shoulders), out);
+    return skull_found;
 }
 
 /* The body's extent along up (mesh units). */
@@ -1079,14 +1084,15 @@ static mf_status trace_limbs(rig_state *st, body_joints *b, mf_error *err)
     /* The neck and the head: along the head's path, by height. */
     double top = mf_v3_dot(path->points[0], b->up);
     double shoulders = 0.5 * (mf_v3_dot(b->arms[0].root, b->up) + mf_v3_dot(b->arms[1].root, b->up));
-    place_neck(st->v, path, b->up, shoulders, top, b->neck);
+    int skull = place_neck(st->v, path, b->up, shoulders, top, b->neck);
     double hips[3];
     mf_v3_lerp(hips, b->legs[0].root, b->legs[1].root, 0.5);
     /* A head rises 0.6 to 2 trunks above the shoulders (the synthetic body
-     * 0.59-0.78, CesiumMan's large one 1.0-1.9); a body cut at the neck,
-     * 0.1-0.44 (pjump-72, its arms raised in the jump). */
+     * 0.59-0.78, 0.36 in a dress, whose hips sit low, CesiumMan's large one
+     * 1.0-1.9); a body cut at the neck, 0.1-0.44 (pjump-72, its arms raised
+     * in the jump), and it has no skull. */
     double trunk = shoulders - mf_v3_dot(hips, b->up);
-    b->headless = trunk > 0 && top - shoulders < HEADLESS_SHARE * trunk;
+    b->headless = trunk > 0 && top - shoulders < HEADLESS_SHARE * trunk && !skull;
     if (b->headless)
         point_at_share(path, 1.0 / (path->count - 1), b->head_top); /* the neck's end */
     else
