@@ -194,7 +194,8 @@ static double degrees_between(const double a[3], const double b[3])
 /* The synthetic walk's frame 0 rigged in axis-aligned and oblique
  * orientations: close to the truth (in voxels of a 128 grid over the body),
  * the subject's left as the left, up and front found. The bounds are those
- * measured with margin (bench/bench_rig.c reports the figures). */
+ * measured with margin (mean 1.3-1.85 voxels, max 6.0, the right elbow;
+ * bench/bench_rig.c reports the figures). */
 static void test_synth_rig_in_any_orientation(void **state)
 {
     (void)state;
@@ -210,7 +211,7 @@ static void test_synth_rig_in_any_orientation(void **state)
         rig_turned(mesh, &truth0, m, &r, &e);
         rotate(m, up);
         rotate(m, front);
-        if (e.mean > 4.0 || e.max > 10.0 || e.legs > LEGS_MAX || e.knees > KNEES_MAX || e.swapped_mean < e.mean ||
+        if (e.mean > 2.0 || e.max > 7.0 || e.legs > LEGS_MAX || e.knees > KNEES_MAX || e.swapped_mean < e.mean ||
             degrees_between(r.up, up) > 15 || degrees_between(r.facing, front) > 30)
             fail_msg("turn %g %g %g: mean %.2f max %.2f voxels (swapped %.2f, pelvis, hips and knees %.2f, knees "
                      "%.2f), up off by %.1f deg, front %.1f deg",
@@ -379,7 +380,8 @@ static void test_rig_is_deterministic(void **state)
     mf_mesh_free(mesh);
 }
 
-/* CesiumMan (it has a face and feet): up +y, front +z, no left/right swap. */
+/* CesiumMan (it has a face and feet): up +y, front +z, no left/right swap,
+ * within measured bounds (mean 3.6 voxels). */
 static void test_cesiumman_front_and_sides(void **state)
 {
     (void)state;
@@ -402,8 +404,20 @@ static void test_cesiumman_front_and_sides(void **state)
     rig_error(&r.rig, &truth, 0.01326, 0, &mean, &max);
     rig_error(&r.rig, &truth, 0.01326, 1, &swapped_mean, &swapped_max);
     double knees = knees_error(&r.rig, &truth, 0.01326);
-    if (mean > 6.0 || knees > 2.4 || swapped_mean < mean) /* knees: measured 1.8, 3.2 at the path's corners */
+    if (mean > 4.0 || knees > 2.4 || swapped_mean < mean) /* knees: measured 1.8, 3.2 at the path's corners */
         fail_msg("CesiumMan frame 0: mean %.2f voxels (swapped %.2f), knees %.2f", mean, swapped_mean, knees);
+    /* Its large hands end at the wrists, not a hand's length from the
+     * fingertips (measured 1.7 and 1.0 voxels); the neck's base where the
+     * neck widens into the torso (0.8), not a share above the shoulders. */
+    const int ends[] = {MF_END_LEFT_HAND, MF_END_RIGHT_HAND};
+    for (int i = 0; i < 2; i++) {
+        double e = mf_v3_distance(r.rig.ends[ends[i]], truth.ends[ends[i]]) / 0.01326;
+        if (e > 3.0)
+            fail_msg("CesiumMan frame 0: %s %.2f voxels off (bound 3)", mf_end_name(ends[i]), e);
+    }
+    double neck = mf_v3_distance(r.rig.joints[MF_JOINT_NECK], truth.joints[MF_JOINT_NECK]) / 0.01326;
+    if (neck > 2.0)
+        fail_msg("CesiumMan frame 0: neck %.2f voxels off (bound 2)", neck);
     mf_mesh_free(mesh);
 }
 
@@ -415,6 +429,7 @@ static void test_start_poses(void **state)
     (void)state;
     const mf_synth_start_pose poses[] = {MF_SYNTH_START_STAND, MF_SYNTH_START_A, MF_SYNTH_START_T,
                                          MF_SYNTH_START_STEP, MF_SYNTH_START_CROUCH};
+    const double shoulder_bounds[] = {1.5, 2.0, 2.5, 5.5, 2.0};
     for (size_t k = 0; k < sizeof poses / sizeof poses[0]; k++) {
         mf_synth_options o;
         mf_synth_options_default(&o);
@@ -437,6 +452,25 @@ static void test_start_poses(void **state)
         if (mean > 3.0 || max > 14.0 || legs > LEGS_MAX || knees > KNEES_MAX || swapped_mean < mean)
             fail_msg("pose %s: mean %.2f max %.2f voxels (swapped %.2f, pelvis, hips and knees %.2f, knees %.2f)",
                      mf_synth_start_pose_name(poses[k]), mean, max, swapped_mean, legs, knees);
+        /* The shoulders, the neck and the wrists point by point (measured:
+         * shoulders 0.1-1.8 voxels, 4.8 the step's right arm, whose elbow is
+         * not found; the neck 0.3-1.0; the wrists 0.6-2.4): an arm held out
+         * enters the torso at its shoulder, one by the chest at the armpit,
+         * below it; the neck's base is where the neck widens. */
+        const int points[] = {MF_JOINT_LEFT_SHOULDER, MF_JOINT_RIGHT_SHOULDER, MF_JOINT_NECK};
+        for (int i = 0; i < 3; i++) {
+            double e = mf_v3_distance(r.rig.joints[points[i]], truth.joints[points[i]]) / unit;
+            double bound = points[i] == MF_JOINT_NECK ? 1.5 : shoulder_bounds[k];
+            if (e > bound)
+                fail_msg("pose %s: %s %.2f voxels off (bound %.1f)", mf_synth_start_pose_name(poses[k]),
+                         mf_joint_name(points[i]), e, bound);
+        }
+        for (int end = MF_END_LEFT_HAND; end <= MF_END_RIGHT_HAND; end++) {
+            double e = mf_v3_distance(r.rig.ends[end], truth.ends[end]) / unit;
+            if (e > 2.75)
+                fail_msg("pose %s: %s %.2f voxels off (bound 2.75)", mf_synth_start_pose_name(poses[k]),
+                         mf_end_name(end), e);
+        }
         mf_mesh_free(mesh);
         mf_synth_free(synth);
     }
@@ -541,7 +575,8 @@ static void test_dress(void **state)
 }
 
 /* pjump-72 is cut at the neck: rigged all the same, said to be headless,
- * its head top at the neck's end and marked unsure. */
+ * its head top at the neck's end and marked unsure; bodies with heads are
+ * not. */
 static void test_headless_body(void **state)
 {
     (void)state;
@@ -568,6 +603,20 @@ static void test_headless_body(void **state)
     assert_false(r.headless);
     assert_false(r.end_unsure[MF_END_HEAD_TOP]);
     mf_mesh_free(mesh);
+    /* Nor in a dress, whose hips the skirt puts low, so that the head rises
+     * only 0.36 trunks above the shoulders, as little as a neck's stub: its
+     * skull tells. */
+    mf_synth_options o;
+    mf_synth_options_default(&o);
+    o.frames = 2;
+    o.outfit = MF_SYNTH_OUTFIT_DRESS;
+    mf_synth *synth = NULL;
+    assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
+    assert_int_equal(mf_synth_frame(synth, 0, &mesh, NULL, &err), MF_OK);
+    assert_int_equal(mf_autorig(mesh, NULL, &r, &err), MF_OK);
+    assert_false(r.headless);
+    mf_mesh_free(mesh);
+    mf_synth_free(synth);
 }
 
 int main(void)

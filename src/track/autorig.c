@@ -15,17 +15,21 @@
  *    split into straight pieces by dynamic programming (the best polyline of
  *    k chords, as in Pinocchio's bone fitting, Baran and Popovic 2007): the
  *    corners are the ankle, the knee and the hip (the hips level with each
- *    other), and the elbow; the wrist at the narrowest cross-section, the
- *    shoulder on the upper arm's axis where it enters the torso. Where a
- *    limb is too straight to show its bend, the joint goes where the body's
- *    proportions put it (Drillis and Contini) and is marked unsure.
- *    The hips move across onto the thighs' axes (the paths turn in above
- *    the crotch), a bent knee to where the shin's and the thigh's axes
- *    meet (the path rounds the bend off). Legs in a skirt (a leg's path runs into a section many
- *    times deeper than the leg): the knees on the visible shins' axes and
- *    the hips above them, at the proportions' lengths.
- * 5. The neck, head top and pelvis from the shoulders' and hips' heights;
- *    a head too short above the shoulders is none (a body cut at the neck).
+ *    other), and the elbow; the wrist where the hand's wide cross-section
+ *    narrows to the forearm's, the shoulder on the upper arm's axis, the
+ *    upper arm's length from the elbow (within where the axis enters and
+ *    leaves the torso). Where a limb is too straight to show its bend, the
+ *    joint goes where the body's proportions put it (Drillis and Contini)
+ *    and is marked unsure. The hips move across onto the thighs' axes (the
+ *    paths turn in above the crotch), a bent knee to where the shin's and
+ *    the thigh's axes meet (the path rounds the bend off). Legs in a skirt
+ *    (a leg's path runs into a section many times deeper than the leg): the
+ *    knees on the visible shins' axes and the hips above them, at the
+ *    proportions' lengths.
+ * 5. The neck's base where the head's path, going down from the neck's
+ *    narrowest cross-section, widens into the torso; the head top and the
+ *    pelvis from it and the hips; a head too short above the shoulders is
+ *    none (a body cut at the neck).
  * 6. The template fit (autorig_fit.c): the rig fleshed out as capsules and
  *    tracked to the body confirms the labelling (and moves a limb it finds
  *    elsewhere); where it does not, a standard human tracked to the body
@@ -556,7 +560,7 @@ static void point_at_share(const limb_path *p, double t, double out[3])
 #define HEAD_TOP_SHARE 0.9
 #define PELVIS_SHARE 0.12
 /* Below this share of the trunk above the shoulders, there is no head. */
-#define HEADLESS_SHARE 0.3
+#define HEADLESS_SHARE 0.45
 
 typedef struct limb_joints {
     double end[3], middle[3], root[3]; /* wrist/ankle, elbow/knee, shoulder/hip (voxels) */
@@ -578,47 +582,64 @@ static double depth_at(const mf__autorig_volume *v, const double p[3])
     return v->depth[i[0] + (int64_t)v->grid.dims[0] * (i[1] + (int64_t)v->grid.dims[1] * i[2])];
 }
 
-/* Body voxels in the slab one voxel thick across the path at index k,
- * within `reach` voxels of the path: the limb's cross-section area. */
+/* The body's area (voxels) in the plane across the path at index k,
+ * within `reach` voxels of the path: the limb's cross-section, sampled on a
+ * half-voxel grid in the plane so that it does not depend on how the limb
+ * lies in the lattice (a one-voxel slab's count swings by half along a
+ * diagonal). */
+#define SECTION_STEP 0.5
 static double cross_section(const mf__autorig_volume *v, const limb_path *p, int k, double reach)
 {
     int a = k > 1 ? k - 2 : 0, b = k + 2 < p->count ? k + 2 : p->count - 1;
-    double t[3];
+    double t[3], u[3], w[3], e[3] = {0, 0, 0};
     mf_v3_sub(t, p->points[b], p->points[a]);
     if (mf_v3_normalize(t) == 0)
         return 0;
-    const double *c = p->points[k];
-    int r = (int)ceil(reach), area = 0;
-    for (int dz = -r; dz <= r; dz++)
-        for (int dy = -r; dy <= r; dy++)
-            for (int dx = -r; dx <= r; dx++) {
-                double q[3] = {floor(c[0] + 0.5) + dx, floor(c[1] + 0.5) + dy, floor(c[2] + 0.5) + dz}, d[3];
-                mf_v3_sub(d, q, c);
-                if (fabs(mf_v3_dot(d, t)) > 0.5 || mf_v3_dot(d, d) > reach * reach)
-                    continue;
-                area += depth_at(v, q) > 0;
-            }
-    return area;
+    int least = fabs(t[0]) <= fabs(t[1]) && fabs(t[0]) <= fabs(t[2]) ? 0 : fabs(t[1]) <= fabs(t[2]) ? 1 : 2;
+    e[least] = 1;
+    mf_v3_cross(u, t, e);
+    mf_v3_normalize(u);
+    mf_v3_cross(w, t, u);
+    int n = (int)ceil(reach / SECTION_STEP), hits = 0;
+    for (int i = -n; i <= n; i++)
+        for (int j = -n; j <= n; j++) {
+            double x = i * SECTION_STEP, y = j * SECTION_STEP, q[3];
+            if (x * x + y * y > reach * reach)
+                continue;
+            for (int c = 0; c < 3; c++)
+                q[c] = p->points[k][c] + x * u[c] + y * w[c];
+            hits += depth_at(v, q) > 0;
+        }
+    return hits * SECTION_STEP * SECTION_STEP;
 }
 
-/* The wrist: the narrowest cross-section between the hand and the elbow
- * (a hand is flatter and wider than the wrist), searched over the shares
- * of the fingertip-to-shoulder path where a wrist can be. */
+/* The wrist: where the hand's flat, wide section narrows to the forearm's
+ * round one -- past the hand's widest section, the first section within
+ * WRIST_SLACK of the narrowest one before the middle of the forearm (the
+ * forearm tapers to the wrist, so the narrowest lies at or just above it).
+ * Searched over the shares of the fingertip-to-shoulder path where a
+ * palm and a wrist can be (a large hand, as CesiumMan's, reaches 0.3). */
+#define WRIST_SLACK 0.1
 static int find_wrist(const mf__autorig_volume *v, const limb_path *p, int shoulder)
 {
-    double radius = 0;
+    double radius = 0, area[PATH_SAMPLES];
     for (int k = 0; k <= shoulder / 2; k++)
         radius = fmax(radius, p->depth[k]);
-    int lo = (int)lround(0.17 * shoulder), hi = (int)lround(0.3 * shoulder), best = (int)lround(WRIST_SHARE * shoulder);
-    double best_area = DBL_MAX;
-    for (int k = lo; k <= hi; k++) {
-        double area = cross_section(v, p, k, 2.5 * radius + 1);
-        if (area < best_area) {
-            best_area = area;
-            best = k;
-        }
-    }
-    return best;
+    int lo = (int)lround(0.05 * shoulder), hi = (int)lround(0.45 * shoulder), palm = lo, narrowest = -1;
+    if (hi <= lo)
+        return (int)lround(WRIST_SHARE * shoulder);
+    for (int k = lo; k <= hi; k++)
+        area[k] = cross_section(v, p, k, 2.5 * radius + 1);
+    for (int k = lo; k <= (int)lround(0.3 * shoulder); k++)
+        if (area[k] > area[palm])
+            palm = k;
+    for (int k = palm; k <= hi; k++)
+        if (narrowest < 0 || area[k] < area[narrowest])
+            narrowest = k;
+    for (int k = palm; k < narrowest; k++)
+        if (area[k] <= (1 + WRIST_SLACK) * area[narrowest])
+            return k;
+    return narrowest;
 }
 
 /* Where an arm's path enters the torso: the first point past the arm's
@@ -669,11 +690,17 @@ static int place_middle(const limb_path *p, int a, int b, double share, double m
 
 /* The shoulder joint: on the upper arm's axis (the path from the elbow to
  * where it enters the torso, the last fifth left out, where the path already
- * bends in), carried on beyond the entry until the axis leaves the body
- * over the shoulder (then one arm's radius back) or runs deep into the
- * torso (an arm held out to the side). */
-static void find_shoulder(const mf__autorig_volume *v, const limb_path *p, const double elbow[3], int entry,
-                          double out[3])
+ * bends in), UPPER_ARM_RATIO forearms from the elbow (the upper arm and
+ * forearm of Drillis and Contini): the path of an arm by the chest enters
+ * the torso at the armpit, below the joint, and the path of an arm held out
+ * enters it at the joint. Kept between the axis point level with the entry
+ * and, within SHOULDER_REACH arm radii beyond it, one arm's radius short of
+ * where the axis leaves the body over the shoulder (the humerus' head lies
+ * under the deltoid) or where it runs deep into the torso. */
+#define UPPER_ARM_RATIO (0.186 / 0.146)
+#define SHOULDER_REACH 2.0
+static void find_shoulder(const mf__autorig_volume *v, const limb_path *p, const double elbow[3],
+                          const double wrist[3], int entry, double out[3])
 {
     int from = 0;
     double best = DBL_MAX;
@@ -693,27 +720,21 @@ static void find_shoulder(const mf__autorig_volume *v, const limb_path *p, const
     }
     for (int k = from; k <= to; k++)
         radius += p->depth[k] / (to - from + 1);
-    double at[3], step[3];
-    mf_v3_copy(at, p->points[entry]);
-    /* Start from the axis point level with the entry. */
-    double rel[3];
+    double rel[3], at[3];
     mf_v3_sub(rel, p->points[entry], elbow);
-    mf_v3_scale(step, axis, mf_v3_dot(rel, axis));
-    mf_v3_add(at, elbow, step);
-    mf_v3_scale(step, axis, 0.5);
-    for (double moved = 0; moved < 2 * radius; moved += 0.5) {
+    double lo = mf_v3_dot(rel, axis), hi = lo + SHOULDER_REACH * radius;
+    for (double t = lo; t < hi; t += 0.5) {
+        mf_v3_scale(at, axis, t);
+        mf_v3_add(at, elbow, at);
         double d = depth_at(v, at);
-        if (d == 0) {
-            double back[3];
-            mf_v3_scale(back, axis, -radius);
-            mf_v3_add(at, at, back);
+        if (d == 0 || d > 2 * radius) {
+            hi = d == 0 ? fmax(lo, t - radius) : t;
             break;
         }
-        if (d > 2 * radius)
-            break;
-        mf_v3_add(at, at, step);
     }
-    mf_v3_copy(out, at);
+    double t = fmin(fmax(UPPER_ARM_RATIO * mf_v3_distance(elbow, wrist), lo), hi);
+    mf_v3_scale(at, axis, t);
+    mf_v3_add(out, elbow, at);
 }
 
 static void place_arm(const mf__autorig_volume *v, const limb_path *p, limb_joints *out)
@@ -724,7 +745,7 @@ static void place_arm(const mf__autorig_volume *v, const limb_path *p, limb_join
     int wrist = find_wrist(v, p, entry);
     mf_v3_copy(out->end, p->points[wrist]);
     out->middle_unsure = place_middle(p, wrist, entry, ELBOW_SHARE, MIN_ELBOW_TURN, out->middle, &out->bend);
-    find_shoulder(v, p, out->middle, entry, out->root);
+    find_shoulder(v, p, out->middle, out->end, entry, out->root);
 }
 
 /* The hip's corner: the last of the best four-chord fit (foot, shin,
@@ -1137,6 +1158,46 @@ static void voxel_world(const mf__autorig_volume *v, uint32_t index, double out[
     to_world(v, p, out);
 }
 
+/* The neck's base: on the head's medial path, below the skull (the deepest
+ * point of the path's upper half above the shoulders) and above the
+ * shoulders, the narrowest cross-section is the neck; going down from it,
+ * the base is where the section has grown NECK_GROWTH times (the torso's
+ * top; the neck itself narrows only slightly). The cross-section reaches
+ * NECK_REACH times the neck's depth. Where no such growth is found, the
+ * base is NECK_SHARE of the head's height above the shoulders. Returns 1
+ * when there is a skull: SKULL_DEPTHS times deeper than the neck below it
+ * (a body cut at the neck has none: its path only gets deeper downwards). */
+#define NECK_GROWTH 3.0
+#define NECK_REACH 3.0
+#define SKULL_DEPTHS 1.3
+static int place_neck(const mf__autorig_volume *v, const limb_path *p, const double up[3], double shoulders,
+                      double top, double out[3])
+{
+    int skull = -1, low = -1, narrowest = -1;
+    for (int k = 0; k < p->count && mf_v3_dot(p->points[k], up) > shoulders; k++) {
+        low = k;
+        if (mf_v3_dot(p->points[k], up) > 0.5 * (shoulders + top) && (skull < 0 || p->depth[k] > p->depth[skull]))
+            skull = k;
+    }
+    double neck_depth = DBL_MAX, area[PATH_SAMPLES];
+    for (int k = skull + 1; skull >= 0 && k <= low; k++)
+        neck_depth = fmin(neck_depth, p->depth[k]);
+    for (int k = skull + 1; neck_depth < DBL_MAX && k <= low; k++) {
+        area[k] = cross_section(v, p, k, NECK_REACH * neck_depth + 1);
+        if (narrowest < 0 || area[k] < area[narrowest])
+            narrowest = k;
+    }
+    int skull_found = narrowest >= 0 && p->depth[skull] >= SKULL_DEPTHS * neck_depth;
+    for (int k = narrowest + 1; narrowest >= 0 && area[narrowest] > 0 && k <= low; k++)
+        if (area[k] >= NECK_GROWTH * area[narrowest]) {
+            double want = NECK_GROWTH * area[narrowest], t = (want - area[k - 1]) / (area[k] - area[k - 1]);
+            mf_v3_lerp(out, p->points[k - 1], p->points[k], t);
+            return skull_found;
+        }
+    point_at_height(p, up, shoulders + NECK_SHARE * (top - shoulders), out);
+    return skull_found;
+}
+
 /* The body's extent along up (mesh units). */
 static double extent_along(const mf__autorig_volume *v, const double up[3])
 {
@@ -1260,11 +1321,13 @@ static mf_status trace_limbs(rig_state *st, body_joints *b, const body_joints *g
     /* The neck and the head: along the head's path, by height. */
     double top = mf_v3_dot(path->points[0], b->up);
     double shoulders = 0.5 * (mf_v3_dot(b->arms[0].root, b->up) + mf_v3_dot(b->arms[1].root, b->up));
-    point_at_height(path, b->up, shoulders + NECK_SHARE * (top - shoulders), b->neck);
-    /* A head rises 0.45 to 1.2 trunks above the shoulders (the synthetic
-     * body 0.5, CesiumMan's large one 1.15); a body cut at the neck, 0.2. */
+    int skull = place_neck(st->v, path, b->up, shoulders, top, b->neck);
+    /* A head rises 0.6 to 2 trunks above the shoulders (the synthetic body
+     * 0.59-0.78, 0.36 in a dress, whose hips sit low, CesiumMan's large one
+     * 1.0-1.9); a body cut at the neck, 0.1-0.44 (pjump-72, its arms raised
+     * in the jump), and it has no skull. */
     double trunk = shoulders - mf_v3_dot(hips, b->up);
-    b->headless = trunk > 0 && top - shoulders < HEADLESS_SHARE * trunk;
+    b->headless = trunk > 0 && top - shoulders < HEADLESS_SHARE * trunk && !skull;
     if (b->headless)
         point_at_share(path, 1.0 / (path->count - 1), b->head_top); /* the neck's end */
     else
@@ -1332,10 +1395,13 @@ static void write_result(const rig_state *st, const body_joints *b, int left_fir
     int l = left_first > 0 ? 0 : 1, r = 1 - l;
     write_limb(v, &b->legs[l], MF_JOINT_LEFT_HIP, MF_JOINT_LEFT_KNEE, MF_END_LEFT_FOOT, out);
     write_limb(v, &b->legs[r], MF_JOINT_RIGHT_HIP, MF_JOINT_RIGHT_KNEE, MF_END_RIGHT_FOOT, out);
-    /* The arms' sides: the arm whose shoulder lies on the left of the body. */
+    /* The arms' sides: the arm whose shoulder and elbow lie on the left of
+     * the body (the elbow too: a shoulder can lie near the body's middle). */
     double left[3], across[3];
     mf_v3_cross(left, b->up, b->front);
     mf_v3_sub(across, b->arms[0].root, b->arms[1].root);
+    mf_v3_add(across, across, b->arms[0].middle);
+    mf_v3_sub(across, across, b->arms[1].middle);
     int al = mf_v3_dot(across, left) >= 0 ? 0 : 1, ar = 1 - al;
     write_limb(v, &b->arms[al], MF_JOINT_LEFT_SHOULDER, MF_JOINT_LEFT_ELBOW, MF_END_LEFT_HAND, out);
     write_limb(v, &b->arms[ar], MF_JOINT_RIGHT_SHOULDER, MF_JOINT_RIGHT_ELBOW, MF_END_RIGHT_HAND, out);
@@ -1690,13 +1756,16 @@ static void body_rig(const body_joints *b, mf_rig *out)
     memset(out->has_end, 1, sizeof out->has_end);
 }
 
-/* A person's arms reach at least this share of the height from shoulder
- * to wrist (0.33 standing straight), the legs this from hip to ankle
- * (0.49), the shoulders stand this far apart (0.22; the shape puts the
- * T-pose's 0.09 apart): less is the shape's
- * misreading, such as an elbow on the hip taken for a hand. */
-#define MIN_ARM_SHARE 0.25
-#define MIN_LEG_SHARE 0.3
+/* A person's arms reach at least this share of the legs' length from
+ * shoulder to wrist (0.68: 0.33 and 0.49 of the height standing straight;
+ * pjump-72's raised left arm 0.49; an elbow on the hip taken for a hand,
+ * 0.38), the feet lie this share of
+ * the height under the hips (0.45), the shoulders this far apart (0.22;
+ * the shape puts the T-pose's 0.09 apart): otherwise the shape misread the
+ * body. The legs, not the height, measure the arms: raised arms (pjump-72)
+ * add to the height. */
+#define MIN_ARM_TO_LEG 0.45
+#define MIN_FEET_DROP_SHARE 0.25
 #define MIN_SHOULDERS_SHARE 0.05
 
 static double limb_length(const limb_joints *l)
@@ -1707,9 +1776,12 @@ static double limb_length(const limb_joints *l)
 static int looks_like_a_person(const mf__autorig_volume *v, const body_joints *b)
 {
     double height = extent_along(v, b->up) / v->grid.voxel_size;
-    for (int i = 0; i < 2; i++)
-        if (limb_length(&b->arms[i]) < MIN_ARM_SHARE * height || limb_length(&b->legs[i]) < MIN_LEG_SHARE * height)
+    double legs = 0.5 * (limb_length(&b->legs[0]) + limb_length(&b->legs[1]));
+    for (int i = 0; i < 2; i++) {
+        double drop = mf_v3_dot(b->legs[i].root, b->up) - mf_v3_dot(b->legs[i].end, b->up);
+        if (limb_length(&b->arms[i]) < MIN_ARM_TO_LEG * legs || drop < MIN_FEET_DROP_SHARE * height)
             return 0;
+    }
     return mf_v3_distance(b->arms[0].root, b->arms[1].root) >= MIN_SHOULDERS_SHARE * height;
 }
 
