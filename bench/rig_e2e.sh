@@ -10,6 +10,13 @@
 #      its labels (labels.txt); target: auto <= 1.1 x reference.
 #   2. pjump-72 every 3rd frame (inputs 0, 3, ..., 69; truth 0..69), automatic
 #      rig; target: ratio <= 0.30.
+#   With --jitter, CesiumMan's every 3rd and every 6th also run with each rig
+#      (the automatic one as its run wrote it, and the reference) moved by a
+#      third of a voxel (0.3% of the body's height) along +-x, +-y and +-z:
+#      the ratio at large steps swings with such a move of the whole rig
+#      (the voxels' phase; every 6th from 0.25 to 0.45 for the reference
+#      rig, 0.33 to 0.75 for an automatic one), so the medians over the
+#      seven runs are compared too.
 #   3. Rotation invariance: CesiumMan every 3rd with every frame rotated by one
 #      fixed rotation (bench_rig --rotate-seq: z-up, +90 degrees about x, and
 #      moved by (0.5, -1, 2); --oblique adds the oblique rotation too), the
@@ -21,12 +28,13 @@
 # and a summary table. A missing data set is skipped with a line saying so.
 # About 2 minutes on 2 cores (pjump-72 is most of it).
 #
-# Usage: bench/rig_e2e.sh [--build DIR] [--data DIR] [--work DIR] [--samples N] [--oblique] [--previews DIR]
+# Usage: bench/rig_e2e.sh [--build DIR] [--data DIR] [--work DIR] [--samples N] [--oblique] [--jitter] [--previews DIR]
 #   --build    build folder with midframe and bench_rig (default build)
 #   --data     the shared data folder (default ../shared/data beside the repo, or $MF_SHARED_DATA)
 #   --work     scratch folder (default: a fresh one under $TMPDIR, removed afterwards)
 #   --samples  eval's samples a surface (default 20000)
 #   --oblique  also the oblique rotation in step 3
+#   --jitter   also the medians over the rigs moved by a third of a voxel (about 6 more minutes)
 #   --previews keep the automatic rigs' previews (PNG, one per run) in DIR, to look at
 set -eu
 repo="$(cd "$(dirname "$0")/.." && pwd)"
@@ -35,6 +43,7 @@ data="${MF_SHARED_DATA:-$repo/../shared/data}"
 work=""
 samples=20000
 oblique=0
+jitter=0
 previews=""
 while [ $# -gt 0 ]; do
     case "$1" in
@@ -43,6 +52,7 @@ while [ $# -gt 0 ]; do
     --work) work="$2"; shift ;;
     --samples) samples="$2"; shift ;;
     --oblique) oblique=1 ;;
+    --jitter) jitter=1 ;;
     --previews) previews="$2"; shift ;;
     -h | --help) sed -n '2,/^set -eu/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) echo "rig_e2e.sh: unknown argument $1" >&2; exit 1 ;;
@@ -100,6 +110,7 @@ run_eval() {
     case "$rig" in
     ref) rig_args=(--rig "$data/cesiumman-walk/rig.json") ;;
     ref+labels) rig_args=(--rig "$data/cesiumman-walk/rig.json" --labels "$data/cesiumman-walk/labels.txt") ;;
+    moved:*) rig_args=(--rig "${rig#moved:}") ;;
     auto)
         if [ "$auto_mode" = bench_rig ]; then
             show "$build/bench_rig" --write-rig "${inputs[0]}" "$work/$name.rig.json" --preview "$work/$name.rig.png"
@@ -135,6 +146,48 @@ run_eval() {
     echo "  $name: ratio to repeat $ratio ($((SECONDS - start)) s)"
 }
 
+# move_rig IN OUT AXIS SIGN: IN moved by 0.3% of its height (head top over
+# the lower foot, y up) along axis 0..2, in direction SIGN.
+move_rig() {
+    jq -c --argjson axis "$3" --argjson sign "$4" '
+        (0.003 * (.ends.head_top[1] - ([.ends.left_foot[1], .ends.right_foot[1]] | min))) as $d |
+        def moved: [range(0; 3)] as $i | [., $i] | transpose |
+            map(if .[1] == $axis then .[0] + $sign * $d else .[0] end);
+        .joints |= map_values(moved) | .ends |= map_values(moved)' "$1" >"$2"
+}
+
+# median VALUES...: the middle value (of an odd count), - when one is missing.
+median() {
+    local v
+    for v in "$@"; do [ "$v" = - ] && { echo -; return; }; done
+    printf '%s\n' "$@" | sort -g | awk '{ a[NR] = $1 } END { print a[int((NR + 1) / 2)] }'
+}
+
+# jitter_runs STEP RIG FILE: the seven ratios (FILE as it is and moved six
+# ways) into moved_ratios, for RIG (auto, ref, ref+labels: the labels kept).
+jitter_runs() {
+    local step="$1" rig="$2" file="$3" axis sign name
+    moved_ratios=("${result[cesiumman-$step-$rig]}")
+    for axis in 0 1 2; do
+        for sign in 1 -1; do
+            name="cesiumman-$step-$rig-moved-$axis$sign"
+            move_rig "$file" "$work/$name.rig.json" "$axis" "$sign"
+            if [ "$rig" = ref+labels ]; then
+                local out="$work/$name"
+                rm -rf "$out"
+                "$midframe" run --factor "$step" --rig "$work/$name.rig.json" --labels "$data/cesiumman-walk/labels.txt" \
+                    "${inputs[@]}" -o "$out" >"$out.log" 2>&1 &&
+                    "$midframe" eval -q --samples "$samples" --step "$step" --result "$out" "${truth[@]}" &&
+                    ratio=$(jq -r '.summary.ratio_chamfer * 10000 | round / 10000' "$out/eval.json") || ratio=-
+                echo "  $name: ratio to repeat $ratio"
+            else
+                run_eval "$name" "$step" "moved:$work/$name.rig.json"
+            fi
+            moved_ratios+=("$ratio")
+        done
+    done
+}
+
 # keep_preview PNG NAME: copies an automatic rig's preview to --previews DIR as NAME.png.
 keep_preview() {
     if [ -n "$previews" ] && [ -f "$1" ]; then
@@ -159,6 +212,17 @@ if [ -f "$cesium/rig.json" ] && [ -d "$cesium/frames" ]; then
             run_eval "cesiumman-$step-$rig" "$step" "$rig"
             result[cesiumman-$step-$rig]=$ratio
         done
+        if [ "$jitter" -eq 1 ]; then
+            auto_rig="$work/cesiumman-$step-auto/rig.json"
+            [ "$auto_mode" = bench_rig ] && auto_rig="$work/cesiumman-$step-auto.rig.json"
+            for rig in auto ref ref+labels; do
+                file="$cesium/rig.json"
+                [ "$rig" = auto ] && file="$auto_rig"
+                if [ -f "$file" ]; then jitter_runs "$step" "$rig" "$file"; else moved_ratios=(-); fi
+                result[cesiumman-$step-$rig-median]=$(median "${moved_ratios[@]}")
+                echo "  cesiumman-$step-$rig: median of ${#moved_ratios[@]}: ${result[cesiumman-$step-$rig-median]} (${moved_ratios[*]})"
+            done
+        fi
     done
     rotations=(z-up)
     [ "$oblique" -eq 1 ] && rotations+=(oblique)
@@ -191,6 +255,15 @@ for step in 3 6; do
     echo "| CesiumMan every ${step}th | $a | $r | $l | $(quotient "$a" "$r") | $(quotient "$a" "$l") |" |
         sed 's/every 3th/every 3rd/'
 done
+if [ "$jitter" -eq 1 ]; then
+    for step in 3 6; do
+        [ -n "${result[cesiumman-$step-auto-median]+set}" ] || continue
+        a=${result[cesiumman-$step-auto-median]} r=${result[cesiumman-$step-ref-median]}
+        l=${result[cesiumman-$step-ref+labels-median]}
+        echo "| CesiumMan every ${step}th, median of the rig moved 7 ways | $a | $r | $l | $(quotient "$a" "$r") | $(quotient "$a" "$l") |" |
+            sed 's/every 3th/every 3rd/'
+    done
+fi
 if [ -n "${result[pjump-3-auto]+set}" ]; then echo "| pjump-72 every 3rd | ${result[pjump-3-auto]} | | | | |"; fi
 echo
 echo "Targets: auto / reference <= 1.1 on CesiumMan; pjump-72 <= 0.30."
