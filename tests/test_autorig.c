@@ -35,20 +35,37 @@ static void test_axis_names(void **state)
 }
 
 /* A synthetic body's frame 0 and its true rig. */
+/* Frame 0 of a synthetic body (options o, 2 frames at least) and its rig. */
+static mf_mesh *synth_first_frame(const mf_synth_options *o, mf_rig *out_truth)
+{
+    mf_synth *synth = NULL;
+    mf_mesh *mesh = NULL;
+    mf_error err;
+    if (mf_synth_create(o, &synth, &err) != MF_OK || mf_synth_frame(synth, 0, &mesh, NULL, &err) != MF_OK)
+        fail_msg("synth: %s", err.message);
+    mf_synth_rest_rig(synth, out_truth);
+    mf_synth_free(synth);
+    return mesh;
+}
+
+/* Frame 0 of the default motion from a start pose, in an outfit. */
+static mf_mesh *synth_start(mf_synth_start_pose pose, mf_synth_outfit outfit, mf_rig *out_truth)
+{
+    mf_synth_options o;
+    mf_synth_options_default(&o);
+    o.frames = 2;
+    o.start_pose = pose;
+    o.outfit = outfit;
+    return synth_first_frame(&o, out_truth);
+}
+
 static mf_mesh *synth_frame0(mf_synth_motion motion, mf_rig *out_truth)
 {
     mf_synth_options o;
     mf_synth_options_default(&o);
     o.motion = motion;
     o.frames = 4;
-    mf_synth *synth = NULL;
-    mf_mesh *mesh = NULL;
-    mf_error err;
-    if (mf_synth_create(&o, &synth, &err) != MF_OK || mf_synth_frame(synth, 0, &mesh, NULL, &err) != MF_OK)
-        fail_msg("synth: %s", err.message);
-    mf_synth_rest_rig(synth, out_truth);
-    mf_synth_free(synth);
-    return mesh;
+    return synth_first_frame(&o, out_truth);
 }
 
 static void test_options_refused(void **state)
@@ -431,18 +448,10 @@ static void test_start_poses(void **state)
                                          MF_SYNTH_START_STEP, MF_SYNTH_START_CROUCH};
     const double shoulder_bounds[] = {1.5, 2.0, 2.5, 5.5, 2.0};
     for (size_t k = 0; k < sizeof poses / sizeof poses[0]; k++) {
-        mf_synth_options o;
-        mf_synth_options_default(&o);
-        o.frames = 2;
-        o.start_pose = poses[k];
-        mf_synth *synth = NULL;
-        mf_mesh *mesh = NULL;
-        mf_error err;
-        assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
-        assert_int_equal(mf_synth_frame(synth, 0, &mesh, NULL, &err), MF_OK);
         mf_rig truth;
-        mf_synth_rest_rig(synth, &truth);
+        mf_mesh *mesh = synth_start(poses[k], MF_SYNTH_OUTFIT_NONE, &truth);
         mf_autorig_result r;
+        mf_error err;
         assert_int_equal(mf_autorig(mesh, NULL, &r, &err), MF_OK);
         double mean, max, swapped_mean, swapped_max;
         double unit = 1.05 * 1.7 / 128;
@@ -472,7 +481,6 @@ static void test_start_poses(void **state)
                          mf_end_name(end), e);
         }
         mf_mesh_free(mesh);
-        mf_synth_free(synth);
     }
 }
 
@@ -496,42 +504,26 @@ static void test_touching_limbs(void **state)
                  {MF_SYNTH_START_CROSSED, MF_SYNTH_OUTFIT_NONE, 6.5, 17.0, 2.5}};
     const double turns[][3] = {{0, 0, 0}, {33, 71, 12}};
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
-        mf_synth_options o;
-        mf_synth_options_default(&o);
-        o.frames = 2;
-        o.start_pose = (mf_synth_start_pose)cases[k].pose;
-        o.outfit = (mf_synth_outfit)cases[k].outfit;
-        mf_synth *synth = NULL;
-        mf_mesh *mesh = NULL;
-        mf_error err;
-        assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
-        assert_int_equal(mf_synth_frame(synth, 0, &mesh, NULL, &err), MF_OK);
         mf_rig truth0;
-        mf_synth_rest_rig(synth, &truth0);
+        mf_mesh *mesh = synth_start((mf_synth_start_pose)cases[k].pose, (mf_synth_outfit)cases[k].outfit, &truth0);
         for (size_t t = 0; t < sizeof turns / sizeof turns[0]; t++) {
-            double q[4], m[9];
-            mf_quat_from_euler_xyz(q, turns[t][0] * MF_PI / 180, turns[t][1] * MF_PI / 180, turns[t][2] * MF_PI / 180);
-            mf_quat_to_matrix(q, m);
-            mf_mesh *turned = transformed(mesh, m, 1.0);
+            double m[9], unit = 1.05 * 1.7 / 128;
+            mf_autorig_result r;
+            rig_errors e;
+            euler_matrix(turns[t], m);
+            rig_turned(mesh, &truth0, m, &r, &e);
             mf_rig truth = truth0;
             transform_rig(&truth, m, 1.0);
-            mf_autorig_result r;
-            assert_int_equal(mf_autorig(turned, NULL, &r, &err), MF_OK);
-            double mean, max, swapped_mean, swapped_max;
-            rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 0, &mean, &max);
-            rig_error(&r.rig, &truth, 1.05 * 1.7 / 128, 1, &swapped_mean, &swapped_max);
-            double unit = 1.05 * 1.7 / 128;
             double feet = fmax(mf_v3_distance(r.rig.ends[MF_END_LEFT_FOOT], truth.ends[MF_END_LEFT_FOOT]),
                                mf_v3_distance(r.rig.ends[MF_END_RIGHT_FOOT], truth.ends[MF_END_RIGHT_FOOT])) /
                           unit;
-            if (mean > cases[k].mean || max > cases[k].max || swapped_mean < mean || feet > cases[k].feet)
+            if (e.mean > cases[k].mean || e.max > cases[k].max || e.swapped_mean < e.mean || feet > cases[k].feet)
                 fail_msg("pose %s, outfit %s, turn %g: mean %.2f max %.2f voxels (swapped %.2f), feet %.2f",
-                         mf_synth_start_pose_name(o.start_pose), mf_synth_outfit_name(o.outfit), turns[t][0], mean,
-                         max, swapped_mean, feet);
-            mf_mesh_free(turned);
+                         mf_synth_start_pose_name((mf_synth_start_pose)cases[k].pose),
+                         mf_synth_outfit_name((mf_synth_outfit)cases[k].outfit), turns[t][0], e.mean, e.max,
+                         e.swapped_mean, feet);
         }
         mf_mesh_free(mesh);
-        mf_synth_free(synth);
     }
 }
 
@@ -547,17 +539,8 @@ static void test_touching_limbs(void **state)
 static void test_dress(void **state)
 {
     (void)state;
-    mf_synth_options o;
-    mf_synth_options_default(&o);
-    o.frames = 2;
-    o.outfit = MF_SYNTH_OUTFIT_DRESS;
-    mf_synth *synth = NULL;
-    mf_mesh *mesh = NULL;
-    mf_error err;
-    assert_int_equal(mf_synth_create(&o, &synth, &err), MF_OK);
-    assert_int_equal(mf_synth_frame(synth, 0, &mesh, NULL, &err), MF_OK);
     mf_rig truth0;
-    mf_synth_rest_rig(synth, &truth0);
+    mf_mesh *mesh = synth_start(MF_SYNTH_START_STAND, MF_SYNTH_OUTFIT_DRESS, &truth0);
     const double turns[][3] = {{0, 0, 0}, {90, 0, 0}, {33, 71, 12}, {-63.4, -62.8, 54.3}};
     for (size_t t = 0; t < sizeof turns / sizeof turns[0]; t++) {
         double m[9];
@@ -571,7 +554,6 @@ static void test_dress(void **state)
         assert_true(r.joint_unsure[MF_JOINT_LEFT_KNEE] && r.joint_unsure[MF_JOINT_RIGHT_KNEE]);
     }
     mf_mesh_free(mesh);
-    mf_synth_free(synth);
 }
 
 /* pjump-72 is cut at the neck: rigged all the same, said to be headless,
