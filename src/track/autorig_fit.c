@@ -429,19 +429,23 @@ mf_status mf__autorig_fit_template(const mf__autorig_volume *v, const double up[
     fit_scene sc;
     mf_status s = scene_open(v, COARSE, frames[0].height, &sc, err);
     double best = INFINITY;
+    int found = 0;
     for (int k = 0; k < (front ? 1 : 2) && s == MF_OK; k++) {
         mf__autorig_fit fit;
-        s = fit_facing(&sc, &frames[k], &fit, err);
-        double score = fit.cost + UNEXPLAINED_WEIGHT * fit.unexplained;
-        if (s == MF_OK && score < best) {
+        mf_status f = fit_facing(&sc, &frames[k], &fit, err);
+        if (f == MF_ERROR_INVALID)
+            continue; /* the tracker refused the template facing this way: the other may do */
+        s = f;
+        double score = s == MF_OK ? fit.cost + UNEXPLAINED_WEIGHT * fit.unexplained : INFINITY;
+        if (score < best) {
             best = score;
             *out = fit;
+            found = 1;
         }
     }
     scene_close(&sc);
-    return s;
+    return s == MF_OK && !found ? MF_ERROR_INVALID : s;
 }
-
 
 mf_status mf__autorig_fit_rig(const mf__autorig_volume *v, const mf_rig *rig, const double up[3],
                               const double front[3], mf__autorig_fit *out, mf_error *err)
