@@ -227,8 +227,20 @@ typedef struct fit_scene {
     uint8_t *occupancy;
 } fit_scene;
 
+/* The body's volume and distance field on the fit's grid, made on the
+ * first fit (the overlap of the unfitted template needs neither). */
+static mf_status body_volume(fit_scene *sc, mf_error *err)
+{
+    if (sc->body_field)
+        return MF_OK;
+    mf_status s = sc->body ? MF_OK : mf__volume_from_occupancy(&sc->grid, sc->inside, &sc->body, err);
+    if (s == MF_OK)
+        s = mf_distance_build(sc->body, MF_DISTANCE_L1, &sc->body_field, err);
+    return s;
+}
+
 /* Tracks the template from its own volume (frame 0) to the body's. */
-static mf_status track_template(const fit_scene *sc, const mf_rig *rest, mf_motion_frame *out, mf_error *err)
+static mf_status track_template(fit_scene *sc, const mf_rig *rest, mf_motion_frame *out, mf_error *err)
 {
     mf_volume *volume = NULL;
     mf_distance_field *field = NULL;
@@ -238,7 +250,9 @@ static mf_status track_template(const fit_scene *sc, const mf_rig *rest, mf_moti
     mf_track_options_default(&o);
     o.threads = 1;
     mf_motion_frame first;
-    mf_status s = mf__volume_from_occupancy(&sc->window, sc->occupancy, &volume, err);
+    mf_status s = body_volume(sc, err);
+    if (s == MF_OK)
+        s = mf__volume_from_occupancy(&sc->window, sc->occupancy, &volume, err);
     if (s == MF_OK)
         s = mf_distance_build(volume, MF_DISTANCE_L1, &field, err);
     if (s == MF_OK)
@@ -274,7 +288,7 @@ static double flesh_like_body(const fit_scene *sc, template_body *t, const doubl
 }
 
 /* The template of t->rig, as thick as the body, fitted. */
-static mf_status fit_flesh(const fit_scene *sc, template_body *t, const double up[3], const double front[3],
+static mf_status fit_flesh(fit_scene *sc, template_body *t, const double up[3], const double front[3],
                            double height, mf__autorig_fit *out, mf_error *err)
 {
     size_t count;
@@ -290,14 +304,13 @@ static mf_status fit_flesh(const fit_scene *sc, template_body *t, const double u
     out->cost = fitted.fit.cost;
     out->unexplained = fitted.fit.unexplained;
     memcpy(out->segment_cost, fitted.cost, sizeof out->segment_cost);
-    mf_v3_copy(out->up, up);
     mf_v3_copy(out->front, front);
     out->thickness = thickness;
     return MF_OK;
 }
 
 /* The standard template facing along the frame's front, fitted. */
-static mf_status fit_facing(const fit_scene *sc, const body_frame *frame, mf__autorig_fit *out, mf_error *err)
+static mf_status fit_facing(fit_scene *sc, const body_frame *frame, mf__autorig_fit *out, mf_error *err)
 {
     template_body t;
     place_joints(frame, &t.rig);
@@ -406,10 +419,7 @@ static mf_status scene_open(const mf__autorig_volume *v, int scale, double heigh
     sc->count = coarsen(v, scale, &sc->grid, sc->inside);
     if (sc->count == 0)
         return mf__error_set(err, MF_ERROR_INVALID, "automatic rig: the body is too thin for the template fit");
-    mf_status s = mf__volume_from_occupancy(&sc->grid, sc->inside, &sc->body, err);
-    if (s == MF_OK)
-        s = mf_distance_build(sc->body, MF_DISTANCE_L1, &sc->body_field, err);
-    return s;
+    return MF_OK;
 }
 
 static void scene_close(fit_scene *sc)

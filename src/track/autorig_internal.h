@@ -39,13 +39,13 @@ mf_status mf__autorig_paths(const mf__autorig_volume *v, uint32_t seed, int cent
 
 /* The template fit (autorig_fit.c): a standard human of the body's height
  * tracked to the body. rig: world coordinates, the template's own left and
- * right (its left = up x front); up, front: the template's axes before the
+ * right (its left = up x front); front: the template's front before the
  * fit; cost: the tracker's cost per voxel at the pose found; unexplained:
  * the share of the body's surface voxels the fitted template leaves out;
  * segment_cost: each segment's (NaN: the segment lost the body). */
 typedef struct mf__autorig_fit {
     mf_rig rig;
-    double up[3], front[3];
+    double front[3];
     double cost, unexplained;
     double thickness;                      /* the template's radii over a standard person's */
     double segment_cost[MF_SEGMENT_COUNT]; /* per segment, as mf_motion_frame.cost */
