@@ -111,6 +111,7 @@ run_eval() {
     ref) rig_args=(--rig "$data/cesiumman-walk/rig.json") ;;
     ref+labels) rig_args=(--rig "$data/cesiumman-walk/rig.json" --labels "$data/cesiumman-walk/labels.txt") ;;
     moved:*) rig_args=(--rig "${rig#moved:}") ;;
+    moved+labels:*) rig_args=(--rig "${rig#moved+labels:}" --labels "$data/cesiumman-walk/labels.txt") ;;
     auto)
         if [ "$auto_mode" = bench_rig ]; then
             show "$build/bench_rig" --write-rig "${inputs[0]}" "$work/$name.rig.json" --preview "$work/$name.rig.png"
@@ -166,23 +167,14 @@ median() {
 # jitter_runs STEP RIG FILE: the seven ratios (FILE as it is and moved six
 # ways) into moved_ratios, for RIG (auto, ref, ref+labels: the labels kept).
 jitter_runs() {
-    local step="$1" rig="$2" file="$3" axis sign name
+    local step="$1" rig="$2" file="$3" axis sign name moved=moved
+    [ "$rig" = ref+labels ] && moved=moved+labels
     moved_ratios=("${result[cesiumman-$step-$rig]}")
     for axis in 0 1 2; do
         for sign in 1 -1; do
             name="cesiumman-$step-$rig-moved-$axis$sign"
             move_rig "$file" "$work/$name.rig.json" "$axis" "$sign"
-            if [ "$rig" = ref+labels ]; then
-                local out="$work/$name"
-                rm -rf "$out"
-                "$midframe" run --factor "$step" --rig "$work/$name.rig.json" --labels "$data/cesiumman-walk/labels.txt" \
-                    "${inputs[@]}" -o "$out" >"$out.log" 2>&1 &&
-                    "$midframe" eval -q --samples "$samples" --step "$step" --result "$out" "${truth[@]}" &&
-                    ratio=$(jq -r '.summary.ratio_chamfer * 10000 | round / 10000' "$out/eval.json") || ratio=-
-                echo "  $name: ratio to repeat $ratio"
-            else
-                run_eval "$name" "$step" "moved:$work/$name.rig.json"
-            fi
+            run_eval "$name" "$step" "$moved:$work/$name.rig.json"
             moved_ratios+=("$ratio")
         done
     done
